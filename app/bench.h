@@ -1,0 +1,17 @@
+#pragma once
+#include <string>
+#include <vector>
+
+namespace icedem::app {
+
+struct BenchOptions {
+  std::vector<long long> sizes{100000};
+  std::vector<std::string> backends{"auto"};
+  int steps = 200;
+  int warmup = 20;
+  std::string json;  // write results here when set
+};
+
+int run_bench(const BenchOptions& o);
+
+}  // namespace icedem::app

@@ -1,0 +1,18 @@
+add_library(icedem_sim STATIC
+  core/host_state.cpp
+  core/material.cpp
+  core/sheet_builder.cpp
+  core/bench_sheet.cpp
+  backend/stepper_factory.cpp
+  backend/cpu/cpu_stepper.cpp)
+target_include_directories(icedem_sim PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(icedem_sim PUBLIC OpenMP::OpenMP_CXX)
+target_compile_definitions(icedem_sim PUBLIC ICEDEM_VERSION="${PROJECT_VERSION}" ICEDEM_COMMIT="${ICEDEM_COMMIT}")
+
+if(ICEDEM_HAVE_CUDA)
+  target_sources(icedem_sim PRIVATE backend/cuda/cuda_stepper.cu)
+  target_compile_definitions(icedem_sim PUBLIC ICEDEM_HAVE_CUDA=1)
+  target_link_libraries(icedem_sim PUBLIC CUDA::cudart_static)
+  set_target_properties(icedem_sim PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
+  target_compile_options(icedem_sim PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -Xcompiler=-fopenmp>)
+endif()

@@ -1,0 +1,69 @@
+#pragma once
+// Execution policy of the cpu backend: host vectors, OpenMP loops, std sort and scan.
+#include <algorithm>
+#include <cstring>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "sim/backend/step_kernels.h"
+#include "sim/backend/stepper.h"
+
+namespace icedem::cpu {
+
+template <class T>
+class HostBuffer {
+ public:
+  void resize(std::size_t n) { v_.resize(n); }
+  void upload(const std::vector<T>& src) { v_ = src; }
+  void upload(const T* src, std::size_t n) { v_.assign(src, src + n); }
+  void download(std::vector<T>& dst) const { dst = v_; }
+  void zero() { std::memset(static_cast<void*>(v_.data()), 0, v_.size() * sizeof(T)); }
+  void fill_bytes(unsigned char b) { std::memset(static_cast<void*>(v_.data()), b, v_.size() * sizeof(T)); }
+  T* data() { return v_.data(); }
+  const T* data() const { return v_.data(); }
+  std::size_t size() const { return v_.size(); }
+  std::size_t bytes() const { return v_.size() * sizeof(T); }
+
+ private:
+  std::vector<T> v_;
+};
+
+struct Exec {
+  template <class T>
+  using Buffer = HostBuffer<T>;
+  static constexpr Backend kBackend = Backend::kCpu;
+
+  template <class F>
+  void for_each(int n, const F& f) {
+    kernels::check_functor<F>();
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < n; ++i) f(i);
+  }
+
+  // Stable sort of (key, value) by key: equal keys keep their input order, as CUB's radix sort.
+  void sort_pairs(const unsigned* keys_in, unsigned* keys_out, const int* vals_in, int* vals_out, int n,
+                  int /*key_bits*/) {
+    order_.resize(n);
+    std::iota(order_.begin(), order_.end(), 0);
+    std::stable_sort(order_.begin(), order_.end(), [keys_in](int a, int b) { return keys_in[a] < keys_in[b]; });
+    for (int k = 0; k < n; ++k) {
+      keys_out[k] = keys_in[order_[k]];
+      vals_out[k] = vals_in[order_[k]];
+    }
+  }
+
+  void inclusive_scan(const int* in, int* out, int n) { std::inclusive_scan(in, in + n, out); }
+
+  void post_copy(const void* src, std::size_t bytes) { staged_.assign(static_cast<const char*>(src), static_cast<const char*>(src) + bytes); }
+  void wait_copy(void* dst) { std::memcpy(dst, staged_.data(), staged_.size()); }
+  void sync() {}
+  std::size_t scratch_bytes() const { return order_.size() * sizeof(int); }
+  std::string device_name() const;
+
+ private:
+  std::vector<int> order_;
+  std::vector<char> staged_;
+};
+
+}  // namespace icedem::cpu

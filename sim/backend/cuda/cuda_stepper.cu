@@ -1,0 +1,107 @@
+// Execution policy of the cuda backend (kernel launches of the shared functors, CUB sort
+// and scan, pinned staging for the status word) and the StepperCore instance built on it.
+#include <cub/device/device_radix_sort.cuh>
+#include <cub/device/device_scan.cuh>
+
+#include <string>
+
+#include "sim/backend/cuda/device_buffer.cuh"
+#include "sim/backend/stepper_core.h"
+
+namespace icedem::cuda {
+
+template <class F>
+__global__ void for_each_kernel(int n, F f) {
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) f(i);
+}
+
+struct Exec {
+  template <class T>
+  using Buffer = DeviceBuffer<T>;
+  static constexpr Backend kBackend = Backend::kCuda;
+  static constexpr int kBlock = 256;  // threads per block, as the paper
+
+  Exec() {
+    ICEDEM_CUDA_CHECK(cudaGetDevice(&device_));
+    ICEDEM_CUDA_CHECK(cudaMallocHost(&staging_, kStaging));
+    ICEDEM_CUDA_CHECK(cudaEventCreateWithFlags(&copied_, cudaEventDisableTiming));
+  }
+  Exec(const Exec&) = delete;
+  Exec& operator=(const Exec&) = delete;
+  ~Exec() {
+    cudaEventDestroy(copied_);
+    cudaFreeHost(staging_);
+  }
+
+  template <class F>
+  void for_each(int n, const F& f) {
+    kernels::check_functor<F>();
+    if (n <= 0) return;
+    for_each_kernel<<<(n + kBlock - 1) / kBlock, kBlock>>>(n, f);
+    ICEDEM_CUDA_CHECK(cudaGetLastError());
+  }
+
+  void sort_pairs(const unsigned* keys_in, unsigned* keys_out, const int* vals_in, int* vals_out, int n,
+                  int key_bits) {
+    std::size_t need = 0;
+    ICEDEM_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, need, keys_in, keys_out, vals_in, vals_out, n, 0,
+                                                      key_bits));
+    reserve(need);
+    ICEDEM_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(temp_.data(), need, keys_in, keys_out, vals_in, vals_out,
+                                                      n, 0, key_bits));
+  }
+
+  void inclusive_scan(const int* in, int* out, int n) {
+    std::size_t need = 0;
+    ICEDEM_CUDA_CHECK(cub::DeviceScan::InclusiveSum(nullptr, need, in, out, n));
+    reserve(need);
+    ICEDEM_CUDA_CHECK(cub::DeviceScan::InclusiveSum(temp_.data(), need, in, out, n));
+  }
+
+  void post_copy(const void* src, std::size_t bytes) {
+    if (bytes > kStaging) throw std::logic_error("status copy larger than its staging buffer");
+    bytes_ = bytes;
+    ICEDEM_CUDA_CHECK(cudaMemcpyAsync(staging_, src, bytes, cudaMemcpyDeviceToHost));
+    ICEDEM_CUDA_CHECK(cudaEventRecord(copied_));
+  }
+  void wait_copy(void* dst) {
+    ICEDEM_CUDA_CHECK(cudaEventSynchronize(copied_));
+    std::memcpy(dst, staging_, bytes_);
+  }
+  void sync() { ICEDEM_CUDA_CHECK(cudaDeviceSynchronize()); }
+  std::size_t scratch_bytes() const { return temp_.bytes(); }
+  std::string device_name() const { return cuda::device_name(device_); }
+
+ private:
+  void reserve(std::size_t bytes) {
+    if (temp_.size() < bytes) temp_.resize(bytes + bytes / 4);
+  }
+  static constexpr std::size_t kStaging = 256;
+  int device_ = 0;
+  void* staging_ = nullptr;
+  std::size_t bytes_ = 0;
+  cudaEvent_t copied_{};
+  DeviceBuffer<unsigned char> temp_;
+};
+
+int device_count() {
+  int n = 0;
+  if (cudaGetDeviceCount(&n) != cudaSuccess) {
+    cudaGetLastError();
+    return 0;
+  }
+  return n;
+}
+
+std::string device_name(int dev) {
+  cudaDeviceProp prop{};
+  ICEDEM_CUDA_CHECK(cudaGetDeviceProperties(&prop, dev));
+  return prop.name;
+}
+
+std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p) {
+  return std::make_unique<StepperCore<Exec>>(s, p);
+}
+
+}  // namespace icedem::cuda

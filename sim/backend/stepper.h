@@ -1,0 +1,64 @@
+#pragma once
+// The interface between a run and a backend. A Stepper owns the particle and bond data on
+// its device and advances it; everything else (scenes, loads, output) talks to it here.
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "sim/core/host_state.h"
+#include "sim/physics/params.h"
+
+namespace icedem {
+
+enum class Backend { kAuto, kCpu, kCuda };
+
+Backend parse_backend(const std::string& name);  // "auto" | "cpu" | "cuda"
+std::string backend_name(Backend b);
+
+// A run stopped by the physics (non-finite state, blow-up, neighbour overflow).
+class SimulationError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct StepperCounters {
+  std::int64_t steps = 0;
+  std::int64_t rebuilds = 0;
+};
+
+class Stepper {
+ public:
+  virtual ~Stepper() = default;
+  // Advances n steps. Throws SimulationError naming the step and particle on a blow-up.
+  virtual void step(int n) = 0;
+  // Copies particle state, forces and bond states back into `s` (sizes must match).
+  virtual void download(HostState& s) = 0;
+  // The current half neighbour list (L_p, L_n) of the paper's Table 1.
+  virtual std::vector<std::pair<int, int>> neighbor_pairs() = 0;
+  virtual const physics::SimParams& params() const = 0;
+  virtual StepperCounters counters() const = 0;
+  virtual std::string device_name() const = 0;
+  virtual Backend backend() const = 0;
+  // Bytes of device memory held, for `icedem info` and the benchmark.
+  virtual std::size_t device_bytes() const = 0;
+};
+
+bool cuda_available();          // built with CUDA and a device present
+std::string cuda_unavailable_reason();
+
+// Throws std::runtime_error if the backend cannot run here (never falls back silently).
+std::unique_ptr<Stepper> make_stepper(Backend b, const HostState& s, const physics::SimParams& p);
+
+namespace cpu {
+std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p);
+}
+namespace cuda {
+std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p);
+int device_count();
+std::string device_name(int dev);
+}  // namespace cuda
+
+}  // namespace icedem

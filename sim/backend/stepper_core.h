@@ -1,0 +1,296 @@
+#pragma once
+// The step loop and the paper's neighbour-list algorithm, written once against an
+// execution policy `Exec` (cpu::Exec or cuda::Exec) that supplies buffers, for_each,
+// a stable key-value sort and an inclusive scan. Included by exactly one .cpp (cpu) and
+// one .cu (cuda) that instantiate it.
+#include <cstring>
+#include <sstream>
+#include <utility>
+#include <vector>
+
+#include "sim/backend/step_kernels.h"
+#include "sim/backend/stepper.h"
+
+namespace icedem {
+
+template <class Exec>
+class StepperCore final : public Stepper {
+  template <class T>
+  using Buf = typename Exec::template Buffer<T>;
+
+ public:
+  StepperCore(const HostState& s, const physics::SimParams& p) : p_(p), n_(static_cast<int>(s.size())) {
+    if (n_ == 0) throw std::invalid_argument("no particles to simulate");
+    if (p_.max_neighbors < 1) throw std::invalid_argument("max_neighbors must be positive");
+    check_sizes(s);
+    const int nb = static_cast<int>(s.bonds.size());
+    const std::size_t cap = static_cast<std::size_t>(n_) * p_.max_neighbors;
+    x_.upload(s.x);
+    v_.upload(s.v);
+    w_.upload(s.w);
+    q_.upload(s.q);
+    fext_.upload(s.f_ext);
+    flags_.upload(s.flags);
+    xref_.resize(n_);
+    f_.resize(n_);
+    t_.resize(n_);
+    f_.zero();
+    t_.zero();
+
+    // Bonds: sorted by i (HostState::finalize_bonds); CSR rows by i and by j, built once.
+    std::vector<int> bi(nb), bj(nb), first(n_ + 1, 0), rstart(n_ + 1, 0), rids(nb);
+    std::vector<double> rest(nb);
+    for (int k = 0; k < nb; ++k) {
+      bi[k] = s.bonds[k].i;
+      bj[k] = s.bonds[k].j;
+      rest[k] = s.bonds[k].rest;
+      if (bi[k] < 0 || bj[k] >= n_ || bi[k] >= bj[k] || (k && bi[k] < bi[k - 1]))
+        throw std::invalid_argument("bonds must have 0 <= i < j < n, sorted by i");
+      ++first[bi[k] + 1];
+      ++rstart[bj[k] + 1];
+    }
+    for (int i = 0; i < n_; ++i) {
+      first[i + 1] += first[i];
+      rstart[i + 1] += rstart[i];
+    }
+    std::vector<int> cur(rstart.begin(), rstart.end() - 1);
+    for (int k = 0; k < nb; ++k) rids[cur[bj[k]]++] = k;  // ascending k within a row
+    bi_.upload(bi);
+    bj_.upload(bj);
+    rest_.upload(rest);
+    bstate_.upload(s.bond_state);
+    bforce_.resize(nb);
+    bfirst_.upload(first);
+    brev_start_.upload(rstart);
+    brev_ids_.upload(rids);
+    nbonds_ = nb;
+
+    const std::size_t cells = static_cast<std::size_t>(p_.grid.nx) * p_.grid.ny * p_.grid.nz;
+    key_.resize(n_);
+    key_sorted_.resize(n_);
+    id_.resize(n_);
+    id_sorted_.resize(n_);
+    cell_start_.resize(cells);
+    cell_end_.resize(cells);
+    a_nei_.resize(cap);
+    n_jgi_.resize(n_);
+    for (int b = 0; b < 2; ++b) {
+      s_jgi_[b].resize(n_ + 1);
+      s_jgi_[b].zero();
+      l_n_[b].resize(cap);
+      spring_[b].resize(cap);
+    }
+    l_p_.resize(cap);
+    pair_bond_.resize(cap);
+    pair_force_.resize(cap);
+    rev_count_.resize(n_);
+    rev_start_.resize(n_ + 1);
+    rev_start_.zero();
+    rev_slot_.resize(cap);
+    cursor_.resize(n_);
+    status_.resize(1);
+    reset_status();
+
+    build_neighbors();
+    check_build();
+    compute_forces(false);
+  }
+
+  void step(int nsteps) override {
+    for (int s = 0; s < nsteps; ++s) {
+      exec_.for_each(n_, kernels::KickDrift{pview(), p_.step.dt, 1.0 / p_.particle.mass,
+                                            1.0 / p_.particle.inertia});
+      ++counters_.steps;
+      if (counters_.steps % kCheckInterval == 0) {
+        // Act on the check launched kCheckInterval steps ago (the device is ahead of the
+        // host by at most that much), then launch the next one.
+        if (check_pending_) act_on_status();
+        exec_.for_each(n_, kernels::CheckStatus{pview(), status_.data(), 0.5 * p_.step.skin,
+                                                2.0 * kCheckInterval * p_.step.dt, p_.step.vmax_abort});
+        exec_.post_copy(status_.data(), sizeof(kernels::StepStatus));
+        check_pending_ = true;
+        check_step_ = counters_.steps;
+      }
+      compute_forces(true);
+    }
+  }
+
+  void download(HostState& s) override {
+    check_sizes(s);
+    exec_.sync();
+    x_.download(s.x);
+    v_.download(s.v);
+    w_.download(s.w);
+    q_.download(s.q);
+    f_.download(s.force);
+    t_.download(s.torque);
+    bstate_.download(s.bond_state);
+  }
+
+  std::vector<std::pair<int, int>> neighbor_pairs() override {
+    exec_.sync();
+    std::vector<int> s, lp, ln;
+    s_jgi_[cur_].download(s);
+    l_p_.download(lp);
+    l_n_[cur_].download(ln);
+    std::vector<std::pair<int, int>> out;
+    out.reserve(s[n_]);
+    for (int k = 0; k < s[n_]; ++k) out.emplace_back(lp[k], ln[k]);
+    return out;
+  }
+
+  const physics::SimParams& params() const override { return p_; }
+  StepperCounters counters() const override { return counters_; }
+  std::string device_name() const override { return exec_.device_name(); }
+  Backend backend() const override { return Exec::kBackend; }
+  std::size_t device_bytes() const override {
+    std::size_t b = 0;
+    auto add = [&b](const auto&... bufs) { ((b += bufs.bytes()), ...); };
+    add(x_, v_, w_, xref_, f_, t_, fext_, q_, flags_, bi_, bj_, bfirst_, brev_start_, brev_ids_, rest_,
+        bstate_, bforce_, key_, key_sorted_, id_, id_sorted_, cell_start_, cell_end_, a_nei_, n_jgi_,
+        l_p_, pair_bond_, s_jgi_[0], s_jgi_[1], l_n_[0], l_n_[1], spring_[0], spring_[1], pair_force_,
+        rev_count_, rev_start_, rev_slot_, cursor_, status_);
+    return b + exec_.scratch_bytes();
+  }
+
+ private:
+  static constexpr int kCheckInterval = 10;
+
+  void check_sizes(const HostState& s) const {
+    if (static_cast<int>(s.size()) != n_ || s.v.size() != s.x.size() || s.w.size() != s.x.size() ||
+        s.q.size() != s.x.size() || s.f_ext.size() != s.x.size() || s.flags.size() != s.x.size() ||
+        s.bond_state.size() != s.bonds.size())
+      throw std::invalid_argument("HostState arrays have inconsistent sizes");
+  }
+
+  kernels::ParticleView pview() {
+    return {x_.data(), v_.data(), w_.data(), xref_.data(), f_.data(), t_.data(),
+            fext_.data(), q_.data(), flags_.data(), n_};
+  }
+  kernels::BondView bview() {
+    return {bi_.data(), bj_.data(), rest_.data(), bstate_.data(), bforce_.data(),
+            bfirst_.data(), brev_start_.data(), brev_ids_.data(), nbonds_};
+  }
+  kernels::NeighborView nview() {
+    return {key_.data(), id_.data(), cell_start_.data(), cell_end_.data(), a_nei_.data(),
+            n_jgi_.data(), s_jgi_[cur_].data(), l_p_.data(), l_n_[cur_].data(), pair_bond_.data(),
+            spring_[cur_].data(), pair_force_.data(), rev_count_.data(), rev_start_.data(),
+            rev_slot_.data(), p_.max_neighbors};
+  }
+
+  void reset_status() { exec_.for_each(1, kernels::ResetStatus{status_.data()}); }
+
+  // kick = false at set-up: forces of the initial state, no history increments, no kick.
+  void compute_forces(bool kick) {
+    const double dt = kick ? p_.step.dt : 0.0;
+    if (nbonds_ > 0) exec_.for_each(nbonds_, kernels::BondForces{pview(), bview(), p_.bond, dt});
+    exec_.for_each(n_, kernels::ContactForces{pview(), nview(), bstate_.data(), p_.contact,
+                                              p_.particle.radius, dt});
+    exec_.for_each(n_, kernels::GatherKick{pview(), bview(), nview(), p_.step.gravity, p_.particle.mass,
+                                           p_.particle.inertia, p_.step.damp_lin, p_.step.damp_rot,
+                                           dt});
+  }
+
+  void act_on_status() {
+    exec_.wait_copy(&status_host_);
+    check_pending_ = false;
+    const kernels::StepStatus st = status_host_;
+    if (st.error) raise(st, check_step_);
+    if (st.rebuild) {
+      reset_status();
+      build_neighbors();
+    }
+  }
+
+  void check_build() {
+    exec_.post_copy(status_.data(), sizeof(kernels::StepStatus));
+    exec_.wait_copy(&status_host_);
+    if (status_host_.error) raise(status_host_, counters_.steps);
+  }
+
+  [[noreturn]] void raise(const kernels::StepStatus& st, long long step) {
+    std::ostringstream m;
+    const int i = st.error_particle;
+    std::vector<physics::Vec3> x, v;
+    x_.download(x);
+    v_.download(v);
+    m << "step " << step << ": particle " << i;
+    if (i >= 0 && i < n_) m << " at (" << x[i].x << ", " << x[i].y << ", " << x[i].z << ")";
+    const double dt = p_.step.dt;
+    switch (st.error) {
+      case 1:
+        m << " has a non-finite position or velocity";
+        break;
+      case 2:
+        m << " moves faster than " << p_.step.vmax_abort << " m/s (half a radius per step)";
+        break;
+      case 3:
+        m << " has " << st.max_count << " neighbours within the cut-off, more than max_neighbors = "
+          << p_.max_neighbors << "; raise numerics.max_neighbors";
+        break;
+    }
+    if (st.error != 3)
+      m << "; the run is unstable: try a time step of " << 0.5 * dt << " s (now " << dt << " s)";
+    throw SimulationError(m.str());
+  }
+
+  // The paper's steps 1-4: cell sort, per-cell index range, 27-cell search with counts of
+  // j > i, prefix sum (eq. 2), list fill (Table 1); then the reverse rows for the gather.
+  void build_neighbors() {
+    const int old = cur_;
+    cur_ ^= 1;
+    const double cutoff = 2.0 * p_.particle.radius + p_.step.skin;
+    exec_.for_each(n_, kernels::CellKeys{x_.data(), nview(), p_.grid});
+    exec_.sort_pairs(key_.data(), key_sorted_.data(), id_.data(), id_sorted_.data(), n_, key_bits());
+    cell_start_.fill_bytes(0xff);  // -1
+    kernels::NeighborView nb = nview();
+    nb.cell_key = key_sorted_.data();
+    nb.sorted_id = id_sorted_.data();
+    exec_.for_each(n_, kernels::CellRanges{key_sorted_.data(), nb, n_});
+    exec_.for_each(n_, kernels::CountNeighbors{x_.data(), nb, p_.grid, cutoff * cutoff, status_.data()});
+    exec_.inclusive_scan(n_jgi_.data(), s_jgi_[cur_].data() + 1, n_);
+    rev_count_.zero();
+    kernels::OldList ol{s_jgi_[old].data(), l_n_[old].data(), spring_[old].data()};
+    exec_.for_each(n_, kernels::FillList{nb, bview(), ol});
+    exec_.inclusive_scan(rev_count_.data(), rev_start_.data() + 1, n_);
+    cursor_.zero();
+    exec_.for_each(n_, kernels::FillReverse{nb, cursor_.data()});
+    exec_.for_each(n_, kernels::SortReverseRows{nb});
+    exec_.for_each(n_, kernels::StoreReference{pview()});
+    ++counters_.rebuilds;
+  }
+
+  int key_bits() const {
+    const unsigned long long cells = static_cast<unsigned long long>(p_.grid.nx) * p_.grid.ny * p_.grid.nz;
+    int bits = 1;
+    while ((1ull << bits) < cells) ++bits;
+    return bits;
+  }
+
+  Exec exec_;
+  physics::SimParams p_;
+  int n_;
+  int nbonds_ = 0;
+  int cur_ = 0;
+  StepperCounters counters_;
+  bool check_pending_ = false;
+  long long check_step_ = 0;
+  kernels::StepStatus status_host_{};
+
+  Buf<physics::Vec3> x_, v_, w_, xref_, f_, t_, fext_;
+  Buf<physics::Quat> q_;
+  Buf<unsigned char> flags_;
+  Buf<int> bi_, bj_, bfirst_, brev_start_, brev_ids_;
+  Buf<double> rest_;
+  Buf<physics::BondState> bstate_;
+  Buf<physics::BondForce> bforce_;
+  Buf<unsigned> key_, key_sorted_;
+  Buf<int> id_, id_sorted_, cell_start_, cell_end_, a_nei_, n_jgi_, l_p_, pair_bond_;
+  Buf<int> s_jgi_[2], l_n_[2];
+  Buf<physics::Vec3f> spring_[2];
+  Buf<physics::BondForce> pair_force_;
+  Buf<int> rev_count_, rev_start_, rev_slot_, cursor_;
+  Buf<kernels::StepStatus> status_;
+};
+
+}  // namespace icedem

@@ -1,0 +1,44 @@
+#include <stdexcept>
+
+#include "sim/backend/stepper.h"
+
+namespace icedem {
+
+Backend parse_backend(const std::string& name) {
+  if (name == "auto") return Backend::kAuto;
+  if (name == "cpu") return Backend::kCpu;
+  if (name == "cuda") return Backend::kCuda;
+  throw std::invalid_argument("unknown backend '" + name + "' (expected auto, cpu or cuda)");
+}
+
+std::string backend_name(Backend b) {
+  switch (b) {
+    case Backend::kAuto: return "auto";
+    case Backend::kCpu: return "cpu";
+    case Backend::kCuda: return "cuda";
+  }
+  return "?";
+}
+
+#ifdef ICEDEM_HAVE_CUDA
+bool cuda_available() { return cuda::device_count() > 0; }
+std::string cuda_unavailable_reason() {
+  return cuda_available() ? "" : "no CUDA device is visible (cudaGetDeviceCount returned 0 or failed)";
+}
+#else
+bool cuda_available() { return false; }
+std::string cuda_unavailable_reason() { return "icedem was built without CUDA (no nvcc found at configure time)"; }
+#endif
+
+std::unique_ptr<Stepper> make_stepper(Backend b, const HostState& s, const physics::SimParams& p) {
+  if (b == Backend::kAuto) b = cuda_available() ? Backend::kCuda : Backend::kCpu;
+  if (b == Backend::kCpu) return cpu::make_stepper(s, p);
+#ifdef ICEDEM_HAVE_CUDA
+  if (!cuda_available()) throw std::runtime_error("backend cuda: " + cuda_unavailable_reason());
+  return cuda::make_stepper(s, p);
+#else
+  throw std::runtime_error("backend cuda: " + cuda_unavailable_reason());
+#endif
+}
+
+}  // namespace icedem

@@ -1,0 +1,89 @@
+#include "sim/core/material.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "sim/physics/contact_law.h"
+
+namespace icedem {
+
+double critical_time_step(const physics::SimParams& p) {
+  const double k_bond = p.bond.kn * p.bond.area;
+  const double k = std::max(k_bond, p.contact.kn);
+  return std::sqrt(p.particle.mass / k);
+}
+
+void fit_grid(physics::GridParams& g, const HostState& s, double cell, double margin) {
+  physics::Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  for (const auto& x : s.x) {
+    lo = {std::min(lo.x, x.x), std::min(lo.y, x.y), std::min(lo.z, x.z)};
+    hi = {std::max(hi.x, x.x), std::max(hi.y, x.y), std::max(hi.z, x.z)};
+  }
+  if (s.x.empty()) lo = hi = {0, 0, 0};
+  g.cell = cell;
+  g.origin = {lo.x - margin, lo.y - margin, lo.z - margin};
+  auto cells = [&](double a, double b) {
+    const double n = std::ceil((b - a + 2 * margin) / cell) + 1;
+    if (!(n < 1.0e6)) throw std::invalid_argument("search grid too large: extent / cell = " + std::to_string(n));
+    return std::max(1, static_cast<int>(n));
+  };
+  g.nx = cells(lo.x, hi.x);
+  g.ny = cells(lo.y, hi.y);
+  g.nz = cells(lo.z, hi.z);
+  const double total = double(g.nx) * g.ny * g.nz;
+  if (total > 4.0e8)
+    throw std::invalid_argument("search grid has " + std::to_string(total) +
+                                " cells; reduce the domain margin or enlarge the cells");
+}
+
+physics::SimParams make_params(const IceMaterial& m, double diameter, const NumericsSettings& n,
+                               const HostState& s) {
+  if (!(diameter > 0)) throw std::invalid_argument("particle diameter must be positive");
+  if (!(m.youngs_modulus > 0) || !(m.density > 0))
+    throw std::invalid_argument("ice density and Young's modulus must be positive");
+  if (!(m.restitution > 0 && m.restitution <= 1))
+    throw std::invalid_argument("restitution must lie in (0, 1]");
+  physics::SimParams p{};
+  const double r = 0.5 * diameter;
+  p.particle.radius = r;
+  p.particle.mass = m.density * M_PI * diameter * diameter * diameter / 6.0;
+  p.particle.inertia = 0.4 * p.particle.mass * r * r;
+
+  // Parallel bond: kn = E_b / L0, ks = kn / (2 (1 + nu)) (Potyondy & Cundall 2004).
+  const double rb = m.bond_radius_ratio * r;
+  p.bond.kn = m.youngs_modulus / diameter;
+  p.bond.ks = p.bond.kn / (2.0 * (1.0 + m.poisson));
+  p.bond.radius = rb;
+  p.bond.area = M_PI * rb * rb;
+  p.bond.inertia = 0.25 * M_PI * rb * rb * rb * rb;
+  p.bond.polar = 0.5 * M_PI * rb * rb * rb * rb;
+  p.bond.sigma_t = m.tensile_factor * m.flexural_strength;
+  p.bond.sigma_c = m.compressive_strength;
+  p.bond.tau = m.shear_factor * m.compressive_strength;
+  p.bond.soft_ratio = m.softening_ratio;
+
+  // Contact: normal stiffness equal to an intact bond's, Mindlin ratio for the tangential.
+  p.contact.kn = m.youngs_modulus * M_PI * r / 2.0;
+  p.contact.kt = p.contact.kn * 2.0 * (1.0 - m.poisson) / (2.0 - m.poisson);
+  const double zeta = physics::damping_ratio_from_restitution(m.restitution);
+  const double m_eff = 0.5 * p.particle.mass;
+  p.contact.damp_n = 2.0 * zeta * std::sqrt(p.contact.kn * m_eff);
+  p.contact.damp_t = 2.0 * zeta * std::sqrt(p.contact.kt * m_eff);
+  p.contact.friction = m.friction;
+
+  p.step.gravity = n.gravity;
+  p.step.damp_lin = n.damp_lin;
+  p.step.damp_rot = n.damp_rot;
+  p.step.skin = n.skin_fraction * diameter;
+  p.max_neighbors = n.max_neighbors;
+  const double dt_stable = critical_time_step(p);
+  p.step.dt = n.dt > 0 ? n.dt : n.dt_safety * dt_stable;
+  p.step.vmax_abort = 0.5 * r / p.step.dt;  // half a radius per step: the search breaks down
+  fit_grid(p.grid, s, 2.0 * r + p.step.skin, n.grid_margin);
+  return p;
+}
+
+}  // namespace icedem

@@ -1,0 +1,46 @@
+#pragma once
+// Ice material and numerical settings, and the rules that turn them into kernel parameters.
+#include "sim/core/host_state.h"
+#include "sim/physics/params.h"
+
+namespace icedem {
+
+struct IceMaterial {
+  double density = 920.0;             // kg/m^3
+  double youngs_modulus = 1.0e9;      // Pa, bond modulus E_b
+  double poisson = 0.33;
+  double flexural_strength = 0.85e6;  // Pa
+  double compressive_strength = 2.0e6;  // Pa
+  double bond_radius_ratio = 1.0;     // R_b / R
+  double softening_ratio = 1.5;       // delta_f / delta_crit (paper)
+  double restitution = 0.5;           // particle-particle, for contact damping
+  double friction = 0.3;              // ice-ice Coulomb coefficient
+  // Bond strengths from the macro strengths (docs/model.md, "Bond strengths"):
+  // sigma_t = tensile_factor sigma_f, tau = shear_factor sigma_c, sigma_c,bond = sigma_c.
+  double tensile_factor = 1.0;
+  double shear_factor = 0.5;
+};
+
+struct NumericsSettings {
+  double dt_safety = 0.2;      // dt = dt_safety sqrt(m / k_max)
+  double dt = 0.0;             // 0: use the stable step
+  double skin_fraction = 0.1;  // Verlet skin / D
+  double damp_lin = 0.0;       // 1/s
+  double damp_rot = 0.0;       // 1/s
+  int max_neighbors = 16;
+  physics::Vec3 gravity{0, 0, -9.81};
+  double grid_margin = 5.0;    // m beyond the initial bounding box
+};
+
+// The stable step sqrt(m / k_max) (undamped, no safety factor), s.
+double critical_time_step(const physics::SimParams& p);
+
+// Builds kernel parameters for equal spheres of diameter d. The search grid covers the
+// particles' bounding box plus `grid_margin`.
+physics::SimParams make_params(const IceMaterial& m, double diameter, const NumericsSettings& n,
+                               const HostState& s);
+
+// Refits the grid to the bounding box of `s` (host side; used at set-up).
+void fit_grid(physics::GridParams& g, const HostState& s, double cell, double margin);
+
+}  // namespace icedem

@@ -1,0 +1,33 @@
+#pragma once
+// Level-ice sheet as hexagonally close-packed equal spheres, every touching pair bonded.
+#include "sim/core/host_state.h"
+
+namespace icedem {
+
+struct SheetSpec {
+  double length = 10.0;     // along x, m
+  double width = 10.0;      // along y, m
+  double thickness = 0.5;   // m
+  double diameter = 0.25;   // m
+  physics::Vec3 origin{0, 0, 0};  // corner at the sheet's bottom face (min x, min y, min z)
+};
+
+struct SheetLayout {
+  int nx, ny, layers;  // spheres in an unshifted row, rows per layer, layers
+};
+
+// Hexagonal close packing (ABAB): in-plane spacing D, row spacing D sqrt(3)/2, layer
+// spacing D sqrt(2/3). Layers: as many as fit in the thickness (at least one).
+SheetLayout sheet_layout(const SheetSpec& spec);
+
+// Number of particles build_sheet makes (rows shifted by D/2 may hold one sphere fewer).
+long long sheet_particle_count(const SheetSpec& spec);
+
+// Appends the sheet to `s` and bonds every pair closer than D (1 + 1e-6), at most 12 a particle.
+// Returns the index of the first particle added.
+int build_sheet(const SheetSpec& spec, HostState& s);
+
+// Bonds every pair of particles in `s` whose centres are within `reach` (host, cell hash).
+void bond_touching(HostState& s, int first, double reach);
+
+}  // namespace icedem

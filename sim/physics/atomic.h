@@ -1,0 +1,36 @@
+#pragma once
+// Integer atomics usable in functors on both backends (counts, flags; never float sums).
+#include "sim/physics/hd.h"
+
+namespace icedem::physics {
+
+ICEDEM_HD ICEDEM_INLINE int atomic_add(int* p, int v) {
+#if defined(__CUDA_ARCH__)
+  return atomicAdd(p, v);
+#else
+  return __atomic_fetch_add(p, v, __ATOMIC_RELAXED);
+#endif
+}
+
+ICEDEM_HD ICEDEM_INLINE int atomic_max(int* p, int v) {
+#if defined(__CUDA_ARCH__)
+  return atomicMax(p, v);
+#else
+  int cur = __atomic_load_n(p, __ATOMIC_RELAXED);
+  while (cur < v && !__atomic_compare_exchange_n(p, &cur, v, true, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) {
+  }
+  return cur;
+#endif
+}
+
+// Sets *p to v if it still holds `expected`; returns the old value.
+ICEDEM_HD ICEDEM_INLINE int atomic_cas(int* p, int expected, int v) {
+#if defined(__CUDA_ARCH__)
+  return atomicCAS(p, expected, v);
+#else
+  __atomic_compare_exchange_n(p, &expected, v, false, __ATOMIC_RELAXED, __ATOMIC_RELAXED);
+  return expected;
+#endif
+}
+
+}  // namespace icedem::physics

@@ -1,0 +1,63 @@
+#pragma once
+// Plain-data parameters read by the kernels. SI units throughout.
+#include "sim/physics/vec.h"
+
+namespace icedem::physics {
+
+// Parallel bond (Potyondy & Cundall 2004) with the linear-softening fracture law of
+// the paper's eq. (1) (Paavilainen et al. 2011). See docs/model.md, "Bonds".
+struct BondParams {
+  double kn;          // normal stiffness per unit area, Pa/m (E_b / L0)
+  double ks;          // shear stiffness per unit area, Pa/m (G_b / L0)
+  double radius;      // bond radius R_b, m
+  double area;        // pi R_b^2, m^2
+  double inertia;     // pi R_b^4 / 4, m^4 (bending)
+  double polar;       // pi R_b^4 / 2, m^4 (twist)
+  double sigma_t;     // tensile strength of the bond, Pa
+  double sigma_c;     // compressive strength of the bond, Pa
+  double tau;         // shear strength of the bond, Pa
+  double soft_ratio;  // delta_f / delta_crit (1.5 in the paper)
+};
+
+// Linear spring-dashpot contact with Coulomb friction (Cundall & Strack 1979).
+struct ContactParams {
+  double kn;        // normal stiffness, N/m
+  double kt;        // tangential stiffness, N/m
+  double damp_n;    // normal damping coefficient, N s/m (from restitution)
+  double damp_t;    // tangential damping coefficient, N s/m
+  double friction;  // Coulomb coefficient, ice-ice
+};
+
+// Uniform grid for the cell sort (paper, step 1). Cells slightly larger than the
+// neighbour cut-off; positions outside are clamped to the border cells.
+struct GridParams {
+  Vec3 origin;
+  double cell;   // edge length, m
+  int nx, ny, nz;
+};
+
+struct ParticleParams {
+  double radius;   // m (equal spheres)
+  double mass;     // kg
+  double inertia;  // 2/5 m R^2, kg m^2
+};
+
+struct StepParams {
+  double dt;
+  Vec3 gravity;
+  double damp_lin;  // mass-proportional translational damping, 1/s (quasi-static runs)
+  double damp_rot;  // rotational damping, 1/s
+  double skin;      // Verlet skin, m: cut-off = 2R + skin
+  double vmax_abort;  // a speed above this is a blow-up, m/s
+};
+
+struct SimParams {
+  ParticleParams particle;
+  BondParams bond;
+  ContactParams contact;
+  GridParams grid;
+  StepParams step;
+  int max_neighbors;  // neighbour slots per particle (paper: at most 12 for equal spheres)
+};
+
+}  // namespace icedem::physics

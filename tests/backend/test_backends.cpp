@@ -1,0 +1,335 @@
+// Backend-parameterised claims: each test body runs on every backend; the cuda instance
+// skips where no CUDA device is present (and says why).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+#include <utility>
+#include <vector>
+
+#include "sim/backend/stepper.h"
+#include "sim/core/material.h"
+#include "sim/core/sheet_builder.h"
+
+using namespace icedem;
+using physics::Vec3;
+
+namespace {
+
+class BackendTest : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    backend_ = parse_backend(GetParam());
+    if (backend_ == Backend::kCuda && !cuda_available()) GTEST_SKIP() << cuda_unavailable_reason();
+  }
+  std::unique_ptr<Stepper> make(const HostState& s, const physics::SimParams& p) {
+    return make_stepper(backend_, s, p);
+  }
+  Backend backend_{};
+};
+
+IceMaterial test_ice() {
+  IceMaterial m;
+  m.density = 920;
+  m.youngs_modulus = 1e9;
+  m.poisson = 0.3;
+  m.flexural_strength = 0.8e6;
+  m.compressive_strength = 2.0e6;
+  return m;
+}
+
+NumericsSettings no_gravity() {
+  NumericsSettings n;
+  n.gravity = {0, 0, 0};
+  return n;
+}
+
+HostState two_bonded(Vec3 a, Vec3 b) {
+  HostState s;
+  s.add_particle(a);
+  s.add_particle(b);
+  s.add_bond(0, 1, physics::norm(b - a));
+  s.finalize_bonds();
+  s.flags = {kParticleFixed, kParticleFixed};
+  return s;
+}
+
+}  // namespace
+
+// Eq. (1): pulled at constant rate, the normal force rises with K1 to F_max at delta_crit,
+// softens linearly (K2) to zero at delta_f = 1.5 delta_crit and stays zero; within 1% of F_max.
+TEST_P(BackendTest, BondPulledAtConstantRateFollowsEq1) {
+  const double d = 0.25;
+  HostState s = two_bonded({0, 0, 0}, {d, 0, 0});
+  const auto p = make_params(test_ice(), d, no_gravity(), s);
+  const double k1 = p.bond.kn * p.bond.area, fmax = p.bond.sigma_t * p.bond.area;
+  const double dcrit = p.bond.sigma_t / p.bond.kn;
+  s.v[1] = {dcrit / (400 * p.step.dt), 0, 0};
+  auto st = make(s, p);
+  double peak = 0, peak_at = 0;
+  bool broken_seen = false;
+  for (int k = 0; k < 700; ++k) {
+    st->step(1);
+    st->download(s);
+    const double delta = s.x[1].x - s.x[0].x - d;
+    const double f = s.force[0].x;
+    const double r = delta / dcrit;
+    const double expect = fmax * physics::softening_envelope(r, 1.5);
+    ASSERT_NEAR(f, expect, 0.01 * fmax) << "delta/delta_crit = " << r;
+    if (f > peak) peak = f, peak_at = delta;
+    if (r >= 1.5) {
+      EXPECT_EQ(s.bond_state[0].status, physics::kBondBroken);
+      EXPECT_EQ(f, 0.0);
+      broken_seen = true;
+    }
+  }
+  EXPECT_TRUE(broken_seen);
+  EXPECT_NEAR(peak, fmax, 0.01 * fmax);
+  EXPECT_NEAR(peak_at, dcrit, 0.01 * dcrit);
+  EXPECT_NEAR(k1 * dcrit, fmax, 1e-9 * fmax);
+}
+
+// Damage is irreversible: unloading from the softening branch and reloading follow the
+// secant stiffness K1 * F_env(delta_max) / (F_max * r_max), then softening resumes.
+TEST_P(BackendTest, BondUnloadsAlongReducedStiffness) {
+  const double d = 0.25;
+  HostState s = two_bonded({0, 0, 0}, {d, 0, 0});
+  const auto p = make_params(test_ice(), d, no_gravity(), s);
+  const double k1 = p.bond.kn * p.bond.area, fmax = p.bond.sigma_t * p.bond.area;
+  const double dcrit = p.bond.sigma_t / p.bond.kn;
+  const double rate = dcrit / (400 * p.step.dt);
+  s.v[1] = {rate, 0, 0};
+  auto st = make(s, p);
+  st->step(500);  // r = 1.25
+  st->download(s);
+  const double rmax = (s.x[1].x - s.x[0].x - d) / dcrit;
+  ASSERT_NEAR(rmax, 1.25, 0.01);
+  const double secant = k1 * physics::softening_factor(rmax, 1.5);
+  s.v[1] = {-rate, 0, 0};
+  auto st2 = make(s, p);  // same state, reversed drive
+  for (int k = 0; k < 300; ++k) {
+    st2->step(1);
+    st2->download(s);
+    const double delta = s.x[1].x - s.x[0].x - d;
+    ASSERT_NEAR(s.force[0].x, secant * delta, 0.01 * fmax) << "unloading, delta/dcrit " << delta / dcrit;
+  }
+  EXPECT_EQ(s.bond_state[0].status, physics::kBondSoftening);
+  s.v[1] = {rate, 0, 0};
+  auto st3 = make(s, p);
+  for (int k = 0; k < 500; ++k) {
+    st3->step(1);
+    st3->download(s);
+    const double delta = s.x[1].x - s.x[0].x - d;
+    const double r = delta / dcrit;
+    const double expect = r <= rmax ? secant * delta : fmax * physics::softening_envelope(r, 1.5);
+    ASSERT_NEAR(s.force[0].x, expect, 0.01 * fmax) << "reloading, r " << r;
+  }
+}
+
+// The same law in shear: tangential drive at constant rate, peak tau * A at tau / k_s.
+TEST_P(BackendTest, BondShearedAtConstantRateFollowsEq1) {
+  const double d = 0.25;
+  HostState s = two_bonded({0, 0, 0}, {d, 0, 0});
+  const auto p = make_params(test_ice(), d, no_gravity(), s);
+  const double fmax = p.bond.tau * p.bond.area;
+  const double dcrit = p.bond.tau / p.bond.ks;
+  s.v[1] = {0, dcrit / (400 * p.step.dt), 0};
+  auto st = make(s, p);
+  double peak = 0;
+  for (int k = 0; k < 700; ++k) {
+    st->step(1);
+    st->download(s);
+    const double r = (s.x[1].y - s.x[0].y) / dcrit;
+    const double expect = fmax * physics::softening_envelope(r, 1.5);
+    ASSERT_NEAR(s.force[0].y, expect, 0.01 * fmax) << "shear r = " << r;
+    peak = std::max(peak, s.force[0].y);
+  }
+  EXPECT_NEAR(peak, fmax, 0.01 * fmax);
+  EXPECT_EQ(s.bond_state[0].status, physics::kBondBroken);
+}
+
+// Positions are held in double: a strain of 1e-5 on a bond 100 m from the origin still gives
+// the bond force k_n A L0 1e-5 within 1% (float positions would resolve only ~8e-6 m there).
+TEST_P(BackendTest, SmallStrainFarFromOriginResolved) {
+  const double d = 0.25, strain = 1e-5;
+  HostState s = two_bonded({100, 100, 0}, {100 + d * (1 + strain), 100, 0});
+  s.bonds[0].rest = d;
+  const auto p = make_params(test_ice(), d, no_gravity(), s);
+  auto st = make(s, p);
+  st->download(s);
+  const double expect = p.bond.kn * p.bond.area * d * strain;
+  EXPECT_NEAR(s.force[0].x, expect, 0.01 * expect);
+  EXPECT_NEAR(s.force[1].x, -expect, 0.01 * expect);
+}
+
+namespace {
+struct Totals {
+  double energy;
+  Vec3 momentum, angular;
+  double scale_p, scale_l;
+};
+
+Totals totals(const HostState& s, const physics::SimParams& p) {
+  Totals t{0, {0, 0, 0}, {0, 0, 0}, 0, 0};
+  const double m = p.particle.mass, I = p.particle.inertia;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    t.energy += 0.5 * m * physics::norm2(s.v[i]) + 0.5 * I * physics::norm2(s.w[i]);
+    t.momentum += m * s.v[i];
+    t.angular += m * physics::cross(s.x[i], s.v[i]) + I * s.w[i];
+    t.scale_p += m * physics::norm(s.v[i]);
+    t.scale_l += m * physics::norm(physics::cross(s.x[i], s.v[i])) + I * physics::norm(s.w[i]);
+  }
+  for (std::size_t k = 0; k < s.bonds.size(); ++k)
+    t.energy += physics::bond_energy(p.bond, s.bonds[k].rest, s.bond_state[k], s.x[s.bonds[k].i],
+                                     s.x[s.bonds[k].j]);
+  return t;
+}
+}  // namespace
+
+// An undamped, unbroken bonded cluster: total energy (kinetic, rotational, bond springs)
+// within 0.5% over 10,000 steps; linear and angular momentum to float round-off. Velocity
+// Verlet's energy error is bounded and scales with dt^2: at dt = 0.05 sqrt(m/k) it stays
+// near 0.15%; at the default 0.2 sqrt(m/k) it fluctuates by about 3% without drift.
+TEST_P(BackendTest, BondedClusterConservesEnergyAndMomentum) {
+  SheetSpec spec;
+  spec.length = 2.0;
+  spec.width = 1.5;
+  spec.thickness = 0.5;
+  spec.diameter = 0.25;
+  HostState s;
+  build_sheet(spec, s);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    s.v[i] = {1e-3 * g(rng), 1e-3 * g(rng), 1e-3 * g(rng)};
+    s.w[i] = {1e-2 * g(rng), 1e-2 * g(rng), 1e-2 * g(rng)};
+  }
+  IceMaterial ice = test_ice();
+  ice.flexural_strength = ice.compressive_strength = 1e12;  // unbreakable
+  NumericsSettings num = no_gravity();
+  num.dt_safety = 0.05;
+  const auto p = make_params(ice, spec.diameter, num, s);
+  auto st = make(s, p);
+  const Totals t0 = totals(s, p);
+  double worst = 0;
+  for (int k = 0; k < 100; ++k) {
+    st->step(100);
+    st->download(s);
+    const Totals t = totals(s, p);
+    worst = std::max(worst, std::abs(t.energy - t0.energy) / t0.energy);
+    EXPECT_LT(physics::norm(t.momentum - t0.momentum), 1e-9 * t0.scale_p);
+    EXPECT_LT(physics::norm(t.angular - t0.angular), 1e-5 * t0.scale_l);
+  }
+  EXPECT_LT(worst, 0.005) << "largest relative energy error over 10,000 steps";
+  EXPECT_EQ(s.count_bonds(physics::kBondBroken), 0u);
+}
+
+// Two free spheres in a head-on collision: momentum conserved, restitution as set within 2%.
+TEST_P(BackendTest, FreeSpheresCollideWithSetRestitution) {
+  for (double e : {0.3, 0.5, 0.9}) {
+    HostState s;
+    s.add_particle({0, 0, 0});
+    s.add_particle({0.2505, 0, 0});
+    s.v[0] = {0.5, 0, 0};
+    s.v[1] = {-0.5, 0, 0};
+    IceMaterial ice = test_ice();
+    ice.restitution = e;
+    ice.friction = 0.0;
+    NumericsSettings num = no_gravity();
+    num.dt_safety = 0.01;  // the contact is resolved in ~220 steps (see docs/model.md)
+    auto p = make_params(ice, 0.25, num, s);
+    auto st = make(s, p);
+    const double u = (s.v[1] - s.v[0]).x;
+    const Vec3 p0 = p.particle.mass * (s.v[0] + s.v[1]);
+    st->step(3000);
+    st->download(s);
+    ASSERT_GT(physics::norm(s.x[1] - s.x[0]), 0.25) << "spheres still in contact";
+    const double un0 = u;
+    const double un1 = (s.v[1] - s.v[0]).x;
+    const Vec3 p1 = p.particle.mass * (s.v[0] + s.v[1]);
+    EXPECT_LT(physics::norm(p1 - p0), 1e-9 * p.particle.mass);
+    EXPECT_NEAR(-un1 / un0, e, 0.02 * e) << "restitution " << e;
+  }
+}
+
+namespace {
+std::set<std::pair<int, int>> brute_pairs(const HostState& s, double cut) {
+  std::set<std::pair<int, int>> out;
+  const int n = static_cast<int>(s.size());
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      if (physics::norm2(s.x[j] - s.x[i]) < cut * cut) out.emplace(i, j);
+  return out;
+}
+
+void expect_list_matches(Stepper& st, const HostState& s) {
+  const auto& p = st.params();
+  const auto list = st.neighbor_pairs();
+  std::set<std::pair<int, int>> got(list.begin(), list.end());
+  EXPECT_EQ(got.size(), list.size()) << "duplicate pairs in the list";
+  for (const auto& [i, j] : list) EXPECT_LT(i, j);
+  const auto want = brute_pairs(s, 2 * p.particle.radius + p.step.skin);
+  EXPECT_EQ(got.size(), want.size());
+  EXPECT_TRUE(got == want) << "neighbour list differs from the O(N^2) search";
+}
+}  // namespace
+
+// Paper's algorithm (cell sort, per-cell ranges, 27 cells, prefix sum, Table 1) against a
+// brute-force search, pair for pair, on 20,000+ random particles.
+TEST_P(BackendTest, NeighborListEqualsBruteForceRandom) {
+  HostState s;
+  std::mt19937 rng(3);
+  const int n = 20000;
+  const double d = 0.25, side = std::cbrt(n * 1.5) * d;
+  std::uniform_real_distribution<double> u(0, side);
+  for (int i = 0; i < n; ++i) s.add_particle({u(rng) - 7.0, u(rng) + 3.0, u(rng) - 1.0});
+  NumericsSettings num = no_gravity();
+  num.max_neighbors = 40;
+  const auto p = make_params(test_ice(), d, num, s);
+  auto st = make(s, p);
+  expect_list_matches(*st, s);
+}
+
+// The same on a lattice sheet (22,000+ particles) jittered so pairs straddle the cut-off.
+TEST_P(BackendTest, NeighborListEqualsBruteForceLattice) {
+  SheetSpec spec;
+  spec.length = 25;
+  spec.width = 15;
+  spec.thickness = 0.7;
+  spec.diameter = 0.25;
+  HostState s;
+  build_sheet(spec, s);
+  ASSERT_GE(s.size(), 20000u);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0.0, 0.01);
+  for (auto& x : s.x) x = {x.x + g(rng), x.y + g(rng), x.z + g(rng)};
+  NumericsSettings num = no_gravity();
+  const auto p = make_params(test_ice(), spec.diameter, num, s);
+  auto st = make(s, p);
+  expect_list_matches(*st, s);
+}
+
+// A NaN or blow-up stops the run with the step, the particle and a smaller time step.
+TEST_P(BackendTest, BlowUpStopsWithMessage) {
+  HostState s;
+  s.add_particle({0, 0, 0});
+  s.add_particle({0.2, 0, 0});  // deep overlap
+  NumericsSettings num = no_gravity();
+  num.dt = 40 * make_params(test_ice(), 0.25, num, s).step.dt;  // far above the stable step
+  const auto p = make_params(test_ice(), 0.25, num, s);
+  auto st = make(s, p);
+  try {
+    st->step(2000);
+    FAIL() << "expected the run to stop";
+  } catch (const SimulationError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("step "), std::string::npos) << m;
+    EXPECT_NE(m.find("particle "), std::string::npos) << m;
+    EXPECT_NE(m.find("time step of"), std::string::npos) << m;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, BackendTest, ::testing::Values("cpu", "cuda"),
+                         [](const auto& info) { return info.param; });
