@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "sim/backend/stepper.h"
+#include "sim/core/bench_sheet.h"
 #include "sim/core/material.h"
 #include "sim/core/sheet_builder.h"
 
@@ -333,3 +334,118 @@ TEST_P(BackendTest, BlowUpStopsWithMessage) {
 
 INSTANTIATE_TEST_SUITE_P(Backends, BackendTest, ::testing::Values("cpu", "cuda"),
                          [](const auto& info) { return info.param; });
+
+namespace {
+// A beam of the HCP lattice: 40 D long (x), 3 rows wide, 4 layers high, clamped over its
+// first three columns. Returns the static tip displacement under a total tip load `load`
+// along `dir`; the caller relaxes it with mass-proportional damping near critical.
+struct Beam {
+  HostState s;
+  physics::SimParams p;
+  std::vector<int> tip;
+  double x_clamp = 0, x_tip = 0, height = 0;
+};
+
+Beam make_beam(physics::Vec3 dir, double load) {
+  Beam b;
+  SheetSpec spec;
+  spec.diameter = 0.25;
+  spec.length = 40 * spec.diameter;
+  spec.width = 3 * spec.diameter * std::sqrt(3.0) / 2.0 + 1e-9;
+  const double layer = spec.diameter * std::sqrt(2.0 / 3.0);
+  spec.thickness = spec.diameter + 3 * layer + 1e-9;
+  build_sheet(spec, b.s);
+  b.height = 4 * layer;
+  double xmax = -1e9;
+  for (const auto& x : b.s.x) xmax = std::max(xmax, x.x);
+  for (std::size_t i = 0; i < b.s.size(); ++i) {
+    if (b.s.x[i].x < 3 * spec.diameter) {
+      b.s.flags[i] = kParticleFixed;
+      b.x_clamp = std::max(b.x_clamp, b.s.x[i].x);
+    }
+    if (b.s.x[i].x > xmax - 0.6 * spec.diameter) b.tip.push_back(static_cast<int>(i));
+  }
+  double xt = 0;
+  for (int i : b.tip) xt += b.s.x[i].x;
+  b.x_tip = xt / b.tip.size();
+  for (int i : b.tip) b.s.f_ext[i] = (load / b.tip.size()) * dir;
+  IceMaterial ice = test_ice();
+  ice.flexural_strength = ice.compressive_strength = 1e12;
+  NumericsSettings num = no_gravity();
+  num.dt_safety = 0.3;
+  b.p = make_params(ice, spec.diameter, num, b.s);
+  return b;
+}
+
+double relax_tip(Stepper& st, Beam& b, physics::Vec3 dir, int steps) {
+  std::vector<physics::Vec3> x0 = b.s.x;
+  st.step(steps);
+  st.download(b.s);
+  double u = 0;
+  for (int i : b.tip) u += physics::dot(b.s.x[i] - x0[i], dir);
+  return u / b.tip.size();
+}
+}  // namespace
+
+// A bonded cantilever under a tip load deflects within 10% of Euler-Bernoulli,
+// P L^3 / (3 E I), for the model's effective modulus: E A measured by pulling the same beam
+// axially, and I = A h^2 / 12 with h = layers x layer spacing.
+TEST_P(BackendTest, CantileverDeflectsAsEulerBernoulli) {
+  const double load = 200.0;  // N, small strain, linear range
+  // Axial stiffness from a tension test: E A = P L / u.
+  Beam ax = make_beam({1, 0, 0}, load);
+  const double L = ax.x_tip - ax.x_clamp;
+  // First bending mode: omega ~ 3.52 sqrt(E I / (m' L^4)); critical mass-proportional damping.
+  const double mline = ax.p.particle.mass * ax.s.size() / (ax.x_tip + 0.125);
+  const double ea_guess = ax.p.bond.kn * ax.p.bond.area * 0.25 * 4.0;
+  const double omega = 3.52 * std::sqrt(ea_guess * ax.height * ax.height / 12 / (mline * L * L * L * L));
+  ax.p.step.damp_lin = ax.p.step.damp_rot = 2.0 * omega;
+  auto st_ax = make(ax.s, ax.p);
+  const int steps = static_cast<int>(8.0 / (omega * ax.p.step.dt));
+  const double u_ax = relax_tip(*st_ax, ax, {1, 0, 0}, steps);
+  const double ea = load * L / u_ax;
+
+  Beam bd = make_beam({0, 0, -1}, load);
+  bd.p.step.damp_lin = bd.p.step.damp_rot = 2.0 * omega;
+  auto st_bd = make(bd.s, bd.p);
+  const double u_bd = relax_tip(*st_bd, bd, {0, 0, -1}, steps);
+  // The tip must be at rest: run longer and check that the deflection no longer changes.
+  const double u_bd2 = u_bd + relax_tip(*st_bd, bd, {0, 0, -1}, steps / 4);
+  EXPECT_NEAR(u_bd2, u_bd, 0.005 * u_bd) << "not yet static";
+  const double ei = ea * bd.height * bd.height / 12.0;
+  const double eb = load * L * L * L / (3.0 * ei);
+  EXPECT_NEAR(u_bd2 / eb, 1.0, 0.10) << "tip deflection " << u_bd2 << " m, Euler-Bernoulli " << eb
+                                     << " m, E_eff A = " << ea << " N, steps " << steps;
+  std::printf("cantilever: deflection %.4e m, Euler-Bernoulli %.4e m (ratio %.3f), E_eff A %.4e N\n",
+              u_bd2, eb, u_bd2 / eb, ea);
+}
+
+// CPU-vs-CUDA: the same 10,000-particle torn sheet stepped 1000 steps on both backends
+// agrees (positions within 1e-5 of the sheet size, the same set of broken bonds).
+TEST(CpuVsCuda, TornSheetAgreesAfter1000Steps) {
+  if (!cuda_available()) GTEST_SKIP() << cuda_unavailable_reason();
+  BenchSheet b = make_bench_sheet(10000);
+  HostState a = b.state, c = b.state;
+  auto cpu = make_stepper(Backend::kCpu, b.state, b.params);
+  auto gpu = make_stepper(Backend::kCuda, b.state, b.params);
+  cpu->step(1000);
+  gpu->step(1000);
+  cpu->download(a);
+  gpu->download(c);
+  double worst = 0, moved = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    worst = std::max(worst, physics::norm(a.x[i] - c.x[i]));
+    moved = std::max(moved, physics::norm(a.x[i] - b.state.x[i]));
+  }
+  const double size = b.spec.length;
+  EXPECT_LT(worst, 1e-5 * size) << "largest position difference " << worst << " m";
+  std::size_t broken = 0, differ = 0;
+  for (std::size_t k = 0; k < a.bonds.size(); ++k) {
+    broken += a.bond_state[k].status == physics::kBondBroken;
+    differ += (a.bond_state[k].status == physics::kBondBroken) != (c.bond_state[k].status == physics::kBondBroken);
+  }
+  EXPECT_EQ(differ, 0u) << "bonds broken on one backend only";
+  EXPECT_GT(broken, 0u) << "the comparison should exercise fracture";
+  std::printf("cpu vs cuda: %zu particles, max |dx| %.3e m (largest displacement %.3e m), %zu broken bonds\n",
+              a.size(), worst, moved, broken);
+}
