@@ -3,6 +3,7 @@ add_library(icedem_sim STATIC
   core/material.cpp
   core/sheet_builder.cpp
   core/bench_sheet.cpp
+  core/structure.cpp
   backend/stepper_factory.cpp
   backend/cpu/cpu_stepper.cpp)
 target_include_directories(icedem_sim PUBLIC ${PROJECT_SOURCE_DIR})

@@ -9,6 +9,8 @@
 #include "sim/physics/cell_grid.h"
 #include "sim/physics/contact_law.h"
 #include "sim/physics/params.h"
+#include "sim/physics/structure_contact.h"
+#include "sim/physics/water.h"
 
 namespace icedem::kernels {
 
@@ -24,7 +26,31 @@ struct ParticleView {
   const Vec3* f_ext;
   Quat* q;
   const unsigned char* flags;
+  const float* slab_lo;        // plate buoyancy slab below / above the centre, m
+  const float* slab_hi;
+  const Vec3* anchor;          // far-field edge spring anchor
+  const Vec3f* edge_normal;    // unit direction of the edge spring, zero when none
+  Vec3f* sf;                   // force and torque from the structure this step
+  Vec3f* st;
   int n;
+};
+
+constexpr int kMaxLegs = 8;
+
+// Leg members bucketed in a uniform 3-D grid so that a particle tests only the members
+// whose (inflated) bounding boxes overlap its bucket.
+struct StructureView {
+  const physics::Member* members;
+  const int* bucket_start;  // nb + 1
+  const int* bucket_members;
+  physics::GridParams grid;
+  const Vec3* leg_offset;    // rigid displacement of each leg (compliant legs)
+  const Vec3* leg_velocity;
+  double* loads;             // [leg * 6 + c][particle]: F (3) and M about `reference` (3) on legs
+  Vec3 reference;
+  int n_members;
+  int n_legs;
+  int record;
 };
 
 struct BondView {
@@ -81,11 +107,17 @@ constexpr void check_functor() {
 // First half kick and drift (velocity Verlet): v += dt/2 F/m, x += dt v.
 struct KickDrift {
   ParticleView p;
+  Vec3 drive;
   double dt, inv_m, inv_i;
   ICEDEM_HD void operator()(int i) const {
-    if (!(p.flags[i] & 1)) {
+    const unsigned char fl = p.flags[i];
+    if (!(fl & 1)) {
       p.v[i] += (0.5 * dt * inv_m) * p.f[i];
       p.w[i] += (0.5 * dt * inv_i) * p.t[i];
+    }
+    if (fl & 2) {
+      p.v[i].x = drive.x;
+      p.v[i].y = drive.y;
     }
     p.x[i] += dt * p.v[i];
     p.q[i] = physics::integrate_orientation(p.q[i], p.w[i], dt);
@@ -127,14 +159,112 @@ struct ContactForces {
   }
 };
 
+// Contact of each particle with the leg members in its bucket (paper Figs. 4-5): spring-
+// dashpot normal force, viscously regularised Coulomb friction. On record steps it also
+// writes each leg's share, the load on the leg being minus the force on the ice.
+struct StructureForces {
+  ParticleView p;
+  StructureView s;
+  physics::StructureParams sp;
+  double radius;
+  ICEDEM_HD void operator()(int i) const {
+    Vec3 ft{0, 0, 0}, tt{0, 0, 0};
+    Vec3 lf[kMaxLegs], lm[kMaxLegs];
+    for (int l = 0; l < s.n_legs; ++l) lf[l] = lm[l] = Vec3{0, 0, 0};
+    const Vec3 x = p.x[i];
+    const double gx = (x.x - s.grid.origin.x) / s.grid.cell, gy = (x.y - s.grid.origin.y) / s.grid.cell,
+                 gz = (x.z - s.grid.origin.z) / s.grid.cell;
+    if (gx >= 0 && gy >= 0 && gz >= 0 && gx < s.grid.nx && gy < s.grid.ny && gz < s.grid.nz) {
+      const unsigned b = physics::cell_index(s.grid, static_cast<int>(gx), static_cast<int>(gy), static_cast<int>(gz));
+      for (int k = s.bucket_start[b]; k < s.bucket_start[b + 1]; ++k) {
+        const physics::Member m = s.members[s.bucket_members[k]];
+        const physics::MemberHit h = physics::member_contact(m, s.leg_offset[m.leg], x, radius);
+        if (h.mode == physics::kNoContact) continue;
+        const Vec3 n = h.normal;
+        const Vec3 rc = (-radius) * n;
+        const Vec3 vrel = (p.v[i] + cross(p.w[i], rc)) - s.leg_velocity[m.leg];
+        const double vn = dot(vrel, n);
+        double fn = sp.kn * h.overlap - sp.damp_n * vn;
+        fn = fn > 0.0 ? fn : 0.0;  // a wall does not pull
+        const Vec3 vt = vrel - vn * n;
+        const double vtn = physics::norm(vt);
+        Vec3 f = fn * n;
+        if (vtn > 0.0) {
+          const double cap = sp.friction * fn, visc = sp.damp_t * vtn;
+          f -= ((cap < visc ? cap : visc) / vtn) * vt;
+        }
+        ft += f;
+        tt += cross(rc, f - fn * n);
+        lf[m.leg] -= f;
+        lm[m.leg] -= cross(h.point - s.reference, f);
+      }
+    }
+    p.sf[i] = to_f(ft);
+    p.st[i] = to_f(tt);
+    if (s.record) {
+      for (int l = 0; l < s.n_legs; ++l) {
+        double* L = s.loads + static_cast<long long>(l) * 6 * p.n;
+        L[0 * p.n + i] = lf[l].x;
+        L[1 * p.n + i] = lf[l].y;
+        L[2 * p.n + i] = lf[l].z;
+        L[3 * p.n + i] = lm[l].x;
+        L[4 * p.n + i] = lm[l].y;
+        L[5 * p.n + i] = lm[l].z;
+      }
+    }
+  }
+};
+
+// Per-leg state: rigid (fixed) or a one-degree-of-freedom mass-spring-damper along `dir`.
+struct LegDynamics {
+  double mass, stiffness, damping;
+  Vec3 dir;
+  int compliant;
+};
+
+// One thread: store the summed leg loads as a sample and advance compliant legs
+// (semi-implicit Euler, m u'' + c u' + k u = F . dir).
+struct LegUpdate {
+  const double* sums;  // n_legs * 6
+  double* samples;     // [slot][leg][9]: F, M, offset
+  Vec3* leg_offset;
+  Vec3* leg_velocity;
+  const LegDynamics* dyn;
+  int n_legs, slot, store;
+  double dt;
+  ICEDEM_HD void operator()(int) const {
+    for (int l = 0; l < n_legs; ++l) {
+      const double* F = sums + 6 * l;
+      if (dyn[l].compliant) {
+        const Vec3 d = dyn[l].dir;
+        const double u = dot(leg_offset[l], d), ud = dot(leg_velocity[l], d);
+        const double fd = F[0] * d.x + F[1] * d.y + F[2] * d.z;
+        const double a = (fd - dyn[l].damping * ud - dyn[l].stiffness * u) / dyn[l].mass;
+        const double ud1 = ud + dt * a;
+        leg_velocity[l] = ud1 * d;
+        leg_offset[l] = (u + dt * ud1) * d;
+      }
+      if (store) {
+        double* o = samples + (static_cast<long long>(slot) * n_legs + l) * 9;
+        for (int c = 0; c < 6; ++c) o[c] = F[c];
+        o[6] = leg_offset[l].x;
+        o[7] = leg_offset[l].y;
+        o[8] = leg_offset[l].z;
+      }
+    }
+  }
+};
+
 // Gathers each particle's bond and contact forces in a fixed order (deterministic, no
 // float atomics), adds gravity, external and damping forces, then the second half kick.
 struct GatherKick {
   ParticleView p;
   BondView b;
   NeighborView nb;
-  Vec3 gravity;
-  double mass, inertia, damp_lin, damp_rot, dt;
+  physics::WaterParams water;
+  Vec3 gravity, drive;
+  double mass, inertia, radius, damp_lin, damp_rot, edge_k, edge_c, dt;
+  int structure;
   ICEDEM_HD void operator()(int i) const {
     Vec3 f{0, 0, 0}, t{0, 0, 0};
     for (int k = b.first_start[i]; k < b.first_start[i + 1]; ++k) {
@@ -155,13 +285,32 @@ struct GatherKick {
       f -= to_d(nb.pair_force[k].force_i);
       t += to_d(nb.pair_force[k].torque_j);
     }
+    if (structure) {
+      f += to_d(p.sf[i]);
+      t += to_d(p.st[i]);
+    }
+    const physics::WaterForce wf =
+        physics::water_force(water, radius, mass, inertia, p.x[i], p.v[i], p.w[i], p.slab_lo[i], p.slab_hi[i]);
+    f += wf.force;
+    t += wf.torque;
+    const Vec3 en = to_d(p.edge_normal[i]);
+    if (en.x != 0.0 || en.y != 0.0 || en.z != 0.0) {
+      // Far-field ice: a spring and dashpot normal to the sheet's lateral edge.
+      const double u = dot(p.x[i] - p.anchor[i], en), un = dot(p.v[i], en);
+      f -= (edge_k * u + edge_c * un) * en;
+    }
     f += mass * gravity + p.f_ext[i] - (mass * damp_lin) * p.v[i];
     t -= (inertia * damp_rot) * p.w[i];
     p.f[i] = f;
     p.t[i] = t;
-    if (!(p.flags[i] & 1)) {
+    const unsigned char fl = p.flags[i];
+    if (!(fl & 1)) {
       p.v[i] += (0.5 * dt / mass) * f;
       p.w[i] += (0.5 * dt / inertia) * t;
+    }
+    if (fl & 2) {  // driven: horizontal velocity imposed, vertical free
+      p.v[i].x = drive.x;
+      p.v[i].y = drive.y;
     }
   }
 };

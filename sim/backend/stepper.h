@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "sim/core/host_state.h"
+#include "sim/core/structure.h"
 #include "sim/physics/params.h"
 
 namespace icedem {
@@ -29,6 +30,21 @@ struct StepperCounters {
   std::int64_t rebuilds = 0;
 };
 
+// Loads on every leg at one instant: force on the leg (N) and its moment about the
+// structure's reference point (N m), and the leg's displacement (compliant legs).
+struct LegLoad {
+  physics::Vec3 force, moment, offset;
+};
+struct LoadSample {
+  double time;
+  std::vector<LegLoad> legs;
+};
+
+struct StepperOptions {
+  Structure structure;   // legs; none by default
+  int sample_every = 0;  // steps between load samples (0: no sampling)
+};
+
 class Stepper {
  public:
   virtual ~Stepper() = default;
@@ -42,6 +58,11 @@ class Stepper {
   virtual StepperCounters counters() const = 0;
   virtual std::string device_name() const = 0;
   virtual Backend backend() const = 0;
+  // Load samples taken since the last call (oldest first).
+  virtual std::vector<LoadSample> take_load_samples() = 0;
+  virtual void set_drive_velocity(physics::Vec3 v) = 0;
+  virtual void set_current(physics::Vec3 u) = 0;
+  virtual double time() const = 0;  // simulated time, s
   // Bytes of device memory held, for `icedem info` and the benchmark.
   virtual std::size_t device_bytes() const = 0;
 };
@@ -50,13 +71,14 @@ bool cuda_available();          // built with CUDA and a device present
 std::string cuda_unavailable_reason();
 
 // Throws std::runtime_error if the backend cannot run here (never falls back silently).
-std::unique_ptr<Stepper> make_stepper(Backend b, const HostState& s, const physics::SimParams& p);
+std::unique_ptr<Stepper> make_stepper(Backend b, const HostState& s, const physics::SimParams& p,
+                                      const StepperOptions& o = {});
 
 namespace cpu {
-std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p);
+std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p, const StepperOptions& o);
 }
 namespace cuda {
-std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p);
+std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p, const StepperOptions& o);
 int device_count();
 std::string device_name(int dev);
 }  // namespace cuda

@@ -3,7 +3,11 @@
 // execution policy `Exec` (cpu::Exec or cuda::Exec) that supplies buffers, for_each,
 // a stable key-value sort and an inclusive scan. Included by exactly one .cpp (cpu) and
 // one .cu (cuda) that instantiate it.
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstring>
+#include <string>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -19,7 +23,8 @@ class StepperCore final : public Stepper {
   using Buf = typename Exec::template Buffer<T>;
 
  public:
-  StepperCore(const HostState& s, const physics::SimParams& p) : p_(p), n_(static_cast<int>(s.size())) {
+  StepperCore(const HostState& s, const physics::SimParams& p, const StepperOptions& o)
+      : p_(p), n_(static_cast<int>(s.size())), sample_every_(o.sample_every) {
     if (n_ == 0) throw std::invalid_argument("no particles to simulate");
     if (p_.max_neighbors < 1) throw std::invalid_argument("max_neighbors must be positive");
     check_sizes(s);
@@ -31,6 +36,20 @@ class StepperCore final : public Stepper {
     q_.upload(s.q);
     fext_.upload(s.f_ext);
     flags_.upload(s.flags);
+    slab_lo_.upload(s.slab_lo);
+    slab_hi_.upload(s.slab_hi);
+    anchor_.upload(s.anchor);
+    edge_normal_.upload(s.edge_normal);
+    sf_.resize(n_);
+    st_.resize(n_);
+    sf_.zero();
+    st_.zero();
+    if (p_.water.enabled && p_.water.model == physics::kBuoyancyPlate)
+      for (int i = 0; i < n_; ++i)
+        if (!(s.slab_lo[i] + s.slab_hi[i] > 0.f))
+          throw std::invalid_argument("plate buoyancy needs a positive slab for every particle (particle " +
+                                      std::to_string(i) + ")");
+    setup_structure(o.structure);
     xref_.resize(n_);
     f_.resize(n_);
     t_.resize(n_);
@@ -98,7 +117,7 @@ class StepperCore final : public Stepper {
 
   void step(int nsteps) override {
     for (int s = 0; s < nsteps; ++s) {
-      exec_.for_each(n_, kernels::KickDrift{pview(), p_.step.dt, 1.0 / p_.particle.mass,
+      exec_.for_each(n_, kernels::KickDrift{pview(), p_.step.drive_velocity, p_.step.dt, 1.0 / p_.particle.mass,
                                             1.0 / p_.particle.inertia});
       ++counters_.steps;
       if (counters_.steps % kCheckInterval == 0) {
@@ -139,6 +158,16 @@ class StepperCore final : public Stepper {
     return out;
   }
 
+  std::vector<LoadSample> take_load_samples() override {
+    flush_samples();
+    std::vector<LoadSample> out;
+    out.swap(host_samples_);
+    return out;
+  }
+  void set_drive_velocity(physics::Vec3 v) override { p_.step.drive_velocity = v; }
+  void set_current(physics::Vec3 u) override { p_.water.current = u; }
+  double time() const override { return static_cast<double>(counters_.steps) * p_.step.dt; }
+
   const physics::SimParams& params() const override { return p_; }
   StepperCounters counters() const override { return counters_; }
   std::string device_name() const override { return exec_.device_name(); }
@@ -149,23 +178,141 @@ class StepperCore final : public Stepper {
     add(x_, v_, w_, xref_, f_, t_, fext_, q_, flags_, bi_, bj_, bfirst_, brev_start_, brev_ids_, rest_,
         bstate_, bforce_, key_, key_sorted_, id_, id_sorted_, cell_start_, cell_end_, a_nei_, n_jgi_,
         l_p_, pair_bond_, s_jgi_[0], s_jgi_[1], l_n_[0], l_n_[1], spring_[0], spring_[1], pair_force_,
-        rev_count_, rev_start_, rev_slot_, cursor_, status_);
+        rev_count_, rev_start_, rev_slot_, cursor_, status_, slab_lo_, slab_hi_, anchor_, edge_normal_,
+        sf_, st_, members_, bucket_start_, bucket_members_, leg_offset_, leg_velocity_, leg_dyn_, loads_,
+        sums_, samples_);
     return b + exec_.scratch_bytes();
   }
 
  private:
   static constexpr int kCheckInterval = 10;
+  static constexpr int kSampleSlots = 4096;
 
   void check_sizes(const HostState& s) const {
     if (static_cast<int>(s.size()) != n_ || s.v.size() != s.x.size() || s.w.size() != s.x.size() ||
         s.q.size() != s.x.size() || s.f_ext.size() != s.x.size() || s.flags.size() != s.x.size() ||
+        s.slab_lo.size() != s.x.size() || s.slab_hi.size() != s.x.size() || s.anchor.size() != s.x.size() ||
+        s.edge_normal.size() != s.x.size() ||
         s.bond_state.size() != s.bonds.size())
       throw std::invalid_argument("HostState arrays have inconsistent sizes");
   }
 
   kernels::ParticleView pview() {
-    return {x_.data(), v_.data(), w_.data(), xref_.data(), f_.data(), t_.data(),
-            fext_.data(), q_.data(), flags_.data(), n_};
+    return {x_.data(),       v_.data(),       w_.data(),      xref_.data(),        f_.data(),
+            t_.data(),       fext_.data(),    q_.data(),      flags_.data(),       slab_lo_.data(),
+            slab_hi_.data(), anchor_.data(),  edge_normal_.data(), sf_.data(),     st_.data(),
+            n_};
+  }
+  kernels::StructureView sview(bool record) {
+    return {members_.data(), bucket_start_.data(), bucket_members_.data(), bucket_grid_,
+            leg_offset_.data(), leg_velocity_.data(), loads_.data(), reference_, n_members_,
+            n_legs_, record ? 1 : 0};
+  }
+
+  // Buckets the members on a uniform grid over their bounding boxes, inflated by the
+  // particle radius and the search margin (room for compliant motion).
+  void setup_structure(const Structure& st) {
+    n_members_ = static_cast<int>(st.members.size());
+    n_legs_ = static_cast<int>(st.legs.size());
+    reference_ = st.reference;
+    p_.structure.friction = st.friction;
+    margin_ = st.search_margin;
+    if (n_legs_ > kernels::kMaxLegs) throw std::invalid_argument("too many legs");
+    if (n_members_ == 0) {
+      bucket_start_.resize(1);
+      bucket_start_.zero();
+      return;
+    }
+    const double pad = p_.particle.radius + margin_;
+    physics::Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    auto box = [&](const physics::Member& m, physics::Vec3& a, physics::Vec3& b) {
+      const double r = std::max(m.r0, m.r1) + pad;
+      a = {std::min(m.a.x, m.b.x) - r, std::min(m.a.y, m.b.y) - r, std::min(m.a.z, m.b.z) - r};
+      b = {std::max(m.a.x, m.b.x) + r, std::max(m.a.y, m.b.y) + r, std::max(m.a.z, m.b.z) + r};
+    };
+    for (const auto& m : st.members) {
+      if (m.leg < 0 || m.leg >= n_legs_) throw std::invalid_argument("member refers to a missing leg");
+      physics::Vec3 a, b;
+      box(m, a, b);
+      lo = {std::min(lo.x, a.x), std::min(lo.y, a.y), std::min(lo.z, a.z)};
+      hi = {std::max(hi.x, b.x), std::max(hi.y, b.y), std::max(hi.z, b.z)};
+    }
+    double cell = std::max(1.0, 4.0 * p_.particle.radius);
+    auto dims = [&](double c) {
+      return std::array<long long, 3>{static_cast<long long>((hi.x - lo.x) / c) + 1,
+                                      static_cast<long long>((hi.y - lo.y) / c) + 1,
+                                      static_cast<long long>((hi.z - lo.z) / c) + 1};
+    };
+    while (dims(cell)[0] * dims(cell)[1] * dims(cell)[2] > 4000000) cell *= 1.5;
+    const auto d = dims(cell);
+    bucket_grid_ = {lo, cell, static_cast<int>(d[0]), static_cast<int>(d[1]), static_cast<int>(d[2])};
+    const std::size_t nb = static_cast<std::size_t>(d[0] * d[1] * d[2]);
+    std::vector<std::vector<int>> lists(nb);
+    for (int k = 0; k < n_members_; ++k) {
+      physics::Vec3 a, b;
+      box(st.members[k], a, b);
+      const int x0 = static_cast<int>((a.x - lo.x) / cell), x1 = static_cast<int>((b.x - lo.x) / cell);
+      const int y0 = static_cast<int>((a.y - lo.y) / cell), y1 = static_cast<int>((b.y - lo.y) / cell);
+      const int z0 = static_cast<int>((a.z - lo.z) / cell), z1 = static_cast<int>((b.z - lo.z) / cell);
+      for (int z = z0; z <= std::min(z1, bucket_grid_.nz - 1); ++z)
+        for (int y = y0; y <= std::min(y1, bucket_grid_.ny - 1); ++y)
+          for (int x = x0; x <= std::min(x1, bucket_grid_.nx - 1); ++x)
+            lists[physics::cell_index(bucket_grid_, x, y, z)].push_back(k);
+    }
+    std::vector<int> start(nb + 1, 0), ids;
+    for (std::size_t b = 0; b < nb; ++b) {
+      start[b + 1] = start[b] + static_cast<int>(lists[b].size());
+      ids.insert(ids.end(), lists[b].begin(), lists[b].end());
+    }
+    members_.upload(st.members);
+    bucket_start_.upload(start);
+    bucket_members_.upload(ids);
+    std::vector<kernels::LegDynamics> dyn;
+    bool any_compliant = false;
+    for (const auto& leg : st.legs) {
+      const auto& c = leg.compliant;
+      physics::Vec3 dir = c.direction;
+      const double dn = physics::norm(dir);
+      if (c.enabled && !(dn > 0)) throw std::invalid_argument("compliant leg: direction must be non-zero");
+      if (dn > 0) dir = (1.0 / dn) * dir;
+      const double damping = 2.0 * c.damping_ratio * std::sqrt(c.stiffness * c.mass);
+      dyn.push_back({c.mass, c.stiffness, damping, dir, c.enabled ? 1 : 0});
+      any_compliant = any_compliant || c.enabled;
+    }
+    compliant_ = any_compliant;
+    leg_dyn_.upload(dyn);
+    leg_offset_.resize(n_legs_);
+    leg_velocity_.resize(n_legs_);
+    leg_offset_.zero();
+    leg_velocity_.zero();
+    loads_.resize(static_cast<std::size_t>(n_legs_) * 6 * n_);
+    loads_.zero();
+    sums_.resize(static_cast<std::size_t>(n_legs_) * 6);
+    sums_.zero();
+    samples_.resize(static_cast<std::size_t>(kSampleSlots) * n_legs_ * 9);
+    // Contact stiffness of a sphere on rigid steel: that of two ice spheres; damping for the
+    // same restitution with the sphere's own mass.
+    p_.structure.kn = p_.contact.kn;
+    const double zeta_n = p_.contact.damp_n / (2.0 * std::sqrt(p_.contact.kn * 0.5 * p_.particle.mass));
+    p_.structure.damp_n = 2.0 * zeta_n * std::sqrt(p_.structure.kn * p_.particle.mass);
+    p_.structure.damp_t = p_.structure.damp_n;
+  }
+
+  void flush_samples() {
+    if (slot_ == 0) return;
+    std::vector<double> raw;
+    exec_.sync();
+    samples_.download(raw);
+    for (int k = 0; k < slot_; ++k) {
+      LoadSample ls{slot_time_[k], {}};
+      for (int l = 0; l < n_legs_; ++l) {
+        const double* o = raw.data() + (static_cast<std::size_t>(k) * n_legs_ + l) * 9;
+        ls.legs.push_back({{o[0], o[1], o[2]}, {o[3], o[4], o[5]}, {o[6], o[7], o[8]}});
+      }
+      host_samples_.push_back(std::move(ls));
+    }
+    slot_ = 0;
+    slot_time_.clear();
   }
   kernels::BondView bview() {
     return {bi_.data(), bj_.data(), rest_.data(), bstate_.data(), bforce_.data(),
@@ -186,9 +333,26 @@ class StepperCore final : public Stepper {
     if (nbonds_ > 0) exec_.for_each(nbonds_, kernels::BondForces{pview(), bview(), p_.bond, dt});
     exec_.for_each(n_, kernels::ContactForces{pview(), nview(), bstate_.data(), p_.contact,
                                               p_.particle.radius, dt});
-    exec_.for_each(n_, kernels::GatherKick{pview(), bview(), nview(), p_.step.gravity, p_.particle.mass,
-                                           p_.particle.inertia, p_.step.damp_lin, p_.step.damp_rot,
-                                           dt});
+    const bool store = kick && sample_every_ > 0 && counters_.steps % sample_every_ == 0;
+    const bool record = n_legs_ > 0 && kick && (store || compliant_);
+    if (n_members_ > 0)
+      exec_.for_each(n_, kernels::StructureForces{pview(), sview(record), p_.structure, p_.particle.radius});
+    exec_.for_each(n_, kernels::GatherKick{pview(), bview(), nview(), p_.water, p_.step.gravity,
+                                           p_.step.drive_velocity, p_.particle.mass, p_.particle.inertia,
+                                           p_.particle.radius, p_.step.damp_lin, p_.step.damp_rot,
+                                           p_.step.edge_stiffness, p_.step.edge_damping, dt,
+                                           n_members_ > 0 ? 1 : 0});
+    if (record) {
+      exec_.segmented_sum(loads_.data(), sums_.data(), n_legs_ * 6, n_);
+      if (store && slot_ == kSampleSlots) flush_samples();
+      exec_.for_each(1, kernels::LegUpdate{sums_.data(), samples_.data(), leg_offset_.data(),
+                                           leg_velocity_.data(), leg_dyn_.data(), n_legs_, slot_,
+                                           store ? 1 : 0, p_.step.dt});
+      if (store) {
+        slot_time_.push_back(time());
+        ++slot_;
+      }
+    }
   }
 
   void act_on_status() {
@@ -276,6 +440,22 @@ class StepperCore final : public Stepper {
   bool check_pending_ = false;
   long long check_step_ = 0;
   kernels::StepStatus status_host_{};
+  int sample_every_ = 0;
+  int n_members_ = 0, n_legs_ = 0, slot_ = 0;
+  bool compliant_ = false;
+  double margin_ = 0;
+  physics::Vec3 reference_{0, 0, 0};
+  physics::GridParams bucket_grid_{};
+  std::vector<double> slot_time_;
+  std::vector<LoadSample> host_samples_;
+  Buf<float> slab_lo_, slab_hi_;
+  Buf<physics::Vec3> anchor_;
+  Buf<physics::Vec3f> edge_normal_, sf_, st_;
+  Buf<physics::Member> members_;
+  Buf<int> bucket_start_, bucket_members_;
+  Buf<physics::Vec3> leg_offset_, leg_velocity_;
+  Buf<kernels::LegDynamics> leg_dyn_;
+  Buf<double> loads_, sums_, samples_;
 
   Buf<physics::Vec3> x_, v_, w_, xref_, f_, t_, fext_;
   Buf<physics::Quat> q_;

@@ -30,12 +30,13 @@ bool cuda_available() { return false; }
 std::string cuda_unavailable_reason() { return "icedem was built without CUDA (no nvcc found at configure time)"; }
 #endif
 
-std::unique_ptr<Stepper> make_stepper(Backend b, const HostState& s, const physics::SimParams& p) {
+std::unique_ptr<Stepper> make_stepper(Backend b, const HostState& s, const physics::SimParams& p,
+                                      const StepperOptions& o) {
   if (b == Backend::kAuto) b = cuda_available() ? Backend::kCuda : Backend::kCpu;
-  if (b == Backend::kCpu) return cpu::make_stepper(s, p);
+  if (b == Backend::kCpu) return cpu::make_stepper(s, p, o);
 #ifdef ICEDEM_HAVE_CUDA
   if (!cuda_available()) throw std::runtime_error("backend cuda: " + cuda_unavailable_reason());
-  return cuda::make_stepper(s, p);
+  return cuda::make_stepper(s, p, o);
 #else
   throw std::runtime_error("backend cuda: " + cuda_unavailable_reason());
 #endif

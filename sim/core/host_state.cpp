@@ -12,6 +12,10 @@ void HostState::resize(std::size_t n) {
   q.resize(n, {1, 0, 0, 0});
   f_ext.resize(n, {0, 0, 0});
   flags.resize(n, kParticleFree);
+  slab_lo.resize(n, 0.f);
+  slab_hi.resize(n, 0.f);
+  anchor.resize(n, {0, 0, 0});
+  edge_normal.resize(n, {0.f, 0.f, 0.f});
   force.resize(n, {0, 0, 0});
   torque.resize(n, {0, 0, 0});
 }

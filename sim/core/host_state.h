@@ -11,7 +11,8 @@ namespace icedem {
 
 enum ParticleFlag : std::uint8_t {
   kParticleFree = 0,
-  kParticleFixed = 1,  // velocity prescribed (held or driven), not integrated
+  kParticleFixed = 1,   // velocity prescribed (held), not integrated
+  kParticleDriven = 2,  // horizontal velocity set to the drive velocity, vertical free
 };
 
 struct BondPair {
@@ -24,6 +25,9 @@ struct HostState {
   std::vector<physics::Quat> q;        // orientation
   std::vector<physics::Vec3> f_ext;    // external force, N (tests, loads)
   std::vector<std::uint8_t> flags;
+  std::vector<float> slab_lo, slab_hi;      // plate buoyancy slab below/above the centre, m
+  std::vector<physics::Vec3> anchor;        // far-field edge spring anchor
+  std::vector<physics::Vec3f> edge_normal;  // edge spring direction, zero when none
   std::vector<physics::Vec3> force, torque;  // last computed totals (filled by download)
   std::vector<BondPair> bonds;               // sorted by (i, j)
   std::vector<physics::BondState> bond_state;

@@ -1,6 +1,7 @@
 #pragma once
 // Plain-data parameters read by the kernels. SI units throughout.
 #include "sim/physics/vec.h"
+#include "sim/physics/water.h"
 
 namespace icedem::physics {
 
@@ -49,6 +50,17 @@ struct StepParams {
   double damp_rot;  // rotational damping, 1/s
   double skin;      // Verlet skin, m: cut-off = 2R + skin
   double vmax_abort;  // a speed above this is a blow-up, m/s
+  Vec3 drive_velocity;  // horizontal velocity imposed on driven particles, m/s
+  double edge_stiffness;  // far-field ice springs on the sheet's lateral edges, N/m a particle
+  double edge_damping;    // N s/m a particle
+};
+
+// Ice-steel contact of a sphere with a rigid leg member.
+struct StructureParams {
+  double kn;        // normal stiffness, N/m
+  double damp_n;    // N s/m
+  double damp_t;    // tangential viscous coefficient, N s/m (regularised Coulomb)
+  double friction;  // ice-steel Coulomb coefficient
 };
 
 struct SimParams {
@@ -57,6 +69,8 @@ struct SimParams {
   ContactParams contact;
   GridParams grid;
   StepParams step;
+  WaterParams water;
+  StructureParams structure;
   int max_neighbors;  // neighbour slots per particle (paper: at most 12 for equal spheres)
 };
 

@@ -19,8 +19,9 @@ std::string Exec::device_name() const {
   return model + " (" + std::to_string(omp_get_max_threads()) + " OpenMP threads)";
 }
 
-std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p) {
-  return std::make_unique<StepperCore<Exec>>(s, p);
+std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p,
+                                      const StepperOptions& o) {
+  return std::make_unique<StepperCore<Exec>>(s, p, o);
 }
 
 }  // namespace icedem::cpu
