@@ -3,7 +3,8 @@ include(GoogleTest)
 add_executable(icedem_tests
   unit/test_bond_law.cpp
   unit/test_sheet_builder.cpp
-  backend/test_backends.cpp)
+  backend/test_backends.cpp
+  backend/test_water_structure.cpp)
 target_link_libraries(icedem_tests PRIVATE icedem_sim GTest::gtest GTest::gtest_main)
 # CUDA instances of the backend suites are named */cuda and carry the label gpu; they skip
 # (and ctest reports them skipped) where no CUDA device is present.

@@ -39,8 +39,38 @@ void fit_grid(physics::GridParams& g, const HostState& s, double cell, double ma
                                 " cells; reduce the domain margin or enlarge the cells");
 }
 
+void apply_water(physics::SimParams& p, const WaterSettings& w) {
+  if (w.enabled && !(w.density > 0)) throw std::invalid_argument("water density must be positive");
+  if (w.drag_cd < 0 || w.heave_damping < 0 || w.roll_damping < 0)
+    throw std::invalid_argument("water drag coefficient and damping must not be negative");
+  p.water.enabled = w.enabled ? 1 : 0;
+  p.water.model = w.model;
+  p.water.level = w.level;
+  p.water.density = w.density;
+  p.water.drag_cd = w.drag_cd;
+  p.water.current = w.current;
+  p.water.heave_damping = w.heave_damping;
+  p.water.roll_damping = w.roll_damping;
+  p.water.g = physics::norm(p.step.gravity);
+}
+
+void apply_plate_model(physics::SimParams& p, const IceMaterial& m, double diameter, double thickness,
+                       int layers) {
+  if (layers < 1 || !(thickness >= diameter)) throw std::invalid_argument("plate model: bad layers or thickness");
+  const double column = std::sqrt(3.0) / 2.0 * diameter * diameter;
+  p.particle.mass = m.density * column * thickness / layers;
+  p.particle.inertia = 0.4 * p.particle.mass * p.particle.radius * p.particle.radius;
+  p.water.column_area = column;
+  p.water.drag_per_depth = column / thickness / (m.density / (p.water.density > 0 ? p.water.density : 1025.0));
+  // Contact damping and the stable step depend on the mass.
+  const double zeta = physics::damping_ratio_from_restitution(m.restitution);
+  const double m_eff = 0.5 * p.particle.mass;
+  p.contact.damp_n = 2.0 * zeta * std::sqrt(p.contact.kn * m_eff);
+  p.contact.damp_t = 2.0 * zeta * std::sqrt(p.contact.kt * m_eff);
+}
+
 physics::SimParams make_params(const IceMaterial& m, double diameter, const NumericsSettings& n,
-                               const HostState& s) {
+                               const HostState& s, const WaterSettings& water, const PlateInfo* plate) {
   if (!(diameter > 0)) throw std::invalid_argument("particle diameter must be positive");
   if (!(m.youngs_modulus > 0) || !(m.density > 0))
     throw std::invalid_argument("ice density and Young's modulus must be positive");
@@ -79,6 +109,10 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
   p.step.damp_rot = n.damp_rot;
   p.step.skin = n.skin_fraction * diameter;
   p.max_neighbors = n.max_neighbors;
+  apply_water(p, water);
+  if (plate) apply_plate_model(p, m, diameter, plate->thickness, plate->layers);
+  if (p.water.enabled && p.water.model == physics::kBuoyancyPlate && !plate)
+    throw std::invalid_argument("plate buoyancy needs the plate's thickness and layers");
   const double dt_stable = critical_time_step(p);
   p.step.dt = n.dt > 0 ? n.dt : n.dt_safety * dt_stable;
   p.step.vmax_abort = 0.5 * r / p.step.dt;  // half a radius per step: the search breaks down

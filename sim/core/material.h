@@ -32,13 +32,40 @@ struct NumericsSettings {
   double grid_margin = 5.0;    // m beyond the initial bounding box
 };
 
+struct WaterSettings {
+  bool enabled = false;
+  physics::BuoyancyModel model = physics::kBuoyancyPlate;
+  double level = 0.0;          // still-water level, m
+  double density = 1025.0;     // kg/m^3
+  double drag_cd = 0.005;      // ice-water drag coefficient (plan area)
+  physics::Vec3 current{0, 0, 0};
+  double heave_damping = 3.0;  // 1/s
+  double roll_damping = 3.0;   // 1/s
+};
+
+// Plate ice: each particle stands for an equal share of the plate (density rho_i, thickness
+// h): mass rho_i A_c h / layers with A_c = sqrt(3)/2 D^2 the plan area of one column, and it
+// floats its slab of the plate (sheet builder). Sets mass, inertia, water column area and the
+// drag normalisation so that a floating column feels 1/2 rho_w C_D A_c |u| u.
+void apply_plate_model(physics::SimParams& p, const IceMaterial& m, double diameter, double thickness,
+                       int layers);
+
+void apply_water(physics::SimParams& p, const WaterSettings& w);
+
 // The stable step sqrt(m / k_max) (undamped, no safety factor), s.
 double critical_time_step(const physics::SimParams& p);
 
+struct PlateInfo {
+  double thickness;  // m
+  int layers;
+};
+
 // Builds kernel parameters for equal spheres of diameter d. The search grid covers the
-// particles' bounding box plus `grid_margin`.
+// particles' bounding box plus `grid_margin`. With `plate`, particles carry the plate model's
+// mass (see apply_plate_model); the time step follows from the final mass.
 physics::SimParams make_params(const IceMaterial& m, double diameter, const NumericsSettings& n,
-                               const HostState& s);
+                               const HostState& s, const WaterSettings& water = {},
+                               const PlateInfo* plate = nullptr);
 
 // Refits the grid to the bounding box of `s` (host side; used at set-up).
 void fit_grid(physics::GridParams& g, const HostState& s, double cell, double margin);

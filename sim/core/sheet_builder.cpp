@@ -80,7 +80,10 @@ int build_sheet(const SheetSpec& spec, HostState& s) {
   const double d = spec.diameter, r = 0.5 * d;
   const double row = d * std::sqrt(3.0) / 2.0, layer = d * std::sqrt(2.0 / 3.0);
   const int first = static_cast<int>(s.size());
+  // Layers centred in the thickness: e = (h - (n-1) s)/2 >= R from each face.
+  const double e = 0.5 * (spec.thickness - (l.layers - 1) * layer);
   std::vector<physics::Vec3> pos;
+  std::vector<float> lo, hi;
   pos.reserve(static_cast<std::size_t>(l.nx) * l.ny * l.layers);
   for (int k = 0; k < l.layers; ++k) {
     // B layers sit over the triangle centres (d/2, row/3) of the A layer below.
@@ -89,15 +92,35 @@ int build_sheet(const SheetSpec& spec, HostState& s) {
     for (int j = 0; j < l.ny; ++j) {
       const double shift = std::fmod(((j % 2) ? 0.5 * d : 0.0) + ox, d);  // keeps rows in [0, L)
       const int count = row_count(spec, shift);
-      for (int i = 0; i < count; ++i)
+      // The slab boundaries: the faces, and midway between layers.
+      const float below = static_cast<float>(k == 0 ? e : 0.5 * layer);
+      const float above = static_cast<float>(k == l.layers - 1 ? e : 0.5 * layer);
+      for (int i = 0; i < count; ++i) {
         pos.push_back({spec.origin.x + r + shift + i * d, spec.origin.y + r + oy + j * row,
-                       spec.origin.z + r + k * layer});
+                       spec.origin.z + e + k * layer});
+        lo.push_back(below);
+        hi.push_back(above);
+      }
     }
   }
   s.resize(first + pos.size());
   std::copy(pos.begin(), pos.end(), s.x.begin() + first);
+  std::copy(lo.begin(), lo.end(), s.slab_lo.begin() + first);
+  std::copy(hi.begin(), hi.end(), s.slab_hi.begin() + first);
   bond_touching(s, first, d * (1.0 + 1e-6));
   return first;
+}
+
+void mark_boundaries(const SheetSpec& spec, const SheetBoundaries& b, int first, HostState& s) {
+  if (b.drive_band < 0 || b.edge_band < 0) throw std::invalid_argument("boundary bands must not be negative");
+  for (std::size_t i = first; i < s.size(); ++i) {
+    const double x = s.x[i].x - spec.origin.x, y = s.x[i].y - spec.origin.y;
+    if (b.drive_band > 0 && x < b.drive_band) s.flags[i] |= kParticleDriven;
+    if (b.edge_band > 0 && (y < b.edge_band || y > spec.width - b.edge_band)) {
+      s.anchor[i] = s.x[i];
+      s.edge_normal[i] = {0.f, 1.f, 0.f};
+    }
+  }
 }
 
 }  // namespace icedem

@@ -9,8 +9,15 @@ struct SheetSpec {
   double width = 10.0;      // along y, m
   double thickness = 0.5;   // m
   double diameter = 0.25;   // m
-  physics::Vec3 origin{0, 0, 0};  // corner at the sheet's bottom face (min x, min y, min z)
+  physics::Vec3 origin{0, 0, 0};  // corner at the plate's bottom face (min x, min y, min z)
 };
+
+// Marks the sheet's boundary bands after build_sheet (first = first particle of the sheet).
+struct SheetBoundaries {
+  double drive_band = 0.0;  // m from the upstream (min x) edge: driven particles
+  double edge_band = 0.0;   // m from the lateral (min y, max y) edges: far-field springs
+};
+void mark_boundaries(const SheetSpec& spec, const SheetBoundaries& b, int first, HostState& s);
 
 struct SheetLayout {
   int nx, ny, layers;  // spheres in an unshifted row, rows per layer, layers
@@ -23,7 +30,8 @@ SheetLayout sheet_layout(const SheetSpec& spec);
 // Number of particles build_sheet makes (rows shifted by D/2 may hold one sphere fewer).
 long long sheet_particle_count(const SheetSpec& spec);
 
-// Appends the sheet to `s` and bonds every pair closer than D (1 + 1e-6), at most 12 a particle.
+// Appends the sheet to `s`, centred in the plate's thickness, sets each particle's plate
+// buoyancy slab (the layers tile [0, h]), and bonds every pair closer than D (1 + 1e-6), at most 12 a particle.
 // Returns the index of the first particle added.
 int build_sheet(const SheetSpec& spec, HostState& s);
 

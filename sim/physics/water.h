@@ -20,6 +20,7 @@ struct WaterParams {
   double heave_damping;  // 1/s, on the vertical velocity of the submerged fraction
   double roll_damping;   // 1/s, on the angular velocity of the submerged fraction
   double column_area;    // plate model: plan area one particle stands for, m^2
+  double drag_per_depth; // plate model: drag area per metre of submerged slab, m (A_c rho_w/(rho_i h))
   double g;              // gravity magnitude, m/s^2
 };
 
@@ -48,7 +49,7 @@ ICEDEM_HD ICEDEM_INLINE WaterForce water_force(const WaterParams& w, double r, d
     sub = sub < 0.0 ? 0.0 : (sub > h ? h : sub);
     vol = w.column_area * sub;
     frac = sub / h;
-    area = w.column_area * frac;  // skin drag on the wetted plan area
+    area = w.drag_per_depth * sub;  // a floating column's particles share its plan area
   } else {
     vol = sphere_cap_volume(r, w.level - (x.z - r));
     frac = vol / (4.0 / 3.0 * M_PI * r * r * r);

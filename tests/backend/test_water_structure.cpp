@@ -1,0 +1,171 @@
+// Backend-parameterised claims about water, drive and legs.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "sim/backend/stepper.h"
+#include "sim/core/material.h"
+#include "sim/core/sheet_builder.h"
+#include "sim/core/structure.h"
+
+using namespace icedem;
+using physics::Vec3;
+
+namespace {
+
+class WaterTest : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    backend_ = parse_backend(GetParam());
+    if (backend_ == Backend::kCuda && !cuda_available()) GTEST_SKIP() << cuda_unavailable_reason();
+  }
+  Backend backend_{};
+};
+
+struct Floe {
+  SheetSpec spec;
+  HostState s;
+  physics::SimParams p;
+  SheetLayout layout;
+};
+
+Floe make_floe(double length, double width, double thickness, const WaterSettings& w, double z_bottom) {
+  Floe f;
+  f.spec.length = length;
+  f.spec.width = width;
+  f.spec.thickness = thickness;
+  f.spec.diameter = 0.25;
+  f.spec.origin = {0, 0, z_bottom};
+  build_sheet(f.spec, f.s);
+  f.layout = sheet_layout(f.spec);
+  IceMaterial ice;
+  ice.density = 930;
+  NumericsSettings num;
+  const PlateInfo plate{thickness, f.layout.layers};
+  f.p = make_params(ice, f.spec.diameter, num, f.s, w, &plate);
+  return f;
+}
+
+double mean_bottom(const Floe& f, const HostState& s) {
+  // The plate's bottom face: lowest layer centres minus their slab below.
+  double z = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (f.s.x[i].z - f.s.slab_lo[i] < f.spec.origin.z + 1e-6) {
+      z += s.x[i].z - s.slab_lo[i];
+      ++n;
+    }
+  return z / n;
+}
+
+}  // namespace
+
+// A free sheet released above its equilibrium settles to the draft rho_i / rho_w h within 2%
+// and stops oscillating.
+TEST_P(WaterTest, FreeSheetSettlesToDraft) {
+  WaterSettings w;
+  w.enabled = true;
+  w.density = 1035;
+  const double h = 0.5;
+  Floe f = make_floe(2.0, 2.0, h, w, -0.2);  // released with a 0.2 m draft, well above rest
+  auto st = make_stepper(backend_, f.s, f.p);
+  HostState s = f.s;
+  const int steps = static_cast<int>(4.0 / f.p.step.dt);  // 4 s
+  st->step(steps);
+  st->download(s);
+  const double draft = -mean_bottom(f, s);
+  const double expect = 930.0 / 1035.0 * h;
+  EXPECT_NEAR(draft / expect, 1.0, 0.02) << "draft " << draft << " m, expected " << expect << " m";
+  double vmax = 0;
+  for (const auto& v : s.v) vmax = std::max(vmax, std::abs(v.z));
+  EXPECT_LT(vmax, 1e-3) << "still heaving";
+  EXPECT_EQ(s.count_bonds(physics::kBondBroken), 0u);
+}
+
+// With the sphere-cap buoyancy model the sheet floats where the submerged cap volumes carry
+// its weight: sum pi z^2 (3R - z)/3 = (rho_i / rho_w) N V.
+TEST_P(WaterTest, SphereBuoyancyCarriesWeight) {
+  WaterSettings w;
+  w.enabled = true;
+  w.density = 1035;
+  w.model = physics::kBuoyancySphere;
+  SheetSpec spec;
+  spec.length = spec.width = 2.0;
+  spec.thickness = 0.5;
+  spec.diameter = 0.25;
+  spec.origin = {0, 0, -0.3};
+  HostState s;
+  build_sheet(spec, s);
+  IceMaterial ice;
+  ice.density = 930;
+  NumericsSettings num;
+  auto p = make_params(ice, spec.diameter, num, s, w);
+  auto st = make_stepper(backend_, s, p);
+  st->step(static_cast<int>(4.0 / p.step.dt));
+  st->download(s);
+  const double r = 0.125, vol = 4.0 / 3.0 * M_PI * r * r * r;
+  double sub = 0;
+  for (const auto& x : s.x) sub += physics::sphere_cap_volume(r, 0.0 - (x.z - r));
+  EXPECT_NEAR(sub / (s.size() * vol), 930.0 / 1035.0, 0.01 * 930.0 / 1035.0);
+}
+
+// A floating sheet in a current accelerates as the quadratic drag law predicts:
+// M du/dt = 1/2 rho_w C_D A (U - u)^2  =>  u(t) = U t / (t + tau), tau = M / (1/2 rho_w C_D A U).
+TEST_P(WaterTest, SheetInCurrentFollowsDragLaw) {
+  WaterSettings w;
+  w.enabled = true;
+  w.density = 1035;
+  w.drag_cd = 5.0;  // large, so that the test runs in seconds of simulated time
+  const double U = 1.0, h = 0.5;
+  w.current = {U, 0, 0};
+  // Start at the equilibrium draft so that the wetted area is the floating one from t = 0.
+  Floe f = make_floe(2.0, 2.0, h, w, -930.0 / 1035.0 * h);
+  auto st = make_stepper(backend_, f.s, f.p);
+  const double columns = static_cast<double>(f.s.size()) / f.layout.layers;
+  const double area = columns * f.p.water.column_area;
+  const double mass = f.s.size() * f.p.particle.mass;
+  const double tau = mass / (0.5 * w.density * w.drag_cd * area * U);
+  HostState s = f.s;
+  double t = 0;
+  for (double target : {1.0, 3.0, 10.0, 19.0}) {
+    const int n = static_cast<int>((target * tau - t) / f.p.step.dt);
+    st->step(n);
+    t += n * f.p.step.dt;
+    st->download(s);
+    double u = 0;
+    for (const auto& v : s.v) u += v.x;
+    u /= s.size();
+    const double expect = U * t / (t + tau);
+    EXPECT_NEAR(u, expect, 0.05 * U) << "t/tau = " << t / tau;
+  }
+  double u = 0;
+  for (const auto& v : s.v) u += v.x;
+  EXPECT_NEAR(u / s.size(), U, 0.05 * U) << "after 19 tau the sheet moves with the current";
+}
+
+// The drive band moves at the drive speed; the sheet follows it through its bonds.
+TEST_P(WaterTest, DriveBandPushesSheet) {
+  WaterSettings w;
+  w.enabled = true;
+  w.density = 1035;
+  Floe f = make_floe(4.0, 2.0, 0.5, w, -930.0 / 1035.0 * 0.5);
+  mark_boundaries(f.spec, {0.5, 0.0}, 0, f.s);
+  f.p.step.drive_velocity = {0.5, 0, 0};
+  auto st = make_stepper(backend_, f.s, f.p);
+  st->step(static_cast<int>(1.0 / f.p.step.dt));
+  HostState s = f.s;
+  st->download(s);
+  double umin = 1e9, umax = -1e9;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.flags[i] & kParticleDriven) EXPECT_DOUBLE_EQ(s.v[i].x, 0.5);
+    umin = std::min(umin, s.v[i].x);
+    umax = std::max(umax, s.v[i].x);
+  }
+  EXPECT_NEAR(umin, 0.5, 0.05) << "the whole bonded sheet moves with the drive";
+  EXPECT_EQ(s.count_bonds(physics::kBondBroken), 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, WaterTest, ::testing::Values("cpu", "cuda"),
+                         [](const auto& info) { return info.param; });
