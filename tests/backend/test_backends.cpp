@@ -449,3 +449,33 @@ TEST(CpuVsCuda, TornSheetAgreesAfter1000Steps) {
   std::printf("cpu vs cuda: %zu particles, max |dx| %.3e m (largest displacement %.3e m), %zu broken bonds\n",
               a.size(), worst, moved, broken);
 }
+
+// The tangential spring of a contact is carried across neighbour-list rebuilds: two pressed
+// spheres sheared slowly keep F_t = k_t u_t (below the friction limit) while a fast third
+// particle forces several rebuilds.
+TEST_P(BackendTest, ContactHistorySurvivesRebuilds) {
+  HostState s;
+  s.add_particle({0, 0, 0});
+  s.add_particle({0.249, 0, 0});  // 1 mm overlap
+  s.add_particle({-3, 2, 0});     // runs through the grid, triggering rebuilds
+  s.flags = {kParticleFixed, kParticleFixed, kParticleFree};
+  IceMaterial ice = test_ice();
+  ice.friction = 10.0;  // stay below the sliding limit
+  NumericsSettings num = no_gravity();
+  auto p = make_params(ice, 0.25, num, s);
+  const double shear_rate = 1e-6 / p.step.dt;  // 1 um a step
+  s.v[1] = {0, shear_rate, 0};
+  s.v[2] = {0, 0.5 * p.step.skin / (10 * p.step.dt), 0};  // half a skin every 10 steps
+  auto st = make(s, p);
+  st->step(300);
+  st->download(s);
+  EXPECT_GE(st->counters().rebuilds, 5) << "the test needs rebuilds";
+  const double ut = s.x[1].y - s.x[0].y;
+  // Force on 0 along y: the tangential spring k_t u_t and dashpot c_t v_t, plus the normal
+  // force's share -F_n n_y now that the line of centres has tilted by u_t / L.
+  const Vec3 d = s.x[1] - s.x[0];
+  const double L = physics::norm(d), ny = d.y / L;
+  const double fn = p.contact.kn * (0.25 - L) - p.contact.damp_n * shear_rate * ny;
+  const double expect = p.contact.kt * ut + p.contact.damp_t * shear_rate - fn * ny;
+  EXPECT_NEAR(s.force[0].y, expect, 1e-3 * std::abs(expect));
+}
