@@ -117,7 +117,7 @@ class StepperCore final : public Stepper {
 
   void step(int nsteps) override {
     for (int s = 0; s < nsteps; ++s) {
-      exec_.for_each(n_, kernels::KickDrift{pview(), p_.step.drive_velocity, p_.step.dt, 1.0 / p_.particle.mass,
+      exec_.for_each(n_, kernels::KickDrift{pview(), drive_now(), p_.step.dt, 1.0 / p_.particle.mass,
                                             1.0 / p_.particle.inertia});
       ++counters_.steps;
       if (counters_.steps % kCheckInterval == 0) {
@@ -165,6 +165,11 @@ class StepperCore final : public Stepper {
     return out;
   }
   void set_drive_velocity(physics::Vec3 v) override { p_.step.drive_velocity = v; }
+  // The drive velocity now: ramped linearly from zero over drive_ramp seconds.
+  physics::Vec3 drive_now() const {
+    const double r = p_.step.drive_ramp > 0 ? std::min(1.0, time() / p_.step.drive_ramp) : 1.0;
+    return r * p_.step.drive_velocity;
+  }
   void set_current(physics::Vec3 u) override { p_.water.current = u; }
   double time() const override { return static_cast<double>(counters_.steps) * p_.step.dt; }
 
@@ -338,7 +343,7 @@ class StepperCore final : public Stepper {
     if (n_members_ > 0)
       exec_.for_each(n_, kernels::StructureForces{pview(), sview(record), p_.structure, p_.particle.radius});
     exec_.for_each(n_, kernels::GatherKick{pview(), bview(), nview(), p_.water, p_.step.gravity,
-                                           p_.step.drive_velocity, p_.particle.mass, p_.particle.inertia,
+                                           drive_now(), p_.particle.mass, p_.particle.inertia,
                                            p_.particle.radius, p_.step.damp_lin, p_.step.damp_rot,
                                            p_.step.edge_stiffness, p_.step.edge_damping, dt,
                                            n_members_ > 0 ? 1 : 0});

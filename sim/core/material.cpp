@@ -108,6 +108,7 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
   p.step.damp_lin = n.damp_lin;
   p.step.damp_rot = n.damp_rot;
   p.step.skin = n.skin_fraction * diameter;
+  p.step.drive_ramp = n.drive_ramp;
   p.max_neighbors = n.max_neighbors;
   apply_water(p, water);
   if (plate) apply_plate_model(p, m, diameter, plate->thickness, plate->layers);

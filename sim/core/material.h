@@ -30,6 +30,7 @@ struct NumericsSettings {
   int max_neighbors = 16;
   physics::Vec3 gravity{0, 0, -9.81};
   double grid_margin = 5.0;    // m beyond the initial bounding box
+  double drive_ramp = 1.0;     // s over which the drive speed rises from zero
 };
 
 struct WaterSettings {

@@ -51,6 +51,7 @@ struct StepParams {
   double skin;      // Verlet skin, m: cut-off = 2R + skin
   double vmax_abort;  // a speed above this is a blow-up, m/s
   Vec3 drive_velocity;  // horizontal velocity imposed on driven particles, m/s
+  double drive_ramp;    // s: the drive speed rises linearly from zero over this time
   double edge_stiffness;  // far-field ice springs on the sheet's lateral edges, N/m a particle
   double edge_damping;    // N s/m a particle
 };

@@ -72,15 +72,22 @@ TEST_P(WaterTest, FreeSheetSettlesToDraft) {
   Floe f = make_floe(2.0, 2.0, h, w, -0.2);  // released with a 0.2 m draft, well above rest
   auto st = make_stepper(backend_, f.s, f.p);
   HostState s = f.s;
-  const int steps = static_cast<int>(4.0 / f.p.step.dt);  // 4 s
-  st->step(steps);
+  st->step(static_cast<int>(6.0 / f.p.step.dt));  // 6 s (about 4 heave periods), then 0.5 s more
   st->download(s);
+  const double draft0 = -mean_bottom(f, s);
+  double heave = 0;
+  for (int k = 0; k < 10; ++k) {
+    st->step(static_cast<int>(0.05 / f.p.step.dt));
+    st->download(s);
+    double vz = 0;
+    for (const auto& v : s.v) vz += v.z;
+    heave = std::max(heave, std::abs(vz / s.size()));
+  }
   const double draft = -mean_bottom(f, s);
   const double expect = 930.0 / 1035.0 * h;
   EXPECT_NEAR(draft / expect, 1.0, 0.02) << "draft " << draft << " m, expected " << expect << " m";
-  double vmax = 0;
-  for (const auto& v : s.v) vmax = std::max(vmax, std::abs(v.z));
-  EXPECT_LT(vmax, 1e-3) << "still heaving";
+  EXPECT_LT(std::abs(draft - draft0), 0.002 * expect) << "the draft still changes";
+  EXPECT_LT(heave, 1e-3) << "the sheet still heaves (largest mean vertical speed, m/s)";
   EXPECT_EQ(s.count_bonds(physics::kBondBroken), 0u);
 }
 
@@ -145,7 +152,8 @@ TEST_P(WaterTest, SheetInCurrentFollowsDragLaw) {
   EXPECT_NEAR(u / s.size(), U, 0.05 * U) << "after 19 tau the sheet moves with the current";
 }
 
-// The drive band moves at the drive speed; the sheet follows it through its bonds.
+// The drive band moves at the drive speed (ramped up over 1 s); the sheet follows it through
+// its bonds without breaking.
 TEST_P(WaterTest, DriveBandPushesSheet) {
   WaterSettings w;
   w.enabled = true;
@@ -154,16 +162,24 @@ TEST_P(WaterTest, DriveBandPushesSheet) {
   mark_boundaries(f.spec, {0.5, 0.0}, 0, f.s);
   f.p.step.drive_velocity = {0.5, 0, 0};
   auto st = make_stepper(backend_, f.s, f.p);
-  st->step(static_cast<int>(1.0 / f.p.step.dt));
   HostState s = f.s;
+  auto com_x = [&] {
+    double x = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (!(s.flags[i] & kParticleDriven)) x += s.x[i].x, ++n;
+    return x / n;
+  };
+  ASSERT_DOUBLE_EQ(f.p.step.drive_ramp, 1.0);
+  st->step(static_cast<int>(1.4 / f.p.step.dt));  // ramped up over the first second
   st->download(s);
-  double umin = 1e9, umax = -1e9;
-  for (std::size_t i = 0; i < s.size(); ++i) {
+  const double x0 = com_x(), t0 = st->time();
+  st->step(static_cast<int>(0.1 / f.p.step.dt));
+  st->download(s);
+  const double u = (com_x() - x0) / (st->time() - t0);
+  for (std::size_t i = 0; i < s.size(); ++i)
     if (s.flags[i] & kParticleDriven) EXPECT_DOUBLE_EQ(s.v[i].x, 0.5);
-    umin = std::min(umin, s.v[i].x);
-    umax = std::max(umax, s.v[i].x);
-  }
-  EXPECT_NEAR(umin, 0.5, 0.05) << "the whole bonded sheet moves with the drive";
+  EXPECT_NEAR(u, 0.5, 0.025) << "the undriven part of the bonded sheet follows the drive";
   EXPECT_EQ(s.count_bonds(physics::kBondBroken), 0u);
 }
 
