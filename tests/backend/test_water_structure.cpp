@@ -185,3 +185,95 @@ TEST_P(WaterTest, DriveBandPushesSheet) {
 
 INSTANTIATE_TEST_SUITE_P(Backends, WaterTest, ::testing::Values("cpu", "cuda"),
                          [](const auto& info) { return info.param; });
+
+namespace {
+class LegTest : public WaterTest {};
+}  // namespace
+
+// Newton's third law through the structure: the impulse delivered to a leg (its sampled load
+// summed over the steps) equals minus the ice's momentum change, within 1%.
+TEST_P(LegTest, LegImpulseEqualsIceMomentumChange) {
+  SheetSpec spec;
+  spec.length = 2.0;
+  spec.width = 2.0;
+  spec.thickness = 0.5;
+  spec.diameter = 0.25;
+  spec.origin = {-3.0, -1.0, -0.25};
+  HostState s;
+  build_sheet(spec, s);
+  for (auto& v : s.v) v = {2.0, 0.3, 0.0};
+  IceMaterial ice;
+  ice.density = 930;
+  ice.flexural_strength = 0.3e6;  // weak, so that the block also breaks
+  NumericsSettings num;
+  num.gravity = {0, 0, 0};
+  const auto p = make_params(ice, spec.diameter, num, s);
+  StepperOptions o;
+  LegSpec leg;
+  leg.type = LegSpec::Type::kCylinder;
+  leg.cylinder = {1.0, -5.0, 5.0};
+  add_leg(o.structure, leg);
+  o.sample_every = 1;
+  auto st = make_stepper(backend_, s, p, o);
+  const double m = p.particle.mass;
+  Vec3 p0{0, 0, 0};
+  for (const auto& v : s.v) p0 += m * v;
+  st->step(static_cast<int>(2.0 / p.step.dt));
+  HostState e = s;
+  st->download(e);
+  Vec3 p1{0, 0, 0};
+  for (const auto& v : e.v) p1 += m * v;
+  Vec3 impulse{0, 0, 0};
+  double peak = 0;
+  const auto samples = st->take_load_samples();
+  ASSERT_EQ(samples.size(), static_cast<std::size_t>(2.0 / p.step.dt));
+  for (const auto& smp : samples) {
+    impulse += p.step.dt * smp.legs[0].force;
+    peak = std::max(peak, physics::norm(smp.legs[0].force));
+  }
+  ASSERT_GT(peak, 0.0) << "the ice must hit the leg";
+  EXPECT_NEAR(samples.back().legs[0].force.x, 0.0, 1e-9) << "contact must have ended";
+  const Vec3 dp = p1 - p0;
+  EXPECT_GT(physics::norm(dp), 0.05 * physics::norm(p0)) << "the leg should change the ice's momentum";
+  EXPECT_LT(physics::norm(impulse + dp), 0.01 * physics::norm(dp))
+      << "impulse (" << impulse.x << ", " << impulse.y << ", " << impulse.z << ") vs -dp (" << -dp.x << ", "
+      << -dp.y << ", " << -dp.z << ")";
+}
+
+// A compliant leg is a mass-spring-damper: under the ice's push it moves along its degree of
+// freedom only, and its displacement is recorded with the loads.
+TEST_P(LegTest, CompliantLegMovesAlongItsDirection) {
+  SheetSpec spec;
+  spec.length = 2.0;
+  spec.width = 2.0;
+  spec.thickness = 0.5;
+  spec.diameter = 0.25;
+  spec.origin = {-2.6, -1.0, -0.25};
+  HostState s;
+  build_sheet(spec, s);
+  for (auto& v : s.v) v = {1.0, 0.0, 0.0};
+  IceMaterial ice;
+  ice.density = 930;
+  NumericsSettings num;
+  num.gravity = {0, 0, 0};
+  const auto p = make_params(ice, spec.diameter, num, s);
+  StepperOptions o;
+  LegSpec leg;
+  leg.cylinder = {1.0, -5.0, 5.0};
+  leg.compliant = {true, 2.0e3, 1.0e6, 0.05, {1, 0, 0}};
+  add_leg(o.structure, leg);
+  o.sample_every = 10;
+  auto st = make_stepper(backend_, s, p, o);
+  st->step(static_cast<int>(1.0 / p.step.dt));
+  double umax = 0;
+  for (const auto& smp : st->take_load_samples()) {
+    umax = std::max(umax, smp.legs[0].offset.x);
+    EXPECT_EQ(smp.legs[0].offset.y, 0.0);
+    EXPECT_EQ(smp.legs[0].offset.z, 0.0);
+  }
+  EXPECT_GT(umax, 1e-4) << "the leg should yield to the ice";
+  EXPECT_LT(umax, 0.5);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, LegTest, ::testing::Values("cpu", "cuda"),
+                         [](const auto& info) { return info.param; });
