@@ -4,6 +4,7 @@ add_executable(icedem_tests
   unit/test_bond_law.cpp
   unit/test_sheet_builder.cpp
   unit/test_structure.cpp
+  unit/test_load_stats.cpp
   backend/test_backends.cpp
   backend/test_water_structure.cpp)
 target_link_libraries(icedem_tests PRIVATE icedem_sim GTest::gtest GTest::gtest_main)

@@ -1,0 +1,18 @@
+#pragma once
+// Statistics of a sampled load history: extremes, mean, standard deviation, and the period
+// of load peaks by two methods (spectral peak; mean interval between peaks).
+#include <vector>
+
+namespace icedem::io {
+
+struct SeriesStats {
+  double max = 0, min = 0, mean = 0, std = 0;
+  double period_spectral = 0;  // s, 1 / frequency of the largest peak of the power spectrum (0: none)
+  double period_peaks = 0;     // s, mean interval between peaks above mean + std (0: fewer than 2)
+  int peaks = 0;               // number of such peaks
+};
+
+// `values` sampled every `dt` seconds.
+SeriesStats series_stats(const std::vector<double>& values, double dt);
+
+}  // namespace icedem::io

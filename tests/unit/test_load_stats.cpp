@@ -1,0 +1,40 @@
+// Claims: load statistics recover the amplitude, mean and period of known signals.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim/io/load_stats.h"
+
+using icedem::io::series_stats;
+
+TEST(LoadStats, SineWithOffset) {
+  const double dt = 0.01, T = 2.0;  // 10 whole periods
+  std::vector<double> v;
+  for (int k = 0; k < 2000; ++k) v.push_back(50.0 + 20.0 * std::sin(2 * M_PI * k * dt / T));
+  const auto s = series_stats(v, dt);
+  EXPECT_NEAR(s.max, 70.0, 0.01);
+  EXPECT_NEAR(s.min, 30.0, 0.01);
+  EXPECT_NEAR(s.mean, 50.0, 0.05);
+  EXPECT_NEAR(s.std, 20.0 / std::sqrt(2.0), 0.05);
+  EXPECT_NEAR(s.period_spectral, T, 0.05 * T);
+  EXPECT_NEAR(s.period_peaks, T, 0.02 * T);
+}
+
+TEST(LoadStats, SawtoothIceBreakingLoads) {
+  // Load builds up linearly and drops at failure every 1.9 s, as ice loads on a cone.
+  const double dt = 0.005, T = 1.9;
+  std::vector<double> v;
+  for (int k = 0; k < 4000; ++k) v.push_back(124.0 * std::fmod(k * dt, T) / T);
+  const auto s = series_stats(v, dt);
+  EXPECT_NEAR(s.max, 124.0, 0.5);
+  EXPECT_NEAR(s.period_peaks, T, 0.01 * T);
+  EXPECT_NEAR(s.period_spectral, T, 0.05 * T);
+  EXPECT_GE(s.peaks, 9);
+}
+
+TEST(LoadStats, ConstantHasNoPeriod) {
+  const auto s = series_stats(std::vector<double>(100, 3.0), 0.1);
+  EXPECT_DOUBLE_EQ(s.mean, 3.0);
+  EXPECT_EQ(s.period_spectral, 0.0);
+  EXPECT_EQ(s.period_peaks, 0.0);
+}
