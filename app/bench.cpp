@@ -10,6 +10,8 @@
 
 #include "sim/backend/stepper.h"
 #include "sim/core/bench_sheet.h"
+#include "sim/scene/scene_toml.h"
+#include "sim/scene/setup.h"
 
 namespace icedem::app {
 
@@ -47,6 +49,37 @@ int run_bench(const BenchOptions& o) {
            << ", \"rebuilds\": " << stepper->counters().rebuilds << ", \"broken_bonds\": " << broken << "}";
       first = false;
     }
+  }
+  if (!o.scene.empty()) {
+    // The cost of the legs: the scene's first steps with its structure and without, in one run.
+    const scene::SceneDesc d = scene::load_scene(o.scene);
+    const scene::Simulation sim = scene::build_simulation(d);
+    double rates[2] = {0, 0};
+    for (int with_legs = 1; with_legs >= 0; --with_legs) {
+      StepperOptions opt = sim.options;
+      if (!with_legs) opt.structure = Structure{};
+      auto st = make_stepper(parse_backend(o.backends.front()), sim.state, sim.params, opt);
+      st->step(o.warmup);
+      HostState probe = sim.state;
+      st->download(probe);
+      const auto t0 = std::chrono::steady_clock::now();
+      st->step(o.steps);
+      st->download(probe);
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      rates[with_legs] = static_cast<double>(sim.state.size()) * o.steps / wall;
+      std::printf("%-6s %10zu %10zu %7d %9.3f %10.4f %14.4e %9.0f  %s (%s, %zu members)\n",
+                  backend_name(st->backend()).c_str(), sim.state.size(), sim.state.bonds.size(), o.steps, wall,
+                  1e3 * wall / o.steps, rates[with_legs], static_cast<double>(st->device_bytes()) / sim.state.size(),
+                  d.name.c_str(), with_legs ? "with legs" : "legs removed",
+                  with_legs ? d.structure.members.size() : std::size_t{0});
+      json << (first ? "\n" : ",\n") << "    {\"scene\": \"" << d.name << "\", \"legs\": " << (with_legs ? "true" : "false")
+           << ", \"backend\": \"" << backend_name(st->backend()) << "\", \"device\": \"" << st->device_name()
+           << "\", \"particles\": " << sim.state.size() << ", \"steps\": " << o.steps << ", \"wall_s\": " << wall
+           << ", \"particle_steps_per_s\": " << rates[with_legs] << "}";
+      first = false;
+    }
+    std::printf("legs cost %.1f%% of the step (throughput with legs / without = %.3f)\n",
+                100.0 * (rates[0] / rates[1] - 1.0), rates[1] / rates[0]);
   }
   json << "\n  ]\n}\n";
   if (!o.json.empty()) {

@@ -9,7 +9,8 @@ struct BenchOptions {
   std::vector<std::string> backends{"auto"};
   int steps = 200;
   int warmup = 20;
-  std::string json;  // write results here when set
+  std::string json;   // write results here when set
+  std::string scene;  // also time this scene, with and without its legs
 };
 
 int run_bench(const BenchOptions& o);

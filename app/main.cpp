@@ -5,6 +5,8 @@
 #include <iostream>
 
 #include "app/bench.h"
+#include "app/run.h"
+#include "sim/scene/scene_toml.h"
 #include "sim/backend/stepper.h"
 
 int main(int argc, char** argv) {
@@ -19,7 +21,30 @@ int main(int argc, char** argv) {
   b->add_option("--steps", bench.steps, "Timed steps")->check(CLI::PositiveNumber);
   b->add_option("--warmup", bench.warmup, "Untimed steps first")->check(CLI::NonNegativeNumber);
   b->add_option("--json", bench.json, "Write the results as JSON to this file");
+  b->add_option("--scene", bench.scene, "Also time this scene's first steps with and without its legs");
 
+  icedem::app::RunOptions run;
+  auto* r = app.add_subcommand("run", "Run a scene: loads.csv, summary.json, loads.png, log.txt in the run folder");
+  r->add_option("scene", run.scene, "Scene file (TOML)")->required();
+  r->add_option("--backend", run.backend, "auto, cpu or cuda")->check(CLI::IsMember({"auto", "cpu", "cuda"}));
+  r->add_option("--out", run.out, "Run folder (default out/<scene name>)");
+  r->add_option("--set", run.sets, "Override a scene key: --set section.key=value")->expected(1)->take_all();
+  r->add_option("--duration", run.duration, "Simulated seconds (overrides time.duration)")->check(CLI::PositiveNumber);
+  r->add_flag("--force", run.force, "Replace an existing run folder");
+
+  std::string info_scene;
+  std::vector<std::string> info_sets;
+  auto* inf = app.add_subcommand("info", "Particles, bonds, time step, memory and wall-time estimates of a scene");
+  inf->add_option("scene", info_scene, "Scene file (TOML)")->required();
+  inf->add_option("--set", info_sets, "Override a scene key")->expected(1)->take_all();
+
+  std::string val_scene;
+  std::vector<std::string> val_sets;
+  auto* val = app.add_subcommand("validate", "Check a scene without running it");
+  val->add_option("scene", val_scene, "Scene file (TOML)")->required();
+  val->add_option("--set", val_sets, "Override a scene key")->expected(1)->take_all();
+
+  app.footer("Exit codes: 0 ok, 2 bad input, 3 the simulation stopped (unstable), 1 other failures.");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -27,6 +52,12 @@ int main(int argc, char** argv) {
   }
   try {
     if (*b) return icedem::app::run_bench(bench);
+    if (*r) return icedem::app::run_scene(run);
+    if (*inf) return icedem::app::info_scene(info_scene, info_sets);
+    if (*val) return icedem::app::validate_scene(val_scene, val_sets);
+  } catch (const icedem::scene::SceneError& e) {
+    std::cerr << "icedem: " << e.what() << "\n";
+    return 2;
   } catch (const icedem::SimulationError& e) {
     std::cerr << "icedem: simulation stopped: " << e.what() << "\n";
     return 3;

@@ -63,6 +63,7 @@ class Stepper {
   virtual void set_drive_velocity(physics::Vec3 v) = 0;
   virtual void set_current(physics::Vec3 u) = 0;
   virtual double time() const = 0;  // simulated time, s
+  virtual std::size_t broken_bonds() = 0;
   // Bytes of device memory held, for `icedem info` and the benchmark.
   virtual std::size_t device_bytes() const = 0;
 };

@@ -172,6 +172,13 @@ class StepperCore final : public Stepper {
   }
   void set_current(physics::Vec3 u) override { p_.water.current = u; }
   double time() const override { return static_cast<double>(counters_.steps) * p_.step.dt; }
+  std::size_t broken_bonds() override {
+    std::vector<physics::BondState> b;
+    bstate_.download(b);
+    std::size_t n = 0;
+    for (const auto& x : b) n += x.status == physics::kBondBroken;
+    return n;
+  }
 
   const physics::SimParams& params() const override { return p_; }
   StepperCounters counters() const override { return counters_; }

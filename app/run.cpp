@@ -1,0 +1,220 @@
+// `icedem run`, `icedem info`, `icedem validate`.
+#include "app/run.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "sim/backend/stepper.h"
+#include "sim/core/material.h"
+#include "sim/io/run_output.h"
+#include "sim/scene/scene_toml.h"
+#include "sim/scene/setup.h"
+
+namespace icedem::app {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+class Log {
+ public:
+  explicit Log(const fs::path& p) : f_(p) {}
+  template <class... A>
+  void line(const A&... a) {
+    std::ostringstream s;
+    (s << ... << a);
+    std::cout << s.str() << "\n";
+    f_ << s.str() << "\n";
+    f_.flush();
+  }
+  std::ofstream& file() { return f_; }
+
+ private:
+  std::ofstream f_;
+};
+
+json stats_json(const io::SeriesStats& s) {
+  return {{"max", s.max},   {"min", s.min},
+          {"mean", s.mean}, {"std", s.std},
+          {"period_spectral_s", s.period_spectral}, {"period_peaks_s", s.period_peaks},
+          {"peaks", s.peaks}};
+}
+
+std::string fmt_time(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  char b[32];
+  if (s < 120) std::snprintf(b, sizeof b, "%.0fs", s);
+  else if (s < 7200) std::snprintf(b, sizeof b, "%.0fm%02.0fs", std::floor(s / 60), std::fmod(s, 60));
+  else std::snprintf(b, sizeof b, "%.0fh%02.0fm", std::floor(s / 3600), std::fmod(s / 60, 60));
+  return b;
+}
+
+}  // namespace
+
+int validate_scene(const std::string& path, const std::vector<std::string>& sets) {
+  const scene::SceneDesc d = scene::load_scene(path, sets);
+  const scene::Simulation sim = scene::build_simulation(d);
+  const double dt_stable = critical_time_step(sim.params);
+  if (d.time.dt > 0 && d.time.dt > 0.5 * dt_stable)
+    throw scene::SceneError(path + ": key 'time.dt': " + std::to_string(d.time.dt) +
+                            " s is above the stability limit 0.5 sqrt(m/k) = " + std::to_string(0.5 * dt_stable) + " s");
+  std::cout << path << ": valid (" << sim.state.size() << " particles, " << sim.state.bonds.size() << " bonds, "
+            << d.structure.legs.size() << " legs)\n";
+  return 0;
+}
+
+int info_scene(const std::string& path, const std::vector<std::string>& sets) {
+  const scene::SceneDesc d = scene::load_scene(path, sets);
+  const scene::Simulation sim = scene::build_simulation(d);
+  const auto& p = sim.params;
+  const double n = static_cast<double>(sim.state.size());
+  const double steps = std::ceil(d.time.duration / p.step.dt);
+  const double bpp = scene::bytes_per_particle(p, sim.state.bonds.size() / n, static_cast<int>(d.structure.legs.size()));
+  std::printf("scene           %s (%s)\n", d.name.c_str(), path.c_str());
+  std::printf("particles       %.0f (%d layers, D = %g m)\n", n, sim.layout.layers, d.sheet.spec.diameter);
+  std::printf("bonds           %zu\n", sim.state.bonds.size());
+  std::printf("legs            %zu (%zu members)\n", d.structure.legs.size(), d.structure.members.size());
+  std::printf("particle mass   %.4g kg\n", p.particle.mass);
+  std::printf("time step       %.4g s (stable limit sqrt(m/k) = %.4g s, safety %.3g)\n", p.step.dt,
+              critical_time_step(p), d.numerics.dt_safety);
+  std::printf("steps           %.0f for %g s\n", steps, d.time.duration);
+  std::printf("draft           %.4g m\n", sim.draft);
+  std::printf("device memory   %.0f bytes/particle, %.3f GB in all\n", bpp, bpp * n / 1e9);
+  // Measured throughputs (docs/performance.md): 2-core CPU 4.0e6, H100 4.5e8 particle-steps/s.
+  std::printf("wall time       cpu (2 cores): %s, cuda (H100): %s (estimates from docs/performance.md)\n",
+              fmt_time(n * steps / 4.0e6).c_str(), fmt_time(n * steps / 4.5e8).c_str());
+  return 0;
+}
+
+int run_scene(const RunOptions& o) {
+  scene::SceneDesc d = scene::load_scene(o.scene, o.sets);
+  if (o.duration > 0) d.time.duration = o.duration;
+  const fs::path out = o.out.empty() ? fs::path("out") / d.name : fs::path(o.out);
+  if (fs::exists(out) && !fs::is_empty(out)) {
+    if (!o.force) {
+      std::cerr << "icedem: " << out.string() << " exists and holds an earlier run; use --force to replace it\n";
+      return 2;
+    }
+  }
+  scene::Simulation sim = scene::build_simulation(d);
+  const Backend backend = parse_backend(o.backend);
+  auto stepper = make_stepper(backend, sim.state, sim.params, sim.options);
+  // The inputs are good and the device holds the run: only now touch the output folder.
+  if (fs::exists(out)) fs::remove_all(out);
+  fs::create_directories(out);
+  {
+    std::ofstream r(out / "resolved.toml");
+    r << scene::scene_to_toml(d);
+  }
+  Log log(out / "log.txt");
+  const auto& p = stepper->params();
+  const double n = static_cast<double>(sim.state.size());
+  log.line("icedem ", ICEDEM_VERSION, " (", ICEDEM_COMMIT, ") run of ", o.scene);
+  log.line("backend ", backend_name(stepper->backend()), " on ", stepper->device_name());
+  log.line(sim.state.size(), " particles, ", sim.state.bonds.size(), " bonds, ", d.structure.legs.size(), " legs, dt ",
+           p.step.dt, " s, duration ", d.time.duration, " s");
+  io::LoadWriter loads((out / "loads.csv").string(), d.structure.legs);
+
+  const long long total = static_cast<long long>(std::ceil(d.time.duration / p.step.dt - 1e-9));
+  const bool tty = isatty(STDOUT_FILENO);
+  std::size_t next_event = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last_print = t0;
+  long long done = 0;
+  const int chunk = 200;
+  std::size_t broken = 0;
+  while (done < total) {
+    while (next_event < d.timeline.size() && d.timeline[next_event].time <= stepper->time() + 0.5 * p.step.dt) {
+      const auto& e = d.timeline[next_event++];
+      if (e.set_drive) stepper->set_drive_velocity(scene::drive_vector(e.drive_speed, e.drive_direction_deg));
+      if (e.set_current) stepper->set_current(e.current);
+      log.line("t = ", stepper->time(), " s: timeline event ", next_event);
+    }
+    long long n_now = std::min<long long>(chunk, total - done);
+    if (next_event < d.timeline.size()) {
+      const long long to_event =
+          static_cast<long long>(std::ceil((d.timeline[next_event].time - stepper->time()) / p.step.dt - 1e-9));
+      n_now = std::max<long long>(1, std::min(n_now, to_event));
+    }
+    stepper->step(static_cast<int>(n_now));
+    done += n_now;
+    const auto now = std::chrono::steady_clock::now();
+    const double since = std::chrono::duration<double>(now - last_print).count();
+    if (since >= d.output.progress_interval || done == total) {
+      loads.write(stepper->take_load_samples());
+      broken = stepper->broken_bonds();
+      const double wall = std::chrono::duration<double>(now - t0).count();
+      const double sps = done / wall;
+      char line[256];
+      std::snprintf(line, sizeof line, "t = %.3f / %.3f s (%5.1f%%)  %.0f steps/s  %.3g particle-steps/s  ETA %s  broken bonds %zu",
+                    stepper->time(), d.time.duration, 100.0 * done / total, sps, sps * n,
+                    fmt_time((total - done) / sps).c_str(), broken);
+      if (tty) {
+        std::printf("\r%s\033[K", line);
+        std::fflush(stdout);
+      } else {
+        std::printf("%s\n", line);
+      }
+      log.file() << line << "\n";
+      last_print = now;
+    }
+  }
+  if (tty) std::printf("\n");
+  loads.write(stepper->take_load_samples());
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  const double sample_dt = p.step.dt * sim.options.sample_every;
+  const io::LoadSummary ls = io::summarise(loads.all(), d.structure.legs, sample_dt);
+  json legs = json::array();
+  for (const auto& l : ls.legs)
+    legs.push_back({{"name", l.name},
+                    {"Fx_N", stats_json(l.fx)},
+                    {"Fy_N", stats_json(l.fy)},
+                    {"Fz_N", stats_json(l.fz)},
+                    {"Mx_Nm", stats_json(l.mx)},
+                    {"My_Nm", stats_json(l.my)},
+                    {"Mz_Nm", stats_json(l.mz)},
+                    {"F_horizontal_N", stats_json(l.horizontal)}});
+  json summary = {{"icedem", ICEDEM_VERSION},
+                  {"commit", ICEDEM_COMMIT},
+                  {"scene", o.scene},
+                  {"name", d.name},
+                  {"backend", backend_name(stepper->backend())},
+                  {"device", stepper->device_name()},
+                  {"particles", sim.state.size()},
+                  {"bonds", sim.state.bonds.size()},
+                  {"broken_bonds", broken},
+                  {"steps", done},
+                  {"dt_s", p.step.dt},
+                  {"simulated_s", stepper->time()},
+                  {"wall_s", wall},
+                  {"particle_steps_per_s", n * done / wall},
+                  {"load_samples", loads.all().size()},
+                  {"load_interval_s", sample_dt},
+                  {"legs", legs},
+                  {"base_shear_N", stats_json(ls.shear)},
+                  {"overturning_moment_Nm", stats_json(ls.moment)}};
+  {
+    std::ofstream f(out / "summary.json");
+    f << summary.dump(2) << "\n";
+  }
+  const std::string plot = io::plot_loads((out / "loads.csv").string(), (out / "loads.png").string(), d.structure.legs);
+  if (!plot.empty()) log.line("warning: loads.png not drawn: ", plot);
+  log.line("done: ", done, " steps in ", wall, " s wall, ", n * done / wall, " particle-steps/s; results in ",
+           out.string());
+  for (const auto& l : ls.legs)
+    log.line(l.name, ": Fx max ", l.fx.max / 1e3, " kN, mean ", l.fx.mean / 1e3, " kN, std ", l.fx.std / 1e3,
+             " kN, period ", l.fx.period_peaks, " s (peaks), ", l.fx.period_spectral, " s (spectrum)");
+  return 0;
+}
+
+}  // namespace icedem::app

@@ -1,0 +1,22 @@
+#pragma once
+#include <string>
+#include <vector>
+
+namespace icedem::app {
+
+// Exit codes: 0 ok, 2 bad input (scene, options, files), 3 the simulation stopped (blow-up),
+// 1 other failures (I/O, device).
+struct RunOptions {
+  std::string scene;
+  std::string backend = "auto";
+  std::string out;  // default: out/<scene name>
+  std::vector<std::string> sets;
+  double duration = 0;  // 0: the scene's
+  bool force = false;
+};
+
+int run_scene(const RunOptions& o);
+int info_scene(const std::string& scene, const std::vector<std::string>& sets);
+int validate_scene(const std::string& scene, const std::vector<std::string>& sets);
+
+}  // namespace icedem::app

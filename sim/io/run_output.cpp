@@ -1,0 +1,110 @@
+#include "sim/io/run_output.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+namespace icedem::io {
+
+RigTotals rig_totals(const LoadSample& s) {
+  RigTotals t{0, 0, 0, 0, 0, 0};
+  for (const auto& l : s.legs) {
+    t.shear_x += l.force.x;
+    t.shear_y += l.force.y;
+    t.moment_x += l.moment.x;
+    t.moment_y += l.moment.y;
+  }
+  t.shear = std::hypot(t.shear_x, t.shear_y);
+  t.moment = std::hypot(t.moment_x, t.moment_y);
+  return t;
+}
+
+LoadWriter::LoadWriter(const std::string& path, const std::vector<LegSpec>& legs) : f_(path), legs_(legs) {
+  if (!f_) throw std::runtime_error("cannot write " + path);
+  f_ << "time_s";
+  for (const auto& l : legs_) {
+    for (const char* c : {"Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm"}) f_ << "," << l.name << "_" << c;
+    if (l.compliant.enabled) f_ << "," << l.name << "_displacement_m";
+  }
+  f_ << ",base_shear_x_N,base_shear_y_N,base_shear_N,overturning_x_Nm,overturning_y_Nm,overturning_Nm\n";
+  f_ << std::setprecision(9);
+}
+
+void LoadWriter::write(const std::vector<LoadSample>& samples) {
+  for (const auto& s : samples) {
+    f_ << s.time;
+    for (std::size_t k = 0; k < s.legs.size(); ++k) {
+      const auto& l = s.legs[k];
+      f_ << "," << l.force.x << "," << l.force.y << "," << l.force.z << "," << l.moment.x << "," << l.moment.y << ","
+         << l.moment.z;
+      if (legs_[k].compliant.enabled) f_ << "," << physics::norm(l.offset);
+    }
+    const RigTotals t = rig_totals(s);
+    f_ << "," << t.shear_x << "," << t.shear_y << "," << t.shear << "," << t.moment_x << "," << t.moment_y << ","
+       << t.moment << "\n";
+    kept_.push_back(s);
+  }
+  f_.flush();
+}
+
+LoadSummary summarise(const std::vector<LoadSample>& samples, const std::vector<LegSpec>& legs, double dt) {
+  LoadSummary out;
+  auto series = [&](auto get) {
+    std::vector<double> v;
+    v.reserve(samples.size());
+    for (const auto& s : samples) v.push_back(get(s));
+    return series_stats(v, dt);
+  };
+  for (std::size_t k = 0; k < legs.size(); ++k) {
+    LegSummary ls;
+    ls.name = legs[k].name;
+    ls.fx = series([k](const LoadSample& s) { return s.legs[k].force.x; });
+    ls.fy = series([k](const LoadSample& s) { return s.legs[k].force.y; });
+    ls.fz = series([k](const LoadSample& s) { return s.legs[k].force.z; });
+    ls.mx = series([k](const LoadSample& s) { return s.legs[k].moment.x; });
+    ls.my = series([k](const LoadSample& s) { return s.legs[k].moment.y; });
+    ls.mz = series([k](const LoadSample& s) { return s.legs[k].moment.z; });
+    ls.horizontal = series([k](const LoadSample& s) { return std::hypot(s.legs[k].force.x, s.legs[k].force.y); });
+    out.legs.push_back(ls);
+  }
+  out.shear = series([](const LoadSample& s) { return rig_totals(s).shear; });
+  out.moment = series([](const LoadSample& s) { return rig_totals(s).moment; });
+  return out;
+}
+
+std::string plot_loads(const std::string& csv, const std::string& png, const std::vector<LegSpec>& legs) {
+  if (legs.empty()) return "no legs";
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) return "gnuplot is not installed";
+  const std::string script = png + ".gp";
+  {
+    std::ofstream g(script);
+    const int rows = static_cast<int>(legs.size()) + 1;
+    g << "set terminal pngcairo size 1200," << 260 * rows << " font 'sans,10'\n"
+      << "set output '" << png << "'\nset datafile separator ','\nset key top right\nset grid\n"
+      << "set multiplot layout " << rows << ",1\n";
+    int col = 2;
+    for (const auto& l : legs) {
+      g << "set title '" << l.name << "'\nset ylabel 'force (kN)'\nset xlabel 'time (s)'\n"
+        << "plot '" << csv << "' every ::1 using 1:($" << col << "/1000) with lines lw 1 title 'Fx', '' every ::1 using 1:($"
+        << col + 1 << "/1000) with lines lw 1 title 'Fy'\n";
+      col += 6 + (l.compliant.enabled ? 1 : 0);
+    }
+    g << "set title 'whole rig'\nset ylabel 'base shear (kN)'\nset y2label 'overturning moment (MN m)'\nset y2tics\n"
+      << "plot '" << csv << "' every ::1 using 1:($" << col + 2 << "/1000) with lines title 'base shear', '' every ::1 using 1:($"
+      << col + 5 << "/1e6) axes x1y2 with lines title 'overturning moment'\nunset multiplot\n";
+  }
+  const int rc = std::system(("gnuplot '" + script + "' 2>'" + png + ".err'").c_str());
+  if (rc != 0) {
+    std::ifstream e(png + ".err");
+    std::stringstream ss;
+    ss << e.rdbuf();
+    return "gnuplot failed: " + ss.str();
+  }
+  std::remove((png + ".err").c_str());
+  return "";
+}
+
+}  // namespace icedem::io

@@ -1,0 +1,47 @@
+#pragma once
+// What a run leaves in its folder: loads.csv, summary.json, loads.png.
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "sim/backend/stepper.h"
+#include "sim/io/load_stats.h"
+
+namespace icedem::io {
+
+// Rig totals at one sample: base shear (sum of the legs' horizontal forces) and overturning
+// moment (sum of the legs' horizontal moments about the reference point).
+struct RigTotals {
+  double shear_x, shear_y, shear, moment_x, moment_y, moment;
+};
+RigTotals rig_totals(const LoadSample& s);
+
+// Streams samples to loads.csv: time, per leg Fx Fy Fz Mx My Mz (+ displacement for compliant
+// legs), then the rig totals; the header names each column with its unit.
+class LoadWriter {
+ public:
+  LoadWriter(const std::string& path, const std::vector<LegSpec>& legs);
+  void write(const std::vector<LoadSample>& samples);
+  const std::vector<LoadSample>& all() const { return kept_; }
+
+ private:
+  std::ofstream f_;
+  std::vector<LegSpec> legs_;
+  std::vector<LoadSample> kept_;
+};
+
+struct LegSummary {
+  std::string name;
+  SeriesStats fx, fy, fz, mx, my, mz, horizontal;
+};
+struct LoadSummary {
+  std::vector<LegSummary> legs;
+  SeriesStats shear, moment;
+};
+LoadSummary summarise(const std::vector<LoadSample>& samples, const std::vector<LegSpec>& legs, double dt);
+
+// Draws loads.png (per-leg Fx and Fy histories, kN, as the paper's Figs. 14-16) with gnuplot.
+// Returns an empty string on success, else the reason it could not.
+std::string plot_loads(const std::string& csv, const std::string& png, const std::vector<LegSpec>& legs);
+
+}  // namespace icedem::io

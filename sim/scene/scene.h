@@ -1,0 +1,77 @@
+#pragma once
+// SceneDesc: everything a run needs, as plain data in SI units, filled from a TOML scene
+// file (scene_toml.cpp) with defaults, and turned into a simulation by sim/scene/setup.cpp.
+#include <string>
+#include <vector>
+
+#include "sim/core/material.h"
+#include "sim/core/sheet_builder.h"
+#include "sim/core/structure.h"
+
+namespace icedem::scene {
+
+struct SheetDesc {
+  SheetSpec spec;                  // origin.z is placed at the floating draft
+  physics::Vec3 initial_velocity{0, 0, 0};
+};
+
+struct DriveDesc {
+  double speed = 0.0;          // m/s, the far edge pushed at this speed
+  double direction_deg = 0.0;  // from +x, counter-clockwise
+  double band = 0.0;           // m, width of the driven band at the upstream edge (0: no push)
+  double ramp = 1.0;           // s
+};
+
+struct BoundaryDesc {
+  double edge_band = 0.0;       // m: lateral edges held by far-field springs (0: free)
+  double edge_stiffness = 0.0;  // N/m a particle (0: E h D / W, see docs/scenes.md)
+  double edge_damping_ratio = 1.0;
+};
+
+// A timed change of drive or current (the scene's timeline).
+struct TimelineEvent {
+  double time = 0;
+  bool set_drive = false, set_current = false;
+  double drive_speed = 0, drive_direction_deg = 0;
+  physics::Vec3 current{0, 0, 0};
+};
+
+struct TimeDesc {
+  double duration = 10.0;  // s
+  double dt = 0.0;         // s, 0: the stable step times dt_safety
+};
+
+struct OutputDesc {
+  double load_interval = 0.01;      // s between load samples
+  double snapshot_interval = 0.0;   // s between VTK snapshots (0: none)
+  double checkpoint_interval = 0.0; // s of simulated time between checkpoints (0: none)
+  double progress_interval = 2.0;   // s of wall time between progress lines
+};
+
+struct RenderDesc {
+  bool enabled = false;
+  int width = 1280, height = 720;
+  double fps = 30.0;
+  std::string camera = "oblique";
+  std::string color = "bond_state";
+  std::string format = "mp4";  // mp4 | png
+  int crf = 20;
+};
+
+struct SceneDesc {
+  std::string name = "scene";
+  std::string source;  // the file it came from
+  IceMaterial ice;
+  NumericsSettings numerics;
+  WaterSettings water;
+  SheetDesc sheet;
+  DriveDesc drive;
+  BoundaryDesc boundaries;
+  Structure structure;
+  std::vector<TimelineEvent> timeline;
+  TimeDesc time;
+  OutputDesc output;
+  RenderDesc render;
+};
+
+}  // namespace icedem::scene

@@ -1,0 +1,73 @@
+#include "sim/scene/setup.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace icedem::scene {
+
+physics::Vec3 drive_vector(double speed, double direction_deg) {
+  const double a = direction_deg * M_PI / 180.0;
+  return {speed * std::cos(a), speed * std::sin(a), 0.0};
+}
+
+namespace {
+// Draft of a sphere-model sheet: the depth below the top-layer... found by bisection so that
+// the submerged cap volumes carry the weight.
+double sphere_draft(const HostState& s, double r, double rho_ratio) {
+  double zmin = 1e300, zmax = -1e300;
+  for (const auto& x : s.x) zmin = std::min(zmin, x.z - r), zmax = std::max(zmax, x.z + r);
+  const double vol = 4.0 / 3.0 * M_PI * r * r * r;
+  double lo = zmin, hi = zmax;
+  for (int it = 0; it < 60; ++it) {
+    const double level = 0.5 * (lo + hi);
+    double sub = 0;
+    for (const auto& x : s.x) sub += physics::sphere_cap_volume(r, level - (x.z - r));
+    if (sub / (s.size() * vol) > rho_ratio) hi = level; else lo = level;
+  }
+  return 0.5 * (lo + hi) - zmin;
+}
+}  // namespace
+
+Simulation build_simulation(const SceneDesc& d) {
+  Simulation sim;
+  SheetSpec spec = d.sheet.spec;
+  sim.layout = sheet_layout(spec);
+  const double ratio = d.ice.density / d.water.density;
+  spec.origin.z = 0.0;
+  build_sheet(spec, sim.state);
+  if (d.water.enabled) {
+    sim.draft = d.water.model == physics::kBuoyancyPlate
+                    ? ratio * spec.thickness
+                    : sphere_draft(sim.state, 0.5 * spec.diameter, ratio) +
+                          (0.5 * (spec.thickness - (sim.layout.layers - 1) * spec.diameter * std::sqrt(2.0 / 3.0)) -
+                           0.5 * spec.diameter);
+    const double shift = d.water.level - sim.draft;
+    for (auto& x : sim.state.x) x.z += shift;
+  }
+  mark_boundaries(spec, {d.drive.band, d.boundaries.edge_band}, 0, sim.state);
+  for (auto& v : sim.state.v) v = d.sheet.initial_velocity;
+  const PlateInfo plate{spec.thickness, sim.layout.layers};
+  const bool plate_model = d.water.model == physics::kBuoyancyPlate;
+  sim.params = make_params(d.ice, spec.diameter, d.numerics, sim.state, d.water, plate_model ? &plate : nullptr);
+  auto& st = sim.params.step;
+  st.drive_velocity = drive_vector(d.drive.speed, d.drive.direction_deg);
+  if (d.boundaries.edge_band > 0) {
+    // Default: a far-field strip of ice as wide as the sheet, E (h D) / W for each edge particle.
+    st.edge_stiffness = d.boundaries.edge_stiffness > 0
+                            ? d.boundaries.edge_stiffness
+                            : d.ice.youngs_modulus * spec.thickness * spec.diameter / spec.width;
+    st.edge_damping = d.boundaries.edge_damping_ratio * 2.0 * std::sqrt(st.edge_stiffness * sim.params.particle.mass);
+  }
+  sim.options.structure = d.structure;
+  sim.options.sample_every = std::max(1, static_cast<int>(std::lround(d.output.load_interval / st.dt)));
+  return sim;
+}
+
+double bytes_per_particle(const physics::SimParams& p, double bpp, int legs) {
+  const double per_particle = 7 * 24 + 32 + 1 + 8 + 12 + 24 + 12 + 12 + 16 + 8 + 8 + 4 * 6;
+  const double per_slot = 4 * 4 + 2 * 12 + 36 + 4;  // a_nei, l_p, l_n x2, pair_bond, springs x2, force, rev
+  const double per_bond = 8 + 8 + sizeof(physics::BondState) + sizeof(physics::BondForce) + 8;
+  return per_particle + p.max_neighbors * per_slot + bpp * per_bond + legs * 6 * 8;
+}
+
+}  // namespace icedem::scene

@@ -1,0 +1,25 @@
+#pragma once
+// Turns a SceneDesc into the initial state, kernel parameters and stepper options.
+#include "sim/backend/stepper.h"
+#include "sim/scene/scene.h"
+
+namespace icedem::scene {
+
+struct Simulation {
+  HostState state;
+  physics::SimParams params;
+  StepperOptions options;
+  SheetLayout layout;
+  double draft = 0;  // m, the sheet's initial floating draft
+};
+
+Simulation build_simulation(const SceneDesc& d);
+
+// Drive velocity for a speed and a direction from +x (degrees).
+physics::Vec3 drive_vector(double speed, double direction_deg);
+
+// Estimated device bytes per particle (the CUDA backend's layout), for `icedem info` and the
+// memory check made before allocating.
+double bytes_per_particle(const physics::SimParams& p, double bonds_per_particle, int legs);
+
+}  // namespace icedem::scene
