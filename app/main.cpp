@@ -25,7 +25,8 @@ int main(int argc, char** argv) {
 
   icedem::app::RunOptions run;
   auto* r = app.add_subcommand("run", "Run a scene: loads.csv, summary.json, loads.png, log.txt in the run folder");
-  r->add_option("scene", run.scene, "Scene file (TOML)")->required();
+  r->add_option("scene", run.scene, "Scene file (TOML); not with --resume");
+  r->add_option("--resume", run.resume, "Continue the run in this folder from its last checkpoint");
   r->add_option("--backend", run.backend, "auto, cpu or cuda")->check(CLI::IsMember({"auto", "cpu", "cuda"}));
   r->add_option("--out", run.out, "Run folder (default out/<scene name>)");
   r->add_option("--set", run.sets, "Override a scene key: --set section.key=value")->expected(1)->take_all();
@@ -52,7 +53,13 @@ int main(int argc, char** argv) {
   }
   try {
     if (*b) return icedem::app::run_bench(bench);
-    if (*r) return icedem::app::run_scene(run);
+    if (*r) {
+      if (run.scene.empty() == run.resume.empty()) {
+        std::cerr << "icedem run: give either a scene file or --resume RUN_DIR\n";
+        return 2;
+      }
+      return icedem::app::run_scene(run);
+    }
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);
     if (*val) return icedem::app::validate_scene(val_scene, val_sets);
   } catch (const icedem::scene::SceneError& e) {

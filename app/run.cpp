@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +15,7 @@
 
 #include "sim/backend/stepper.h"
 #include "sim/core/material.h"
+#include "sim/io/checkpoint.h"
 #include "sim/io/run_output.h"
 #include "sim/scene/scene_toml.h"
 #include "sim/scene/setup.h"
@@ -25,9 +27,12 @@ using nlohmann::json;
 
 namespace {
 
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void on_stop_signal(int) { g_stop = 1; }
+
 class Log {
  public:
-  explicit Log(const fs::path& p) : f_(p) {}
+  explicit Log(const fs::path& p, bool append = false) : f_(p, append ? std::ios::app : std::ios::trunc) {}
   template <class... A>
   void line(const A&... a) {
     std::ostringstream s;
@@ -96,40 +101,99 @@ int info_scene(const std::string& path, const std::vector<std::string>& sets) {
 }
 
 int run_scene(const RunOptions& o) {
-  scene::SceneDesc d = scene::load_scene(o.scene, o.sets);
-  if (o.duration > 0) d.time.duration = o.duration;
-  const fs::path out = o.out.empty() ? fs::path("out") / d.name : fs::path(o.out);
-  if (fs::exists(out) && !fs::is_empty(out)) {
-    if (!o.force) {
+  const bool resuming = !o.resume.empty();
+  fs::path out;
+  scene::SceneDesc d;
+  std::string resolved;
+  if (resuming) {
+    out = o.resume;
+    if (!o.sets.empty()) {
+      std::cerr << "icedem: --set cannot change a run being resumed (its resolved.toml is fixed)\n";
+      return 2;
+    }
+    const fs::path rt = out / "resolved.toml";
+    if (!fs::exists(rt) || !fs::exists(out / "checkpoint.bin")) {
+      std::cerr << "icedem: " << out.string() << " holds no resumable run (needs resolved.toml and checkpoint.bin)\n";
+      return 2;
+    }
+    d = scene::load_scene(rt.string());
+    std::ifstream f(rt);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    resolved = ss.str();
+    if (o.duration > 0) d.time.duration = o.duration;
+  } else {
+    d = scene::load_scene(o.scene, o.sets);
+    if (o.duration > 0) d.time.duration = o.duration;
+    out = o.out.empty() ? fs::path("out") / d.name : fs::path(o.out);
+    if (fs::exists(out) && !fs::is_empty(out) && !o.force) {
       std::cerr << "icedem: " << out.string() << " exists and holds an earlier run; use --force to replace it\n";
       return 2;
     }
+    resolved = scene::scene_to_toml(d);
   }
+  const std::uint32_t scene_crc = io::crc32_of(resolved);
   scene::Simulation sim = scene::build_simulation(d);
+  StepperSnapshot snap;
+  if (resuming) {
+    try {
+      snap = io::read_checkpoint((out / "checkpoint.bin").string(), scene_crc);
+    } catch (const io::CheckpointError& e) {
+      std::cerr << "icedem: cannot resume: " << e.what() << "\n";
+      return 2;
+    }
+    if (snap.state.x.size() != sim.state.size()) {
+      std::cerr << "icedem: cannot resume: checkpoint has " << snap.state.x.size() << " particles, the scene "
+                << sim.state.size() << "\n";
+      return 2;
+    }
+    sim.state.x = snap.state.x;
+    sim.state.v = snap.state.v;
+    sim.state.w = snap.state.w;
+    sim.state.q = snap.state.q;
+    sim.state.bond_state = snap.state.bond_state;
+    sim.options.resume = &snap;
+  }
   const Backend backend = parse_backend(o.backend);
   auto stepper = make_stepper(backend, sim.state, sim.params, sim.options);
   // The inputs are good and the device holds the run: only now touch the output folder.
-  if (fs::exists(out)) fs::remove_all(out);
-  fs::create_directories(out);
-  {
+  if (!resuming) {
+    if (fs::exists(out)) fs::remove_all(out);
+    fs::create_directories(out);
     std::ofstream r(out / "resolved.toml");
-    r << scene::scene_to_toml(d);
+    r << resolved;
   }
-  Log log(out / "log.txt");
+  Log log(out / "log.txt", resuming);
   const auto& p = stepper->params();
   const double n = static_cast<double>(sim.state.size());
-  log.line("icedem ", ICEDEM_VERSION, " (", ICEDEM_COMMIT, ") run of ", o.scene);
+  if (resuming)
+    log.line("resumed at t = ", stepper->time(), " s (step ", stepper->counters().steps, ") from ",
+             (out / "checkpoint.bin").string());
+  else
+    log.line("icedem ", ICEDEM_VERSION, " (", ICEDEM_COMMIT, ") run of ", o.scene);
   log.line("backend ", backend_name(stepper->backend()), " on ", stepper->device_name());
   log.line(sim.state.size(), " particles, ", sim.state.bonds.size(), " bonds, ", d.structure.legs.size(), " legs, dt ",
            p.step.dt, " s, duration ", d.time.duration, " s");
-  io::LoadWriter loads((out / "loads.csv").string(), d.structure.legs);
+  io::LoadWriter loads((out / "loads.csv").string(), d.structure.legs, resuming ? stepper->time() : -1.0);
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  auto checkpoint = [&] {
+    loads.write(stepper->take_load_samples());
+    io::write_checkpoint((out / "checkpoint.bin").string(), stepper->snapshot(), scene_crc);
+    log.file() << "checkpoint at t = " << stepper->time() << " s\n";
+  };
+  const double ck = d.output.checkpoint_interval;
+  double next_ckpt = ck > 0 ? (std::floor(stepper->time() / ck + 1e-9) + 1) * ck : 1e300;
 
   const long long total = static_cast<long long>(std::ceil(d.time.duration / p.step.dt - 1e-9));
+  long long done = stepper->counters().steps;
   const bool tty = isatty(STDOUT_FILENO);
   std::size_t next_event = 0;
+  while (next_event < d.timeline.size() && d.timeline[next_event].time < stepper->time() - 0.5 * p.step.dt)
+    ++next_event;  // already applied before the checkpoint
   const auto t0 = std::chrono::steady_clock::now();
   auto last_print = t0;
-  long long done = 0;
+  const long long done0 = done;
   const int chunk = 200;
   std::size_t broken = 0;
   while (done < total) {
@@ -145,15 +209,27 @@ int run_scene(const RunOptions& o) {
           static_cast<long long>(std::ceil((d.timeline[next_event].time - stepper->time()) / p.step.dt - 1e-9));
       n_now = std::max<long long>(1, std::min(n_now, to_event));
     }
+    const long long to_ckpt = static_cast<long long>(std::ceil((next_ckpt - stepper->time()) / p.step.dt - 1e-9));
+    n_now = std::max<long long>(1, std::min(n_now, to_ckpt));
     stepper->step(static_cast<int>(n_now));
     done += n_now;
+    if (stepper->time() >= next_ckpt - 0.5 * p.step.dt) {
+      checkpoint();
+      next_ckpt += ck;
+    }
+    if (g_stop) {
+      checkpoint();
+      if (tty) std::printf("\n");
+      log.line("interrupted at t = ", stepper->time(), " s; continue with: icedem run --resume ", out.string());
+      return 130;
+    }
     const auto now = std::chrono::steady_clock::now();
     const double since = std::chrono::duration<double>(now - last_print).count();
     if (since >= d.output.progress_interval || done == total) {
       loads.write(stepper->take_load_samples());
       broken = stepper->broken_bonds();
       const double wall = std::chrono::duration<double>(now - t0).count();
-      const double sps = done / wall;
+      const double sps = (done - done0) / wall;
       char line[256];
       std::snprintf(line, sizeof line, "t = %.3f / %.3f s (%5.1f%%)  %.0f steps/s  %.3g particle-steps/s  ETA %s  broken bonds %zu",
                     stepper->time(), d.time.duration, 100.0 * done / total, sps, sps * n,
@@ -197,7 +273,7 @@ int run_scene(const RunOptions& o) {
                   {"dt_s", p.step.dt},
                   {"simulated_s", stepper->time()},
                   {"wall_s", wall},
-                  {"particle_steps_per_s", n * done / wall},
+                  {"particle_steps_per_s", n * (done - done0) / wall},
                   {"load_samples", loads.all().size()},
                   {"load_interval_s", sample_dt},
                   {"legs", legs},
@@ -209,7 +285,8 @@ int run_scene(const RunOptions& o) {
   }
   const std::string plot = io::plot_loads((out / "loads.csv").string(), (out / "loads.png").string(), d.structure.legs);
   if (!plot.empty()) log.line("warning: loads.png not drawn: ", plot);
-  log.line("done: ", done, " steps in ", wall, " s wall, ", n * done / wall, " particle-steps/s; results in ",
+  log.line("done: ", done - done0, " steps in ", wall, " s wall, ", n * (done - done0) / wall,
+           " particle-steps/s; results in ",
            out.string());
   for (const auto& l : ls.legs)
     log.line(l.name, ": Fx max ", l.fx.max / 1e3, " kN, mean ", l.fx.mean / 1e3, " kN, std ", l.fx.std / 1e3,

@@ -4,8 +4,8 @@
 
 namespace icedem::app {
 
-// Exit codes: 0 ok, 2 bad input (scene, options, files), 3 the simulation stopped (blow-up),
-// 1 other failures (I/O, device).
+// Exit codes: 0 ok, 2 bad input (scene, options, files, checkpoint), 3 the simulation stopped
+// (blow-up), 130 interrupted (a checkpoint was written), 1 other failures (I/O, device).
 struct RunOptions {
   std::string scene;
   std::string backend = "auto";
@@ -13,6 +13,7 @@ struct RunOptions {
   std::vector<std::string> sets;
   double duration = 0;  // 0: the scene's
   bool force = false;
+  std::string resume;   // run folder to continue from its checkpoint
 };
 
 int run_scene(const RunOptions& o);

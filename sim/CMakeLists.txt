@@ -8,10 +8,11 @@ add_library(icedem_sim STATIC
   scene/scene_toml.cpp
   scene/setup.cpp
   io/run_output.cpp
+  io/checkpoint.cpp
   backend/stepper_factory.cpp
   backend/cpu/cpu_stepper.cpp)
 target_include_directories(icedem_sim PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(icedem_sim PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen tomlplusplus::tomlplusplus)
+target_link_libraries(icedem_sim PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen tomlplusplus::tomlplusplus ZLIB::ZLIB)
 target_compile_definitions(icedem_sim PUBLIC ICEDEM_VERSION="${PROJECT_VERSION}" ICEDEM_COMMIT="${ICEDEM_COMMIT}")
 
 if(ICEDEM_HAVE_CUDA)

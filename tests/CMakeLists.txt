@@ -6,7 +6,8 @@ add_executable(icedem_tests
   unit/test_structure.cpp
   unit/test_load_stats.cpp
   backend/test_backends.cpp
-  backend/test_water_structure.cpp)
+  backend/test_water_structure.cpp
+  backend/test_checkpoint.cpp)
 target_link_libraries(icedem_tests PRIVATE icedem_sim GTest::gtest GTest::gtest_main)
 # CUDA instances of the backend suites are named */cuda and carry the label gpu; they skip
 # (and ctest reports them skipped) where no CUDA device is present.

@@ -40,9 +40,24 @@ struct LoadSample {
   std::vector<LegLoad> legs;
 };
 
+// Everything a stepper needs to continue exactly where it stopped: particle and bond state,
+// the neighbour list with its contact histories, the pending status check, leg states.
+struct StepperSnapshot {
+  HostState state;
+  std::vector<physics::Vec3> x_ref, leg_offset, leg_velocity;
+  std::vector<int> s_jgi, l_p, l_n, pair_bond, rev_start, rev_slot;
+  std::vector<physics::Vec3f> spring;
+  std::int64_t steps = 0, rebuilds = 0;
+  std::int64_t check_step = 0;
+  int check_pending = 0;
+  int status[4] = {0, 0, -1, 0};
+  physics::Vec3 drive{0, 0, 0}, current{0, 0, 0};
+};
+
 struct StepperOptions {
   Structure structure;   // legs; none by default
   int sample_every = 0;  // steps between load samples (0: no sampling)
+  const StepperSnapshot* resume = nullptr;  // continue from this state instead of the HostState
 };
 
 class Stepper {
@@ -58,6 +73,8 @@ class Stepper {
   virtual StepperCounters counters() const = 0;
   virtual std::string device_name() const = 0;
   virtual Backend backend() const = 0;
+  // The complete state for a checkpoint (load samples must have been taken first).
+  virtual StepperSnapshot snapshot() = 0;
   // Load samples taken since the last call (oldest first).
   virtual std::vector<LoadSample> take_load_samples() = 0;
   virtual void set_drive_velocity(physics::Vec3 v) = 0;

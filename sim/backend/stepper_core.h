@@ -110,9 +110,52 @@ class StepperCore final : public Stepper {
     status_.resize(1);
     reset_status();
 
-    build_neighbors();
-    check_build();
-    compute_forces(false);
+    if (o.resume) {
+      restore(*o.resume);
+    } else {
+      build_neighbors();
+      check_build();
+      compute_forces(false);
+    }
+  }
+
+  StepperSnapshot snapshot() override {
+    if (slot_ > 0) throw std::logic_error("take the load samples before a snapshot");
+    StepperSnapshot c;
+    c.state.resize(n_);
+    download(c.state);
+    fext_.download(c.state.f_ext);
+    flags_.download(c.state.flags);
+    slab_lo_.download(c.state.slab_lo);
+    slab_hi_.download(c.state.slab_hi);
+    anchor_.download(c.state.anchor);
+    edge_normal_.download(c.state.edge_normal);
+    xref_.download(c.x_ref);
+    leg_offset_.download(c.leg_offset);
+    leg_velocity_.download(c.leg_velocity);
+    s_jgi_[cur_].download(c.s_jgi);
+    l_p_.download(c.l_p);
+    l_n_[cur_].download(c.l_n);
+    pair_bond_.download(c.pair_bond);
+    rev_start_.download(c.rev_start);
+    rev_slot_.download(c.rev_slot);
+    spring_[cur_].download(c.spring);
+    c.steps = counters_.steps;
+    c.rebuilds = counters_.rebuilds;
+    c.check_step = check_step_;
+    c.check_pending = check_pending_ ? 1 : 0;
+    if (check_pending_) {
+      exec_.wait_copy(&status_host_);
+      exec_.post_copy(status_.data(), sizeof(kernels::StepStatus));  // keep the copy pending
+    }
+    const kernels::StepStatus st = status_host_;
+    c.status[0] = st.rebuild;
+    c.status[1] = st.error;
+    c.status[2] = st.error_particle;
+    c.status[3] = st.max_count;
+    c.drive = p_.step.drive_velocity;
+    c.current = p_.water.current;
+    return c;
   }
 
   void step(int nsteps) override {
@@ -335,6 +378,36 @@ class StepperCore final : public Stepper {
             n_jgi_.data(), s_jgi_[cur_].data(), l_p_.data(), l_n_[cur_].data(), pair_bond_.data(),
             spring_[cur_].data(), pair_force_.data(), rev_count_.data(), rev_start_.data(),
             rev_slot_.data(), p_.max_neighbors};
+  }
+
+  void restore(const StepperSnapshot& c) {
+    const std::size_t cap = static_cast<std::size_t>(n_) * p_.max_neighbors;
+    if (c.x_ref.size() != static_cast<std::size_t>(n_) || c.s_jgi.size() != static_cast<std::size_t>(n_) + 1 ||
+        c.l_n.size() != cap || c.spring.size() != cap || c.leg_offset.size() != static_cast<std::size_t>(n_legs_))
+      throw std::invalid_argument("checkpoint does not match this scene (particle, neighbour or leg counts differ)");
+    xref_.upload(c.x_ref);
+    f_.upload(c.state.force);
+    t_.upload(c.state.torque);
+    s_jgi_[cur_].upload(c.s_jgi);
+    l_p_.upload(c.l_p);
+    l_n_[cur_].upload(c.l_n);
+    pair_bond_.upload(c.pair_bond);
+    rev_start_.upload(c.rev_start);
+    rev_slot_.upload(c.rev_slot);
+    spring_[cur_].upload(c.spring);
+    if (n_legs_ > 0) {
+      leg_offset_.upload(c.leg_offset);
+      leg_velocity_.upload(c.leg_velocity);
+    }
+    counters_.steps = c.steps;
+    counters_.rebuilds = c.rebuilds;
+    check_step_ = c.check_step;
+    check_pending_ = c.check_pending != 0;
+    kernels::StepStatus st{c.status[0], c.status[1], c.status[2], c.status[3]};
+    status_.upload(&st, 1);
+    if (check_pending_) exec_.post_copy(status_.data(), sizeof(kernels::StepStatus));
+    p_.step.drive_velocity = c.drive;
+    p_.water.current = c.current;
   }
 
   void reset_status() { exec_.for_each(1, kernels::ResetStatus{status_.data()}); }

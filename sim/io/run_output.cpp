@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
@@ -22,7 +23,57 @@ RigTotals rig_totals(const LoadSample& s) {
   return t;
 }
 
-LoadWriter::LoadWriter(const std::string& path, const std::vector<LegSpec>& legs) : f_(path), legs_(legs) {
+namespace {
+// Reads back the rows of a loads.csv written by LoadWriter (for a resumed run).
+std::vector<LoadSample> read_rows(const std::string& path, const std::vector<LegSpec>& legs, double upto,
+                                  std::vector<std::string>& lines) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path + " to resume");
+  std::vector<LoadSample> rows;
+  std::string header;
+  std::getline(in, header);
+  lines.push_back(header);
+  for (std::string line; std::getline(in, line);) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) v.push_back(std::stod(c));
+    if (v.empty() || v[0] > upto + 1e-12) break;
+    LoadSample s{v[0], {}};
+    std::size_t col = 1;
+    for (const auto& l : legs) {
+      if (col + 6 > v.size()) throw std::runtime_error(path + ": row with too few columns");
+      s.legs.push_back({{v[col], v[col + 1], v[col + 2]}, {v[col + 3], v[col + 4], v[col + 5]}, {0, 0, 0}});
+      col += 6;
+      if (l.compliant.enabled) s.legs.back().offset = physics::norm(l.compliant.direction) > 0
+                                   ? (v[col++] / physics::norm(l.compliant.direction)) * l.compliant.direction
+                                   : physics::Vec3{0, 0, 0};
+    }
+    rows.push_back(std::move(s));
+    lines.push_back(line);
+  }
+  return rows;
+}
+}  // namespace
+
+LoadWriter::LoadWriter(const std::string& path, const std::vector<LegSpec>& legs, double append_after)
+    : legs_(legs) {
+  if (append_after >= 0) {
+    // Keep the rows up to the checkpoint verbatim; later ones were written after it.
+    std::vector<std::string> lines;
+    kept_ = read_rows(path, legs, append_after, lines);
+    const std::string tmp = path + ".tmp";
+    {
+      std::ofstream t(tmp, std::ios::trunc);
+      for (const auto& l : lines) t << l << "\n";
+      if (!t) throw std::runtime_error("cannot write " + tmp);
+    }
+    std::filesystem::rename(tmp, path);
+    f_.open(path, std::ios::app);
+    if (!f_) throw std::runtime_error("cannot write " + path);
+    f_ << std::setprecision(9);
+    return;
+  }
+  f_.open(path);
   if (!f_) throw std::runtime_error("cannot write " + path);
   f_ << "time_s";
   for (const auto& l : legs_) {

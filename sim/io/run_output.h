@@ -20,7 +20,8 @@ RigTotals rig_totals(const LoadSample& s);
 // legs), then the rig totals; the header names each column with its unit.
 class LoadWriter {
  public:
-  LoadWriter(const std::string& path, const std::vector<LegSpec>& legs);
+  // append_after >= 0: continue an existing file, keeping its rows up to that time.
+  LoadWriter(const std::string& path, const std::vector<LegSpec>& legs, double append_after = -1);
   void write(const std::vector<LoadSample>& samples);
   const std::vector<LoadSample>& all() const { return kept_; }
 

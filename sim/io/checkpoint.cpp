@@ -1,0 +1,157 @@
+#include "sim/io/checkpoint.h"
+
+#include <zlib.h>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <type_traits>
+#include <vector>
+
+namespace icedem::io {
+namespace {
+
+constexpr char kMagic[8] = {'I', 'C', 'E', 'D', 'E', 'M', 'C', 'K'};
+
+class Writer {
+ public:
+  template <class T>
+  void pod(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const char* p = reinterpret_cast<const char*>(&v);
+    buf.insert(buf.end(), p, p + sizeof(T));
+  }
+  template <class T>
+  void vec(const std::vector<T>& v) {
+    pod(static_cast<std::uint64_t>(v.size()));
+    const char* p = reinterpret_cast<const char*>(v.data());
+    buf.insert(buf.end(), p, p + v.size() * sizeof(T));
+  }
+  std::vector<char> buf;
+};
+
+class Reader {
+ public:
+  Reader(const char* p, std::size_t n, const std::string& file) : p_(p), n_(n), file_(file) {}
+  template <class T>
+  void pod(T& v) {
+    need(sizeof(T));
+    std::memcpy(&v, p_ + at_, sizeof(T));
+    at_ += sizeof(T);
+  }
+  template <class T>
+  void vec(std::vector<T>& v) {
+    std::uint64_t n = 0;
+    pod(n);
+    if (n > n_ / sizeof(T) + 1) throw CheckpointError(file_ + ": corrupt checkpoint (array length)");
+    need(n * sizeof(T));
+    v.resize(n);
+    std::memcpy(static_cast<void*>(v.data()), p_ + at_, n * sizeof(T));
+    at_ += n * sizeof(T);
+  }
+  bool done() const { return at_ == n_; }
+
+ private:
+  void need(std::size_t k) {
+    if (at_ + k > n_) throw CheckpointError(file_ + ": truncated checkpoint");
+  }
+  const char* p_;
+  std::size_t n_, at_ = 0;
+  std::string file_;
+};
+
+template <class IO, class S>
+void fields(IO& io, S& s) {
+  io.vec(s.state.x);
+  io.vec(s.state.v);
+  io.vec(s.state.w);
+  io.vec(s.state.q);
+  io.vec(s.state.f_ext);
+  io.vec(s.state.flags);
+  io.vec(s.state.slab_lo);
+  io.vec(s.state.slab_hi);
+  io.vec(s.state.anchor);
+  io.vec(s.state.edge_normal);
+  io.vec(s.state.force);
+  io.vec(s.state.torque);
+  io.vec(s.state.bond_state);
+  io.vec(s.x_ref);
+  io.vec(s.leg_offset);
+  io.vec(s.leg_velocity);
+  io.vec(s.s_jgi);
+  io.vec(s.l_p);
+  io.vec(s.l_n);
+  io.vec(s.pair_bond);
+  io.vec(s.rev_start);
+  io.vec(s.rev_slot);
+  io.vec(s.spring);
+  io.pod(s.steps);
+  io.pod(s.rebuilds);
+  io.pod(s.check_step);
+  io.pod(s.check_pending);
+  io.pod(s.status);
+  io.pod(s.drive);
+  io.pod(s.current);
+}
+
+}  // namespace
+
+std::uint32_t crc32_of(const std::string& text) {
+  return static_cast<std::uint32_t>(
+      crc32(0L, reinterpret_cast<const Bytef*>(text.data()), static_cast<uInt>(text.size())));
+}
+
+void write_checkpoint(const std::string& path, const StepperSnapshot& s, std::uint32_t scene_crc) {
+  Writer w;
+  auto& mut = const_cast<StepperSnapshot&>(s);  // fields() is shared with the reader
+  fields(w, mut);
+  const std::uint32_t crc =
+      static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(w.buf.data()), static_cast<uInt>(w.buf.size())));
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw CheckpointError("cannot write " + tmp);
+    const std::uint64_t size = w.buf.size();
+    f.write(kMagic, 8);
+    f.write(reinterpret_cast<const char*>(&kCheckpointVersion), 4);
+    f.write(reinterpret_cast<const char*>(&scene_crc), 4);
+    f.write(reinterpret_cast<const char*>(&size), 8);
+    f.write(w.buf.data(), static_cast<std::streamsize>(w.buf.size()));
+    f.write(reinterpret_cast<const char*>(&crc), 4);
+    f.flush();
+    if (!f) throw CheckpointError("writing " + tmp + " failed (disk full?)");
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+StepperSnapshot read_checkpoint(const std::string& path, std::uint32_t scene_crc) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw CheckpointError(path + ": cannot open checkpoint");
+  std::vector<char> all((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const std::size_t head = 8 + 4 + 4 + 8;
+  if (all.size() < head + 4 || std::memcmp(all.data(), kMagic, 8) != 0)
+    throw CheckpointError(path + ": not an icedem checkpoint");
+  std::uint32_t version, scene, crc;
+  std::uint64_t size;
+  std::memcpy(&version, all.data() + 8, 4);
+  std::memcpy(&scene, all.data() + 12, 4);
+  std::memcpy(&size, all.data() + 16, 8);
+  if (version != kCheckpointVersion)
+    throw CheckpointError(path + ": checkpoint format version " + std::to_string(version) + ", this icedem reads " +
+                          std::to_string(kCheckpointVersion));
+  if (all.size() != head + size + 4) throw CheckpointError(path + ": truncated checkpoint");
+  std::memcpy(&crc, all.data() + head + size, 4);
+  const std::uint32_t got =
+      static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(all.data() + head), static_cast<uInt>(size)));
+  if (got != crc) throw CheckpointError(path + ": checksum mismatch, the checkpoint is corrupt");
+  if (scene != scene_crc)
+    throw CheckpointError(path + ": checkpoint belongs to another scene (resolved.toml changed since it was written)");
+  StepperSnapshot s;
+  Reader r(all.data() + head, size, path);
+  fields(r, s);
+  if (!r.done()) throw CheckpointError(path + ": trailing bytes in checkpoint");
+  return s;
+}
+
+}  // namespace icedem::io

@@ -1,0 +1,126 @@
+// Claims: a run stopped at a checkpoint and resumed is bit-identical to an uninterrupted one;
+// a corrupt, truncated or foreign checkpoint is refused with a message.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "sim/backend/stepper.h"
+#include "sim/core/bench_sheet.h"
+#include "sim/io/checkpoint.h"
+
+using namespace icedem;
+
+namespace {
+class CheckpointTest : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    backend_ = parse_backend(GetParam());
+    if (backend_ == Backend::kCuda && !cuda_available()) GTEST_SKIP() << cuda_unavailable_reason();
+    dir_ = std::filesystem::temp_directory_path() / ("icedem_ckpt_" + GetParam() + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  Backend backend_{};
+  std::filesystem::path dir_;
+};
+
+StepperOptions with_leg(const BenchSheet& b) {
+  StepperOptions o;
+  LegSpec leg;
+  leg.cylinder = {1.0, -5.0, 5.0};
+  leg.x = b.spec.length + 0.52;  // just beyond the edge that the outer bands drive into it
+  leg.y = 0.15 * b.spec.width;
+  leg.compliant = {true, 1.0e4, 1.0e6, 0.05, {1, 0, 0}};
+  add_leg(o.structure, leg);
+  o.sample_every = 7;
+  return o;
+}
+}  // namespace
+
+// A torn sheet hitting a compliant leg, 1000 steps straight vs 537 + checkpoint + 463 (the
+// checkpoint falls between status checks, with a check pending).
+TEST_P(CheckpointTest, ResumedRunIsBitIdentical) {
+  BenchSheet b = make_bench_sheet(3000);
+  const StepperOptions o = with_leg(b);
+  auto straight = make_stepper(backend_, b.state, b.params, o);
+  straight->step(1000);
+  HostState a = b.state;
+  straight->download(a);
+  const auto loads_a = straight->take_load_samples();
+  ASSERT_GT(loads_a.size(), 100u);
+
+  auto first = make_stepper(backend_, b.state, b.params, o);
+  first->step(537);
+  auto loads_b = first->take_load_samples();
+  const std::string path = (dir_ / "state.ckpt").string();
+  io::write_checkpoint(path, first->snapshot(), 1234u);
+  first.reset();
+
+  const StepperSnapshot snap = io::read_checkpoint(path, 1234u);
+  HostState s = b.state;  // bonds from the scene, state from the checkpoint
+  s.x = snap.state.x;
+  s.v = snap.state.v;
+  s.w = snap.state.w;
+  s.q = snap.state.q;
+  s.bond_state = snap.state.bond_state;
+  StepperOptions o2 = o;
+  o2.resume = &snap;
+  auto second = make_stepper(backend_, s, b.params, o2);
+  EXPECT_EQ(second->counters().steps, 537);
+  second->step(463);
+  HostState c = b.state;
+  second->download(c);
+  const auto more = second->take_load_samples();
+  loads_b.insert(loads_b.end(), more.begin(), more.end());
+
+  ASSERT_EQ(a.size(), c.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(std::memcmp(&a.x[i], &c.x[i], sizeof(a.x[i])), 0) << "position of particle " << i;
+    ASSERT_EQ(std::memcmp(&a.v[i], &c.v[i], sizeof(a.v[i])), 0) << "velocity of particle " << i;
+    ASSERT_EQ(std::memcmp(&a.w[i], &c.w[i], sizeof(a.w[i])), 0) << "spin of particle " << i;
+  }
+  for (std::size_t k = 0; k < a.bond_state.size(); ++k)
+    ASSERT_EQ(std::memcmp(&a.bond_state[k], &c.bond_state[k], sizeof(physics::BondState)), 0) << "bond " << k;
+  ASSERT_EQ(loads_a.size(), loads_b.size());
+  for (std::size_t k = 0; k < loads_a.size(); ++k) {
+    ASSERT_EQ(loads_a[k].legs[0].force.x, loads_b[k].legs[0].force.x) << "load sample " << k;
+    ASSERT_EQ(loads_a[k].legs[0].offset.x, loads_b[k].legs[0].offset.x) << "leg displacement " << k;
+  }
+}
+
+TEST_P(CheckpointTest, CorruptTruncatedOrForeignCheckpointRefused) {
+  BenchSheet b = make_bench_sheet(500);
+  auto st = make_stepper(backend_, b.state, b.params);
+  st->step(20);
+  const std::string path = (dir_ / "state.ckpt").string();
+  io::write_checkpoint(path, st->snapshot(), 77u);
+  EXPECT_NO_THROW(io::read_checkpoint(path, 77u));
+  auto expect_refused = [&](const std::string& what) {
+    try {
+      io::read_checkpoint(path, 77u);
+      ADD_FAILURE() << "accepted a " << what << " checkpoint";
+    } catch (const io::CheckpointError& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    }
+  };
+  EXPECT_THROW(io::read_checkpoint(path, 78u), io::CheckpointError);  // another scene
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(1000);
+    const char bad = 0x5a;
+    f.write(&bad, 1);
+  }
+  expect_refused("corrupt");
+  std::filesystem::resize_file(path, 500);
+  expect_refused("truncated");
+  {
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
+    f << "not a checkpoint at all";
+  }
+  expect_refused("foreign");
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, CheckpointTest, ::testing::Values("cpu", "cuda"),
+                         [](const auto& info) { return info.param; });
