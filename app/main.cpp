@@ -6,6 +6,7 @@
 
 #include "app/bench.h"
 #include "app/run.h"
+#include "app/sweep.h"
 #include "sim/scene/scene_toml.h"
 #include "sim/backend/stepper.h"
 
@@ -45,6 +46,18 @@ int main(int argc, char** argv) {
   val->add_option("scene", val_scene, "Scene file (TOML)")->required();
   val->add_option("--set", val_sets, "Override a scene key")->expected(1)->take_all();
 
+  icedem::app::SweepOptions sweep;
+  auto* sw = app.add_subcommand("sweep", "Run every combination of varied scene keys; one row each in sweep.csv");
+  sw->add_option("scene", sweep.scene, "Scene file (TOML)")->required();
+  sw->add_option("--vary", sweep.vary, "key=v1,v2,... (repeat for more keys)")->expected(1)->take_all()->required();
+  sw->add_option("--set", sweep.sets, "Fixed override for every case")->expected(1)->take_all();
+  sw->add_option("--out", sweep.out, "Sweep folder (default out/<scene name>-sweep)");
+  sw->add_option("--backend", sweep.backend, "auto, cpu or cuda")->check(CLI::IsMember({"auto", "cpu", "cuda"}));
+  sw->add_option("--duration", sweep.duration, "Simulated seconds for every case")->check(CLI::PositiveNumber);
+  sw->add_flag("--force", sweep.force, "Replace an existing sweep folder");
+  sw->add_flag("--emit-slurm", sweep.emit_slurm, "Write a Slurm job-array script (one task a case) instead of running");
+  sw->add_flag("--collect", sweep.collect, "Only gather the finished cases into sweep.csv");
+
   app.footer("Exit codes: 0 ok, 2 bad input, 3 the simulation stopped (unstable), 1 other failures.");
   try {
     app.parse(argc, argv);
@@ -60,6 +73,7 @@ int main(int argc, char** argv) {
       }
       return icedem::app::run_scene(run);
     }
+    if (*sw) return icedem::app::run_sweep(sweep);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);
     if (*val) return icedem::app::validate_scene(val_scene, val_sets);
   } catch (const icedem::scene::SceneError& e) {
