@@ -17,6 +17,7 @@
 #include "sim/core/material.h"
 #include "sim/io/checkpoint.h"
 #include "sim/io/run_output.h"
+#include "sim/io/vtk_writer.h"
 #include "sim/scene/scene_toml.h"
 #include "sim/scene/setup.h"
 
@@ -68,10 +69,6 @@ std::string fmt_time(double s) {
 int validate_scene(const std::string& path, const std::vector<std::string>& sets) {
   const scene::SceneDesc d = scene::load_scene(path, sets);
   const scene::Simulation sim = scene::build_simulation(d);
-  const double dt_stable = critical_time_step(sim.params);
-  if (d.time.dt > 0 && d.time.dt > 0.5 * dt_stable)
-    throw scene::SceneError(path + ": key 'time.dt': " + std::to_string(d.time.dt) +
-                            " s is above the stability limit 0.5 sqrt(m/k) = " + std::to_string(0.5 * dt_stable) + " s");
   std::cout << path << ": valid (" << sim.state.size() << " particles, " << sim.state.bonds.size() << " bonds, "
             << d.structure.legs.size() << " legs)\n";
   return 0;
@@ -155,6 +152,19 @@ int run_scene(const RunOptions& o) {
     sim.options.resume = &snap;
   }
   const Backend backend = parse_backend(o.backend);
+  if (backend == Backend::kCuda || (backend == Backend::kAuto && cuda_available())) {
+    // Refuse before allocating: a scene that does not fit on the GPU.
+    std::size_t free_b = 0, total_b = 0;
+    const double need = scene::bytes_per_particle(sim.params, double(sim.state.bonds.size()) / sim.state.size(),
+                                                  static_cast<int>(d.structure.legs.size())) *
+                        sim.state.size();
+    if (cuda_memory(free_b, total_b) && need > 0.95 * free_b) {
+      std::cerr << "icedem: " << (resuming ? o.resume : o.scene) << ": the scene needs about " << need / 1e9
+                << " GB of GPU memory, " << free_b / 1e9 << " GB of " << total_b / 1e9
+                << " GB are free; reduce the sheet or enlarge particle_diameter\n";
+      return 2;
+    }
+  }
   auto stepper = make_stepper(backend, sim.state, sim.params, sim.options);
   // The inputs are good and the device holds the run: only now touch the output folder.
   if (!resuming) {
@@ -185,6 +195,37 @@ int run_scene(const RunOptions& o) {
   const double ck = d.output.checkpoint_interval;
   double next_ckpt = ck > 0 ? (std::floor(stepper->time() / ck + 1e-9) + 1) * ck : 1e300;
 
+  // VTK snapshots k = 0, 1, ... at k * snapshot_interval; on resume, keep those up to the checkpoint.
+  const double si = d.output.snapshot_interval;
+  const fs::path vtk = out / "vtk";
+  io::PvdWriter pvd((vtk / "ice.pvd").string());
+  long long next_snap = 0;
+  HostState snap_state = sim.state;
+  auto snap_name = [](long long k) {
+    char b[32];
+    std::snprintf(b, sizeof b, "ice_%06lld.vtp", k);
+    return std::string(b);
+  };
+  auto snapshot = [&] {
+    stepper->download(snap_state);
+    io::write_ice_vtp((vtk / snap_name(next_snap)).string(), snap_state, p.bond, stepper->time());
+    pvd.add(stepper->time(), snap_name(next_snap));
+    ++next_snap;
+  };
+  if (si > 0) {
+    fs::create_directories(vtk);
+    if (!d.structure.legs.empty()) io::write_mesh_vtp((vtk / "legs.vtp").string(), io::structure_mesh(d.structure));
+    if (resuming) {
+      while (next_snap * si <= stepper->time() + 0.5 * p.step.dt && fs::exists(vtk / snap_name(next_snap))) {
+        pvd.add(next_snap * si, snap_name(next_snap));
+        ++next_snap;
+      }
+      for (long long k = next_snap; fs::exists(vtk / snap_name(k)); ++k) fs::remove(vtk / snap_name(k));
+    } else {
+      snapshot();
+    }
+  }
+
   const long long total = static_cast<long long>(std::ceil(d.time.duration / p.step.dt - 1e-9));
   long long done = stepper->counters().steps;
   const bool tty = isatty(STDOUT_FILENO);
@@ -211,8 +252,14 @@ int run_scene(const RunOptions& o) {
     }
     const long long to_ckpt = static_cast<long long>(std::ceil((next_ckpt - stepper->time()) / p.step.dt - 1e-9));
     n_now = std::max<long long>(1, std::min(n_now, to_ckpt));
+    if (si > 0) {
+      const long long to_snap =
+          static_cast<long long>(std::ceil((next_snap * si - stepper->time()) / p.step.dt - 1e-9));
+      n_now = std::max<long long>(1, std::min(n_now, to_snap));
+    }
     stepper->step(static_cast<int>(n_now));
     done += n_now;
+    if (si > 0 && stepper->time() >= next_snap * si - 0.5 * p.step.dt) snapshot();
     if (stepper->time() >= next_ckpt - 0.5 * p.step.dt) {
       checkpoint();
       next_ckpt += ck;

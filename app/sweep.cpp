@@ -52,12 +52,15 @@ int run_sweep(const SweepOptions& o) {
   for (const auto& a : axes) total *= a.values.size();
   std::vector<std::vector<std::string>> cases;  // the --set list of each case
   for (std::size_t i = 0; i < total; ++i) {
-    std::vector<std::string> sets = o.sets;
+    // The last axis varies fastest; the sets follow the axes' order (the columns of sweep.csv).
+    std::vector<std::size_t> pick(axes.size());
     std::size_t r = i;
-    for (auto it = axes.rbegin(); it != axes.rend(); ++it) {
-      sets.push_back(it->key + "=" + it->values[r % it->values.size()]);
-      r /= it->values.size();
+    for (std::size_t a = axes.size(); a-- > 0;) {
+      pick[a] = r % axes[a].values.size();
+      r /= axes[a].values.size();
     }
+    std::vector<std::string> sets = o.sets;
+    for (std::size_t a = 0; a < axes.size(); ++a) sets.push_back(axes[a].key + "=" + axes[a].values[pick[a]]);
     // Validate every case before running any, so a typo fails at once.
     const scene::SceneDesc d = scene::load_scene(o.scene, sets);
     (void)d;

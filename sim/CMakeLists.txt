@@ -9,6 +9,7 @@ add_library(icedem_sim STATIC
   scene/setup.cpp
   io/run_output.cpp
   io/checkpoint.cpp
+  io/vtk_writer.cpp
   backend/stepper_factory.cpp
   backend/cpu/cpu_stepper.cpp)
 target_include_directories(icedem_sim PUBLIC ${PROJECT_SOURCE_DIR})

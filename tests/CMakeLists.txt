@@ -13,3 +13,25 @@ target_link_libraries(icedem_tests PRIVATE icedem_sim GTest::gtest GTest::gtest_
 # (and ctest reports them skipped) where no CUDA device is present.
 gtest_discover_tests(icedem_tests TEST_FILTER "-*/cuda:*Cuda*" PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 gtest_discover_tests(icedem_tests TEST_FILTER "*/cuda:*Cuda*" PROPERTIES LABELS gpu DISCOVERY_TIMEOUT 60)
+
+# Command-line claims (label cli): scenes, bad input, run outputs, restart, sweeps.
+set(ICEDEM_BIN $<TARGET_FILE:icedem>)
+file(GLOB ICEDEM_SCENES ${PROJECT_SOURCE_DIR}/scenes/*.toml)
+foreach(scene ${ICEDEM_SCENES})
+  get_filename_component(name ${scene} NAME_WE)
+  add_test(NAME cli.validate.${name} COMMAND ${ICEDEM_BIN} validate ${scene})
+  set_tests_properties(cli.validate.${name} PROPERTIES LABELS cli)
+endforeach()
+add_test(NAME cli.info_jackup_truss_particles COMMAND ${ICEDEM_BIN} info ${PROJECT_SOURCE_DIR}/scenes/jackup-truss.toml)
+# 3.32e5 within 2%: 325,360 .. 338,640 particles.
+set_tests_properties(cli.info_jackup_truss_particles PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "particles +(32[5-9][0-9][0-9][0-9]|33[0-8][0-9][0-9][0-9]) ")
+add_test(NAME cli.bad_scenes COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_scenes.sh ${ICEDEM_BIN}
+         ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_scenes)
+add_test(NAME cli.run_outputs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/run_outputs.sh ${ICEDEM_BIN}
+         ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
+add_test(NAME cli.restart COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/restart.sh ${ICEDEM_BIN}
+         ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
+add_test(NAME cli.sweep_2x2 COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep.sh ${ICEDEM_BIN}
+         ${PROJECT_SOURCE_DIR}/scenes/quickstart.toml)
+set_tests_properties(cli.bad_scenes cli.run_outputs cli.restart cli.sweep_2x2 PROPERTIES LABELS cli)

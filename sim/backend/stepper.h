@@ -86,6 +86,8 @@ class Stepper {
 };
 
 bool cuda_available();          // built with CUDA and a device present
+// Free and total memory of the current CUDA device; false when there is none.
+bool cuda_memory(std::size_t& free_bytes, std::size_t& total_bytes);
 std::string cuda_unavailable_reason();
 
 // Throws std::runtime_error if the backend cannot run here (never falls back silently).
@@ -99,6 +101,7 @@ namespace cuda {
 std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p, const StepperOptions& o);
 int device_count();
 std::string device_name(int dev);
+bool memory_info(std::size_t& free_bytes, std::size_t& total_bytes);
 }  // namespace cuda
 
 }  // namespace icedem

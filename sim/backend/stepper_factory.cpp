@@ -22,11 +22,16 @@ std::string backend_name(Backend b) {
 
 #ifdef ICEDEM_HAVE_CUDA
 bool cuda_available() { return cuda::device_count() > 0; }
+bool cuda_memory(std::size_t& f, std::size_t& t) { return cuda_available() && cuda::memory_info(f, t); }
 std::string cuda_unavailable_reason() {
   return cuda_available() ? "" : "no CUDA device is visible (cudaGetDeviceCount returned 0 or failed)";
 }
 #else
 bool cuda_available() { return false; }
+bool cuda_memory(std::size_t& f, std::size_t& t) {
+  f = t = 0;
+  return false;
+}
 std::string cuda_unavailable_reason() { return "icedem was built without CUDA (no nvcc found at configure time)"; }
 #endif
 

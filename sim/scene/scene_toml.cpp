@@ -182,6 +182,8 @@ toml::table parse_file(const fs::path& p, int depth) {
     if (!ext->is_string()) throw SceneError(where(ext, p.string()) + ": key 'extends': expected a file name");
     fs::path base = fs::path(*ext->value<std::string>());
     if (base.is_relative()) base = p.parent_path() / base;
+    if (std::error_code e2; !fs::exists(base, e2))
+      throw SceneError(where(ext, p.string()) + ": key 'extends': " + base.string() + ": no such scene file");
     toml::table merged = parse_file(base, depth + 1);
     std::function<void(toml::table&, const toml::table&)> merge = [&](toml::table& dst, const toml::table& src) {
       for (const auto& [k, v] : src) {

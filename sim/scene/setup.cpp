@@ -1,5 +1,7 @@
 #include "sim/scene/setup.h"
 
+#include "sim/scene/scene_toml.h"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -28,7 +30,18 @@ double sphere_draft(const HostState& s, double r, double rho_ratio) {
 }
 }  // namespace
 
+Simulation build_simulation_checked(const SceneDesc& d);
+
+// Errors found while building (impossible combinations) name the scene file.
 Simulation build_simulation(const SceneDesc& d) {
+  try {
+    return build_simulation_checked(d);
+  } catch (const std::invalid_argument& e) {
+    throw SceneError(d.source + ": " + e.what());
+  }
+}
+
+Simulation build_simulation_checked(const SceneDesc& d) {
   Simulation sim;
   SheetSpec spec = d.sheet.spec;
   sim.layout = sheet_layout(spec);
@@ -49,6 +62,13 @@ Simulation build_simulation(const SceneDesc& d) {
   const PlateInfo plate{spec.thickness, sim.layout.layers};
   const bool plate_model = d.water.model == physics::kBuoyancyPlate;
   sim.params = make_params(d.ice, spec.diameter, d.numerics, sim.state, d.water, plate_model ? &plate : nullptr);
+  if (d.time.dt > 0) {
+    const double limit = 0.5 * critical_time_step(sim.params);
+    if (d.time.dt > limit)
+      throw std::invalid_argument("key 'time.dt': " + std::to_string(d.time.dt) +
+                                  " s is above the stability limit 0.5 sqrt(m/k) = " + std::to_string(limit) +
+                                  " s for this ice and particle size");
+  }
   auto& st = sim.params.step;
   st.drive_velocity = drive_vector(d.drive.speed, d.drive.direction_deg);
   if (d.boundaries.edge_band > 0) {

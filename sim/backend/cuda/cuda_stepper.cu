@@ -113,6 +113,8 @@ int device_count() {
   return n;
 }
 
+bool memory_info(std::size_t& f, std::size_t& t) { return cudaMemGetInfo(&f, &t) == cudaSuccess; }
+
 std::string device_name(int dev) {
   cudaDeviceProp prop{};
   ICEDEM_CUDA_CHECK(cudaGetDeviceProperties(&prop, dev));

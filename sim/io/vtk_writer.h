@@ -1,0 +1,39 @@
+#pragma once
+// VTK XML PolyData output for ParaView: ice snapshots (particles as vertices with id,
+// velocity, intact-bond count, damage and floe id; bonds as lines with their state), the
+// legs as triangle meshes, and a .pvd collection that ParaView opens as a time series.
+#include <string>
+#include <vector>
+
+#include "sim/core/host_state.h"
+#include "sim/core/structure.h"
+#include "sim/physics/params.h"
+
+namespace icedem::io {
+
+// Floe of each particle: connected components over bonds that are not broken (union-find);
+// floes are numbered by their lowest particle index, in order.
+std::vector<int> floe_ids(const HostState& s);
+
+void write_ice_vtp(const std::string& path, const HostState& s, const physics::BondParams& bp, double time);
+
+struct Mesh {
+  std::vector<physics::Vec3> vertices;
+  std::vector<int> triangles;  // 3 indices each
+  std::vector<int> leg;        // leg of each triangle
+};
+// Triangle mesh of every member (side and end caps), `segments` around.
+Mesh structure_mesh(const Structure& st, int segments = 24);
+void write_mesh_vtp(const std::string& path, const Mesh& m);
+
+class PvdWriter {
+ public:
+  explicit PvdWriter(std::string path) : path_(std::move(path)) {}
+  void add(double time, const std::string& file);  // rewrites the .pvd each time (always complete)
+
+ private:
+  std::string path_;
+  std::vector<std::pair<double, std::string>> entries_;
+};
+
+}  // namespace icedem::io

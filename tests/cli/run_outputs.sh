@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Claims: a run folder holds resolved.toml (which reruns to the same loads), loads.csv with a
+# unit header and one row per sample, summary.json, log.txt, loads.png, well-formed VTK files
+# whose count matches the run, and a .pvd listing each snapshot; an existing run folder is
+# not overwritten without --force.
+set -eu
+icedem=$1
+scene=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+"$icedem" run "$scene" --out "$tmp/a" --backend cpu >/dev/null
+for f in resolved.toml loads.csv summary.json log.txt loads.png checkpoint.bin vtk/ice.pvd vtk/legs.vtp; do
+  [ -s "$tmp/a/$f" ] || { echo "FAIL: $f missing"; exit 1; }
+done
+head -1 "$tmp/a/loads.csv" | grep -q "time_s,cylinder_Fx_N" || { echo "FAIL: loads.csv header"; exit 1; }
+rows=$(($(wc -l < "$tmp/a/loads.csv") - 1))
+samples=$(sed -n 's/.*"load_samples": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
+[ "$rows" -eq "$samples" ] && [ "$rows" -ge 70 ] || { echo "FAIL: $rows rows, summary says $samples"; exit 1; }
+snaps=$(ls "$tmp/a/vtk"/ice_*.vtp | wc -l)
+listed=$(grep -c "<DataSet " "$tmp/a/vtk/ice.pvd")
+[ "$snaps" -eq 5 ] && [ "$listed" -eq 5 ] || { echo "FAIL: $snaps snapshots, $listed in the .pvd, expected 5"; exit 1; }
+xmllint --noout "$tmp/a/vtk"/*.vtp "$tmp/a/vtk/ice.pvd" || { echo "FAIL: malformed VTK XML"; exit 1; }
+particles=$(sed -n 's/.*"particles": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
+grep -q "NumberOfPoints=\"$particles\"" "$tmp/a/vtk/ice_000004.vtp" || { echo "FAIL: snapshot point count"; exit 1; }
+# The resolved scene reruns to the same loads.
+"$icedem" run "$tmp/a/resolved.toml" --out "$tmp/b" --backend cpu >/dev/null
+cmp "$tmp/a/loads.csv" "$tmp/b/loads.csv" || { echo "FAIL: resolved.toml does not repeat the run"; exit 1; }
+# No overwrite without --force.
+if "$icedem" run "$scene" --out "$tmp/a" --backend cpu >/dev/null 2>&1; then echo "FAIL: overwrote a run"; exit 1; fi
+[ -s "$tmp/a/summary.json" ] || { echo "FAIL: earlier results damaged"; exit 1; }
+echo "ok: $rows load rows, $snaps snapshots of $particles particles, resolved.toml repeats the run"
