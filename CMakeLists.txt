@@ -48,7 +48,9 @@ endif()
 
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
 
+find_package(Threads REQUIRED)
 add_subdirectory(sim)
+add_subdirectory(render)
 add_subdirectory(app)
 
 include(CTest)

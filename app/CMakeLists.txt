@@ -1,2 +1,2 @@
-add_executable(icedem main.cpp bench.cpp run.cpp sweep.cpp)
-target_link_libraries(icedem PRIVATE icedem_sim CLI11::CLI11 nlohmann_json::nlohmann_json)
+add_executable(icedem main.cpp bench.cpp run.cpp sweep.cpp video.cpp)
+target_link_libraries(icedem PRIVATE icedem_sim icedem_render CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -18,6 +18,7 @@
 #include "sim/io/checkpoint.h"
 #include "sim/io/run_output.h"
 #include "sim/io/vtk_writer.h"
+#include "app/video.h"
 #include "sim/scene/scene_toml.h"
 #include "sim/scene/setup.h"
 
@@ -226,6 +227,21 @@ int run_scene(const RunOptions& o) {
     }
   }
 
+  std::unique_ptr<VideoRecorder> video;
+  long long next_frame = 0;
+  if (d.render.enabled) {
+    if (resuming) {
+      log.line("warning: the video is not continued across a resume; re-render with icedem render");
+    } else {
+      video = std::make_unique<VideoRecorder>(d, sim.state, *stepper, out.string());
+      log.line("rendering ", d.render.width, "x", d.render.height, " at ", d.render.fps, " frames per simulated second on ",
+               video->context_description(), " into ", video->output());
+      auto s0 = stepper->take_load_samples();
+      loads.write(s0);
+      video->frame(*stepper, s0);
+      ++next_frame;
+    }
+  }
   const long long total = static_cast<long long>(std::ceil(d.time.duration / p.step.dt - 1e-9));
   long long done = stepper->counters().steps;
   const bool tty = isatty(STDOUT_FILENO);
@@ -252,6 +268,11 @@ int run_scene(const RunOptions& o) {
     }
     const long long to_ckpt = static_cast<long long>(std::ceil((next_ckpt - stepper->time()) / p.step.dt - 1e-9));
     n_now = std::max<long long>(1, std::min(n_now, to_ckpt));
+    if (video) {
+      const long long to_frame = static_cast<long long>(
+          std::ceil((next_frame * video->frame_interval() - stepper->time()) / p.step.dt - 1e-9));
+      n_now = std::max<long long>(1, std::min(n_now, to_frame));
+    }
     if (si > 0) {
       const long long to_snap =
           static_cast<long long>(std::ceil((next_snap * si - stepper->time()) / p.step.dt - 1e-9));
@@ -260,6 +281,12 @@ int run_scene(const RunOptions& o) {
     stepper->step(static_cast<int>(n_now));
     done += n_now;
     if (si > 0 && stepper->time() >= next_snap * si - 0.5 * p.step.dt) snapshot();
+    if (video && stepper->time() >= next_frame * video->frame_interval() - 0.5 * p.step.dt) {
+      auto smp = stepper->take_load_samples();
+      loads.write(smp);
+      video->frame(*stepper, smp);
+      ++next_frame;
+    }
     if (stepper->time() >= next_ckpt - 0.5 * p.step.dt) {
       checkpoint();
       next_ckpt += ck;
@@ -293,6 +320,10 @@ int run_scene(const RunOptions& o) {
   }
   if (tty) std::printf("\n");
   loads.write(stepper->take_load_samples());
+  if (video) {
+    video->finish();
+    log.line("video: ", next_frame, " frames in ", video->output());
+  }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const double sample_dt = p.step.dt * sim.options.sample_every;

@@ -443,6 +443,53 @@ struct SortReverseRows {
   }
 };
 
+// Render data (see RenderPack): particles and bonds in one launch over max(n, bonds).
+struct PackRender {
+  ParticleView p;
+  BondView b;
+  float* pos_radius;
+  float* key;
+  float* bond_state;
+  Vec3 origin;
+  double radius, soft_ratio, level;
+  int mode;
+  float frame;
+  ICEDEM_HD static float damage(const BondState& s, double ratio) {
+    if (s.status == physics::kBondBroken) return 1.f;
+    const double r = s.rn_max > s.rs_max ? s.rn_max : s.rs_max;
+    const double d = (r - 1.0) / (ratio - 1.0);
+    return static_cast<float>(d < 0.0 ? 0.0 : (d > 1.0 ? 1.0 : d));
+  }
+  ICEDEM_HD void operator()(int k) const {
+    if (k < p.n) {
+      const Vec3 x = p.x[k] - origin;
+      pos_radius[4 * k] = static_cast<float>(x.x);
+      pos_radius[4 * k + 1] = static_cast<float>(x.y);
+      pos_radius[4 * k + 2] = static_cast<float>(x.z);
+      pos_radius[4 * k + 3] = static_cast<float>(radius);
+      float v = 0.f;
+      if (mode == 0) {
+        for (int j = b.first_start[k]; j < b.first_start[k + 1]; ++j) v = fmaxf(v, damage(b.state[j], soft_ratio));
+        for (int r = b.rev_start[k]; r < b.rev_start[k + 1]; ++r)
+          v = fmaxf(v, damage(b.state[b.rev_ids[r]], soft_ratio));
+      } else if (mode == 2) {
+        v = static_cast<float>(physics::norm(p.v[k]));
+      } else if (mode == 3) {
+        v = static_cast<float>(level - p.x[k].z);
+      }
+      key[k] = v;
+    }
+    if (k < b.n) {
+      const BondState& s = b.state[k];
+      const float old = bond_state[k];
+      if (s.status == physics::kBondBroken)
+        bond_state[k] = old >= 2.f ? old : 2.f + frame;  // remember the frame it broke
+      else
+        bond_state[k] = damage(s, soft_ratio) + (s.status == physics::kBondSoftening ? 1.f : 0.f);
+    }
+  }
+};
+
 struct ResetStatus {
   StepStatus* status;
   ICEDEM_HD void operator()(int) const { *status = StepStatus{0, 0, -1, 0}; }

@@ -54,6 +54,17 @@ struct StepperSnapshot {
   physics::Vec3 drive{0, 0, 0}, current{0, 0, 0};
 };
 
+// Render data written by Stepper::pack_render into buffers on the stepper's device (host memory
+// for cpu, device memory for cuda: a CUDA-GL interop mapping or a scratch buffer).
+struct RenderPack {
+  float* pos_radius;  // 4 per particle: position relative to `origin`, radius
+  float* key;         // 1 per particle: damage (bond_state), speed, depth below water; floe: 0
+  float* bond_state;  // 1 per bond: damage, 1 + damage when softening, 2 + frame of breaking
+  physics::Vec3 origin;
+  int mode;           // 0 bond state, 1 floe, 2 speed, 3 depth
+  float frame;
+};
+
 struct StepperOptions {
   Structure structure;   // legs; none by default
   int sample_every = 0;  // steps between load samples (0: no sampling)
@@ -75,6 +86,11 @@ class Stepper {
   virtual Backend backend() const = 0;
   // The complete state for a checkpoint (load samples must have been taken first).
   virtual StepperSnapshot snapshot() = 0;
+  virtual void pack_render(const RenderPack& r) = 0;
+  // The same, into host arrays (the upload path): pos_radius 4 n, key n, bond_state nbonds;
+  // bond_state keeps its values between calls (it remembers when bonds broke).
+  virtual void pack_render_host(std::vector<float>& pos_radius, std::vector<float>& key,
+                                std::vector<float>& bond_state, physics::Vec3 origin, int mode, float frame) = 0;
   // Load samples taken since the last call (oldest first).
   virtual std::vector<LoadSample> take_load_samples() = 0;
   virtual void set_drive_velocity(physics::Vec3 v) = 0;

@@ -119,6 +119,29 @@ class StepperCore final : public Stepper {
     }
   }
 
+  void pack_render(const RenderPack& r) override {
+    const int m = std::max(n_, nbonds_);
+    exec_.for_each(m, kernels::PackRender{pview(), bview(), r.pos_radius, r.key, r.bond_state, r.origin,
+                                          p_.particle.radius, p_.bond.soft_ratio, p_.water.level, r.mode, r.frame});
+  }
+
+  void pack_render_host(std::vector<float>& pos, std::vector<float>& key, std::vector<float>& bonds,
+                        physics::Vec3 origin, int mode, float frame) override {
+    pos.resize(4 * static_cast<std::size_t>(n_));
+    key.resize(n_);
+    if (bonds.size() != static_cast<std::size_t>(nbonds_)) bonds.assign(nbonds_, 0.f);
+    if (render_pos_.size() != pos.size()) {
+      render_pos_.resize(pos.size());
+      render_key_.resize(key.size());
+      render_bonds_.resize(std::max(nbonds_, 1));
+    }
+    render_bonds_.upload(bonds.empty() ? nullptr : bonds.data(), bonds.size());
+    pack_render({render_pos_.data(), render_key_.data(), render_bonds_.data(), origin, mode, frame});
+    render_pos_.download(pos);
+    render_key_.download(key);
+    if (nbonds_) render_bonds_.download(bonds);
+  }
+
   StepperSnapshot snapshot() override {
     if (slot_ > 0) throw std::logic_error("take the load samples before a snapshot");
     StepperSnapshot c;
@@ -541,6 +564,7 @@ class StepperCore final : public Stepper {
   Buf<physics::Vec3> leg_offset_, leg_velocity_;
   Buf<kernels::LegDynamics> leg_dyn_;
   Buf<double> loads_, sums_, samples_;
+  Buf<float> render_pos_, render_key_, render_bonds_;
 
   Buf<physics::Vec3> x_, v_, w_, xref_, f_, t_, fext_;
   Buf<physics::Quat> q_;

@@ -1,0 +1,80 @@
+#include "app/video.h"
+
+#include <filesystem>
+
+#include "sim/io/vtk_writer.h"
+
+namespace icedem::app {
+
+VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial, Stepper& stepper,
+                             const std::string& out_dir)
+    : scratch_(initial) {
+  const auto& r = d.render;
+  render::ContextRequest req;
+  if (stepper.backend() == Backend::kCuda) req.cuda_device = 0;  // the device the stepper uses
+  ctx_ = std::make_unique<render::EglContext>(req);
+  const auto& sp = d.sheet.spec;
+  origin_ = {sp.origin.x + 0.5 * sp.length, sp.origin.y + 0.5 * sp.width, d.water.level};
+  auto rel = [&](physics::Vec3 p) {
+    return render::Vec3f{float(p.x - origin_.x), float(p.y - origin_.y), float(p.z - origin_.z)};
+  };
+  render::SceneFrame sf;
+  sf.lo = rel({sp.origin.x, sp.origin.y, d.water.level - sp.thickness});
+  sf.hi = rel({sp.origin.x + sp.length, sp.origin.y + sp.width, d.water.level});
+  sf.focus = d.structure.legs.empty() ? rel({sp.origin.x + sp.length, 0, d.water.level})
+                                      : rel({d.structure.legs[0].x, d.structure.legs[0].y, d.water.level});
+  sf.water_level = 0.f;
+  sf.seabed = float(d.structure.reference.z - origin_.z);
+  for (const auto& l : d.structure.legs) sf.legs.push_back(l.name);
+  render::MeshData mesh;
+  const io::Mesh m = io::structure_mesh(d.structure);
+  for (const auto& v : m.vertices) mesh.vertices.push_back(rel(v));
+  for (int t : m.triangles) mesh.triangles.push_back(static_cast<std::uint32_t>(t));
+  std::vector<std::uint32_t> pairs;
+  for (const auto& b : initial.bonds) pairs.insert(pairs.end(), {std::uint32_t(b.i), std::uint32_t(b.j)});
+  render::RenderSettings rs;
+  rs.width = r.width;
+  rs.height = r.height;
+  rs.camera = render::parse_camera(r.camera);
+  rs.color = render::parse_color(r.color);
+  mode_ = static_cast<int>(rs.color);
+  // Fixed colour ranges across frames: damage 0..1, speed 0..2 drive speeds, depth 0..2 h.
+  if (rs.color == render::ColorMode::kSpeed) rs.key_range = {0.f, float(std::max(0.5, 2.0 * d.drive.speed))};
+  if (rs.color == render::ColorMode::kDepth) rs.key_range = {0.f, float(2.0 * sp.thickness)};
+  renderer_ = std::make_unique<render::Renderer>(rs, sf, mesh, initial.size(), pairs);
+  fps_ = r.fps;
+  if (r.format == "png") {
+    output_ = (std::filesystem::path(out_dir) / "frames").string();
+    sink_ = std::make_unique<render::AsyncSink>(render::make_png_sink(output_, r.width, r.height));
+  } else {
+    output_ = (std::filesystem::path(out_dir) / "video.mp4").string();
+    sink_ = std::make_unique<render::AsyncSink>(render::make_mp4_sink(output_, r.width, r.height, r.fps, r.crf));
+  }
+}
+
+void VideoRecorder::frame(Stepper& stepper, const std::vector<LoadSample>& samples) {
+  stepper.pack_render_host(pos_, key_, bonds_, origin_, mode_, frame_);
+  if (mode_ == static_cast<int>(render::ColorMode::kFloe)) {
+    stepper.download(scratch_);
+    const std::vector<int> floe = io::floe_ids(scratch_);
+    for (std::size_t i = 0; i < floe.size(); ++i) key_[i] = static_cast<float>(floe[i]);
+  }
+  renderer_->upload(pos_.data(), key_.data(), bonds_.data());
+  for (const auto& s : samples) {
+    std::vector<double> fx;
+    for (const auto& l : s.legs) fx.push_back(l.force.x);
+    renderer_->add_chart_sample(s.time, fx);
+  }
+  const physics::Vec3 c{0, 0, 0};
+  double cx = 0, cy = 0;
+  for (std::size_t i = 0; i < key_.size(); ++i) cx += pos_[4 * i], cy += pos_[4 * i + 1];
+  (void)c;
+  renderer_->draw(stepper.time(), frame_, {float(cx / key_.size()), float(cy / key_.size()), 0.f});
+  renderer_->read(rgb_);
+  sink_->write(rgb_);
+  frame_ += 1.f;
+}
+
+void VideoRecorder::finish() { sink_->finish(); }
+
+}  // namespace icedem::app

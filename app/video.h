@@ -1,0 +1,40 @@
+#pragma once
+// Renders a run while it steps: the EGL context, the renderer and the frame sink, fed from the
+// stepper each frame (the upload path: pack on the stepper's device, copy to the host,
+// glBufferSubData).
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "render/egl_context.h"
+#include "render/frame_sink.h"
+#include "render/renderer.h"
+#include "sim/backend/stepper.h"
+#include "sim/scene/scene.h"
+
+namespace icedem::app {
+
+class VideoRecorder {
+ public:
+  VideoRecorder(const scene::SceneDesc& d, const HostState& initial, Stepper& stepper, const std::string& out_dir);
+  void frame(Stepper& stepper, const std::vector<LoadSample>& new_samples);
+  void finish();
+  const std::string& context_description() const { return ctx_->description(); }
+  const std::string& output() const { return output_; }
+  double frame_interval() const { return 1.0 / fps_; }
+
+ private:
+  std::unique_ptr<render::EglContext> ctx_;
+  std::unique_ptr<render::Renderer> renderer_;
+  std::unique_ptr<render::FrameSink> sink_;
+  physics::Vec3 origin_;
+  int mode_;
+  double fps_;
+  float frame_ = 0;
+  std::string output_;
+  std::vector<float> pos_, key_, bonds_;
+  std::vector<std::uint8_t> rgb_;
+  HostState scratch_;
+};
+
+}  // namespace icedem::app

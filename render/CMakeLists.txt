@@ -1,0 +1,22 @@
+# The headless renderer: EGL + OpenGL 4.5 (libepoxy), shaders embedded from shaders/,
+# PNG (stb) and MP4 (FFmpeg) output. Never includes sim/backend.
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+
+# shaders/*.{vert,frag} -> shaders_embedded.h (raw string literals), regenerated when a shader changes.
+file(GLOB ICEDEM_SHADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.vert ${PROJECT_SOURCE_DIR}/shaders/*.frag)
+set(embedded "#pragma once\n// Generated from shaders/ at configure time.\nnamespace icedem::render::shaders {\n")
+foreach(sh ${ICEDEM_SHADERS})
+  get_filename_component(n ${sh} NAME)
+  string(REPLACE "." "_" n ${n})
+  file(READ ${sh} src)
+  string(APPEND embedded "inline constexpr const char* ${n} = R\"GLSL(${src})GLSL\";\n")
+endforeach()
+string(APPEND embedded "}\n")
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/render/shaders_embedded.h CONTENT "${embedded}")
+
+add_library(icedem_render STATIC egl_context.cpp renderer.cpp frame_sink.cpp)
+target_include_directories(icedem_render PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(icedem_render PUBLIC OpenGL::EGL OpenGL::OpenGL PkgConfig::EPOXY PkgConfig::FFMPEG stb Threads::Threads)

@@ -1,0 +1,84 @@
+#pragma once
+// Draws one frame of the ice, its bonds, the legs, water and seabed into an offscreen
+// framebuffer, with an overlay (time, colour legend, strip chart of each leg's Fx).
+// Particle data arrive in GL buffers: filled by glBufferSubData (upload) or written by a
+// CUDA kernel through CUDA-GL interop (the buffer ids are exposed for registration).
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace icedem::render {
+
+struct Vec3f {
+  float x, y, z;
+};
+
+struct MeshData {
+  std::vector<Vec3f> vertices;  // relative to the scene origin
+  std::vector<std::uint32_t> triangles;
+};
+
+enum class ColorMode { kBondState = 0, kFloe = 1, kSpeed = 2, kDepth = 3 };
+enum class CameraPreset { kTop, kOblique, kSide, kLeg, kFollow };
+
+ColorMode parse_color(const std::string& s);
+CameraPreset parse_camera(const std::string& s);
+
+struct SceneFrame {
+  Vec3f lo, hi;        // bounds of the ice sheet (initial), relative to the origin
+  Vec3f focus;         // the first leg's axis at the waterline (close-up camera)
+  float water_level;   // relative z
+  float seabed;        // relative z
+  std::vector<std::string> legs;  // names, for the chart
+};
+
+struct RenderSettings {
+  int width = 1280, height = 720;
+  CameraPreset camera = CameraPreset::kOblique;
+  ColorMode color = ColorMode::kBondState;
+  std::array<float, 2> key_range{0.f, 1.f};  // fixed across frames
+  float fade_frames = 8.f;                   // frames a just-broken bond stays visible
+};
+
+class Renderer {
+ public:
+  Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshData& legs, std::size_t particles,
+           const std::vector<std::uint32_t>& bond_pairs);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // GL buffer names, for CUDA-GL interop: float4 (x, y, z, radius) per particle, float colour
+  // key per particle, float state per bond (see shaders/bond.frag).
+  unsigned position_buffer() const { return vbo_pos_; }
+  unsigned color_buffer() const { return vbo_key_; }
+  unsigned bond_state_buffer() const { return tbo_buf_; }
+
+  void upload(const float* pos_radius, const float* keys, const float* bond_state);
+  // Leg Fx samples for the strip chart (N), one value a leg.
+  void add_chart_sample(double time, const std::vector<double>& fx);
+  // Renders into the framebuffer; `follow` recentres the follow camera.
+  void draw(double time, float frame, Vec3f follow_center);
+  // Reads the frame (RGB, top row first) into `rgb` (width * height * 3).
+  void read(std::vector<std::uint8_t>& rgb);
+
+  int width() const { return s_.width; }
+  int height() const { return s_.height; }
+
+ private:
+  void camera(float view[16], float proj[16], Vec3f follow) const;
+  void draw_overlay(double time);
+  RenderSettings s_;
+  SceneFrame scene_;
+  std::size_t n_, nbonds_, ntri_;
+  unsigned fbo_ = 0, color_rb_ = 0, depth_rb_ = 0;
+  unsigned vao_sphere_ = 0, vao_bond_ = 0, vao_mesh_ = 0, vao_quad_ = 0, vao_overlay_ = 0;
+  unsigned vbo_pos_ = 0, vbo_key_ = 0, ebo_bond_ = 0, tbo_buf_ = 0, tbo_tex_ = 0;
+  unsigned vbo_mesh_ = 0, ebo_mesh_ = 0, vbo_quad_ = 0, vbo_overlay_ = 0, pbo_ = 0;
+  unsigned prog_sphere_ = 0, prog_bond_ = 0, prog_mesh_ = 0, prog_overlay_ = 0;
+  std::vector<double> chart_t_;
+  std::vector<std::vector<double>> chart_fx_;
+};
+
+}  // namespace icedem::render
