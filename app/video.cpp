@@ -7,7 +7,7 @@
 namespace icedem::app {
 
 VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial, Stepper& stepper,
-                             const std::string& out_dir)
+                             const std::string& out_dir, bool interop)
     : scratch_(initial) {
   const auto& r = d.render;
   render::ContextRequest req;
@@ -43,6 +43,12 @@ VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial
   if (rs.color == render::ColorMode::kDepth) rs.key_range = {0.f, float(2.0 * sp.thickness)};
   renderer_ = std::make_unique<render::Renderer>(rs, sf, mesh, initial.size(), pairs);
   fps_ = r.fps;
+  // The floe colouring is computed on the host, so it always takes the upload path.
+  if (interop && stepper.backend() == Backend::kCuda && render::cuda_gl_interop_available() &&
+      rs.color != render::ColorMode::kFloe)
+    interop_ = std::make_unique<render::CudaGlInterop>(renderer_->position_buffer(), renderer_->color_buffer(),
+                                                       renderer_->bond_state_buffer());
+  if (out_dir.empty()) return;  // tests: no sink
   if (r.format == "png") {
     output_ = (std::filesystem::path(out_dir) / "frames").string();
     sink_ = std::make_unique<render::AsyncSink>(render::make_png_sink(output_, r.width, r.height));
@@ -52,25 +58,36 @@ VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial
   }
 }
 
-void VideoRecorder::frame(Stepper& stepper, const std::vector<LoadSample>& samples) {
-  stepper.pack_render_host(pos_, key_, bonds_, origin_, mode_, frame_);
-  if (mode_ == static_cast<int>(render::ColorMode::kFloe)) {
-    stepper.download(scratch_);
-    const std::vector<int> floe = io::floe_ids(scratch_);
-    for (std::size_t i = 0; i < floe.size(); ++i) key_[i] = static_cast<float>(floe[i]);
+void VideoRecorder::render_only(Stepper& stepper, std::vector<std::uint8_t>& rgb) {
+  render::Vec3f follow{0.f, 0.f, 0.f};
+  if (interop_) {
+    // Map once per frame; the kernel writes straight into the GL buffers.
+    const render::MappedBuffers m = interop_->map();
+    stepper.pack_render({m.pos_radius, m.key, m.bond_state, origin_, mode_, frame_});
+    interop_->unmap();
+  } else {
+    stepper.pack_render_host(pos_, key_, bonds_, origin_, mode_, frame_);
+    if (mode_ == static_cast<int>(render::ColorMode::kFloe)) {
+      stepper.download(scratch_);
+      const std::vector<int> floe = io::floe_ids(scratch_);
+      for (std::size_t i = 0; i < floe.size(); ++i) key_[i] = static_cast<float>(floe[i]);
+    }
+    renderer_->upload(pos_.data(), key_.data(), bonds_.data());
+    double cx = 0, cy = 0;
+    for (std::size_t i = 0; i < key_.size(); ++i) cx += pos_[4 * i], cy += pos_[4 * i + 1];
+    follow = {float(cx / key_.size()), float(cy / key_.size()), 0.f};
   }
-  renderer_->upload(pos_.data(), key_.data(), bonds_.data());
+  renderer_->draw(stepper.time(), frame_, follow);
+  renderer_->read(rgb);
+}
+
+void VideoRecorder::frame(Stepper& stepper, const std::vector<LoadSample>& samples) {
   for (const auto& s : samples) {
     std::vector<double> fx;
     for (const auto& l : s.legs) fx.push_back(l.force.x);
     renderer_->add_chart_sample(s.time, fx);
   }
-  const physics::Vec3 c{0, 0, 0};
-  double cx = 0, cy = 0;
-  for (std::size_t i = 0; i < key_.size(); ++i) cx += pos_[4 * i], cy += pos_[4 * i + 1];
-  (void)c;
-  renderer_->draw(stepper.time(), frame_, {float(cx / key_.size()), float(cy / key_.size()), 0.f});
-  renderer_->read(rgb_);
+  render_only(stepper, rgb_);
   sink_->write(rgb_);
   frame_ += 1.f;
 }

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "render/cuda_interop.h"
 #include "render/egl_context.h"
 #include "render/frame_sink.h"
 #include "render/renderer.h"
@@ -16,7 +17,12 @@ namespace icedem::app {
 
 class VideoRecorder {
  public:
-  VideoRecorder(const scene::SceneDesc& d, const HostState& initial, Stepper& stepper, const std::string& out_dir);
+  // interop: on the CUDA backend, write render data through CUDA-GL interop (else upload).
+  VideoRecorder(const scene::SceneDesc& d, const HostState& initial, Stepper& stepper, const std::string& out_dir,
+                bool interop = true);
+  // Renders the current state into `rgb` without writing it to the sink (tests).
+  void render_only(Stepper& stepper, std::vector<std::uint8_t>& rgb);
+  bool uses_interop() const { return interop_ != nullptr; }
   void frame(Stepper& stepper, const std::vector<LoadSample>& new_samples);
   void finish();
   const std::string& context_description() const { return ctx_->description(); }
@@ -27,6 +33,7 @@ class VideoRecorder {
   std::unique_ptr<render::EglContext> ctx_;
   std::unique_ptr<render::Renderer> renderer_;
   std::unique_ptr<render::FrameSink> sink_;
+  std::unique_ptr<render::CudaGlInterop> interop_;
   physics::Vec3 origin_;
   int mode_;
   double fps_;

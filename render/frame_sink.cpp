@@ -117,6 +117,7 @@ class Mp4Sink final : public FrameSink {
     int e = avcodec_send_frame(ctx_, f);
     if (e < 0) throw std::runtime_error("MP4: encode: " + av_err(e));
     while ((e = avcodec_receive_packet(ctx_, pkt_)) == 0) {
+      if (pkt_->duration == 0) pkt_->duration = 1;  // one frame, so that the stream lasts n / fps
       av_packet_rescale_ts(pkt_, ctx_->time_base, stream_->time_base);
       pkt_->stream_index = stream_->index;
       if ((e = av_interleaved_write_frame(fmt_, pkt_)) < 0) throw std::runtime_error("MP4: write: " + av_err(e));

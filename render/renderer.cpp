@@ -153,8 +153,8 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
                GL_STATIC_DRAW);
   glGenBuffers(1, &tbo_buf_);
   glBindBuffer(GL_TEXTURE_BUFFER, tbo_buf_);
-  glBufferData(GL_TEXTURE_BUFFER, static_cast<GLsizeiptr>(std::max<std::size_t>(nbonds_, 1) * 4), nullptr,
-               GL_DYNAMIC_DRAW);
+  const std::vector<float> zeros(std::max<std::size_t>(nbonds_, 1), 0.f);  // intact, undamaged
+  glBufferData(GL_TEXTURE_BUFFER, static_cast<GLsizeiptr>(zeros.size() * 4), zeros.data(), GL_DYNAMIC_DRAW);
   glGenTextures(1, &tbo_tex_);
   glBindTexture(GL_TEXTURE_BUFFER, tbo_tex_);
   glTexBuffer(GL_TEXTURE_BUFFER, GL_R32F, tbo_buf_);
@@ -398,6 +398,15 @@ void Renderer::draw_overlay(double time) {
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * 4), v.data(), GL_STREAM_DRAW);
   glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(v.size() / 6));
   glEnable(GL_DEPTH_TEST);
+}
+
+std::array<float, 2> Renderer::project(Vec3f p, Vec3f follow) const {
+  float view[16], proj[16];
+  camera(view, proj, follow);
+  float v[4], c[4];
+  for (int r = 0; r < 4; ++r) v[r] = view[r] * p.x + view[4 + r] * p.y + view[8 + r] * p.z + view[12 + r];
+  for (int r = 0; r < 4; ++r) c[r] = proj[r] * v[0] + proj[4 + r] * v[1] + proj[8 + r] * v[2] + proj[12 + r] * v[3];
+  return {(c[0] / c[3] * 0.5f + 0.5f) * s_.width, (0.5f - c[1] / c[3] * 0.5f) * s_.height};
 }
 
 void Renderer::read(std::vector<std::uint8_t>& rgb) {

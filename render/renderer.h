@@ -63,6 +63,9 @@ class Renderer {
   // Reads the frame (RGB, top row first) into `rgb` (width * height * 3).
   void read(std::vector<std::uint8_t>& rgb);
 
+  // Pixel (column, row from the top) where a point (relative to the origin) appears.
+  std::array<float, 2> project(Vec3f p, Vec3f follow = {0, 0, 0}) const;
+
   int width() const { return s_.width; }
   int height() const { return s_.height; }
 

@@ -35,3 +35,13 @@ add_test(NAME cli.restart COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/restart.sh ${I
 add_test(NAME cli.sweep_2x2 COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep.sh ${ICEDEM_BIN}
          ${PROJECT_SOURCE_DIR}/scenes/quickstart.toml)
 set_tests_properties(cli.bad_scenes cli.run_outputs cli.restart cli.sweep_2x2 PROPERTIES LABELS cli)
+
+# Renderer (label gl): needs an EGL context; llvmpipe is enough.
+add_executable(icedem_render_tests render/test_render.cpp)
+target_link_libraries(icedem_render_tests PRIVATE icedem_render GTest::gtest GTest::gtest_main)
+target_compile_definitions(icedem_render_tests PRIVATE ICEDEM_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
+gtest_discover_tests(icedem_render_tests PROPERTIES LABELS gl DISCOVERY_TIMEOUT 60)
+add_executable(icedem_gpu_render_tests render/test_interop.cpp)
+target_link_libraries(icedem_gpu_render_tests PRIVATE icedem_app GTest::gtest GTest::gtest_main)
+target_compile_definitions(icedem_gpu_render_tests PRIVATE ICEDEM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+gtest_discover_tests(icedem_gpu_render_tests PROPERTIES LABELS "gpu;gl" DISCOVERY_TIMEOUT 60)

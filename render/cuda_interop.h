@@ -1,0 +1,31 @@
+#pragma once
+// CUDA-GL interop for the renderer's particle and bond buffers: registered once, mapped once
+// per frame so that a CUDA kernel writes the render data in place (no device-host copy).
+// Built only with CUDA; GL must not touch the buffers while they are mapped.
+#include <memory>
+
+namespace icedem::render {
+
+struct MappedBuffers {
+  float* pos_radius;
+  float* key;
+  float* bond_state;
+};
+
+class CudaGlInterop {
+ public:
+  CudaGlInterop(unsigned pos_buffer, unsigned key_buffer, unsigned bond_buffer);
+  ~CudaGlInterop();
+  CudaGlInterop(const CudaGlInterop&) = delete;
+  CudaGlInterop& operator=(const CudaGlInterop&) = delete;
+  MappedBuffers map();
+  void unmap();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+bool cuda_gl_interop_available();  // built with CUDA
+
+}  // namespace icedem::render
