@@ -1,5 +1,6 @@
 # The command-line tool; video.cpp is the one place where sim and render meet.
 add_library(icedem_app STATIC video.cpp)
 target_link_libraries(icedem_app PUBLIC icedem_sim icedem_render)
-add_executable(icedem main.cpp bench.cpp run.cpp sweep.cpp)
-target_link_libraries(icedem PRIVATE icedem_app CLI11::CLI11 nlohmann_json::nlohmann_json)
+find_package(tinyxml2 REQUIRED)
+add_executable(icedem main.cpp bench.cpp run.cpp sweep.cpp rerender.cpp)
+target_link_libraries(icedem PRIVATE icedem_app CLI11::CLI11 nlohmann_json::nlohmann_json tinyxml2::tinyxml2)

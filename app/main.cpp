@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "app/bench.h"
+#include "app/rerender.h"
 #include "app/run.h"
 #include "app/sweep.h"
 #include "sim/scene/scene_toml.h"
@@ -58,6 +59,18 @@ int main(int argc, char** argv) {
   sw->add_flag("--emit-slurm", sweep.emit_slurm, "Write a Slurm job-array script (one task a case) instead of running");
   sw->add_flag("--collect", sweep.collect, "Only gather the finished cases into sweep.csv");
 
+  icedem::app::RerenderOptions rr;
+  auto* ren = app.add_subcommand("render", "Re-render a finished run from its VTK snapshots (no simulation)");
+  ren->add_option("run_dir", rr.run_dir, "Run folder (with resolved.toml and vtk/)")->required();
+  ren->add_option("--camera", rr.camera, "top, oblique, side, leg, follow")
+      ->check(CLI::IsMember({"top", "oblique", "side", "leg", "follow"}));
+  ren->add_option("--color", rr.color, "bond_state, floe, speed, depth")
+      ->check(CLI::IsMember({"bond_state", "floe", "speed", "depth"}));
+  ren->add_option("--format", rr.format, "mp4 or png")->check(CLI::IsMember({"mp4", "png"}));
+  ren->add_option("--width", rr.width, "Frame width")->check(CLI::PositiveNumber);
+  ren->add_option("--height", rr.height, "Frame height")->check(CLI::PositiveNumber);
+  ren->add_option("--fps", rr.fps, "Video frame rate (default: one frame per snapshot in real time)");
+
   app.footer("Exit codes: 0 ok, 2 bad input, 3 the simulation stopped (unstable), 1 other failures.");
   try {
     app.parse(argc, argv);
@@ -74,6 +87,7 @@ int main(int argc, char** argv) {
       return icedem::app::run_scene(run);
     }
     if (*sw) return icedem::app::run_sweep(sweep);
+    if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);
     if (*val) return icedem::app::validate_scene(val_scene, val_sets);
   } catch (const icedem::scene::SceneError& e) {

@@ -25,7 +25,8 @@ EglContext::EglContext(const ContextRequest& r) {
   EGLDisplay dpy = EGL_NO_DISPLAY;
   if (r.cuda_device >= 0) {
     // The NVIDIA device that drives this CUDA device; no software fallback on a GPU run.
-    if (!epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_device_enumeration"))
+    if (!epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_device_enumeration") &&
+        !epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_device_base"))
       throw std::runtime_error("EGL: device enumeration is not available; cannot pick the GPU for rendering");
     EGLint n = 0;
     eglQueryDevicesEXT(0, nullptr, &n);

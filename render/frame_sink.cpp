@@ -45,6 +45,7 @@ std::string av_err(int e) {
 class Mp4Sink final : public FrameSink {
  public:
   Mp4Sink(const std::string& path, int w, int h, double fps, int crf) : path_(path), w_(w), h_(h) {
+    av_log_set_level(AV_LOG_ERROR);  // errors reach us as return codes; keep the encoder quiet
     if (w % 2 || h % 2) throw std::invalid_argument("MP4 frames need even width and height");
     int e = avformat_alloc_output_context2(&fmt_, nullptr, "mp4", path.c_str());
     if (e < 0 || !fmt_) throw std::runtime_error("MP4 " + path + ": " + av_err(e));

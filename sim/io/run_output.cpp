@@ -55,6 +55,11 @@ std::vector<LoadSample> read_rows(const std::string& path, const std::vector<Leg
 }
 }  // namespace
 
+std::vector<LoadSample> read_loads(const std::string& path, const std::vector<LegSpec>& legs) {
+  std::vector<std::string> lines;
+  return read_rows(path, legs, 1e300, lines);
+}
+
 LoadWriter::LoadWriter(const std::string& path, const std::vector<LegSpec>& legs, double append_after)
     : legs_(legs) {
   if (append_after >= 0) {

@@ -31,6 +31,9 @@ class LoadWriter {
   std::vector<LoadSample> kept_;
 };
 
+// Reads the samples of a loads.csv that LoadWriter wrote.
+std::vector<LoadSample> read_loads(const std::string& path, const std::vector<LegSpec>& legs);
+
 struct LegSummary {
   std::string name;
   SeriesStats fx, fy, fz, mx, my, mz, horizontal;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 
 #include "app/video.h"
 #include "sim/scene/scene_toml.h"
@@ -13,7 +14,8 @@ using namespace icedem;
 
 TEST(CudaGlInterop, InteropFrameEqualsUploadFrame) {
   if (!cuda_available()) GTEST_SKIP() << cuda_unavailable_reason();
-  scene::SceneDesc d = scene::load_scene(std::string(ICEDEM_TEST_DATA) + "/tiny.toml");
+  const char* env = std::getenv("ICEDEM_TEST_DATA");  // the test data where the tree was copied
+  scene::SceneDesc d = scene::load_scene(std::string(env ? env : ICEDEM_TEST_DATA) + "/tiny.toml");
   d.render.enabled = true;
   d.render.width = 640;
   d.render.height = 360;

@@ -109,7 +109,8 @@ class RenderTest : public ::testing::Test {
 TEST_F(RenderTest, SmallStateMatchesReferenceImage) {
   const Patch p = make_patch();
   const auto rgb = render(p, CameraPreset::kTop, 4.f);
-  const std::string ref = std::string(ICEDEM_GOLDEN_DIR) + "/render_small.png";
+  const char* env = std::getenv("ICEDEM_GOLDEN_DIR");  // the reference where the tree was copied
+  const std::string ref = std::string(env ? env : ICEDEM_GOLDEN_DIR) + "/render_small.png";
   if (std::getenv("ICEDEM_UPDATE_GOLDEN")) stbi_write_png(ref.c_str(), 320, 240, 3, rgb.data(), 320 * 3);
   int w = 0, h = 0, c = 0;
   unsigned char* img = stbi_load(ref.c_str(), &w, &h, &c, 3);

@@ -1,0 +1,180 @@
+#include "app/rerender.h"
+
+#include <tinyxml2.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "render/egl_context.h"
+#include "render/frame_sink.h"
+#include "render/renderer.h"
+#include "sim/io/run_output.h"
+#include "sim/io/vtk_writer.h"
+#include "sim/scene/scene_toml.h"
+
+namespace icedem::app {
+
+namespace fs = std::filesystem;
+using tinyxml2::XMLElement;
+
+namespace {
+
+struct Snapshot {
+  double time = 0;
+  std::vector<double> x, v, damage, floe, bond_state;  // flat arrays as stored
+};
+
+std::vector<double> numbers(const XMLElement* e, const std::string& file, const char* what) {
+  if (!e || !e->GetText()) throw std::runtime_error(file + ": no " + what + " array");
+  std::vector<double> out;
+  std::istringstream in(e->GetText());
+  for (double d; in >> d;) out.push_back(d);
+  return out;
+}
+
+const XMLElement* array(const XMLElement* parent, const char* name) {
+  for (const XMLElement* a = parent ? parent->FirstChildElement("DataArray") : nullptr; a;
+       a = a->NextSiblingElement("DataArray"))
+    if (a->Attribute("Name") && std::string(a->Attribute("Name")) == name) return a;
+  return nullptr;
+}
+
+Snapshot read_vtp(const std::string& file) {
+  tinyxml2::XMLDocument doc;
+  if (doc.LoadFile(file.c_str()) != tinyxml2::XML_SUCCESS)
+    throw std::runtime_error(file + ": cannot read VTK snapshot (" + std::string(doc.ErrorStr()) + ")");
+  const XMLElement* poly = doc.FirstChildElement("VTKFile") ? doc.FirstChildElement("VTKFile")->FirstChildElement("PolyData") : nullptr;
+  const XMLElement* piece = poly ? poly->FirstChildElement("Piece") : nullptr;
+  if (!piece) throw std::runtime_error(file + ": not an icedem ice snapshot");
+  Snapshot s;
+  s.time = numbers(array(poly->FirstChildElement("FieldData"), "TIME"), file, "TIME")[0];
+  s.x = numbers(piece->FirstChildElement("Points")->FirstChildElement("DataArray"), file, "Points");
+  const XMLElement* pd = piece->FirstChildElement("PointData");
+  s.v = numbers(array(pd, "velocity"), file, "velocity");
+  s.damage = numbers(array(pd, "damage"), file, "damage");
+  s.floe = numbers(array(pd, "floe"), file, "floe");
+  const std::vector<double> cells = numbers(array(piece->FirstChildElement("CellData"), "bond_state"), file, "bond_state");
+  const std::size_t n = s.x.size() / 3;
+  if (cells.size() < n) throw std::runtime_error(file + ": bond_state shorter than the vertices");
+  s.bond_state.assign(cells.begin() + static_cast<long>(n), cells.end());  // verts come first
+  return s;
+}
+
+}  // namespace
+
+int rerender(const RerenderOptions& o) {
+  const fs::path dir(o.run_dir);
+  const fs::path pvd = dir / "vtk" / "ice.pvd";
+  if (!fs::exists(dir / "resolved.toml") || !fs::exists(pvd)) {
+    std::cerr << "icedem render: " << dir.string()
+              << " has no resolved.toml and vtk/ice.pvd (run with output.snapshot_interval > 0)\n";
+    return 2;
+  }
+  scene::SceneDesc d = scene::load_scene((dir / "resolved.toml").string());
+  auto& r = d.render;
+  if (!o.camera.empty()) r.camera = o.camera;
+  if (!o.color.empty()) r.color = o.color;
+  if (!o.format.empty()) r.format = o.format;
+  if (o.width > 0) r.width = o.width;
+  if (o.height > 0) r.height = o.height;
+  if (r.width % 2 || r.height % 2) {
+    std::cerr << "icedem render: width and height must be even\n";
+    return 2;
+  }
+  tinyxml2::XMLDocument doc;
+  if (doc.LoadFile(pvd.string().c_str()) != tinyxml2::XML_SUCCESS) {
+    std::cerr << "icedem render: " << pvd.string() << ": " << doc.ErrorStr() << "\n";
+    return 2;
+  }
+  std::vector<std::string> files;
+  const XMLElement* col = doc.FirstChildElement("VTKFile") ? doc.FirstChildElement("VTKFile")->FirstChildElement("Collection") : nullptr;
+  for (const XMLElement* e = col ? col->FirstChildElement("DataSet") : nullptr; e; e = e->NextSiblingElement("DataSet"))
+    files.push_back((dir / "vtk" / e->Attribute("file")).string());
+  if (files.empty()) {
+    std::cerr << "icedem render: " << pvd.string() << " lists no snapshots\n";
+    return 2;
+  }
+  const double fps = o.fps > 0 ? o.fps : 1.0 / std::max(1e-9, d.output.snapshot_interval);
+
+  render::EglContext ctx({});
+  std::cout << "rendering " << files.size() << " snapshots on " << ctx.description() << "\n";
+  const auto& sp = d.sheet.spec;
+  const physics::Vec3 origin{sp.origin.x + 0.5 * sp.length, sp.origin.y + 0.5 * sp.width, d.water.level};
+  auto rel = [&](physics::Vec3 p) {
+    return render::Vec3f{float(p.x - origin.x), float(p.y - origin.y), float(p.z - origin.z)};
+  };
+  render::SceneFrame sf;
+  sf.lo = rel({sp.origin.x, sp.origin.y, d.water.level - sp.thickness});
+  sf.hi = rel({sp.origin.x + sp.length, sp.origin.y + sp.width, d.water.level});
+  sf.focus = d.structure.legs.empty() ? rel({sp.origin.x + sp.length, 0, d.water.level})
+                                      : rel({d.structure.legs[0].x, d.structure.legs[0].y, d.water.level});
+  sf.water_level = 0.f;
+  sf.seabed = float(d.structure.reference.z - origin.z);
+  for (const auto& l : d.structure.legs) sf.legs.push_back(l.name);
+  render::MeshData mesh;
+  const io::Mesh m = io::structure_mesh(d.structure);
+  for (const auto& v : m.vertices) mesh.vertices.push_back(rel(v));
+  for (int t : m.triangles) mesh.triangles.push_back(static_cast<std::uint32_t>(t));
+  // The bonds of the scene, in the same order as the snapshots' lines.
+  HostState s0;
+  SheetSpec spec = sp;
+  build_sheet(spec, s0);
+  std::vector<std::uint32_t> pairs;
+  for (const auto& b : s0.bonds) pairs.insert(pairs.end(), {std::uint32_t(b.i), std::uint32_t(b.j)});
+  render::RenderSettings rs;
+  rs.width = r.width;
+  rs.height = r.height;
+  rs.camera = render::parse_camera(r.camera);
+  rs.color = render::parse_color(r.color);
+  if (rs.color == render::ColorMode::kSpeed) rs.key_range = {0.f, float(std::max(0.5, 2.0 * d.drive.speed))};
+  if (rs.color == render::ColorMode::kDepth) rs.key_range = {0.f, float(2.0 * sp.thickness)};
+  rs.fade_frames = 2.f;
+  render::Renderer ren(rs, sf, mesh, s0.size(), pairs);
+  const std::string name = "render_" + r.camera + "_" + r.color;
+  std::unique_ptr<render::FrameSink> sink =
+      r.format == "png" ? render::make_png_sink((dir / (name + "_frames")).string(), r.width, r.height)
+                        : render::make_mp4_sink((dir / (name + ".mp4")).string(), r.width, r.height, fps, r.crf);
+  render::AsyncSink async(std::move(sink));
+  std::vector<LoadSample> loads;
+  if (fs::exists(dir / "loads.csv")) loads = io::read_loads((dir / "loads.csv").string(), d.structure.legs);
+  std::size_t next_load = 0;
+  std::vector<float> pos(4 * s0.size()), key(s0.size()), bonds(s0.bonds.size(), 0.f);
+  std::vector<std::uint8_t> rgb;
+  for (std::size_t f = 0; f < files.size(); ++f) {
+    const Snapshot snap = read_vtp(files[f]);
+    if (snap.x.size() != 3 * s0.size() || snap.bond_state.size() != s0.bonds.size())
+      throw std::runtime_error(files[f] + ": particle or bond count differs from the scene");
+    for (std::size_t i = 0; i < s0.size(); ++i) {
+      for (int c = 0; c < 3; ++c) pos[4 * i + c] = float(snap.x[3 * i + c] - (c == 0 ? origin.x : c == 1 ? origin.y : origin.z));
+      pos[4 * i + 3] = float(0.5 * sp.diameter);
+      const double sx = snap.v[3 * i], sy = snap.v[3 * i + 1], sz = snap.v[3 * i + 2];
+      key[i] = rs.color == render::ColorMode::kBondState ? float(snap.damage[i])
+               : rs.color == render::ColorMode::kFloe    ? float(snap.floe[i])
+               : rs.color == render::ColorMode::kSpeed   ? float(std::sqrt(sx * sx + sy * sy + sz * sz))
+                                                         : float(d.water.level - snap.x[3 * i + 2]);
+    }
+    for (std::size_t k = 0; k < bonds.size(); ++k) {
+      const double st = snap.bond_state[k];
+      bonds[k] = st >= 2 ? (bonds[k] >= 2 ? bonds[k] : 2.f + float(f)) : (st >= 1 ? 1.5f : 0.f);
+    }
+    while (next_load < loads.size() && loads[next_load].time <= snap.time + 1e-9) {
+      std::vector<double> fx;
+      for (const auto& l : loads[next_load].legs) fx.push_back(l.force.x);
+      ren.add_chart_sample(loads[next_load].time, fx);
+      ++next_load;
+    }
+    ren.upload(pos.data(), key.data(), bonds.data());
+    ren.draw(snap.time, float(f), {0, 0, 0});
+    ren.read(rgb);
+    async.write(rgb);
+  }
+  async.finish();
+  std::cout << "wrote " << (dir / (r.format == "png" ? name + "_frames" : name + ".mp4")).string() << " ("
+            << files.size() << " frames at " << fps << " fps)\n";
+  return 0;
+}
+
+}  // namespace icedem::app
