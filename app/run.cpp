@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "sim/backend/stepper.h"
+#include "sim/core/iso19906.h"
 #include "sim/core/material.h"
 #include "sim/io/checkpoint.h"
 #include "sim/io/run_output.h"
@@ -48,6 +49,47 @@ class Log {
  private:
   std::ofstream f_;
 };
+
+// ISO 19906 reference loads for a leg, for comparison with the DEM (no ride-up rubble).
+json iso_json(const scene::SceneDesc& d, const LegSpec& l) {
+  const double h = d.sheet.spec.thickness;
+  auto crush = [&](double w) {
+    return json{{"temperate_CR_1.8MPa_N", iso::crushing(w, h, 1.8e6)},
+                {"sub_arctic_CR_2.4MPa_N", iso::crushing(w, h, 2.4e6)},
+                {"arctic_CR_2.8MPa_N", iso::crushing(w, h, 2.8e6)}};
+  };
+  switch (l.type) {
+    case LegSpec::Type::kCylinder:
+      return {{"method", "crushing, ISO 19906 A.8.2.4.3.3, w = leg diameter"}, {"crushing", crush(l.cylinder.diameter)}};
+    case LegSpec::Type::kTruss:
+      return {{"method", "crushing on one chord, ISO 19906 A.8.2.4.3.3 (no shielding between chords)"},
+              {"crushing_per_chord", crush(l.truss.chord_diameter)}};
+    case LegSpec::Type::kCone: {
+      iso::SlopingInput in{};
+      in.width = l.cone.waterline_diameter;
+      in.thickness = h;
+      in.slope_deg = l.cone.slope_deg;
+      in.friction = d.structure.friction;
+      in.flexural_strength = d.ice.flexural_strength;
+      in.youngs_modulus = d.ice.youngs_modulus;
+      in.poisson = d.ice.poisson;
+      in.water_density = d.water.density;
+      in.ice_density = d.ice.density;
+      in.rubble_height = 0.0;
+      in.porosity = 0.3;
+      in.rubble_angle_deg = 40.0;
+      in.rubble_friction_deg = 45.0;
+      in.ice_ice_friction = d.ice.friction;
+      const iso::CroasdaleTerms c = iso::croasdale(in);
+      return {{"method", "Croasdale 2D+3D (ISO 19906 A.8.2.4.4) and Ralston, no ride-up rubble (h_r = 0)"},
+              {"croasdale_N", c.total},
+              {"croasdale_breaking_N", c.breaking},
+              {"croasdale_turning_N", c.turning},
+              {"ralston_N", iso::ralston(in, l.cone.top_diameter)}};
+    }
+  }
+  return {};
+}
 
 json stats_json(const io::SeriesStats& s) {
   return {{"max", s.max},   {"min", s.min},
@@ -329,8 +371,10 @@ int run_scene(const RunOptions& o) {
   const double sample_dt = p.step.dt * sim.options.sample_every;
   const io::LoadSummary ls = io::summarise(loads.all(), d.structure.legs, sample_dt);
   json legs = json::array();
-  for (const auto& l : ls.legs)
+  for (std::size_t k = 0; k < ls.legs.size(); ++k) {
+    const auto& l = ls.legs[k];
     legs.push_back({{"name", l.name},
+                    {"iso19906", iso_json(d, d.structure.legs[k])},
                     {"Fx_N", stats_json(l.fx)},
                     {"Fy_N", stats_json(l.fy)},
                     {"Fz_N", stats_json(l.fz)},
@@ -338,6 +382,7 @@ int run_scene(const RunOptions& o) {
                     {"My_Nm", stats_json(l.my)},
                     {"Mz_Nm", stats_json(l.mz)},
                     {"F_horizontal_N", stats_json(l.horizontal)}});
+  }
   json summary = {{"icedem", ICEDEM_VERSION},
                   {"commit", ICEDEM_COMMIT},
                   {"scene", o.scene},

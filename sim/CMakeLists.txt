@@ -4,6 +4,7 @@ add_library(icedem_sim STATIC
   core/sheet_builder.cpp
   core/bench_sheet.cpp
   core/structure.cpp
+  core/iso19906.cpp
   io/load_stats.cpp
   scene/scene_toml.cpp
   scene/setup.cpp

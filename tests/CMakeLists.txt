@@ -5,6 +5,7 @@ add_executable(icedem_tests
   unit/test_sheet_builder.cpp
   unit/test_structure.cpp
   unit/test_load_stats.cpp
+  unit/test_iso19906.cpp
   backend/test_backends.cpp
   backend/test_water_structure.cpp
   backend/test_checkpoint.cpp)

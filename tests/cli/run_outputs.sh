@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Claims: a run folder holds resolved.toml (which reruns to the same loads), loads.csv with a
 # unit header and one row per sample, summary.json, log.txt, loads.png, well-formed VTK files
-# whose count matches the run, and a .pvd listing each snapshot; an existing run folder is
+# whose count matches the run, a .pvd listing each snapshot, the video; an existing run folder is
 # not overwritten without --force.
 set -eu
 icedem=$1
@@ -9,7 +9,7 @@ scene=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 "$icedem" run "$scene" --out "$tmp/a" --backend cpu >/dev/null
-for f in resolved.toml loads.csv summary.json log.txt loads.png checkpoint.bin vtk/ice.pvd vtk/legs.vtp; do
+for f in resolved.toml loads.csv summary.json log.txt loads.png checkpoint.bin video.mp4 vtk/ice.pvd vtk/legs.vtp; do
   [ -s "$tmp/a/$f" ] || { echo "FAIL: $f missing"; exit 1; }
 done
 head -1 "$tmp/a/loads.csv" | grep -q "time_s,cylinder_Fx_N" || { echo "FAIL: loads.csv header"; exit 1; }

@@ -1,0 +1,40 @@
+#pragma once
+// ISO 19906:2010 reference ice actions (as implemented in OpenFAST's IceFloe), for comparing
+// with the DEM loads. SI units; forces in N. g = 9.81 m/s^2 as IceFloe.
+
+namespace icedem::iso {
+
+// Crushing on a vertical structure (A.8.2.4.3.3): F = w h C_R (h/h1)^n (w/h)^m, h1 = 1 m,
+// m = -0.16, n = -0.5 + h/5 for h < 1 m, -0.3 for h >= 1 m.
+double crushing(double width, double thickness, double c_r);
+
+struct SlopingInput {
+  double width;             // waterline diameter w, m
+  double thickness;         // h, m
+  double slope_deg;         // a, from the horizontal
+  double friction;          // ice-structure mu
+  double flexural_strength; // sigma_f, Pa
+  double youngs_modulus;    // E, Pa
+  double poisson;           // nu
+  double water_density;     // rho_w
+  double ice_density;       // rho_i
+  double rubble_height;     // h_r, m (0: no ride-up rubble)
+  double porosity;          // e of the rubble
+  double rubble_angle_deg;  // theta
+  double rubble_friction_deg;  // phi
+  double ice_ice_friction;  // mu_ii
+  double cohesion;          // c, Pa
+};
+
+struct CroasdaleTerms {
+  double breaking, push, rideup, lift, turning, total;  // H_B, H_P, H_R, H_L, H_T, F_H
+};
+
+// Croasdale 2-D with the 3-D term (A.8.2.4.4; Croasdale and Cammaert 1994).
+CroasdaleTerms croasdale(const SlopingInput& in);
+
+// Ralston (IEC 61400-3 Annex E form) for a cone with top (neck) diameter `top_diameter`;
+// ice density in G (as IceFloe). Returns the horizontal force H_B + H_R.
+double ralston(const SlopingInput& in, double top_diameter);
+
+}  // namespace icedem::iso
