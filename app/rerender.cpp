@@ -129,6 +129,7 @@ int rerender(const RerenderOptions& o) {
   rs.height = r.height;
   rs.camera = render::parse_camera(r.camera);
   rs.color = render::parse_color(r.color);
+  for (const auto& k : r.keyframes) rs.path.push_back({k.time, rel(k.eye), rel(k.target)});
   if (rs.color == render::ColorMode::kSpeed) rs.key_range = {0.f, float(std::max(0.5, 2.0 * d.drive.speed))};
   if (rs.color == render::ColorMode::kDepth) rs.key_range = {0.f, float(2.0 * sp.thickness)};
   rs.fade_frames = 2.f;

@@ -37,6 +37,7 @@ VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial
   rs.height = r.height;
   rs.camera = render::parse_camera(r.camera);
   rs.color = render::parse_color(r.color);
+  for (const auto& k : r.keyframes) rs.path.push_back({k.time, rel(k.eye), rel(k.target)});
   mode_ = static_cast<int>(rs.color);
   // Fixed colour ranges across frames: damage 0..1, speed 0..2 drive speeds, depth 0..2 h.
   if (rs.color == render::ColorMode::kSpeed) rs.key_range = {0.f, float(std::max(0.5, 2.0 * d.drive.speed))};

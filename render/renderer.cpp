@@ -26,7 +26,8 @@ CameraPreset parse_camera(const std::string& s) {
   if (s == "side") return CameraPreset::kSide;
   if (s == "leg") return CameraPreset::kLeg;
   if (s == "follow") return CameraPreset::kFollow;
-  throw std::invalid_argument("unknown camera '" + s + "' (top, oblique, side, leg, follow)");
+  if (s == "path") return CameraPreset::kPath;
+  throw std::invalid_argument("unknown camera '" + s + "' (top, oblique, side, leg, follow, path)");
 }
 
 namespace {
@@ -263,6 +264,19 @@ void Renderer::camera(float view[16], float proj[16], Vec3f follow) const {
       c = {follow.x, follow.y, scene_.water_level};
       eye = {c.x - 0.35f * ext, c.y - 0.55f * ext, c.z + 0.45f * ext};
       break;
+    case CameraPreset::kPath: {
+      const auto& k = s_.path;
+      if (k.empty()) throw std::invalid_argument("camera path without keyframes");
+      std::size_t i = 0;
+      while (i + 1 < k.size() && k[i + 1].time <= time_) ++i;
+      const CameraKey& a = k[i];
+      const CameraKey& b = k[std::min(i + 1, k.size() - 1)];
+      const float u = b.time > a.time ? float(std::clamp((time_ - a.time) / (b.time - a.time), 0.0, 1.0)) : 0.f;
+      auto lerp = [u](Vec3f p, Vec3f q) { return V3{p.x + u * (q.x - p.x), p.y + u * (q.y - p.y), p.z + u * (q.z - p.z)}; };
+      eye = lerp(a.eye, b.eye);
+      c = lerp(a.target, b.target);
+      break;
+    }
   }
   if (s_.camera == CameraPreset::kTop) up = {0, 1, 0};
   look_at(view, eye, c, up);
@@ -270,6 +284,7 @@ void Renderer::camera(float view[16], float proj[16], Vec3f follow) const {
 }
 
 void Renderer::draw(double time, float frame, Vec3f follow) {
+  time_ = time;
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   glViewport(0, 0, s_.width, s_.height);
   glClearColor(0.55f, 0.68f, 0.80f, 1.f);

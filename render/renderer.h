@@ -20,7 +20,12 @@ struct MeshData {
 };
 
 enum class ColorMode { kBondState = 0, kFloe = 1, kSpeed = 2, kDepth = 3 };
-enum class CameraPreset { kTop, kOblique, kSide, kLeg, kFollow };
+enum class CameraPreset { kTop, kOblique, kSide, kLeg, kFollow, kPath };
+
+struct CameraKey {
+  double time;
+  Vec3f eye, target;  // relative to the scene origin
+};
 
 ColorMode parse_color(const std::string& s);
 CameraPreset parse_camera(const std::string& s);
@@ -39,6 +44,7 @@ struct RenderSettings {
   ColorMode color = ColorMode::kBondState;
   std::array<float, 2> key_range{0.f, 1.f};  // fixed across frames
   float fade_frames = 8.f;                   // frames a just-broken bond stays visible
+  std::vector<CameraKey> path;               // kPath: keyframes, interpolated linearly in time
 };
 
 class Renderer {
@@ -71,6 +77,7 @@ class Renderer {
 
  private:
   void camera(float view[16], float proj[16], Vec3f follow) const;
+  double time_ = 0;
   void draw_overlay(double time);
   RenderSettings s_;
   SceneFrame scene_;

@@ -48,11 +48,18 @@ struct OutputDesc {
   double progress_interval = 2.0;   // s of wall time between progress lines
 };
 
+// A camera keyframe: the camera path passes through `eye` looking at `target` at `time`.
+struct CameraKey {
+  double time = 0;
+  physics::Vec3 eye{0, 0, 0}, target{0, 0, 0};
+};
+
 struct RenderDesc {
   bool enabled = false;
   int width = 1280, height = 720;
   double fps = 30.0;
-  std::string camera = "oblique";
+  std::string camera = "oblique";   // a preset, or "path" for the keyframes
+  std::vector<CameraKey> keyframes;  // linear interpolation in time, held before and after
   std::string color = "bond_state";
   std::string format = "mp4";  // mp4 | png
   int crf = 20;

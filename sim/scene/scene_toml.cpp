@@ -448,7 +448,26 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     r.height = s.integer("height", 720, 16, 4320);
     if (r.width % 2 || r.height % 2) s.fail(s.node("width"), "width", "width and height must be even (H.264, yuv420p)");
     r.fps = s.num("fps", 30.0, [](double v) { return v > 0 && v <= 240; }, "in (0, 240]");
-    r.camera = s.text("camera", "oblique", {"top", "oblique", "side", "leg", "follow"});
+    r.camera = s.text("camera", "oblique", {"top", "oblique", "side", "leg", "follow", "path"});
+    if (const toml::node* kn = s.node("keyframes")) {
+      const toml::array* a = kn->as_array();
+      if (!a) s.fail(kn, "keyframes", "expected an array of tables ([[render.keyframes]])");
+      double last = -1;
+      for (std::size_t i = 0; i < a->size(); ++i) {
+        if (!(*a)[i].is_table()) s.fail(&(*a)[i], "keyframes", "every entry must be a table");
+        Section k((*a)[i].as_table(), "render.keyframes[" + std::to_string(i) + "]", file);
+        CameraKey c;
+        c.time = k.num("time", 0.0, [&](double v) { return v >= 0 && v >= last; }, "non-negative and in order");
+        last = c.time;
+        c.eye = k.vec("eye", {0, 0, 0}, false);
+        c.target = k.vec("target", {0, 0, 0}, false);
+        if (physics::norm(c.eye - c.target) == 0) k.fail(k.node("eye"), "eye", "must differ from target");
+        k.finish();
+        r.keyframes.push_back(c);
+      }
+    }
+    if (r.camera == "path" && r.keyframes.empty())
+      s.fail(s.node("camera"), "camera", "\"path\" needs at least one [[render.keyframes]]");
     r.color = s.text("color", "bond_state", {"bond_state", "floe", "speed", "depth"});
     r.format = s.text("format", "mp4", {"mp4", "png"});
     r.crf = s.integer("crf", 20, 0, 51);
@@ -564,6 +583,8 @@ std::string scene_to_toml(const SceneDesc& d) {
                                  {"checkpoint_interval", d.output.checkpoint_interval},
                                  {"progress_interval", d.output.progress_interval}});
   const auto& r = d.render;
+  toml::array keys;
+  for (const auto& k : r.keyframes) keys.push_back(toml::table{{"time", k.time}, {"eye", vec3(k.eye)}, {"target", vec3(k.target)}});
   t.insert("render", toml::table{{"enabled", r.enabled},
                                  {"width", r.width},
                                  {"height", r.height},
@@ -572,6 +593,7 @@ std::string scene_to_toml(const SceneDesc& d) {
                                  {"color", r.color},
                                  {"format", r.format},
                                  {"crf", r.crf}});
+  if (!keys.empty()) t["render"].as_table()->insert("keyframes", std::move(keys));
   std::ostringstream o;
   o << "# Resolved scene: every key with the value used (defaults included).\n" << t << "\n";
   return o.str();

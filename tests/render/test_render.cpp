@@ -205,3 +205,23 @@ TEST(Mp4Sink, DecodesWithExpectedStreamProperties) {
   avformat_close_input(&fmt);
   std::filesystem::remove(path);
 }
+
+// A keyframed camera path passes through its keyframes: the target of each keyframe, and
+// midway the interpolated target, appears at the centre of the frame.
+TEST_F(RenderTest, KeyframedCameraPathPassesThroughKeys) {
+  Patch p = make_patch();
+  RenderSettings s;
+  s.width = 320;
+  s.height = 240;
+  s.camera = CameraPreset::kPath;
+  s.path = {{0.0, {-5.f, -6.f, 4.f}, {0.f, 0.f, 0.f}}, {2.0, {6.f, -6.f, 3.f}, {1.6f, 0.f, 0.f}}};
+  Renderer r(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
+  r.upload(p.pos.data(), p.key.data(), p.bond.data());
+  for (auto [t, target] : {std::pair{0.0, Vec3f{0.f, 0.f, 0.f}}, {1.0, Vec3f{0.8f, 0.f, 0.f}}, {2.0, Vec3f{1.6f, 0.f, 0.f}},
+                           {5.0, Vec3f{1.6f, 0.f, 0.f}}}) {
+    r.draw(t, 0.f, {0, 0, 0});
+    const auto px = r.project(target);
+    EXPECT_NEAR(px[0], 160.f, 0.5f) << "t = " << t;
+    EXPECT_NEAR(px[1], 120.f, 0.5f) << "t = " << t;
+  }
+}
