@@ -8,7 +8,7 @@ namespace icedem::app {
 
 VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial, Stepper& stepper,
                              const std::string& out_dir, bool interop)
-    : scratch_(initial) {
+    {
   const auto& r = d.render;
   render::ContextRequest req;
   if (stepper.backend() == Backend::kCuda) req.cuda_device = 0;  // the device the stepper uses
@@ -44,9 +44,7 @@ VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial
   if (rs.color == render::ColorMode::kDepth) rs.key_range = {0.f, float(2.0 * sp.thickness)};
   renderer_ = std::make_unique<render::Renderer>(rs, sf, mesh, initial.size(), pairs);
   fps_ = r.fps;
-  // The floe colouring is computed on the host, so it always takes the upload path.
-  if (interop && stepper.backend() == Backend::kCuda && render::cuda_gl_interop_available() &&
-      rs.color != render::ColorMode::kFloe)
+  if (interop && stepper.backend() == Backend::kCuda && render::cuda_gl_interop_available())
     interop_ = std::make_unique<render::CudaGlInterop>(renderer_->position_buffer(), renderer_->color_buffer(),
                                                        renderer_->bond_state_buffer());
   if (out_dir.empty()) return;  // tests: no sink
@@ -68,11 +66,6 @@ void VideoRecorder::render_only(Stepper& stepper, std::vector<std::uint8_t>& rgb
     interop_->unmap();
   } else {
     stepper.pack_render_host(pos_, key_, bonds_, origin_, mode_, frame_);
-    if (mode_ == static_cast<int>(render::ColorMode::kFloe)) {
-      stepper.download(scratch_);
-      const std::vector<int> floe = io::floe_ids(scratch_);
-      for (std::size_t i = 0; i < floe.size(); ++i) key_[i] = static_cast<float>(floe[i]);
-    }
     renderer_->upload(pos_.data(), key_.data(), bonds_.data());
     double cx = 0, cy = 0;
     for (std::size_t i = 0; i < key_.size(); ++i) cx += pos_[4 * i], cy += pos_[4 * i + 1];

@@ -41,7 +41,6 @@ class VideoRecorder {
   std::string output_;
   std::vector<float> pos_, key_, bonds_;
   std::vector<std::uint8_t> rgb_;
-  HostState scratch_;
 };
 
 }  // namespace icedem::app

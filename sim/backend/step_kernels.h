@@ -443,6 +443,37 @@ struct SortReverseRows {
   }
 };
 
+// Floes: connected components of unbroken bonds by label propagation. Every label ends as
+// the smallest particle index of its component, whatever the thread order.
+struct FloeInit {
+  int* label;
+  ICEDEM_HD void operator()(int i) const { label[i] = i; }
+};
+struct FloeHook {
+  BondView b;
+  int* label;
+  int* changed;
+  ICEDEM_HD void operator()(int k) const {
+    if (b.state[k].status == physics::kBondBroken) return;
+    const int i = b.bi[k], j = b.bj[k];
+    const int li = label[i], lj = label[j];
+    if (li == lj) return;
+    const int m = li < lj ? li : lj;
+    physics::atomic_min(&label[i], m);
+    physics::atomic_min(&label[j], m);
+    physics::atomic_min(&label[li < lj ? lj : li], m);  // hook the larger root too
+    *changed = 1;
+  }
+};
+struct FloeJump {
+  int* label;
+  ICEDEM_HD void operator()(int i) const {
+    int l = label[i];
+    while (label[l] != l && label[l] < l) l = label[l];
+    physics::atomic_min(&label[i], l);
+  }
+};
+
 // Render data (see RenderPack): particles and bonds in one launch over max(n, bonds).
 struct PackRender {
   ParticleView p;
@@ -450,6 +481,7 @@ struct PackRender {
   float* pos_radius;
   float* key;
   float* bond_state;
+  const int* floe;  // mode 1
   Vec3 origin;
   double radius, soft_ratio, level;
   int mode;
@@ -472,6 +504,8 @@ struct PackRender {
         for (int j = b.first_start[k]; j < b.first_start[k + 1]; ++j) v = fmaxf(v, damage(b.state[j], soft_ratio));
         for (int r = b.rev_start[k]; r < b.rev_start[k + 1]; ++r)
           v = fmaxf(v, damage(b.state[b.rev_ids[r]], soft_ratio));
+      } else if (mode == 1) {
+        v = static_cast<float>(floe[k]);
       } else if (mode == 2) {
         v = static_cast<float>(physics::norm(p.v[k]));
       } else if (mode == 3) {

@@ -87,6 +87,9 @@ class Stepper {
   // The complete state for a checkpoint (load samples must have been taken first).
   virtual StepperSnapshot snapshot() = 0;
   virtual void pack_render(const RenderPack& r) = 0;
+  // Floe of each particle, computed on the device: the smallest particle index of its
+  // connected component of unbroken bonds.
+  virtual std::vector<int> floe_labels() = 0;
   // The same, into host arrays (the upload path): pos_radius 4 n, key n, bond_state nbonds;
   // bond_state keeps its values between calls (it remembers when bonds broke).
   virtual void pack_render_host(std::vector<float>& pos_radius, std::vector<float>& key,

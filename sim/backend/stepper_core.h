@@ -120,9 +120,37 @@ class StepperCore final : public Stepper {
   }
 
   void pack_render(const RenderPack& r) override {
+    if (r.mode == 1) label_floes();
     const int m = std::max(n_, nbonds_);
-    exec_.for_each(m, kernels::PackRender{pview(), bview(), r.pos_radius, r.key, r.bond_state, r.origin,
+    exec_.for_each(m, kernels::PackRender{pview(), bview(), r.pos_radius, r.key, r.bond_state, floe_.data(), r.origin,
                                           p_.particle.radius, p_.bond.soft_ratio, p_.water.level, r.mode, r.frame});
+  }
+
+  std::vector<int> floe_labels() override {
+    label_floes();
+    std::vector<int> out;
+    floe_.download(out);
+    return out;
+  }
+
+  // Label propagation on the device: hook along unbroken bonds, then jump to roots, until a
+  // sweep changes nothing (the flag is read every 4 sweeps, only when floes are asked for).
+  void label_floes() {
+    floe_.resize(n_);
+    floe_changed_.resize(1);
+    exec_.for_each(n_, kernels::FloeInit{floe_.data()});
+    for (int sweep = 0; sweep < 100000; ++sweep) {
+      if (sweep % 4 == 0) floe_changed_.zero();
+      if (nbonds_) exec_.for_each(nbonds_, kernels::FloeHook{bview(), floe_.data(), floe_changed_.data()});
+      exec_.for_each(n_, kernels::FloeJump{floe_.data()});
+      exec_.for_each(n_, kernels::FloeJump{floe_.data()});
+      if (sweep % 4 == 3) {
+        std::vector<int> c;
+        floe_changed_.download(c);
+        if (!c[0]) return;
+      }
+    }
+    throw std::runtime_error("floe labelling did not converge");
   }
 
   void pack_render_host(std::vector<float>& pos, std::vector<float>& key, std::vector<float>& bonds,
@@ -565,6 +593,7 @@ class StepperCore final : public Stepper {
   Buf<kernels::LegDynamics> leg_dyn_;
   Buf<double> loads_, sums_, samples_;
   Buf<float> render_pos_, render_key_, render_bonds_;
+  Buf<int> floe_, floe_changed_;
 
   Buf<physics::Vec3> x_, v_, w_, xref_, f_, t_, fext_;
   Buf<physics::Quat> q_;

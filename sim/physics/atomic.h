@@ -23,6 +23,17 @@ ICEDEM_HD ICEDEM_INLINE int atomic_max(int* p, int v) {
 #endif
 }
 
+ICEDEM_HD ICEDEM_INLINE int atomic_min(int* p, int v) {
+#if defined(__CUDA_ARCH__)
+  return atomicMin(p, v);
+#else
+  int cur = __atomic_load_n(p, __ATOMIC_RELAXED);
+  while (cur > v && !__atomic_compare_exchange_n(p, &cur, v, true, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) {
+  }
+  return cur;
+#endif
+}
+
 // Sets *p to v if it still holds `expected`; returns the old value.
 ICEDEM_HD ICEDEM_INLINE int atomic_cas(int* p, int expected, int v) {
 #if defined(__CUDA_ARCH__)

@@ -13,6 +13,9 @@
 #include "sim/core/bench_sheet.h"
 #include "sim/core/material.h"
 #include "sim/core/sheet_builder.h"
+#include "sim/io/vtk_writer.h"
+
+#include <map>
 
 using namespace icedem;
 using physics::Vec3;
@@ -478,4 +481,33 @@ TEST_P(BackendTest, ContactHistorySurvivesRebuilds) {
   const double fn = p.contact.kn * (0.25 - L) - p.contact.damp_n * shear_rate * ny;
   const double expect = p.contact.kt * ut + p.contact.damp_t * shear_rate - fn * ny;
   EXPECT_NEAR(s.force[0].y, expect, 1e-3 * std::abs(expect));
+}
+
+// Floes computed on the device (label propagation) are the connected components of unbroken
+// bonds: the same partition as a host union-find, each labelled by its smallest index.
+TEST_P(BackendTest, FloeLabelsAreConnectedComponents) {
+  BenchSheet b = make_bench_sheet(6000);
+  // Break every bond that crosses x = L/2 or y = W/2: four floes.
+  HostState& s = b.state;
+  for (std::size_t k = 0; k < s.bonds.size(); ++k) {
+    const auto& xi = s.x[s.bonds[k].i];
+    const auto& xj = s.x[s.bonds[k].j];
+    if ((xi.x - 0.5 * b.spec.length) * (xj.x - 0.5 * b.spec.length) < 0 ||
+        (xi.y - 0.5 * b.spec.width) * (xj.y - 0.5 * b.spec.width) < 0)
+      s.bond_state[k].status = physics::kBondBroken;
+  }
+  auto st = make(s, b.params);
+  const std::vector<int> dev = st->floe_labels();
+  const std::vector<int> host = io::floe_ids(s);
+  ASSERT_EQ(dev.size(), host.size());
+  std::map<int, int> dev_of_host, host_of_dev;
+  for (std::size_t i = 0; i < dev.size(); ++i) {
+    EXPECT_LE(dev[i], static_cast<int>(i));
+    EXPECT_EQ(dev[dev[i]], dev[i]) << "a label is its component's smallest index";
+    auto [a, new_a] = dev_of_host.emplace(host[i], dev[i]);
+    auto [c, new_c] = host_of_dev.emplace(dev[i], host[i]);
+    EXPECT_EQ(a->second, dev[i]);
+    EXPECT_EQ(c->second, host[i]);
+  }
+  EXPECT_EQ(dev_of_host.size(), 4u) << "four floes";
 }
