@@ -13,6 +13,7 @@
 #include "render/renderer.h"
 #include "sim/io/run_output.h"
 #include "sim/io/vtk_writer.h"
+#include "app/video.h"
 #include "sim/scene/scene_toml.h"
 
 namespace icedem::app {
@@ -101,39 +102,16 @@ int rerender(const RerenderOptions& o) {
 
   render::EglContext ctx({});
   std::cout << "rendering " << files.size() << " snapshots on " << ctx.description() << "\n";
-  const auto& sp = d.sheet.spec;
-  const physics::Vec3 origin{sp.origin.x + 0.5 * sp.length, sp.origin.y + 0.5 * sp.width, d.water.level};
-  auto rel = [&](physics::Vec3 p) {
-    return render::Vec3f{float(p.x - origin.x), float(p.y - origin.y), float(p.z - origin.z)};
-  };
-  render::SceneFrame sf;
-  sf.lo = rel({sp.origin.x, sp.origin.y, d.water.level - sp.thickness});
-  sf.hi = rel({sp.origin.x + sp.length, sp.origin.y + sp.width, d.water.level});
-  sf.focus = d.structure.legs.empty() ? rel({sp.origin.x + sp.length, 0, d.water.level})
-                                      : rel({d.structure.legs[0].x, d.structure.legs[0].y, d.water.level});
-  sf.water_level = 0.f;
-  sf.seabed = float(d.structure.reference.z - origin.z);
-  for (const auto& l : d.structure.legs) sf.legs.push_back(l.name);
-  render::MeshData mesh;
-  const io::Mesh m = io::structure_mesh(d.structure);
-  for (const auto& v : m.vertices) mesh.vertices.push_back(rel(v));
-  for (int t : m.triangles) mesh.triangles.push_back(static_cast<std::uint32_t>(t));
   // The bonds of the scene, in the same order as the snapshots' lines.
+  const auto& sp = d.sheet.spec;
   HostState s0;
   SheetSpec spec = sp;
   build_sheet(spec, s0);
-  std::vector<std::uint32_t> pairs;
-  for (const auto& b : s0.bonds) pairs.insert(pairs.end(), {std::uint32_t(b.i), std::uint32_t(b.j)});
-  render::RenderSettings rs;
-  rs.width = r.width;
-  rs.height = r.height;
-  rs.camera = render::parse_camera(r.camera);
-  rs.color = render::parse_color(r.color);
-  for (const auto& k : r.keyframes) rs.path.push_back({k.time, rel(k.eye), rel(k.target)});
-  if (rs.color == render::ColorMode::kSpeed) rs.key_range = {0.f, float(std::max(0.5, 2.0 * d.drive.speed))};
-  if (rs.color == render::ColorMode::kDepth) rs.key_range = {0.f, float(2.0 * sp.thickness)};
-  rs.fade_frames = 2.f;
-  render::Renderer ren(rs, sf, mesh, s0.size(), pairs);
+  RenderSetup setup = render_setup(d, s0);
+  const physics::Vec3 origin = setup.origin;
+  const render::RenderSettings& rs = setup.settings;
+  setup.settings.fade_frames = 2.f;  // snapshots are far apart
+  render::Renderer ren(setup.settings, setup.frame, setup.legs, s0.size(), setup.bond_pairs);
   const std::string name = "render_" + r.camera + "_" + r.color;
   std::unique_ptr<render::FrameSink> sink =
       r.format == "png" ? render::make_png_sink((dir / (name + "_frames")).string(), r.width, r.height)

@@ -6,43 +6,48 @@
 
 namespace icedem::app {
 
+RenderSetup render_setup(const scene::SceneDesc& d, const HostState& state) {
+  RenderSetup rs;
+  const auto& r = d.render;
+  const auto& sp = d.sheet.spec;
+  // Render coordinates are float, relative to the sheet's initial centre at the waterline.
+  rs.origin = {sp.origin.x + 0.5 * sp.length, sp.origin.y + 0.5 * sp.width, d.water.level};
+  auto rel = [&](physics::Vec3 p) {
+    return render::Vec3f{float(p.x - rs.origin.x), float(p.y - rs.origin.y), float(p.z - rs.origin.z)};
+  };
+  rs.frame.lo = rel({sp.origin.x, sp.origin.y, d.water.level - sp.thickness});
+  rs.frame.hi = rel({sp.origin.x + sp.length, sp.origin.y + sp.width, d.water.level});
+  rs.frame.focus = d.structure.legs.empty() ? rel({sp.origin.x + sp.length, 0, d.water.level})
+                                            : rel({d.structure.legs[0].x, d.structure.legs[0].y, d.water.level});
+  rs.frame.water_level = 0.f;
+  rs.frame.seabed = float(d.structure.reference.z - rs.origin.z);
+  for (const auto& l : d.structure.legs) rs.frame.legs.push_back(l.name);
+  const io::Mesh m = io::structure_mesh(d.structure);
+  for (const auto& v : m.vertices) rs.legs.vertices.push_back(rel(v));
+  for (int t : m.triangles) rs.legs.triangles.push_back(static_cast<std::uint32_t>(t));
+  for (const auto& b : state.bonds) rs.bond_pairs.insert(rs.bond_pairs.end(), {std::uint32_t(b.i), std::uint32_t(b.j)});
+  rs.settings.width = r.width;
+  rs.settings.height = r.height;
+  rs.settings.camera = render::parse_camera(r.camera);
+  rs.settings.color = render::parse_color(r.color);
+  for (const auto& k : r.keyframes) rs.settings.path.push_back({k.time, rel(k.eye), rel(k.target)});
+  // Fixed colour ranges across frames: damage 0..1, speed 0..2 drive speeds, depth 0..2 h.
+  if (rs.settings.color == render::ColorMode::kSpeed)
+    rs.settings.key_range = {0.f, float(std::max(0.5, 2.0 * d.drive.speed))};
+  if (rs.settings.color == render::ColorMode::kDepth) rs.settings.key_range = {0.f, float(2.0 * sp.thickness)};
+  return rs;
+}
+
 VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial, Stepper& stepper,
-                             const std::string& out_dir, bool interop)
-    {
+                             const std::string& out_dir, bool interop) {
   const auto& r = d.render;
   render::ContextRequest req;
   if (stepper.backend() == Backend::kCuda) req.cuda_device = 0;  // the device the stepper uses
   ctx_ = std::make_unique<render::EglContext>(req);
-  const auto& sp = d.sheet.spec;
-  origin_ = {sp.origin.x + 0.5 * sp.length, sp.origin.y + 0.5 * sp.width, d.water.level};
-  auto rel = [&](physics::Vec3 p) {
-    return render::Vec3f{float(p.x - origin_.x), float(p.y - origin_.y), float(p.z - origin_.z)};
-  };
-  render::SceneFrame sf;
-  sf.lo = rel({sp.origin.x, sp.origin.y, d.water.level - sp.thickness});
-  sf.hi = rel({sp.origin.x + sp.length, sp.origin.y + sp.width, d.water.level});
-  sf.focus = d.structure.legs.empty() ? rel({sp.origin.x + sp.length, 0, d.water.level})
-                                      : rel({d.structure.legs[0].x, d.structure.legs[0].y, d.water.level});
-  sf.water_level = 0.f;
-  sf.seabed = float(d.structure.reference.z - origin_.z);
-  for (const auto& l : d.structure.legs) sf.legs.push_back(l.name);
-  render::MeshData mesh;
-  const io::Mesh m = io::structure_mesh(d.structure);
-  for (const auto& v : m.vertices) mesh.vertices.push_back(rel(v));
-  for (int t : m.triangles) mesh.triangles.push_back(static_cast<std::uint32_t>(t));
-  std::vector<std::uint32_t> pairs;
-  for (const auto& b : initial.bonds) pairs.insert(pairs.end(), {std::uint32_t(b.i), std::uint32_t(b.j)});
-  render::RenderSettings rs;
-  rs.width = r.width;
-  rs.height = r.height;
-  rs.camera = render::parse_camera(r.camera);
-  rs.color = render::parse_color(r.color);
-  for (const auto& k : r.keyframes) rs.path.push_back({k.time, rel(k.eye), rel(k.target)});
-  mode_ = static_cast<int>(rs.color);
-  // Fixed colour ranges across frames: damage 0..1, speed 0..2 drive speeds, depth 0..2 h.
-  if (rs.color == render::ColorMode::kSpeed) rs.key_range = {0.f, float(std::max(0.5, 2.0 * d.drive.speed))};
-  if (rs.color == render::ColorMode::kDepth) rs.key_range = {0.f, float(2.0 * sp.thickness)};
-  renderer_ = std::make_unique<render::Renderer>(rs, sf, mesh, initial.size(), pairs);
+  const RenderSetup rs = render_setup(d, initial);
+  origin_ = rs.origin;
+  mode_ = static_cast<int>(rs.settings.color);
+  renderer_ = std::make_unique<render::Renderer>(rs.settings, rs.frame, rs.legs, initial.size(), rs.bond_pairs);
   fps_ = r.fps;
   if (interop && stepper.backend() == Backend::kCuda && render::cuda_gl_interop_available())
     interop_ = std::make_unique<render::CudaGlInterop>(renderer_->position_buffer(), renderer_->color_buffer(),

@@ -15,6 +15,17 @@
 
 namespace icedem::app {
 
+// Everything the renderer needs from a scene: frame bounds, leg meshes, bond pairs and the
+// settings of its [render] table, in float coordinates relative to `origin`.
+struct RenderSetup {
+  render::SceneFrame frame;
+  render::MeshData legs;
+  render::RenderSettings settings;
+  std::vector<std::uint32_t> bond_pairs;
+  physics::Vec3 origin;
+};
+RenderSetup render_setup(const scene::SceneDesc& d, const HostState& state);
+
 class VideoRecorder {
  public:
   // interop: on the CUDA backend, write render data through CUDA-GL interop (else upload).
