@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -214,21 +215,27 @@ void apply_override(toml::table& t, const std::string& kv) {
   std::vector<std::string> parts;
   std::stringstream ss(key);
   for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
-  toml::table* cur = &t;
+  // Walk tables by name and arrays of tables by index: --set legs.1.diameter=3.0
+  toml::node* cur = &t;
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-    toml::node* n = cur->get(parts[i]);
-    if (!n) {
-      cur->insert(parts[i], toml::table{});
-      n = cur->get(parts[i]);
+    if (toml::table* tb = cur->as_table()) {
+      if (!tb->get(parts[i])) tb->insert(parts[i], toml::table{});
+      cur = tb->get(parts[i]);
+    } else if (toml::array* ar = cur->as_array()) {
+      char* end = nullptr;
+      const long idx = std::strtol(parts[i].c_str(), &end, 10);
+      if (parts[i].empty() || *end || idx < 0 || static_cast<std::size_t>(idx) >= ar->size())
+        throw SceneError("--set " + kv + ": '" + parts[i] + "' is not an index of " + parts[i - 1] + " (0.." +
+                         std::to_string(ar->size()) + ")");
+      cur = &(*ar)[static_cast<std::size_t>(idx)];
+    } else {
+      throw SceneError("--set " + kv + ": '" + parts[i] + "' is not a table");
     }
-    if (n->is_array() && n->as_array()->size() > 0 && n->as_array()->back().is_table() && i + 2 == parts.size() + 0) {
-      cur = n->as_array()->back().as_table();
-      continue;
-    }
-    if (!n->is_table()) throw SceneError("--set " + kv + ": '" + parts[i] + "' is not a table");
-    cur = n->as_table();
   }
-  cur->insert_or_assign(parts.back(), *parsed.get("v"));
+  toml::table* tb = cur->as_table();
+  if (!tb) throw SceneError("--set " + kv + ": '" + (parts.size() > 1 ? parts[parts.size() - 2] : key) +
+                            "' is an array; name an entry, e.g. legs.0.x");
+  tb->insert_or_assign(parts.back(), *parsed.get("v"));
 }
 
 LegSpec read_leg(const toml::table* lt, const std::string& path, const std::string& file, int index) {
