@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "app/bench.h"
+#include "app/calibrate.h"
 #include "app/rerender.h"
 #include "app/run.h"
 #include "app/sweep.h"
@@ -71,6 +72,13 @@ int main(int argc, char** argv) {
   ren->add_option("--height", rr.height, "Frame height")->check(CLI::PositiveNumber);
   ren->add_option("--fps", rr.fps, "Video frame rate (default: one frame per snapshot in real time)");
 
+  std::string cal_scene, cal_backend = "cpu";
+  std::vector<std::string> cal_sets;
+  auto* cal = app.add_subcommand("calibrate", "Virtual bending and compression tests; bond strengths for the scene's targets");
+  cal->add_option("scene", cal_scene, "Scene file (TOML)")->required();
+  cal->add_option("--set", cal_sets, "Override a scene key")->expected(1)->take_all();
+  cal->add_option("--backend", cal_backend, "cpu (default), cuda or auto")->check(CLI::IsMember({"auto", "cpu", "cuda"}));
+
   app.footer("Exit codes: 0 ok, 2 bad input, 3 the simulation stopped (unstable), 1 other failures.");
   try {
     app.parse(argc, argv);
@@ -87,6 +95,7 @@ int main(int argc, char** argv) {
       return icedem::app::run_scene(run);
     }
     if (*sw) return icedem::app::run_sweep(sweep);
+    if (*cal) return icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend);
     if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);
     if (*val) return icedem::app::validate_scene(val_scene, val_sets);

@@ -5,6 +5,7 @@ add_library(icedem_sim STATIC
   core/bench_sheet.cpp
   core/structure.cpp
   core/iso19906.cpp
+  core/calibration.cpp
   io/load_stats.cpp
   scene/scene_toml.cpp
   scene/setup.cpp

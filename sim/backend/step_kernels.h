@@ -112,8 +112,10 @@ struct KickDrift {
   ICEDEM_HD void operator()(int i) const {
     const unsigned char fl = p.flags[i];
     if (!(fl & 1)) {
+      const double vz = p.v[i].z;
       p.v[i] += (0.5 * dt * inv_m) * p.f[i];
       p.w[i] += (0.5 * dt * inv_i) * p.t[i];
+      if (fl & 4) p.v[i].z = vz;  // vertical velocity prescribed (test supports and pins)
     }
     if (fl & 2) {
       p.v[i].x = drive.x;
@@ -305,8 +307,10 @@ struct GatherKick {
     p.t[i] = t;
     const unsigned char fl = p.flags[i];
     if (!(fl & 1)) {
+      const double vz = p.v[i].z;
       p.v[i] += (0.5 * dt / mass) * f;
       p.w[i] += (0.5 * dt / inertia) * t;
+      if (fl & 4) p.v[i].z = vz;
     }
     if (fl & 2) {  // driven: horizontal velocity imposed, vertical free
       p.v[i].x = drive.x;

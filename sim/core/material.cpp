@@ -91,7 +91,7 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
   p.bond.inertia = 0.25 * M_PI * rb * rb * rb * rb;
   p.bond.polar = 0.5 * M_PI * rb * rb * rb * rb;
   p.bond.sigma_t = m.tensile_factor * m.flexural_strength;
-  p.bond.sigma_c = m.compressive_strength;
+  p.bond.sigma_c = m.compressive_factor * m.compressive_strength;
   p.bond.tau = m.shear_factor * m.compressive_strength;
   p.bond.soft_ratio = m.softening_ratio;
 

@@ -16,9 +16,11 @@ struct IceMaterial {
   double restitution = 0.5;           // particle-particle, for contact damping
   double friction = 0.3;              // ice-ice Coulomb coefficient
   // Bond strengths from the macro strengths (docs/model.md, "Bond strengths"):
-  // sigma_t = tensile_factor sigma_f, tau = shear_factor sigma_c, sigma_c,bond = sigma_c.
+  // sigma_t = tensile_factor sigma_f, tau = shear_factor sigma_c,
+  // sigma_c,bond = compressive_factor sigma_c (icedem calibrate solves for the factors).
   double tensile_factor = 1.0;
   double shear_factor = 0.5;
+  double compressive_factor = 1.0;
 };
 
 struct NumericsSettings {

@@ -322,6 +322,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     m.friction = s.num("friction", 0.3, nonneg, "non-negative");
     m.tensile_factor = s.num("tensile_factor", 1.0, positive, "positive");
     m.shear_factor = s.num("shear_factor", 0.5, positive, "positive");
+    m.compressive_factor = s.num("compressive_factor", 1.0, positive, "positive");
     s.finish();
   }
   {
@@ -500,7 +501,8 @@ std::string scene_to_toml(const SceneDesc& d) {
                               {"restitution", m.restitution},
                               {"friction", m.friction},
                               {"tensile_factor", m.tensile_factor},
-                              {"shear_factor", m.shear_factor}});
+                              {"shear_factor", m.shear_factor},
+                              {"compressive_factor", m.compressive_factor}});
   const auto& sp = d.sheet.spec;
   t.insert("sheet", toml::table{{"length", sp.length},
                                 {"width", sp.width},
