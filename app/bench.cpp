@@ -1,11 +1,14 @@
 // `icedem bench`: particle-steps per second (particles x steps / wall second) of the
-// benchmark sheet on each backend.
+// benchmark sheet and of a scene, the time of each part of the step, the bytes a
+// particle-step moves (counted by hand, below) and the fraction of the device's measured
+// copy bandwidth that this reaches.
 #include "app/bench.h"
 
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "sim/backend/stepper.h"
@@ -14,81 +17,164 @@
 #include "sim/scene/setup.h"
 
 namespace icedem::app {
+namespace {
+
+// Unique memory traffic of one particle-step, bytes, counted from the kernels (see
+// docs/performance.md, "Roofline"). Neighbour particles' x, v, w are read again for every
+// pair but come from cache, so each particle's are counted once; each bond's state is read
+// by both its particles, the second read from cache.
+struct Traffic {
+  double kick_drift, particle, bonds, slots, check, total;
+};
+Traffic traffic(double bonds_per_particle, double slots_per_particle, int check_interval) {
+  Traffic t;
+  // KickDrift: flags, v, w, f, t, x, q read; v, w, x, q written.
+  t.kick_drift = 1 + 4 * 24 + 24 + 32 + (2 * 24 + 24 + 32);
+  // ParticleStep, per particle: x, v, w, slab (2 floats), edge normal, anchor, f_ext,
+  // bond-row start, s_jgi and reverse-row start read; f, t written.
+  t.particle = 3 * 24 + 8 + 12 + 24 + 24 + 3 * 4 + 2 * 24;
+  // Per bond: its two row entries (bond, other), rest length, state read and written.
+  t.bonds = bonds_per_particle * (2 * 8 + 8 + 2.0 * sizeof(physics::BondState));
+  // Per list slot: L_n, L_p, reverse slot, spring read and written.
+  t.slots = slots_per_particle * (3 * 4 + 2 * 12);
+  // CheckStatus every check_interval steps: x, v, w, x_ref.
+  t.check = (3 * 24 + 12) / static_cast<double>(check_interval);
+  t.total = t.kick_drift + t.particle + t.bonds + t.slots + t.check;
+  return t;
+}
+
+struct Measured {
+  std::string label, backend, device;
+  std::size_t particles = 0, bonds = 0;
+  int steps = 0;
+  double wall = 0, rate = 0, bytes_per_particle = 0, dt = 0;
+  ListStats lists;
+  PhaseTimes phases;
+  Traffic bytes{};
+  double bandwidth = 0;  // measured copy bandwidth of the device, B/s
+  std::size_t broken = 0;
+};
+
+Measured measure(const std::string& label, Backend b, const HostState& state, const physics::SimParams& params,
+                 const StepperOptions& opt, const BenchOptions& o, double bandwidth) {
+  Measured m;
+  m.label = label;
+  auto st = make_stepper(b, state, params, opt);
+  st->step(o.warmup);
+  HostState probe = state;
+  st->download(probe);  // also a device sync before timing
+  const long long rebuilds0 = st->counters().rebuilds;
+  const auto t0 = std::chrono::steady_clock::now();
+  st->step(o.steps);
+  st->download(probe);
+  m.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  m.particles = state.size();
+  m.bonds = state.bonds.size();
+  m.steps = o.steps;
+  m.rate = static_cast<double>(m.particles) * o.steps / m.wall;
+  m.bytes_per_particle = static_cast<double>(st->device_bytes()) / m.particles;
+  m.backend = backend_name(st->backend());
+  m.device = st->device_name();
+  m.dt = params.step.dt;
+  m.broken = probe.count_bonds(physics::kBondBroken);
+  m.lists = st->list_stats();
+  m.lists.rebuilds -= rebuilds0;
+  m.lists.steps = o.steps;
+  m.bytes = traffic(static_cast<double>(m.bonds) / m.particles, static_cast<double>(m.lists.list_slots) / m.particles, 10);
+  m.bandwidth = bandwidth;
+  if (o.phases) m.phases = st->profile(o.phase_steps);
+  return m;
+}
+
+void print_row(const Measured& m) {
+  const double moved = m.bytes.total * m.rate;  // B/s
+  std::printf("%-24s %-5s %10zu %10zu %7d %9.3f %9.4f %12.4e %7.0f %7.0f %8.1f %6.1f%%\n", m.label.c_str(),
+              m.backend.c_str(), m.particles, m.bonds, m.steps, m.wall, 1e3 * m.wall / m.steps, m.rate,
+              m.bytes_per_particle, m.bytes.total, moved / 1e9, 100.0 * moved / m.bandwidth);
+}
+
+void print_phases(const Measured& m) {
+  const PhaseTimes& p = m.phases;
+  const double per_build = p.neighbor_build_ms;
+  const double build_share = m.lists.steps > 0 ? per_build * m.lists.rebuilds / m.lists.steps : 0.0;
+  const double step = 1e3 * m.wall / m.steps;
+  std::printf("  %s: ms per step %.4f = kick-drift %.4f + particle step %.4f [bonds %.4f, contacts %.4f, legs %.4f, "
+              "water+rest %.4f] + check/10 %.4f + list build %.3f x %lld/%lld steps = %.4f; render pack %.4f ms a frame\n",
+              m.label.c_str(), step, p.kick_drift_ms, p.particle_step_ms, p.bonds_ms, p.contacts_ms, p.structure_ms,
+              p.water_kick_ms, p.check_ms / 10, per_build, static_cast<long long>(m.lists.rebuilds),
+              static_cast<long long>(m.lists.steps), build_share, p.render_pack_ms);
+}
+
+std::string json_row(const Measured& m) {
+  std::ostringstream j;
+  const PhaseTimes& p = m.phases;
+  j << "    {\"case\": \"" << m.label << "\", \"backend\": \"" << m.backend << "\", \"device\": \"" << m.device
+    << "\", \"particles\": " << m.particles << ", \"bonds\": " << m.bonds << ", \"steps\": " << m.steps
+    << ", \"wall_s\": " << m.wall << ", \"ms_per_step\": " << 1e3 * m.wall / m.steps
+    << ", \"particle_steps_per_s\": " << m.rate << ", \"device_bytes_per_particle\": " << m.bytes_per_particle
+    << ", \"dt\": " << m.dt << ", \"rebuilds\": " << m.lists.rebuilds << ", \"list_slots\": " << m.lists.list_slots
+    << ", \"list_capacity\": " << m.lists.list_capacity << ", \"broken_bonds\": " << m.broken
+    << ", \"bytes_per_particle_step\": {\"kick_drift\": " << m.bytes.kick_drift << ", \"particle\": " << m.bytes.particle
+    << ", \"bonds\": " << m.bytes.bonds << ", \"slots\": " << m.bytes.slots << ", \"check\": " << m.bytes.check
+    << ", \"total\": " << m.bytes.total << "}, \"copy_bandwidth_B_per_s\": " << m.bandwidth
+    << ", \"bandwidth_fraction\": " << m.bytes.total * m.rate / m.bandwidth << ", \"phases_ms\": {\"kick_drift\": "
+    << p.kick_drift_ms << ", \"particle_step\": " << p.particle_step_ms << ", \"bonds\": " << p.bonds_ms
+    << ", \"contacts\": " << p.contacts_ms << ", \"structure\": " << p.structure_ms << ", \"water_and_rest\": "
+    << p.water_kick_ms << ", \"check\": " << p.check_ms << ", \"neighbor_build\": " << p.neighbor_build_ms
+    << ", \"render_pack\": " << p.render_pack_ms << "}}";
+  return j.str();
+}
+
+}  // namespace
 
 int run_bench(const BenchOptions& o) {
-  std::ostringstream json;
-  json << "{\n  \"icedem\": \"" << ICEDEM_VERSION << "\",\n  \"commit\": \"" << ICEDEM_COMMIT
-       << "\",\n  \"results\": [";
-  bool first = true;
-  std::printf("%-6s %10s %10s %7s %9s %10s %14s %9s  %s\n", "backend", "particles", "bonds", "steps",
-              "wall_s", "ms/step", "particle-st/s", "B/part", "device");
+  std::vector<Measured> all;
+  std::map<std::string, double> bandwidth;
+  std::printf("%-24s %-5s %10s %10s %7s %9s %9s %12s %7s %7s %8s %7s\n", "case", "back", "particles", "bonds",
+              "steps", "wall_s", "ms/step", "p-steps/s", "B/part", "B/p-st", "GB/s", "of copy");
+  auto bw = [&](Backend b) {
+    const std::string k = backend_name(b);
+    if (!bandwidth.count(k)) bandwidth[k] = copy_bandwidth(b);
+    return bandwidth[k];
+  };
   for (const std::string& bname : o.backends) {
-    const Backend b = parse_backend(bname);
+    Backend b = parse_backend(bname);
+    if (b == Backend::kAuto) b = cuda_available() ? Backend::kCuda : Backend::kCpu;
     for (long long n : o.sizes) {
       BenchSheet sheet = make_bench_sheet(n);
-      auto stepper = make_stepper(b, sheet.state, sheet.params);
-      stepper->step(o.warmup);
-      HostState probe = sheet.state;
-      stepper->download(probe);  // also a device sync before timing
-      const auto t0 = std::chrono::steady_clock::now();
-      stepper->step(o.steps);
-      stepper->download(probe);
-      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const double np = static_cast<double>(sheet.state.size());
-      const double rate = np * o.steps / wall;
-      const double bpp = static_cast<double>(stepper->device_bytes()) / np;
-      const auto broken = probe.count_bonds(physics::kBondBroken);
-      std::printf("%-6s %10.0f %10zu %7d %9.3f %10.4f %14.4e %9.0f  %s\n",
-                  backend_name(stepper->backend()).c_str(), np, sheet.state.bonds.size(), o.steps, wall,
-                  1e3 * wall / o.steps, rate, bpp, stepper->device_name().c_str());
-      json << (first ? "\n" : ",\n") << "    {\"backend\": \"" << backend_name(stepper->backend())
-           << "\", \"device\": \"" << stepper->device_name() << "\", \"particles\": " << sheet.state.size()
-           << ", \"bonds\": " << sheet.state.bonds.size() << ", \"steps\": " << o.steps
-           << ", \"wall_s\": " << wall << ", \"particle_steps_per_s\": " << rate
-           << ", \"device_bytes_per_particle\": " << bpp << ", \"dt\": " << sheet.params.step.dt
-           << ", \"rebuilds\": " << stepper->counters().rebuilds << ", \"broken_bonds\": " << broken << "}";
-      first = false;
+      all.push_back(measure("sheet " + std::to_string(sheet.state.size()), b, sheet.state, sheet.params, {}, o, bw(b)));
+      print_row(all.back());
     }
   }
   if (!o.scene.empty()) {
-    // The cost of the legs: the scene's first steps with its structure and without, in one run.
+    // The scene as it runs (water, drive and legs on), then without its legs: their cost.
     const scene::SceneDesc d = scene::load_scene(o.scene);
     const scene::Simulation sim = scene::build_simulation(d);
-    double rates[2] = {0, 0};
-    for (int with_legs = 1; with_legs >= 0; --with_legs) {
-      StepperOptions opt = sim.options;
-      if (!with_legs) opt.structure = Structure{};
-      auto st = make_stepper(parse_backend(o.backends.front()), sim.state, sim.params, opt);
-      st->step(o.warmup);
-      HostState probe = sim.state;
-      st->download(probe);
-      const auto t0 = std::chrono::steady_clock::now();
-      st->step(o.steps);
-      st->download(probe);
-      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      rates[with_legs] = static_cast<double>(sim.state.size()) * o.steps / wall;
-      std::printf("%-6s %10zu %10zu %7d %9.3f %10.4f %14.4e %9.0f  %s (%s, %zu members)\n",
-                  backend_name(st->backend()).c_str(), sim.state.size(), sim.state.bonds.size(), o.steps, wall,
-                  1e3 * wall / o.steps, rates[with_legs], static_cast<double>(st->device_bytes()) / sim.state.size(),
-                  d.name.c_str(), with_legs ? "with legs" : "legs removed",
-                  with_legs ? d.structure.members.size() : std::size_t{0});
-      json << (first ? "\n" : ",\n") << "    {\"scene\": \"" << d.name << "\", \"legs\": " << (with_legs ? "true" : "false")
-           << ", \"backend\": \"" << backend_name(st->backend()) << "\", \"device\": \"" << st->device_name()
-           << "\", \"particles\": " << sim.state.size() << ", \"steps\": " << o.steps << ", \"wall_s\": " << wall
-           << ", \"particle_steps_per_s\": " << rates[with_legs] << "}";
-      first = false;
-    }
-    std::printf("legs cost %.1f%% of the step (throughput with legs / without = %.3f)\n",
-                100.0 * (rates[0] / rates[1] - 1.0), rates[1] / rates[0]);
+    Backend b = parse_backend(o.backends.front());
+    if (b == Backend::kAuto) b = cuda_available() ? Backend::kCuda : Backend::kCpu;
+    all.push_back(measure(d.name, b, sim.state, sim.params, sim.options, o, bw(b)));
+    print_row(all.back());
+    const double with = all.back().rate;
+    StepperOptions bare = sim.options;
+    bare.structure = Structure{};
+    all.push_back(measure(d.name + " (no legs)", b, sim.state, sim.params, bare, o, bw(b)));
+    print_row(all.back());
+    std::printf("legs (%zu members) cost %.1f%% of the step (throughput without legs / with = %.3f)\n",
+                d.structure.members.size(), 100.0 * (all.back().rate / with - 1.0), all.back().rate / with);
   }
-  json << "\n  ]\n}\n";
+  for (const auto& [k, v] : bandwidth) std::printf("copy bandwidth (%s, measured): %.1f GB/s\n", k.c_str(), v / 1e9);
+  if (o.phases)
+    for (const auto& m : all) print_phases(m);
   if (!o.json.empty()) {
+    std::ostringstream json;
+    json << "{\n  \"icedem\": \"" << ICEDEM_VERSION << "\",\n  \"commit\": \"" << ICEDEM_COMMIT << "\",\n  \"results\": [\n";
+    for (std::size_t k = 0; k < all.size(); ++k) json << json_row(all[k]) << (k + 1 < all.size() ? ",\n" : "\n");
+    json << "  ]\n}\n";
     std::ofstream f(o.json);
-    if (!f) {
+    if (!f || !(f << json.str())) {
       std::cerr << "icedem bench: cannot write " << o.json << "\n";
       return 1;
     }
-    f << json.str();
   }
   return 0;
 }

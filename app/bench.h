@@ -11,6 +11,8 @@ struct BenchOptions {
   int warmup = 20;
   std::string json;   // write results here when set
   std::string scene;  // also time this scene, with and without its legs
+  bool phases = true;   // time the parts of the step after each run
+  int phase_steps = 20;
 };
 
 int run_bench(const BenchOptions& o);

@@ -22,7 +22,8 @@ using physics::Vec3;
 using physics::Vec3f;
 
 struct ParticleView {
-  Vec3 *x, *v, *w, *x_ref, *f, *t;
+  Vec3 *x, *v, *w, *f, *t;
+  Vec3f* x_ref;                // position at the last neighbour build
   const Vec3* f_ext;
   Quat* q;
   const unsigned char* flags;
@@ -30,8 +31,6 @@ struct ParticleView {
   const float* slab_hi;
   const Vec3* anchor;          // far-field edge spring anchor
   const Vec3f* edge_normal;    // unit direction of the edge spring, zero when none
-  Vec3f* sf;                   // force and torque from the structure this step
-  Vec3f* st;
   int n;
 };
 
@@ -53,36 +52,47 @@ struct StructureView {
   int record;
 };
 
+// One end of a bond as seen from a particle: the bond and the particle at its other end.
+struct BondRef {
+  int bond;
+  int other;
+};
+
+// Bonds (i < j, sorted by i), their state double-buffered: a step reads `state` and the
+// owner of each bond (its particle i) writes the advanced state to `next`. `refs` holds,
+// row by row (CSR over `start`), every bond of every particle, in bond order.
 struct BondView {
   const int* bi;
   const int* bj;
   const double* rest;
-  BondState* state;
-  BondForce* force;
-  const int* first_start;  // CSR by i: bonds [first_start[i], first_start[i+1]) have bi == i
-  const int* rev_start;    // CSR by j: rev_ids[rev_start[j] .. rev_start[j+1]) have bj == j
-  const int* rev_ids;
+  const BondState* state;
+  BondState* next;
+  const int* start;  // n + 1
+  const BondRef* refs;
   int n;
 };
 
-// Half neighbour list of the paper (Table 1): row i holds the j > i within the cut-off.
+// Half neighbour list of the paper (Table 1) over the unbonded pairs: row i holds the j > i
+// within the cut-off that share no bond with i (bonded pairs interact through their bond,
+// and through a contact once it has broken). Tangential contact histories are per slot,
+// double-buffered like the bond states; the reverse rows give each particle the slots
+// where it is L_n, so that it can compute those pairs itself.
 struct NeighborView {
   unsigned* cell_key;    // per particle, then sorted
   int* sorted_id;
   int* cell_start;       // I_p^min per cell (Fig. 7b), -1 when empty
   int* cell_end;         // I_p^max + 1 per cell
-  int* a_nei;            // A_nei[i, I_nei], n x max_nei
   int* n_jgi;            // count of neighbours j > i
   int* s_jgi;            // n + 1 entries: s_jgi[i + 1] = sum_{m <= i} n_jgi[m] (eq. 2)
   int* l_p;              // L_p[I_list] = i
   int* l_n;              // L_n[I_list] = j
-  int* pair_bond;        // bond id of the pair, -1 when unbonded
-  Vec3f* spring;         // tangential contact history per slot
-  BondForce* pair_force;
+  const Vec3f* spring;   // tangential contact history per slot, read
+  Vec3f* spring_next;    // written by the slot's owner (L_p)
   int* rev_count;        // per particle: slots where it is L_n
   int* rev_start;        // n + 1
   int* rev_slot;
   int max_nei;
+  int capacity;          // slots allocated
 };
 
 struct OldList {
@@ -94,9 +104,11 @@ struct OldList {
 // Host-visible run status, written by the check and build functors.
 struct StepStatus {
   int rebuild;          // 1: some particle may soon leave its skin
-  int error;            // 0 none, 1 non-finite state, 2 speed above the blow-up limit, 3 list overflow
+  int error;            // 0 none, 1 non-finite state, 2 speed above the blow-up limit, 3 list overflow,
+                        // 4 more list slots needed than allocated
   int error_particle;   // first offending particle, -1 none
   int max_count;        // largest per-particle neighbour count seen at the last build
+  int list_total;       // slots used by the last build
 };
 
 template <class F>
@@ -104,118 +116,90 @@ constexpr void check_functor() {
   static_assert(std::is_trivially_copyable_v<F>, "functors must hold raw views only");
 }
 
-// First half kick and drift (velocity Verlet): v += dt/2 F/m, x += dt v.
+// Half kick of velocity Verlet, v += dt/2 F/m and w += dt/2 T/I (h_m = dt/2m, h_i = dt/2I),
+// under the particle's constraints: fixed (not integrated), vertical velocity held, or a
+// driven horizontal velocity.
+ICEDEM_HD ICEDEM_INLINE void half_kick(unsigned char fl, Vec3& v, Vec3& w, Vec3 f, Vec3 t, double h_m, double h_i,
+                                       Vec3 drive) {
+  if (!(fl & 1)) {
+    const double vz = v.z;
+    v += h_m * f;
+    w += h_i * t;
+    if (fl & 4) v.z = vz;  // vertical velocity prescribed (test supports and pins)
+  }
+  if (fl & 2) {
+    v.x = drive.x;
+    v.y = drive.y;
+  }
+}
+
+// Velocity Verlet around the force pass: the second half kick of the previous step (when
+// one is pending, i.e. after every force pass but the set-up one), the first half kick of
+// this step, and the drift x += dt v. The second half kick is taken here rather than at the
+// end of the force pass because other particles read this particle's velocity there.
 struct KickDrift {
   ParticleView p;
   Vec3 drive;
-  double dt, inv_m, inv_i;
+  double dt, h_m, h_i;
+  int pending;
   ICEDEM_HD void operator()(int i) const {
     const unsigned char fl = p.flags[i];
-    if (!(fl & 1)) {
-      const double vz = p.v[i].z;
-      p.v[i] += (0.5 * dt * inv_m) * p.f[i];
-      p.w[i] += (0.5 * dt * inv_i) * p.t[i];
-      if (fl & 4) p.v[i].z = vz;  // vertical velocity prescribed (test supports and pins)
-    }
-    if (fl & 2) {
-      p.v[i].x = drive.x;
-      p.v[i].y = drive.y;
-    }
-    p.x[i] += dt * p.v[i];
-    p.q[i] = physics::integrate_orientation(p.q[i], p.w[i], dt);
+    Vec3 v = p.v[i], w = p.w[i];
+    const Vec3 f = p.f[i], t = p.t[i];
+    if (pending) half_kick(fl, v, w, f, t, h_m, h_i, drive);
+    half_kick(fl, v, w, f, t, h_m, h_i, drive);
+    p.v[i] = v;
+    p.w[i] = w;
+    p.x[i] += dt * v;
+    p.q[i] = physics::integrate_orientation(p.q[i], w, dt);
   }
 };
 
-// Bond forces, one bond per element (eq. 1 damage update inside bond_update).
-struct BondForces {
-  ParticleView p;
-  BondView b;
-  physics::BondParams bp;
-  double dt;
-  ICEDEM_HD void operator()(int k) const {
-    const int i = b.bi[k], j = b.bj[k];
-    const Kin a{p.x[i], p.v[i], p.w[i]}, c{p.x[j], p.v[j], p.w[j]};
-    b.force[k] = physics::bond_update(bp, b.rest[k], b.state[k], a, c, dt);
-  }
-};
-
-// Contact forces for row i of the half list; slots of intact bonds are skipped.
-struct ContactForces {
-  ParticleView p;
-  NeighborView nb;
-  const BondState* bond_state;
-  physics::ContactParams cp;
-  double radius, dt;
-  ICEDEM_HD void operator()(int i) const {
-    const int end = nb.s_jgi[i + 1];
-    for (int k = nb.s_jgi[i]; k < end; ++k) {
-      const int bid = nb.pair_bond[k];
-      if (bid >= 0 && bond_state[bid].status != physics::kBondBroken) {
-        nb.pair_force[k] = BondForce{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}};
-        continue;
-      }
-      const int j = nb.l_n[k];
-      const Kin a{p.x[i], p.v[i], p.w[i]}, c{p.x[j], p.v[j], p.w[j]};
-      nb.pair_force[k] = physics::contact_update(cp, radius, nb.spring[k], a, c, dt);
-    }
-  }
-};
-
-// Contact of each particle with the leg members in its bucket (paper Figs. 4-5): spring-
+// Contact of one particle with the leg members in its bucket (paper Figs. 4-5): spring-
 // dashpot normal force, viscously regularised Coulomb friction. On record steps it also
 // writes each leg's share, the load on the leg being minus the force on the ice.
-struct StructureForces {
-  ParticleView p;
-  StructureView s;
-  physics::StructureParams sp;
-  double radius;
-  ICEDEM_HD void operator()(int i) const {
-    Vec3 ft{0, 0, 0}, tt{0, 0, 0};
-    Vec3 lf[kMaxLegs], lm[kMaxLegs];
-    for (int l = 0; l < s.n_legs; ++l) lf[l] = lm[l] = Vec3{0, 0, 0};
-    const Vec3 x = p.x[i];
-    const double gx = (x.x - s.grid.origin.x) / s.grid.cell, gy = (x.y - s.grid.origin.y) / s.grid.cell,
-                 gz = (x.z - s.grid.origin.z) / s.grid.cell;
-    if (gx >= 0 && gy >= 0 && gz >= 0 && gx < s.grid.nx && gy < s.grid.ny && gz < s.grid.nz) {
-      const unsigned b = physics::cell_index(s.grid, static_cast<int>(gx), static_cast<int>(gy), static_cast<int>(gz));
-      for (int k = s.bucket_start[b]; k < s.bucket_start[b + 1]; ++k) {
-        const physics::Member m = s.members[s.bucket_members[k]];
-        const physics::MemberHit h = physics::member_contact(m, s.leg_offset[m.leg], x, radius);
-        if (h.mode == physics::kNoContact) continue;
-        const Vec3 n = h.normal;
-        const Vec3 rc = (-radius) * n;
-        const Vec3 vrel = (p.v[i] + cross(p.w[i], rc)) - s.leg_velocity[m.leg];
-        const double vn = dot(vrel, n);
-        double fn = sp.kn * h.overlap - sp.damp_n * vn;
-        fn = fn > 0.0 ? fn : 0.0;  // a wall does not pull
-        const Vec3 vt = vrel - vn * n;
-        const double vtn = physics::norm(vt);
-        Vec3 f = fn * n;
-        if (vtn > 0.0) {
-          const double cap = sp.friction * fn, visc = sp.damp_t * vtn;
-          f -= ((cap < visc ? cap : visc) / vtn) * vt;
-        }
-        ft += f;
-        tt += cross(rc, f - fn * n);
-        lf[m.leg] -= f;
-        lm[m.leg] -= cross(h.point - s.reference, f);
-      }
+ICEDEM_HD ICEDEM_INLINE void structure_force(const StructureView& s, const physics::StructureParams& sp,
+                                             double radius, int i, int n, const Kin& a, Vec3& ft, Vec3& tt) {
+  // Each leg's share goes straight into this particle's entries of `loads` (no other
+  // thread touches them), zeroed first on record steps.
+  if (s.record)
+    for (int c = 0; c < 6 * s.n_legs; ++c) s.loads[static_cast<long long>(c) * n + i] = 0.0;
+  const Vec3 x = a.x;
+  const double gx = (x.x - s.grid.origin.x) / s.grid.cell, gy = (x.y - s.grid.origin.y) / s.grid.cell,
+               gz = (x.z - s.grid.origin.z) / s.grid.cell;
+  if (!(gx >= 0 && gy >= 0 && gz >= 0 && gx < s.grid.nx && gy < s.grid.ny && gz < s.grid.nz)) return;
+  const unsigned b = physics::cell_index(s.grid, static_cast<int>(gx), static_cast<int>(gy), static_cast<int>(gz));
+  for (int k = s.bucket_start[b]; k < s.bucket_start[b + 1]; ++k) {
+    const physics::Member m = s.members[s.bucket_members[k]];
+    const physics::MemberHit h = physics::member_contact(m, s.leg_offset[m.leg], x, radius);
+    if (h.mode == physics::kNoContact) continue;
+    const Vec3 nrm = h.normal;
+    const Vec3 rc = (-radius) * nrm;
+    const Vec3 vrel = (a.v + cross(a.w, rc)) - s.leg_velocity[m.leg];
+    const double vn = dot(vrel, nrm);
+    double fn = sp.kn * h.overlap - sp.damp_n * vn;
+    fn = fn > 0.0 ? fn : 0.0;  // a wall does not pull
+    const Vec3 vt = vrel - vn * nrm;
+    const double vtn = physics::norm(vt);
+    Vec3 f = fn * nrm;
+    if (vtn > 0.0) {
+      const double cap = sp.friction * fn, visc = sp.damp_t * vtn;
+      f -= ((cap < visc ? cap : visc) / vtn) * vt;
     }
-    p.sf[i] = to_f(ft);
-    p.st[i] = to_f(tt);
+    ft += f;
+    tt += cross(rc, f - fn * nrm);
     if (s.record) {
-      for (int l = 0; l < s.n_legs; ++l) {
-        double* L = s.loads + static_cast<long long>(l) * 6 * p.n;
-        L[0 * p.n + i] = lf[l].x;
-        L[1 * p.n + i] = lf[l].y;
-        L[2 * p.n + i] = lf[l].z;
-        L[3 * p.n + i] = lm[l].x;
-        L[4 * p.n + i] = lm[l].y;
-        L[5 * p.n + i] = lm[l].z;
-      }
+      const Vec3 mo = cross(h.point - s.reference, f);
+      double* L = s.loads + static_cast<long long>(m.leg) * 6 * n + i;
+      L[0 * n] -= f.x;
+      L[1 * n] -= f.y;
+      L[2 * n] -= f.z;
+      L[3 * n] -= mo.x;
+      L[4 * n] -= mo.y;
+      L[5 * n] -= mo.z;
     }
   }
-};
+}
 
 // Per-leg state: rigid (fixed) or a one-degree-of-freedom mass-spring-damper along `dir`.
 struct LegDynamics {
@@ -257,67 +241,96 @@ struct LegUpdate {
   }
 };
 
-// Gathers each particle's bond and contact forces in a fixed order (deterministic, no
-// float atomics), adds gravity, external and damping forces, then the second half kick.
-struct GatherKick {
+// What each part of ParticleStep computes; all on in a run, masked only by the profiler.
+enum StepPart : int { kPartBonds = 1, kPartContacts = 2, kPartStructure = 4, kPartAll = 7 };
+
+
+// The forces on one particle after the drift, in a single pass (no per-pair force arrays):
+// its bonds (eq. 1; a broken bond goes on as a frictional contact), its unbonded contacts,
+// the legs, water, edge springs, gravity and damping. Each pair is computed
+// by both its particles with the same arguments in the same order (i < j), so the two
+// forces are exact negatives; the lower particle writes the pair's new history. Sums are
+// taken in a fixed order, so the result does not depend on the thread schedule.
+struct ParticleStep {
   ParticleView p;
   BondView b;
   NeighborView nb;
+  StructureView s;
+  physics::BondParams bp;
+  physics::ContactParams cp;
+  physics::StructureParams sp;
   physics::WaterParams water;
-  Vec3 gravity, drive;
+  Vec3 gravity;
   double mass, inertia, radius, damp_lin, damp_rot, edge_k, edge_c, dt;
-  int structure;
+  int parts;
   ICEDEM_HD void operator()(int i) const {
+    const Kin self{p.x[i], p.v[i], p.w[i]};
     Vec3 f{0, 0, 0}, t{0, 0, 0};
-    for (int k = b.first_start[i]; k < b.first_start[i + 1]; ++k) {
-      f += to_d(b.force[k].force_i);
-      t += to_d(b.force[k].torque_i);
+    if (parts & kPartBonds) {
+      for (int r = b.start[i]; r < b.start[i + 1]; ++r) {
+        const BondRef e = b.refs[r];
+        const Kin other{p.x[e.other], p.v[e.other], p.w[e.other]};
+        const bool low = i < e.other;
+        const Kin lo = low ? self : other, hi = low ? other : self;
+        BondState st = b.state[e.bond];
+        BondForce out{};
+        if (st.status != physics::kBondBroken) {
+          out = physics::bond_update(bp, b.rest[e.bond], st, lo, hi, dt);
+          if (st.status == physics::kBondBroken) st.shear = Vec3f{0.f, 0.f, 0.f};  // the contact starts unloaded
+        }
+        if (st.status == physics::kBondBroken) out = physics::contact_update(cp, radius, st.shear, lo, hi, dt);
+        if (low) {
+          f += to_d(out.force_i);
+          t += to_d(out.torque_i);
+          b.next[e.bond] = st;
+        } else {
+          f -= to_d(out.force_i);
+          t += to_d(out.torque_j);
+        }
+      }
     }
-    for (int r = b.rev_start[i]; r < b.rev_start[i + 1]; ++r) {
-      const int k = b.rev_ids[r];
-      f -= to_d(b.force[k].force_i);
-      t += to_d(b.force[k].torque_j);
+    if (parts & kPartContacts) {
+      for (int k = nb.s_jgi[i]; k < nb.s_jgi[i + 1]; ++k) {
+        const int j = nb.l_n[k];
+        Vec3f h = nb.spring[k];
+        const BondForce out = physics::contact_update(cp, radius, h, self, Kin{p.x[j], p.v[j], p.w[j]}, dt);
+        nb.spring_next[k] = h;
+        f += to_d(out.force_i);
+        t += to_d(out.torque_i);
+      }
+      for (int r = nb.rev_start[i]; r < nb.rev_start[i + 1]; ++r) {
+        const int k = nb.rev_slot[r];
+        const int j = nb.l_p[k];
+        Vec3f h = nb.spring[k];
+        const BondForce out = physics::contact_update(cp, radius, h, Kin{p.x[j], p.v[j], p.w[j]}, self, dt);
+        f -= to_d(out.force_i);
+        t += to_d(out.torque_j);
+      }
     }
-    for (int k = nb.s_jgi[i]; k < nb.s_jgi[i + 1]; ++k) {
-      f += to_d(nb.pair_force[k].force_i);
-      t += to_d(nb.pair_force[k].torque_i);
-    }
-    for (int r = nb.rev_start[i]; r < nb.rev_start[i + 1]; ++r) {
-      const int k = nb.rev_slot[r];
-      f -= to_d(nb.pair_force[k].force_i);
-      t += to_d(nb.pair_force[k].torque_j);
-    }
-    if (structure) {
-      f += to_d(p.sf[i]);
-      t += to_d(p.st[i]);
-    }
+    if ((parts & kPartStructure) && s.n_members > 0) structure_force(s, sp, radius, i, p.n, self, f, t);
     const physics::WaterForce wf =
-        physics::water_force(water, radius, mass, inertia, p.x[i], p.v[i], p.w[i], p.slab_lo[i], p.slab_hi[i]);
+        physics::water_force(water, radius, mass, inertia, self.x, self.v, self.w, p.slab_lo[i], p.slab_hi[i]);
     f += wf.force;
     t += wf.torque;
     const Vec3 en = to_d(p.edge_normal[i]);
     if (en.x != 0.0 || en.y != 0.0 || en.z != 0.0) {
       // Far-field ice: a spring and dashpot normal to the sheet's lateral edge.
-      const double u = dot(p.x[i] - p.anchor[i], en), un = dot(p.v[i], en);
+      const double u = dot(self.x - p.anchor[i], en), un = dot(self.v, en);
       f -= (edge_k * u + edge_c * un) * en;
     }
-    f += mass * gravity + p.f_ext[i] - (mass * damp_lin) * p.v[i];
-    t -= (inertia * damp_rot) * p.w[i];
+    f += mass * gravity + p.f_ext[i] - (mass * damp_lin) * self.v;
+    t -= (inertia * damp_rot) * self.w;
     p.f[i] = f;
     p.t[i] = t;
-    const unsigned char fl = p.flags[i];
-    if (!(fl & 1)) {
-      const double vz = p.v[i].z;
-      p.v[i] += (0.5 * dt / mass) * f;
-      p.w[i] += (0.5 * dt / inertia) * t;
-      if (fl & 4) p.v[i].z = vz;
-    }
-    if (fl & 2) {  // driven: horizontal velocity imposed, vertical free
-      p.v[i].x = drive.x;
-      p.v[i].y = drive.y;
-    }
   }
 };
+
+// True when particles i and j share a bond (searched in i's bond row, at most 12 long).
+ICEDEM_HD ICEDEM_INLINE bool bonded(const BondView& b, int i, int j) {
+  for (int r = b.start[i]; r < b.start[i + 1]; ++r)
+    if (b.refs[r].other == j) return true;
+  return false;
+}
 
 // Paper step 1: cell index of every particle, ids to be sorted with it.
 struct CellKeys {
@@ -344,41 +357,50 @@ struct CellRanges {
   }
 };
 
-// Paper step 2: search the 27 cells around i, record neighbours j > i in A_nei and their
-// count n_jgi[i].
+// Visits the j > i within the cut-off of particle i that share no bond with it, in the
+// order of the 27-cell search (paper step 2): cells z, y, x, then sorted position.
+template <class Visit>
+ICEDEM_HD ICEDEM_INLINE void for_each_candidate(const Vec3* x, const NeighborView& nb, const BondView& b,
+                                                const physics::GridParams& g, double cutoff2, int i,
+                                                Visit&& visit) {
+  int cx, cy, cz;
+  physics::cell_coords(g, x[i], cx, cy, cz);
+  for (int dz = -1; dz <= 1; ++dz) {
+    const int z = cz + dz;
+    if (z < 0 || z >= g.nz) continue;
+    for (int dy = -1; dy <= 1; ++dy) {
+      const int y = cy + dy;
+      if (y < 0 || y >= g.ny) continue;
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int xx = cx + dx;
+        if (xx < 0 || xx >= g.nx) continue;
+        const unsigned c = physics::cell_index(g, xx, y, z);
+        const int s = nb.cell_start[c];
+        if (s < 0) continue;
+        const int e = nb.cell_end[c];
+        for (int k = s; k < e; ++k) {
+          const int j = nb.sorted_id[k];
+          if (j <= i) continue;
+          if (physics::norm2(x[j] - x[i]) >= cutoff2) continue;
+          if (bonded(b, i, j)) continue;
+          visit(j);
+        }
+      }
+    }
+  }
+}
+
+// Paper step 2: the count n_jgi[i] of neighbours j > i.
 struct CountNeighbors {
   const Vec3* x;
   NeighborView nb;
+  BondView b;
   physics::GridParams g;
   double cutoff2;
   StepStatus* status;
   ICEDEM_HD void operator()(int i) const {
-    int cx, cy, cz;
-    physics::cell_coords(g, x[i], cx, cy, cz);
     int count = 0;
-    for (int dz = -1; dz <= 1; ++dz) {
-      const int z = cz + dz;
-      if (z < 0 || z >= g.nz) continue;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const int y = cy + dy;
-        if (y < 0 || y >= g.ny) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int xx = cx + dx;
-          if (xx < 0 || xx >= g.nx) continue;
-          const unsigned c = physics::cell_index(g, xx, y, z);
-          const int s = nb.cell_start[c];
-          if (s < 0) continue;
-          const int e = nb.cell_end[c];
-          for (int k = s; k < e; ++k) {
-            const int j = nb.sorted_id[k];
-            if (j <= i) continue;
-            if (physics::norm2(x[j] - x[i]) >= cutoff2) continue;
-            if (count < nb.max_nei) nb.a_nei[i * nb.max_nei + count] = j;
-            ++count;
-          }
-        }
-      }
-    }
+    for_each_candidate(x, nb, b, g, cutoff2, i, [&count](int) { ++count; });
     if (count > nb.max_nei) {
       physics::atomic_max(&status->max_count, count);
       physics::atomic_cas(&status->error_particle, -1, i);
@@ -389,31 +411,45 @@ struct CountNeighbors {
   }
 };
 
-// Paper Table 1 with eq. (3): I_list = s_jgi[i-1] + I_nei; L_p = i, L_n = j. Also looks up
-// the pair's bond, carries the tangential history over from the previous list, and counts
-// the slots where each particle is L_n (for the gather).
+// After the prefix sum: the slots the build needs, checked against those allocated.
+struct ListGuard {
+  const int* s_jgi;
+  StepStatus* status;
+  int n, capacity;
+  ICEDEM_HD void operator()(int) const {
+    const int total = s_jgi[n];
+    status->list_total = total;
+    if (total > capacity) status->error = 4;
+  }
+};
+
+// Paper Table 1 with eq. (3): I_list = s_jgi[i-1] + I_nei; L_p = i, L_n = j. The search is
+// repeated rather than kept in an A_nei table, so that no n x max_nei array is held. The
+// tangential history is carried over from the previous list, and the slots where each
+// particle is L_n are counted (for the reverse rows).
 struct FillList {
+  const Vec3* x;
   NeighborView nb;
   BondView b;
   OldList old;
+  physics::GridParams g;
+  double cutoff2;
   ICEDEM_HD void operator()(int i) const {
     const int base = nb.s_jgi[i];
     const int cnt = nb.n_jgi[i];
-    for (int m = 0; m < cnt; ++m) {
+    int m = 0;
+    for_each_candidate(x, nb, b, g, cutoff2, i, [&](int j) {
       const int slot = base + m;
-      const int j = nb.a_nei[i * nb.max_nei + m];
+      if (m >= cnt || slot >= nb.capacity) return;
+      ++m;
       nb.l_p[slot] = i;
       nb.l_n[slot] = j;
-      int bid = -1;
-      for (int k = b.first_start[i]; k < b.first_start[i + 1]; ++k)
-        if (b.bj[k] == j) bid = k;
-      nb.pair_bond[slot] = bid;
       Vec3f h{0.f, 0.f, 0.f};
       for (int k = old.s_jgi[i]; k < old.s_jgi[i + 1]; ++k)
         if (old.l_n[k] == j) h = old.spring[k];
-      nb.spring[slot] = h;
+      nb.spring_next[slot] = h;
       physics::atomic_add(&nb.rev_count[j], 1);
-    }
+    });
   }
 };
 
@@ -505,9 +541,7 @@ struct PackRender {
       pos_radius[4 * k + 3] = static_cast<float>(radius);
       float v = 0.f;
       if (mode == 0) {
-        for (int j = b.first_start[k]; j < b.first_start[k + 1]; ++j) v = fmaxf(v, damage(b.state[j], soft_ratio));
-        for (int r = b.rev_start[k]; r < b.rev_start[k + 1]; ++r)
-          v = fmaxf(v, damage(b.state[b.rev_ids[r]], soft_ratio));
+        for (int r = b.start[k]; r < b.start[k + 1]; ++r) v = fmaxf(v, damage(b.state[b.refs[r].bond], soft_ratio));
       } else if (mode == 1) {
         v = static_cast<float>(floe[k]);
       } else if (mode == 2) {
@@ -530,12 +564,12 @@ struct PackRender {
 
 struct ResetStatus {
   StepStatus* status;
-  ICEDEM_HD void operator()(int) const { *status = StepStatus{0, 0, -1, 0}; }
+  ICEDEM_HD void operator()(int) const { *status = StepStatus{0, 0, -1, 0, status->list_total}; }
 };
 
 struct StoreReference {
   ParticleView p;
-  ICEDEM_HD void operator()(int i) const { p.x_ref[i] = p.x[i]; }
+  ICEDEM_HD void operator()(int i) const { p.x_ref[i] = to_f(p.x[i]); }
 };
 
 // Status check every few steps: a particle whose displacement since the last build, plus
@@ -557,7 +591,7 @@ struct CheckStatus {
       if (physics::atomic_cas(&status->error_particle, -1, i) == -1) status->error = 2;
       return;
     }
-    const double disp = physics::norm(x - p.x_ref[i]) + speed * lookahead_time;
+    const double disp = physics::norm(x - to_d(p.x_ref[i])) + speed * lookahead_time;
     if (disp > half_skin) physics::atomic_max(&status->rebuild, 1);
   }
 };

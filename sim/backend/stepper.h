@@ -44,14 +44,34 @@ struct LoadSample {
 // the neighbour list with its contact histories, the pending status check, leg states.
 struct StepperSnapshot {
   HostState state;
-  std::vector<physics::Vec3> x_ref, leg_offset, leg_velocity;
-  std::vector<int> s_jgi, l_p, l_n, pair_bond, rev_start, rev_slot;
+  std::vector<physics::Vec3f> x_ref;
+  std::vector<physics::Vec3> leg_offset, leg_velocity;
+  std::vector<int> s_jgi, l_p, l_n, rev_start, rev_slot;  // the list's used slots only
   std::vector<physics::Vec3f> spring;
   std::int64_t steps = 0, rebuilds = 0;
   std::int64_t check_step = 0;
   int check_pending = 0;
-  int status[4] = {0, 0, -1, 0};
+  int kick_pending = 0;  // state.v is the half-step velocity (the second half kick is due)
+  int status[5] = {0, 0, -1, 0, 0};
   physics::Vec3 drive{0, 0, 0}, current{0, 0, 0};
+};
+
+// Sizes of the pair data: bonds, neighbour-list slots used at the last build the host has
+// seen and allocated, list builds and steps so far.
+struct ListStats {
+  int bonds = 0;
+  int list_slots = 0;
+  std::size_t list_capacity = 0;
+  std::int64_t rebuilds = 0, steps = 0;
+};
+
+// Wall time of the parts of one step, ms (Stepper::profile). The fused particle step is
+// split by difference: bonds_ms is its time with bonds minus its time without, and so on;
+// water_kick_ms is the step with bonds, contacts and legs all off (water, edge springs,
+// gravity, damping, second half kick).
+struct PhaseTimes {
+  double kick_drift_ms = 0, particle_step_ms = 0, bonds_ms = 0, contacts_ms = 0, structure_ms = 0,
+         water_kick_ms = 0, check_ms = 0, neighbor_build_ms = 0, render_pack_ms = 0;
 };
 
 // Render data written by Stepper::pack_render into buffers on the stepper's device (host memory
@@ -78,7 +98,8 @@ class Stepper {
   virtual void step(int n) = 0;
   // Copies particle state, forces and bond states back into `s` (sizes must match).
   virtual void download(HostState& s) = 0;
-  // The current half neighbour list (L_p, L_n) of the paper's Table 1.
+  // The current half neighbour list (L_p, L_n) of the paper's Table 1: the unbonded pairs
+  // within the cut-off at the last build.
   virtual std::vector<std::pair<int, int>> neighbor_pairs() = 0;
   virtual const physics::SimParams& params() const = 0;
   virtual StepperCounters counters() const = 0;
@@ -102,9 +123,16 @@ class Stepper {
   virtual std::size_t broken_bonds() = 0;
   // Bytes of device memory held, for `icedem info` and the benchmark.
   virtual std::size_t device_bytes() const = 0;
+  virtual ListStats list_stats() const = 0;
+  // Times each part of the step over `steps` repetitions (benchmark only: the state is
+  // advanced with parts switched off, so a run must not continue afterwards).
+  virtual PhaseTimes profile(int steps) = 0;
 };
 
 bool cuda_available();          // built with CUDA and a device present
+// Measured copy bandwidth of the backend's memory (read + write bytes per second of a
+// large device-to-device or host memcpy).
+double copy_bandwidth(Backend b);
 // Free and total memory of the current CUDA device; false when there is none.
 bool cuda_memory(std::size_t& free_bytes, std::size_t& total_bytes);
 std::string cuda_unavailable_reason();
@@ -121,6 +149,10 @@ std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimPara
 int device_count();
 std::string device_name(int dev);
 bool memory_info(std::size_t& free_bytes, std::size_t& total_bytes);
+double copy_bandwidth();
 }  // namespace cuda
+namespace cpu {
+double copy_bandwidth();
+}
 
 }  // namespace icedem

@@ -29,7 +29,6 @@ class StepperCore final : public Stepper {
     if (p_.max_neighbors < 1) throw std::invalid_argument("max_neighbors must be positive");
     check_sizes(s);
     const int nb = static_cast<int>(s.bonds.size());
-    const std::size_t cap = static_cast<std::size_t>(n_) * p_.max_neighbors;
     x_.upload(s.x);
     v_.upload(s.v);
     w_.upload(s.w);
@@ -40,10 +39,6 @@ class StepperCore final : public Stepper {
     slab_hi_.upload(s.slab_hi);
     anchor_.upload(s.anchor);
     edge_normal_.upload(s.edge_normal);
-    sf_.resize(n_);
-    st_.resize(n_);
-    sf_.zero();
-    st_.zero();
     if (p_.water.enabled && p_.water.model == physics::kBuoyancyPlate)
       for (int i = 0; i < n_; ++i)
         if (!(s.slab_lo[i] + s.slab_hi[i] > 0.f))
@@ -56,8 +51,9 @@ class StepperCore final : public Stepper {
     f_.zero();
     t_.zero();
 
-    // Bonds: sorted by i (HostState::finalize_bonds); CSR rows by i and by j, built once.
-    std::vector<int> bi(nb), bj(nb), first(n_ + 1, 0), rstart(n_ + 1, 0), rids(nb);
+    // Bonds: sorted by i (HostState::finalize_bonds); every particle's row of bond ends
+    // (CSR, both directions, in bond order), built once.
+    std::vector<int> bi(nb), bj(nb), start(n_ + 1, 0);
     std::vector<double> rest(nb);
     for (int k = 0; k < nb; ++k) {
       bi[k] = s.bonds[k].i;
@@ -65,23 +61,23 @@ class StepperCore final : public Stepper {
       rest[k] = s.bonds[k].rest;
       if (bi[k] < 0 || bj[k] >= n_ || bi[k] >= bj[k] || (k && bi[k] < bi[k - 1]))
         throw std::invalid_argument("bonds must have 0 <= i < j < n, sorted by i");
-      ++first[bi[k] + 1];
-      ++rstart[bj[k] + 1];
+      ++start[bi[k] + 1];
+      ++start[bj[k] + 1];
     }
-    for (int i = 0; i < n_; ++i) {
-      first[i + 1] += first[i];
-      rstart[i + 1] += rstart[i];
+    for (int i = 0; i < n_; ++i) start[i + 1] += start[i];
+    std::vector<kernels::BondRef> refs(2 * static_cast<std::size_t>(nb));
+    std::vector<int> cur(start.begin(), start.end() - 1);
+    for (int k = 0; k < nb; ++k) {
+      refs[cur[bi[k]]++] = {k, bj[k]};
+      refs[cur[bj[k]]++] = {k, bi[k]};
     }
-    std::vector<int> cur(rstart.begin(), rstart.end() - 1);
-    for (int k = 0; k < nb; ++k) rids[cur[bj[k]]++] = k;  // ascending k within a row
     bi_.upload(bi);
     bj_.upload(bj);
     rest_.upload(rest);
-    bstate_.upload(s.bond_state);
-    bforce_.resize(nb);
-    bfirst_.upload(first);
-    brev_start_.upload(rstart);
-    brev_ids_.upload(rids);
+    bstate_[0].upload(s.bond_state);
+    bstate_[1].upload(s.bond_state);
+    bstart_.upload(start);
+    brefs_.upload(refs);
     nbonds_ = nb;
 
     const std::size_t cells = static_cast<std::size_t>(p_.grid.nx) * p_.grid.ny * p_.grid.nz;
@@ -91,29 +87,23 @@ class StepperCore final : public Stepper {
     id_sorted_.resize(n_);
     cell_start_.resize(cells);
     cell_end_.resize(cells);
-    a_nei_.resize(cap);
     n_jgi_.resize(n_);
     for (int b = 0; b < 2; ++b) {
       s_jgi_[b].resize(n_ + 1);
       s_jgi_[b].zero();
-      l_n_[b].resize(cap);
-      spring_[b].resize(cap);
     }
-    l_p_.resize(cap);
-    pair_bond_.resize(cap);
-    pair_force_.resize(cap);
     rev_count_.resize(n_);
     rev_start_.resize(n_ + 1);
     rev_start_.zero();
-    rev_slot_.resize(cap);
     cursor_.resize(n_);
     status_.resize(1);
+    status_.zero();
     reset_status();
 
     if (o.resume) {
       restore(*o.resume);
     } else {
-      build_neighbors();
+      build_neighbors(true);
       check_build();
       compute_forces(false);
     }
@@ -174,7 +164,8 @@ class StepperCore final : public Stepper {
     if (slot_ > 0) throw std::logic_error("take the load samples before a snapshot");
     StepperSnapshot c;
     c.state.resize(n_);
-    download(c.state);
+    download_raw(c.state);
+    c.kick_pending = kick_pending_ ? 1 : 0;
     fext_.download(c.state.f_ext);
     flags_.download(c.state.flags);
     slab_lo_.download(c.state.slab_lo);
@@ -185,12 +176,14 @@ class StepperCore final : public Stepper {
     leg_offset_.download(c.leg_offset);
     leg_velocity_.download(c.leg_velocity);
     s_jgi_[cur_].download(c.s_jgi);
+    const std::size_t used = static_cast<std::size_t>(c.s_jgi[n_]);
     l_p_.download(c.l_p);
     l_n_[cur_].download(c.l_n);
-    pair_bond_.download(c.pair_bond);
     rev_start_.download(c.rev_start);
     rev_slot_.download(c.rev_slot);
-    spring_[cur_].download(c.spring);
+    spring_[sp_cur_].download(c.spring);
+    for (auto* v : {&c.l_p, &c.l_n, &c.rev_slot}) v->resize(used);
+    c.spring.resize(used);
     c.steps = counters_.steps;
     c.rebuilds = counters_.rebuilds;
     c.check_step = check_step_;
@@ -204,6 +197,7 @@ class StepperCore final : public Stepper {
     c.status[1] = st.error;
     c.status[2] = st.error_particle;
     c.status[3] = st.max_count;
+    c.status[4] = st.list_total;
     c.drive = p_.step.drive_velocity;
     c.current = p_.water.current;
     return c;
@@ -211,8 +205,7 @@ class StepperCore final : public Stepper {
 
   void step(int nsteps) override {
     for (int s = 0; s < nsteps; ++s) {
-      exec_.for_each(n_, kernels::KickDrift{pview(), drive_now(), p_.step.dt, 1.0 / p_.particle.mass,
-                                            1.0 / p_.particle.inertia});
+      kick_drift();
       ++counters_.steps;
       if (counters_.steps % kCheckInterval == 0) {
         // Act on the check launched kCheckInterval steps ago (the device is ahead of the
@@ -228,16 +221,27 @@ class StepperCore final : public Stepper {
     }
   }
 
+  // The state at the end of the last step: the pending second half kick is applied to the
+  // copy, as the next KickDrift will apply it on the device.
   void download(HostState& s) override {
+    download_raw(s);
+    if (!kick_pending_) return;
+    const physics::Vec3 drive = drive_now();
+    for (int i = 0; i < n_; ++i)
+      kernels::half_kick(s.flags[i], s.v[i], s.w[i], s.force[i], s.torque[i], h_m(), h_i(), drive);
+  }
+
+  void download_raw(HostState& s) {
     check_sizes(s);
     exec_.sync();
+    flags_.download(s.flags);
     x_.download(s.x);
     v_.download(s.v);
     w_.download(s.w);
     q_.download(s.q);
     f_.download(s.force);
     t_.download(s.torque);
-    bstate_.download(s.bond_state);
+    bstate_[bs_cur_].download(s.bond_state);
   }
 
   std::vector<std::pair<int, int>> neighbor_pairs() override {
@@ -268,7 +272,7 @@ class StepperCore final : public Stepper {
   double time() const override { return static_cast<double>(counters_.steps) * p_.step.dt; }
   std::size_t broken_bonds() override {
     std::vector<physics::BondState> b;
-    bstate_.download(b);
+    bstate_[bs_cur_].download(b);
     std::size_t n = 0;
     for (const auto& x : b) n += x.status == physics::kBondBroken;
     return n;
@@ -281,13 +285,48 @@ class StepperCore final : public Stepper {
   std::size_t device_bytes() const override {
     std::size_t b = 0;
     auto add = [&b](const auto&... bufs) { ((b += bufs.bytes()), ...); };
-    add(x_, v_, w_, xref_, f_, t_, fext_, q_, flags_, bi_, bj_, bfirst_, brev_start_, brev_ids_, rest_,
-        bstate_, bforce_, key_, key_sorted_, id_, id_sorted_, cell_start_, cell_end_, a_nei_, n_jgi_,
-        l_p_, pair_bond_, s_jgi_[0], s_jgi_[1], l_n_[0], l_n_[1], spring_[0], spring_[1], pair_force_,
-        rev_count_, rev_start_, rev_slot_, cursor_, status_, slab_lo_, slab_hi_, anchor_, edge_normal_,
-        sf_, st_, members_, bucket_start_, bucket_members_, leg_offset_, leg_velocity_, leg_dyn_, loads_,
-        sums_, samples_);
+    add(x_, v_, w_, xref_, f_, t_, fext_, q_, flags_, bi_, bj_, bstart_, brefs_, rest_, bstate_[0], bstate_[1],
+        key_, key_sorted_, id_, id_sorted_, cell_start_, cell_end_, n_jgi_, l_p_, s_jgi_[0], s_jgi_[1],
+        l_n_[0], l_n_[1], spring_[0], spring_[1], rev_count_, rev_start_, rev_slot_, cursor_, status_,
+        slab_lo_, slab_hi_, anchor_, edge_normal_, members_, bucket_start_, bucket_members_, leg_offset_,
+        leg_velocity_, leg_dyn_, loads_, sums_, samples_);
     return b + exec_.scratch_bytes();
+  }
+
+  ListStats list_stats() const override {
+    return {nbonds_, list_total_, capacity_, counters_.rebuilds, counters_.steps};
+  }
+
+  // Times each part of the step on the current state (the state moves on while timing):
+  // the parts of the fused particle step by difference, switching one part off at a time.
+  PhaseTimes profile(int steps) override {
+    PhaseTimes pt;
+    auto per_step = [&](auto&& body) {
+      body();  // warm
+      return exec_.time_ms([&] {
+               for (int s = 0; s < steps; ++s) body();
+             }) / steps;
+    };
+    pt.kick_drift_ms = per_step([&] { kick_drift(); });
+    auto part = [&](int parts) { return per_step([&] { particle_step(p_.step.dt, false, parts); }); };
+    pt.particle_step_ms = part(kernels::kPartAll);
+    pt.bonds_ms = pt.particle_step_ms - part(kernels::kPartAll & ~kernels::kPartBonds);
+    pt.contacts_ms = pt.particle_step_ms - part(kernels::kPartAll & ~kernels::kPartContacts);
+    pt.structure_ms = pt.particle_step_ms - part(kernels::kPartAll & ~kernels::kPartStructure);
+    pt.water_kick_ms = part(0);
+    pt.neighbor_build_ms = exec_.time_ms([&] { build_neighbors(false); });
+    pt.check_ms = per_step([&] {
+      exec_.for_each(n_, kernels::CheckStatus{pview(), status_.data(), 0.5 * p_.step.skin,
+                                              2.0 * kCheckInterval * p_.step.dt, p_.step.vmax_abort});
+    });
+    render_pos_.resize(4 * static_cast<std::size_t>(n_));
+    render_key_.resize(n_);
+    render_bonds_.resize(std::max(nbonds_, 1));
+    pt.render_pack_ms = per_step([&] {
+      pack_render({render_pos_.data(), render_key_.data(), render_bonds_.data(), {0, 0, 0}, 0, 0.f});
+    });
+    reset_status();
+    return pt;
   }
 
  private:
@@ -304,10 +343,9 @@ class StepperCore final : public Stepper {
   }
 
   kernels::ParticleView pview() {
-    return {x_.data(),       v_.data(),       w_.data(),      xref_.data(),        f_.data(),
-            t_.data(),       fext_.data(),    q_.data(),      flags_.data(),       slab_lo_.data(),
-            slab_hi_.data(), anchor_.data(),  edge_normal_.data(), sf_.data(),     st_.data(),
-            n_};
+    return {x_.data(),       v_.data(),      w_.data(),      f_.data(),      t_.data(),
+            xref_.data(),    fext_.data(),   q_.data(),      flags_.data(),  slab_lo_.data(),
+            slab_hi_.data(), anchor_.data(), edge_normal_.data(), n_};
   }
   kernels::StructureView sview(bool record) {
     return {members_.data(), bucket_start_.data(), bucket_members_.data(), bucket_grid_,
@@ -421,63 +459,88 @@ class StepperCore final : public Stepper {
     slot_time_.clear();
   }
   kernels::BondView bview() {
-    return {bi_.data(), bj_.data(), rest_.data(), bstate_.data(), bforce_.data(),
-            bfirst_.data(), brev_start_.data(), brev_ids_.data(), nbonds_};
+    return {bi_.data(), bj_.data(), rest_.data(), bstate_[bs_cur_].data(), bstate_[bs_cur_ ^ 1].data(),
+            bstart_.data(), brefs_.data(), nbonds_};
   }
   kernels::NeighborView nview() {
-    return {key_.data(), id_.data(), cell_start_.data(), cell_end_.data(), a_nei_.data(),
-            n_jgi_.data(), s_jgi_[cur_].data(), l_p_.data(), l_n_[cur_].data(), pair_bond_.data(),
-            spring_[cur_].data(), pair_force_.data(), rev_count_.data(), rev_start_.data(),
-            rev_slot_.data(), p_.max_neighbors};
+    return {key_.data(),        id_.data(),          cell_start_.data(),         cell_end_.data(),
+            n_jgi_.data(),      s_jgi_[cur_].data(), l_p_.data(),                l_n_[cur_].data(),
+            spring_[sp_cur_].data(), spring_[sp_cur_ ^ 1].data(), rev_count_.data(), rev_start_.data(),
+            rev_slot_.data(),   p_.max_neighbors,    static_cast<int>(capacity_)};
   }
 
   void restore(const StepperSnapshot& c) {
-    const std::size_t cap = static_cast<std::size_t>(n_) * p_.max_neighbors;
     if (c.x_ref.size() != static_cast<std::size_t>(n_) || c.s_jgi.size() != static_cast<std::size_t>(n_) + 1 ||
-        c.l_n.size() != cap || c.spring.size() != cap || c.leg_offset.size() != static_cast<std::size_t>(n_legs_))
-      throw std::invalid_argument("checkpoint does not match this scene (particle, neighbour or leg counts differ)");
+        c.rev_start.size() != static_cast<std::size_t>(n_) + 1 || c.leg_offset.size() != static_cast<std::size_t>(n_legs_))
+      throw std::invalid_argument("checkpoint does not match this scene (particle or leg counts differ)");
+    const std::size_t used = static_cast<std::size_t>(c.s_jgi[n_]);
+    if (c.l_p.size() != used || c.l_n.size() != used || c.rev_slot.size() != used || c.spring.size() != used)
+      throw std::invalid_argument("checkpoint's neighbour list is inconsistent");
     xref_.upload(c.x_ref);
     f_.upload(c.state.force);
     t_.upload(c.state.torque);
     s_jgi_[cur_].upload(c.s_jgi);
-    l_p_.upload(c.l_p);
-    l_n_[cur_].upload(c.l_n);
-    pair_bond_.upload(c.pair_bond);
     rev_start_.upload(c.rev_start);
-    rev_slot_.upload(c.rev_slot);
-    spring_[cur_].upload(c.spring);
+    list_total_ = static_cast<int>(used);
+    reserve_list(std::max<std::size_t>(2 * used, n_));
+    l_p_.upload_into(c.l_p);
+    l_n_[cur_].upload_into(c.l_n);
+    rev_slot_.upload_into(c.rev_slot);
+    spring_[sp_cur_].upload_into(c.spring);
     if (n_legs_ > 0) {
       leg_offset_.upload(c.leg_offset);
       leg_velocity_.upload(c.leg_velocity);
     }
     counters_.steps = c.steps;
     counters_.rebuilds = c.rebuilds;
+    kick_pending_ = c.kick_pending != 0;
     check_step_ = c.check_step;
     check_pending_ = c.check_pending != 0;
-    kernels::StepStatus st{c.status[0], c.status[1], c.status[2], c.status[3]};
+    kernels::StepStatus st{c.status[0], c.status[1], c.status[2], c.status[3], c.status[4]};
     status_.upload(&st, 1);
     if (check_pending_) exec_.post_copy(status_.data(), sizeof(kernels::StepStatus));
     p_.step.drive_velocity = c.drive;
     p_.water.current = c.current;
   }
 
+  // Slot storage of the list for `cap` slots. The spring buffer being read keeps its size
+  // and contents until the next build has carried its histories over.
+  void reserve_list(std::size_t cap) {
+    if (cap <= capacity_) return;
+    capacity_ = cap;
+    l_p_.resize(cap);
+    l_n_[cur_].resize(cap);
+    rev_slot_.resize(cap);
+    spring_[sp_cur_].resize(cap);
+    spring_[sp_cur_ ^ 1].resize(cap);
+  }
+
   void reset_status() { exec_.for_each(1, kernels::ResetStatus{status_.data()}); }
+
+  void kick_drift() {
+    exec_.for_each(n_, kernels::KickDrift{pview(), drive_now(), p_.step.dt, h_m(), h_i(), kick_pending_ ? 1 : 0});
+    kick_pending_ = false;
+  }
+
+  // The fused particle step; then the freshly written bond states and springs are current.
+  void particle_step(double dt, bool record, int parts) {
+    exec_.for_each(n_, kernels::ParticleStep{pview(), bview(), nview(), sview(record), p_.bond, p_.contact,
+                                             p_.structure, p_.water, p_.step.gravity, p_.particle.mass, p_.particle.inertia, p_.particle.radius,
+                                             p_.step.damp_lin, p_.step.damp_rot, p_.step.edge_stiffness,
+                                             p_.step.edge_damping, dt, parts});
+    bs_cur_ ^= 1;
+    sp_cur_ ^= 1;
+    kick_pending_ = dt > 0;
+  }
+  double h_m() const { return 0.5 * p_.step.dt / p_.particle.mass; }
+  double h_i() const { return 0.5 * p_.step.dt / p_.particle.inertia; }
 
   // kick = false at set-up: forces of the initial state, no history increments, no kick.
   void compute_forces(bool kick) {
     const double dt = kick ? p_.step.dt : 0.0;
-    if (nbonds_ > 0) exec_.for_each(nbonds_, kernels::BondForces{pview(), bview(), p_.bond, dt});
-    exec_.for_each(n_, kernels::ContactForces{pview(), nview(), bstate_.data(), p_.contact,
-                                              p_.particle.radius, dt});
     const bool store = kick && sample_every_ > 0 && counters_.steps % sample_every_ == 0;
     const bool record = n_legs_ > 0 && kick && (store || compliant_);
-    if (n_members_ > 0)
-      exec_.for_each(n_, kernels::StructureForces{pview(), sview(record), p_.structure, p_.particle.radius});
-    exec_.for_each(n_, kernels::GatherKick{pview(), bview(), nview(), p_.water, p_.step.gravity,
-                                           drive_now(), p_.particle.mass, p_.particle.inertia,
-                                           p_.particle.radius, p_.step.damp_lin, p_.step.damp_rot,
-                                           p_.step.edge_stiffness, p_.step.edge_damping, dt,
-                                           n_members_ > 0 ? 1 : 0});
+    particle_step(dt, record, kernels::kPartAll);
     if (record) {
       exec_.segmented_sum(loads_.data(), sums_.data(), n_legs_ * 6, n_);
       if (store && slot_ == kSampleSlots) flush_samples();
@@ -496,9 +559,13 @@ class StepperCore final : public Stepper {
     check_pending_ = false;
     const kernels::StepStatus st = status_host_;
     if (st.error) raise(st, check_step_);
+    list_total_ = st.list_total;
+    // Keep the slots at least twice those used, so that the next build (launched before
+    // the host sees its count) fits.
+    if (2 * static_cast<std::size_t>(st.list_total) > capacity_) grow_to_ = 4 * static_cast<std::size_t>(st.list_total);
     if (st.rebuild) {
       reset_status();
-      build_neighbors();
+      build_neighbors(false);
     }
   }
 
@@ -535,8 +602,9 @@ class StepperCore final : public Stepper {
   }
 
   // The paper's steps 1-4: cell sort, per-cell index range, 27-cell search with counts of
-  // j > i, prefix sum (eq. 2), list fill (Table 1); then the reverse rows for the gather.
-  void build_neighbors() {
+  // j > i, prefix sum (eq. 2), list fill (Table 1); then the reverse rows. `first`: the
+  // build at set-up, which reads its slot count back to size the list.
+  void build_neighbors(bool first) {
     const int old = cur_;
     cur_ ^= 1;
     const double cutoff = 2.0 * p_.particle.radius + p_.step.skin;
@@ -546,17 +614,51 @@ class StepperCore final : public Stepper {
     kernels::NeighborView nb = nview();
     nb.cell_key = key_sorted_.data();
     nb.sorted_id = id_sorted_.data();
+    const kernels::BondView bv = bview();
     exec_.for_each(n_, kernels::CellRanges{key_sorted_.data(), nb, n_});
-    exec_.for_each(n_, kernels::CountNeighbors{x_.data(), nb, p_.grid, cutoff * cutoff, status_.data()});
+    exec_.for_each(n_, kernels::CountNeighbors{x_.data(), nb, bv, p_.grid, cutoff * cutoff, status_.data()});
     exec_.inclusive_scan(n_jgi_.data(), s_jgi_[cur_].data() + 1, n_);
+    if (first) {
+      std::vector<int> s;
+      s_jgi_[cur_].download(s);
+      reserve_list(std::max<std::size_t>(2 * static_cast<std::size_t>(s[n_]), n_));
+    } else if (grow_to_ > capacity_) {
+      // Growing: the old list and its springs must survive until the fill has read them.
+      Buf<int> keep_l_n;
+      Buf<physics::Vec3f> keep_spring;
+      std::swap(keep_l_n, l_n_[old]);
+      std::swap(keep_spring, spring_[sp_cur_]);
+      l_n_[old].resize(0);
+      const std::size_t cap = grow_to_;
+      capacity_ = cap;
+      l_p_.resize(cap);
+      l_n_[cur_].resize(cap);
+      rev_slot_.resize(cap);
+      spring_[sp_cur_ ^ 1].resize(cap);
+      fill_list(old, keep_l_n.data(), keep_spring.data(), cutoff);
+      spring_[sp_cur_ ^ 1].resize(cap);  // the next step writes here; nothing in it is read
+      l_n_[old].resize(cap);
+      return;
+    }
+    l_n_[cur_].resize(std::max(l_n_[cur_].size(), capacity_));
+    fill_list(old, l_n_[old].data(), spring_[sp_cur_].data(), cutoff);
+  }
+
+  void fill_list(int old, const int* old_l_n, const physics::Vec3f* old_spring, double cutoff) {
+    kernels::NeighborView nb = nview();
+    nb.cell_key = key_sorted_.data();
+    nb.sorted_id = id_sorted_.data();
+    const kernels::BondView bv = bview();
+    exec_.for_each(1, kernels::ListGuard{s_jgi_[cur_].data(), status_.data(), n_, static_cast<int>(capacity_)});
     rev_count_.zero();
-    kernels::OldList ol{s_jgi_[old].data(), l_n_[old].data(), spring_[old].data()};
-    exec_.for_each(n_, kernels::FillList{nb, bview(), ol});
+    kernels::OldList ol{s_jgi_[old].data(), old_l_n, old_spring};
+    exec_.for_each(n_, kernels::FillList{x_.data(), nb, bv, ol, p_.grid, cutoff * cutoff});
     exec_.inclusive_scan(rev_count_.data(), rev_start_.data() + 1, n_);
     cursor_.zero();
     exec_.for_each(n_, kernels::FillReverse{nb, cursor_.data()});
     exec_.for_each(n_, kernels::SortReverseRows{nb});
     exec_.for_each(n_, kernels::StoreReference{pview()});
+    sp_cur_ ^= 1;  // the carried-over histories, indexed by the new list, are current
     ++counters_.rebuilds;
   }
 
@@ -571,8 +673,13 @@ class StepperCore final : public Stepper {
   physics::SimParams p_;
   int n_;
   int nbonds_ = 0;
-  int cur_ = 0;
+  int cur_ = 0;     // list buffers (s_jgi_, l_n_) of the current neighbour list
+  int bs_cur_ = 0;  // bond state buffer holding the current state
+  int sp_cur_ = 0;  // spring buffer holding the current contact histories
+  std::size_t capacity_ = 0, grow_to_ = 0;
+  int list_total_ = 0;  // slots used at the last build the host has seen
   StepperCounters counters_;
+  bool kick_pending_ = false;  // v holds the half-step velocity; the second half kick is due
   bool check_pending_ = false;
   long long check_step_ = 0;
   kernels::StepStatus status_host_{};
@@ -586,7 +693,7 @@ class StepperCore final : public Stepper {
   std::vector<LoadSample> host_samples_;
   Buf<float> slab_lo_, slab_hi_;
   Buf<physics::Vec3> anchor_;
-  Buf<physics::Vec3f> edge_normal_, sf_, st_;
+  Buf<physics::Vec3f> edge_normal_;
   Buf<physics::Member> members_;
   Buf<int> bucket_start_, bucket_members_;
   Buf<physics::Vec3> leg_offset_, leg_velocity_;
@@ -595,18 +702,18 @@ class StepperCore final : public Stepper {
   Buf<float> render_pos_, render_key_, render_bonds_;
   Buf<int> floe_, floe_changed_;
 
-  Buf<physics::Vec3> x_, v_, w_, xref_, f_, t_, fext_;
+  Buf<physics::Vec3> x_, v_, w_, f_, t_, fext_;
+  Buf<physics::Vec3f> xref_;
   Buf<physics::Quat> q_;
   Buf<unsigned char> flags_;
-  Buf<int> bi_, bj_, bfirst_, brev_start_, brev_ids_;
+  Buf<int> bi_, bj_, bstart_;
+  Buf<kernels::BondRef> brefs_;
   Buf<double> rest_;
-  Buf<physics::BondState> bstate_;
-  Buf<physics::BondForce> bforce_;
+  Buf<physics::BondState> bstate_[2];
   Buf<unsigned> key_, key_sorted_;
-  Buf<int> id_, id_sorted_, cell_start_, cell_end_, a_nei_, n_jgi_, l_p_, pair_bond_;
+  Buf<int> id_, id_sorted_, cell_start_, cell_end_, n_jgi_, l_p_;
   Buf<int> s_jgi_[2], l_n_[2];
   Buf<physics::Vec3f> spring_[2];
-  Buf<physics::BondForce> pair_force_;
   Buf<int> rev_count_, rev_start_, rev_slot_, cursor_;
   Buf<kernels::StepStatus> status_;
 };

@@ -35,6 +35,17 @@ bool cuda_memory(std::size_t& f, std::size_t& t) {
 std::string cuda_unavailable_reason() { return "icedem was built without CUDA (no nvcc found at configure time)"; }
 #endif
 
+double copy_bandwidth(Backend b) {
+  if (b == Backend::kAuto) b = cuda_available() ? Backend::kCuda : Backend::kCpu;
+  if (b == Backend::kCpu) return cpu::copy_bandwidth();
+#ifdef ICEDEM_HAVE_CUDA
+  if (!cuda_available()) throw std::runtime_error("backend cuda: " + cuda_unavailable_reason());
+  return cuda::copy_bandwidth();
+#else
+  throw std::runtime_error("backend cuda: " + cuda_unavailable_reason());
+#endif
+}
+
 std::unique_ptr<Stepper> make_stepper(Backend b, const HostState& s, const physics::SimParams& p,
                                       const StepperOptions& o) {
   if (b == Backend::kAuto) b = cuda_available() ? Backend::kCuda : Backend::kCpu;

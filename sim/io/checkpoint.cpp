@@ -82,7 +82,6 @@ void fields(IO& io, S& s) {
   io.vec(s.s_jgi);
   io.vec(s.l_p);
   io.vec(s.l_n);
-  io.vec(s.pair_bond);
   io.vec(s.rev_start);
   io.vec(s.rev_slot);
   io.vec(s.spring);
@@ -90,6 +89,7 @@ void fields(IO& io, S& s) {
   io.pod(s.rebuilds);
   io.pod(s.check_step);
   io.pod(s.check_pending);
+  io.pod(s.kick_pending);
   io.pod(s.status);
   io.pod(s.drive);
   io.pod(s.current);

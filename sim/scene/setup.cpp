@@ -84,10 +84,17 @@ Simulation build_simulation_checked(const SceneDesc& d) {
 }
 
 double bytes_per_particle(const physics::SimParams& p, double bpp, int legs) {
-  const double per_particle = 7 * 24 + 32 + 1 + 8 + 12 + 24 + 12 + 12 + 16 + 8 + 8 + 4 * 6;
-  const double per_slot = 4 * 4 + 2 * 12 + 36 + 4;  // a_nei, l_p, l_n x2, pair_bond, springs x2, force, rev
-  const double per_bond = 8 + 8 + sizeof(physics::BondState) + sizeof(physics::BondForce) + 8;
-  return per_particle + p.max_neighbors * per_slot + bpp * per_bond + legs * 6 * 8;
+  (void)p;
+  // x, v, w, f, t, f_ext, anchor (double); x_ref, edge normal (float); orientation; flags; slab;
+  // cell keys and ids (x2); n_jgi, s_jgi (x2), reverse counts, starts and cursor; bond row start.
+  const double per_particle = 7 * 24 + 2 * 12 + 32 + 1 + 8 + 16 + 4 + 8 + 12 + 4;
+  // l_p, l_n (x2), springs (x2), reverse slot; the list keeps at least twice the used slots
+  // and starts at one slot a particle (it grows as the ice breaks).
+  const double per_slot = 4 + 2 * 4 + 2 * 12 + 4;
+  const double slots = 2.0;
+  // i, j, rest length, state (x2), the two bond ends in the particles' rows.
+  const double per_bond = 8 + 8 + 2 * sizeof(physics::BondState) + 2 * 8;
+  return per_particle + slots * per_slot + bpp * per_bond + legs * 6 * 8;
 }
 
 }  // namespace icedem::scene

@@ -309,6 +309,10 @@ TEST_P(BackendTest, NeighborListEqualsBruteForceLattice) {
   std::mt19937 rng(5);
   std::normal_distribution<double> g(0.0, 0.01);
   for (auto& x : s.x) x = {x.x + g(rng), x.y + g(rng), x.z + g(rng)};
+  // Unbonded: the list holds the pairs that share no bond (bonded pairs interact through
+  // their bond, also once it has broken), so the lattice is searched without its bonds.
+  s.bonds.clear();
+  s.bond_state.clear();
   NumericsSettings num = no_gravity();
   const auto p = make_params(test_ice(), spec.diameter, num, s);
   auto st = make(s, p);

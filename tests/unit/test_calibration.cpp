@@ -35,10 +35,14 @@ TEST(Calibration, RoundTripHitsTargets) {
   IceMaterial target = ice();
   target.flexural_strength = 0.6e6;
   target.compressive_strength = 2.5e6;
-  const CalibrationResult r = calibrate(target, 0.25, 0.5, Backend::kCpu);
+  // Four layers (h/D = 4): there the macro strengths follow the bond strengths smoothly. At
+  // two layers the bending strength jumps by +-30% with small changes of the bond strength
+  // (the fracture path changes), see docs/calibration.md.
+  const double h = 1.0;
+  const CalibrationResult r = calibrate(target, 0.25, h, Backend::kCpu);
   ASSERT_TRUE(r.converged) << r.steps.size() << " iterations";
-  const SpecimenResult f = three_point_bending(r.material, 0.25, 0.5, Backend::kCpu);
-  const SpecimenResult c = uniaxial_compression(r.material, 0.25, 0.5, Backend::kCpu);
+  const SpecimenResult f = three_point_bending(r.material, 0.25, h, Backend::kCpu);
+  const SpecimenResult c = uniaxial_compression(r.material, 0.25, h, Backend::kCpu);
   EXPECT_NEAR(f.strength / target.flexural_strength, 1.0, 0.05);
   EXPECT_NEAR(c.strength / target.compressive_strength, 1.0, 0.05);
 }

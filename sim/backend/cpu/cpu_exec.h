@@ -1,6 +1,8 @@
 #pragma once
 // Execution policy of the cpu backend: host vectors, OpenMP loops, std sort and scan.
 #include <algorithm>
+#include <chrono>
+#include <stdexcept>
 #include <cstring>
 #include <numeric>
 #include <string>
@@ -17,6 +19,10 @@ class HostBuffer {
   void resize(std::size_t n) { v_.resize(n); }
   void upload(const std::vector<T>& src) { v_ = src; }
   void upload(const T* src, std::size_t n) { v_.assign(src, src + n); }
+  void upload_into(const std::vector<T>& src) {
+    if (src.size() > v_.size()) throw std::logic_error("upload_into: source larger than the buffer");
+    std::copy(src.begin(), src.end(), v_.begin());
+  }
   void download(std::vector<T>& dst) const { dst = v_; }
   void zero() { std::memset(static_cast<void*>(v_.data()), 0, v_.size() * sizeof(T)); }
   void fill_bytes(unsigned char b) { std::memset(static_cast<void*>(v_.data()), b, v_.size() * sizeof(T)); }
@@ -69,6 +75,13 @@ struct Exec {
   void post_copy(const void* src, std::size_t bytes) { staged_.assign(static_cast<const char*>(src), static_cast<const char*>(src) + bytes); }
   void wait_copy(void* dst) { std::memcpy(dst, staged_.data(), staged_.size()); }
   void sync() {}
+  // Wall time of `body`, ms.
+  template <class Body>
+  double time_ms(Body&& body) {
+    const auto t0 = std::chrono::steady_clock::now();
+    body();
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
   std::size_t scratch_bytes() const { return order_.size() * sizeof(int); }
   std::string device_name() const;
 

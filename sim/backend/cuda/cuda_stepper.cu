@@ -4,15 +4,27 @@
 #include <cub/device/device_scan.cuh>
 #include <cub/device/device_segmented_reduce.cuh>
 
+#include <algorithm>
 #include <string>
+#include <type_traits>
 
 #include "sim/backend/cuda/device_buffer.cuh"
 #include "sim/backend/stepper_core.h"
 
 namespace icedem::cuda {
 
+// Blocks of 256 threads that an SM must hold at once: the fused particle step is capped at
+// 128 registers (two blocks) so that enough warps hide its memory latency.
+#ifndef ICEDEM_PARTICLE_MIN_BLOCKS
+#define ICEDEM_PARTICLE_MIN_BLOCKS 2
+#endif
 template <class F>
-__global__ void for_each_kernel(int n, F f) {
+constexpr int min_blocks() {
+  return std::is_same_v<F, kernels::ParticleStep> ? ICEDEM_PARTICLE_MIN_BLOCKS : 1;
+}
+
+template <class F>
+__global__ void __launch_bounds__(256, min_blocks<F>()) for_each_kernel(int n, F f) {
   const int i = blockIdx.x * blockDim.x + threadIdx.x;
   if (i < n) f(i);
 }
@@ -27,11 +39,15 @@ struct Exec {
     ICEDEM_CUDA_CHECK(cudaGetDevice(&device_));
     ICEDEM_CUDA_CHECK(cudaMallocHost(&staging_, kStaging));
     ICEDEM_CUDA_CHECK(cudaEventCreateWithFlags(&copied_, cudaEventDisableTiming));
+    ICEDEM_CUDA_CHECK(cudaEventCreate(&t0_));
+    ICEDEM_CUDA_CHECK(cudaEventCreate(&t1_));
   }
   Exec(const Exec&) = delete;
   Exec& operator=(const Exec&) = delete;
   ~Exec() {
     cudaEventDestroy(copied_);
+    cudaEventDestroy(t0_);
+    cudaEventDestroy(t1_);
     cudaFreeHost(staging_);
   }
 
@@ -87,6 +103,17 @@ struct Exec {
     std::memcpy(dst, staging_, bytes_);
   }
   void sync() { ICEDEM_CUDA_CHECK(cudaDeviceSynchronize()); }
+  // Device time of the work `body` enqueues, ms (events around it, then a wait).
+  template <class Body>
+  double time_ms(Body&& body) {
+    ICEDEM_CUDA_CHECK(cudaEventRecord(t0_));
+    body();
+    ICEDEM_CUDA_CHECK(cudaEventRecord(t1_));
+    ICEDEM_CUDA_CHECK(cudaEventSynchronize(t1_));
+    float ms = 0.f;
+    ICEDEM_CUDA_CHECK(cudaEventElapsedTime(&ms, t0_, t1_));
+    return ms;
+  }
   std::size_t scratch_bytes() const { return temp_.bytes(); }
   std::string device_name() const { return cuda::device_name(device_); }
 
@@ -98,7 +125,7 @@ struct Exec {
   int device_ = 0;
   void* staging_ = nullptr;
   std::size_t bytes_ = 0;
-  cudaEvent_t copied_{};
+  cudaEvent_t copied_{}, t0_{}, t1_{};
   DeviceBuffer<unsigned char> temp_;
   DeviceBuffer<int> offsets_;
   int seg_count_ = -1, seg_len_ = -1;
@@ -114,6 +141,31 @@ int device_count() {
 }
 
 bool memory_info(std::size_t& f, std::size_t& t) { return cudaMemGetInfo(&f, &t) == cudaSuccess; }
+
+double copy_bandwidth() {
+  // 1 GiB device-to-device copies, best of 5 (read + write bytes).
+  const std::size_t bytes = std::size_t{1} << 30;
+  DeviceBuffer<unsigned char> a, b;
+  a.resize(bytes);
+  b.resize(bytes);
+  a.zero();
+  cudaEvent_t e0, e1;
+  ICEDEM_CUDA_CHECK(cudaEventCreate(&e0));
+  ICEDEM_CUDA_CHECK(cudaEventCreate(&e1));
+  float best = 1e30f;
+  for (int rep = 0; rep < 6; ++rep) {
+    ICEDEM_CUDA_CHECK(cudaEventRecord(e0));
+    ICEDEM_CUDA_CHECK(cudaMemcpyAsync(b.data(), a.data(), bytes, cudaMemcpyDeviceToDevice));
+    ICEDEM_CUDA_CHECK(cudaEventRecord(e1));
+    ICEDEM_CUDA_CHECK(cudaEventSynchronize(e1));
+    float ms = 0;
+    ICEDEM_CUDA_CHECK(cudaEventElapsedTime(&ms, e0, e1));
+    if (rep > 0) best = std::min(best, ms);
+  }
+  cudaEventDestroy(e0);
+  cudaEventDestroy(e1);
+  return 2.0 * bytes / (best * 1e-3);
+}
 
 std::string device_name(int dev) {
   cudaDeviceProp prop{};

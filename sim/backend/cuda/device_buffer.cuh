@@ -1,6 +1,7 @@
 #pragma once
 // DeviceBuffer<T>: move-only owner of device memory; every transfer is an explicit call.
 #include <cstdio>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -35,6 +36,11 @@ class DeviceBuffer {
   void upload(const T* src, std::size_t n) {
     resize(n);
     if (n) ICEDEM_CUDA_CHECK(cudaMemcpy(p_, src, n * sizeof(T), cudaMemcpyHostToDevice));
+  }
+  // Copies into the first src.size() elements, keeping the allocation.
+  void upload_into(const std::vector<T>& src) {
+    if (src.size() > n_) throw std::logic_error("upload_into: source larger than the buffer");
+    if (!src.empty()) ICEDEM_CUDA_CHECK(cudaMemcpy(p_, src.data(), src.size() * sizeof(T), cudaMemcpyHostToDevice));
   }
   void download(std::vector<T>& dst) const {
     dst.resize(n_);
