@@ -17,6 +17,7 @@
 #include "sim/core/iso19906.h"
 #include "sim/core/material.h"
 #include "sim/io/checkpoint.h"
+#include "sim/io/jam_output.h"
 #include "sim/io/run_output.h"
 #include "sim/io/vtk_writer.h"
 #include "app/video.h"
@@ -269,15 +270,31 @@ int run_scene(const RunOptions& o) {
     }
   }
 
+  // Jamming counts between the legs every jam_interval (rigs of two legs or more).
+  const double ji = d.structure.legs.size() >= 2 ? d.output.jam_interval : 0.0;
+  const auto zone = io::jam_zone(d.structure);
+  const double jam_reach = 0.25 * p.particle.radius;
+  std::unique_ptr<io::JamWriter> jams;
+  long long next_jam = 0;
+  if (ji > 0) {
+    jams = std::make_unique<io::JamWriter>((out / "jam.csv").string(), p.particle.mass, resuming ? stepper->time() : -1.0);
+    next_jam = static_cast<long long>(std::floor(stepper->time() / ji + 1e-9)) + (resuming ? 1 : 0);
+  }
   std::unique_ptr<VideoRecorder> video;
   long long next_frame = 0;
   if (d.render.enabled) {
+    // A resumed run records its own part, named by the time it starts from.
+    std::string part;
     if (resuming) {
-      log.line("warning: the video is not continued across a resume; re-render with icedem render");
-    } else {
-      video = std::make_unique<VideoRecorder>(d, sim.state, *stepper, out.string());
-      log.line("rendering ", d.render.width, "x", d.render.height, " at ", d.render.fps, " frames per simulated second on ",
-               video->context_description(), " into ", video->output());
+      char b[64];
+      std::snprintf(b, sizeof b, "video_from_%gs", stepper->time());
+      part = b;
+      next_frame = static_cast<long long>(std::ceil(stepper->time() * d.render.fps - 1e-6));
+    }
+    video = std::make_unique<VideoRecorder>(d, sim.state, *stepper, out.string(), true, part);
+    log.line("rendering ", d.render.width, "x", d.render.height, " at ", d.render.fps, " frames per simulated second on ",
+             video->context_description(), " into ", video->output());
+    if (!resuming) {
       auto s0 = stepper->take_load_samples();
       loads.write(s0);
       video->frame(*stepper, s0);
@@ -296,6 +313,12 @@ int run_scene(const RunOptions& o) {
   const int chunk = 200;
   std::size_t broken = 0;
   while (done < total) {
+    if (ji > 0 && stepper->time() >= next_jam * ji - 0.5 * p.step.dt) {
+      const JamStats js = stepper->jam_stats(zone, jam_reach);
+      jams->write(js);
+      if (video) video->set_jam(js, p.particle.mass);
+      ++next_jam;
+    }
     while (next_event < d.timeline.size() && d.timeline[next_event].time <= stepper->time() + 0.5 * p.step.dt) {
       const auto& e = d.timeline[next_event++];
       if (e.set_drive) stepper->set_drive_velocity(scene::drive_vector(e.drive_speed, e.drive_direction_deg));
@@ -314,6 +337,10 @@ int run_scene(const RunOptions& o) {
       const long long to_frame = static_cast<long long>(
           std::ceil((next_frame * video->frame_interval() - stepper->time()) / p.step.dt - 1e-9));
       n_now = std::max<long long>(1, std::min(n_now, to_frame));
+    }
+    if (ji > 0) {
+      const long long to_jam = static_cast<long long>(std::ceil((next_jam * ji - stepper->time()) / p.step.dt - 1e-9));
+      n_now = std::max<long long>(1, std::min(n_now, to_jam));
     }
     if (si > 0) {
       const long long to_snap =
@@ -335,6 +362,7 @@ int run_scene(const RunOptions& o) {
     }
     if (g_stop) {
       checkpoint();
+      if (video) video->finish();  // the part recorded so far stays a playable file
       if (tty) std::printf("\n");
       log.line("interrupted at t = ", stepper->time(), " s; continue with: icedem run --resume ", out.string());
       return 130;
@@ -402,6 +430,31 @@ int run_scene(const RunOptions& o) {
                   {"legs", legs},
                   {"base_shear_N", stats_json(ls.shear)},
                   {"overturning_moment_Nm", stats_json(ls.moment)}};
+  if (jams) {
+    const io::JamSummary js = io::summarise_jams(jams->all(), p.particle.mass, ji);
+    json zone_json = json::array();
+    for (const auto& [x, y] : zone) zone_json.push_back({x, y});
+    json events = json::array();
+    std::vector<io::JamEvent> ev = js.events;
+    std::stable_sort(ev.begin(), ev.end(), [](const auto& a, const auto& b) { return a.end - a.start > b.end - b.start; });
+    for (std::size_t k = 0; k < ev.size() && k < 20; ++k)
+      events.push_back({{"start_s", ev[k].start}, {"end_s", ev[k].end + ji}, {"max_floes", ev[k].max_floes},
+                        {"max_mass_kg", ev[k].max_mass}});
+    summary["jamming"] = {{"interval_s", ji},
+                          {"zone_xy_m", zone_json},
+                          {"samples", js.samples},
+                          {"events", js.events.size()},
+                          {"total_duration_s", js.total_duration},
+                          {"longest_s", js.longest},
+                          {"max_jam_mass_kg", js.max_jam_mass},
+                          {"max_jam_floe_kg", js.max_floe_mass},
+                          {"zone_ice_mass_kg", {{"max", js.zone_mass_max}, {"mean", js.zone_mass_mean}}},
+                          {"zone_broken_ice_mass_kg", {{"max", js.zone_broken_max}, {"mean", js.zone_broken_mean}}},
+                          {"longest_events", events}};
+    log.line("jamming: ", js.events.size(), " events (floes on two legs or more), ", js.total_duration,
+             " s in all, longest ", js.longest, " s, largest jam ", js.max_jam_mass / 1e3, " t; ice between the legs up to ",
+             js.zone_mass_max / 1e3, " t (broken ", js.zone_broken_max / 1e3, " t)");
+  }
   {
     std::ofstream f(out / "summary.json");
     f << summary.dump(2) << "\n";

@@ -1,3 +1,4 @@
+#include <cstdio>
 #include "app/video.h"
 
 #include <filesystem>
@@ -39,7 +40,7 @@ RenderSetup render_setup(const scene::SceneDesc& d, const HostState& state) {
 }
 
 VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial, Stepper& stepper,
-                             const std::string& out_dir, bool interop) {
+                             const std::string& out_dir, bool interop, const std::string& name) {
   const auto& r = d.render;
   render::ContextRequest req;
   if (stepper.backend() == Backend::kCuda) req.cuda_device = 0;  // the device the stepper uses
@@ -54,10 +55,10 @@ VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial
                                                        renderer_->bond_state_buffer());
   if (out_dir.empty()) return;  // tests: no sink
   if (r.format == "png") {
-    output_ = (std::filesystem::path(out_dir) / "frames").string();
+    output_ = (std::filesystem::path(out_dir) / (name.empty() ? "frames" : name)).string();
     sink_ = std::make_unique<render::AsyncSink>(render::make_png_sink(output_, r.width, r.height));
   } else {
-    output_ = (std::filesystem::path(out_dir) / "video.mp4").string();
+    output_ = (std::filesystem::path(out_dir) / ((name.empty() ? "video" : name) + ".mp4")).string();
     sink_ = std::make_unique<render::AsyncSink>(render::make_mp4_sink(output_, r.width, r.height, r.fps, r.crf));
   }
 }
@@ -78,6 +79,16 @@ void VideoRecorder::render_only(Stepper& stepper, std::vector<std::uint8_t>& rgb
   }
   renderer_->draw(stepper.time(), frame_, follow);
   renderer_->read(rgb);
+}
+
+void VideoRecorder::set_jam(const JamStats& j, double m) {
+  char b[160];
+  std::snprintf(b, sizeof b, "JAM: %d floe%s on 2+ legs, %.0f t | between legs %.0f t (broken %.0f t)", j.floes_on_legs,
+                j.floes_on_legs == 1 ? "" : "s", m * j.jam_particles / 1e3, m * j.zone_particles / 1e3,
+                m * j.zone_broken / 1e3);
+  std::string s = b;
+  if (j.floes_on_legs == 0) s = s.substr(s.find('|') + 2);
+  renderer_->set_status(s, j.floes_on_legs > 0);
 }
 
 void VideoRecorder::frame(Stepper& stepper, const std::vector<LoadSample>& samples) {

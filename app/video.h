@@ -29,12 +29,15 @@ RenderSetup render_setup(const scene::SceneDesc& d, const HostState& state);
 class VideoRecorder {
  public:
   // interop: on the CUDA backend, write render data through CUDA-GL interop (else upload).
+  // name: the file (name.mp4) or folder (PNG frames) in out_dir.
   VideoRecorder(const scene::SceneDesc& d, const HostState& initial, Stepper& stepper, const std::string& out_dir,
-                bool interop = true);
+                bool interop = true, const std::string& name = "");
   // Renders the current state into `rgb` without writing it to the sink (tests).
   void render_only(Stepper& stepper, std::vector<std::uint8_t>& rgb);
   bool uses_interop() const { return interop_ != nullptr; }
   void frame(Stepper& stepper, const std::vector<LoadSample>& new_samples);
+  // The overlay's status line from the latest jamming count (shown from the next frame).
+  void set_jam(const JamStats& j, double particle_mass);
   void finish();
   const std::string& context_description() const { return ctx_->description(); }
   const std::string& output() const { return output_; }

@@ -366,6 +366,12 @@ void Renderer::draw_overlay(double time) {
   std::snprintf(tbuf, sizeof tbuf, "t = %.2f s", time);
   quad(8, 8, 8 + 95 * sc, 8 + 12 * sc, {0, 0, 0, 0.45f});
   text(12, 10, tbuf, sc, {1, 1, 1, 1});
+  if (!status_.empty()) {
+    const float w = 6.0f * sc * static_cast<float>(status_.size()) * 0.8f + 10;
+    quad(8, 10 + 14 * sc, 8 + w, 10 + 26 * sc, status_alert_ ? std::array<float, 4>{0.75f, 0.05f, 0.05f, 0.8f}
+                                                             : std::array<float, 4>{0, 0, 0, 0.45f});
+    text(12, 12 + 14 * sc, status_, sc * 0.8f, {1, 1, 1, 1});
+  }
   // Legend of the colour mode.
   const char* names[] = {"bond state: intact -> broken", "floe", "speed", "depth"};
   const float lx = 8, ly = s_.height - 30 * sc;

@@ -62,6 +62,11 @@ class Renderer {
   unsigned bond_state_buffer() const { return tbo_buf_; }
 
   void upload(const float* pos_radius, const float* keys, const float* bond_state);
+  // A line of text under the time (empty: none), on red when `alert`.
+  void set_status(const std::string& text, bool alert) {
+    status_ = text;
+    status_alert_ = alert;
+  }
   // Leg Fx samples for the strip chart (N), one value a leg.
   void add_chart_sample(double time, const std::vector<double>& fx);
   // Renders into the framebuffer; `follow` recentres the follow camera.
@@ -87,6 +92,8 @@ class Renderer {
   unsigned vbo_pos_ = 0, vbo_key_ = 0, ebo_bond_ = 0, tbo_buf_ = 0, tbo_tex_ = 0;
   unsigned vbo_mesh_ = 0, ebo_mesh_ = 0, vbo_quad_ = 0, vbo_overlay_ = 0, pbo_ = 0;
   unsigned prog_sphere_ = 0, prog_bond_ = 0, prog_mesh_ = 0, prog_overlay_ = 0;
+  std::string status_;
+  bool status_alert_ = false;
   std::vector<double> chart_t_;
   std::vector<std::vector<double>> chart_fx_;
 };

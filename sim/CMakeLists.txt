@@ -10,6 +10,7 @@ add_library(icedem_sim STATIC
   scene/scene_toml.cpp
   scene/setup.cpp
   io/run_output.cpp
+  io/jam_output.cpp
   io/checkpoint.cpp
   io/vtk_writer.cpp
   backend/stepper_factory.cpp

@@ -74,6 +74,18 @@ struct PhaseTimes {
          water_kick_ms = 0, check_ms = 0, neighbor_build_ms = 0, render_pack_ms = 0;
 };
 
+// Jamming between legs at one instant, counted on the device: floes (connected components of
+// unbroken bonds) touching two or more legs at once, and the ice whose centre lies in the
+// plan-view zone between the legs (JamZone: the convex hull of the leg axes).
+struct JamStats {
+  double time = 0;
+  int floes_on_legs = 0;        // floes touching >= 2 legs
+  long long jam_particles = 0;  // particles of those floes
+  long long largest_jam = 0;    // particles of the largest of them
+  long long zone_particles = 0;
+  long long zone_broken = 0;    // zone particles with at least one broken bond
+};
+
 // Render data written by Stepper::pack_render into buffers on the stepper's device (host memory
 // for cpu, device memory for cuda: a CUDA-GL interop mapping or a scratch buffer).
 struct RenderPack {
@@ -124,6 +136,9 @@ class Stepper {
   // Bytes of device memory held, for `icedem info` and the benchmark.
   virtual std::size_t device_bytes() const = 0;
   virtual ListStats list_stats() const = 0;
+  // Jamming counts now; zone corners (x, y) counter-clockwise, at most 8 (none: no zone);
+  // a particle within `reach` of a member touches it.
+  virtual JamStats jam_stats(const std::vector<std::pair<double, double>>& zone, double reach) = 0;
   // Times each part of the step over `steps` repetitions (benchmark only: the state is
   // advanced with parts switched off, so a run must not continue afterwards).
   virtual PhaseTimes profile(int steps) = 0;

@@ -293,6 +293,38 @@ class StepperCore final : public Stepper {
     return b + exec_.scratch_bytes();
   }
 
+  JamStats jam_stats(const std::vector<std::pair<double, double>>& zone, double reach) override {
+    if (zone.size() > static_cast<std::size_t>(kernels::kMaxLegs))
+      throw std::invalid_argument("jam zone: at most 8 corners");
+    kernels::JamZone z{};
+    z.vertices = static_cast<int>(zone.size());
+    for (std::size_t k = 0; k < zone.size(); ++k) {
+      z.x[k] = zone[k].first;
+      z.y[k] = zone[k].second;
+    }
+    z.reach = reach;
+    label_floes();
+    floe_legs_.resize(n_);
+    floe_size_.resize(n_);
+    jam_counters_.resize(kernels::kJamCounters);
+    floe_legs_.zero();
+    floe_size_.zero();
+    jam_counters_.zero();
+    exec_.for_each(n_, kernels::JamMark{pview(), bview(), sview(false), z, p_.particle.radius, floe_.data(),
+                                        floe_legs_.data(), floe_size_.data(), jam_counters_.data()});
+    exec_.for_each(n_, kernels::JamFloes{floe_.data(), floe_legs_.data(), floe_size_.data(), jam_counters_.data()});
+    std::vector<int> c;
+    jam_counters_.download(c);
+    JamStats js;
+    js.time = time();
+    js.floes_on_legs = c[0];
+    js.jam_particles = c[1];
+    js.largest_jam = c[2];
+    js.zone_particles = c[3];
+    js.zone_broken = c[4];
+    return js;
+  }
+
   ListStats list_stats() const override {
     return {nbonds_, list_total_, capacity_, counters_.rebuilds, counters_.steps};
   }
@@ -700,7 +732,7 @@ class StepperCore final : public Stepper {
   Buf<kernels::LegDynamics> leg_dyn_;
   Buf<double> loads_, sums_, samples_;
   Buf<float> render_pos_, render_key_, render_bonds_;
-  Buf<int> floe_, floe_changed_;
+  Buf<int> floe_, floe_changed_, floe_legs_, floe_size_, jam_counters_;
 
   Buf<physics::Vec3> x_, v_, w_, f_, t_, fext_;
   Buf<physics::Vec3f> xref_;

@@ -34,6 +34,14 @@ ICEDEM_HD ICEDEM_INLINE int atomic_min(int* p, int v) {
 #endif
 }
 
+ICEDEM_HD ICEDEM_INLINE int atomic_or(int* p, int v) {
+#if defined(__CUDA_ARCH__)
+  return atomicOr(p, v);
+#else
+  return __atomic_fetch_or(p, v, __ATOMIC_RELAXED);
+#endif
+}
+
 // Sets *p to v if it still holds `expected`; returns the old value.
 ICEDEM_HD ICEDEM_INLINE int atomic_cas(int* p, int expected, int v) {
 #if defined(__CUDA_ARCH__)

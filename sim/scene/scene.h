@@ -46,6 +46,7 @@ struct OutputDesc {
   double snapshot_interval = 0.0;   // s between VTK snapshots (0: none)
   double checkpoint_interval = 0.0; // s of simulated time between checkpoints (0: none)
   double progress_interval = 2.0;   // s of wall time between progress lines
+  double jam_interval = 0.1;        // s between jamming counts (rigs of two legs or more; 0: none)
 };
 
 // A camera keyframe: the camera path passes through `eye` looking at `target` at `time`.

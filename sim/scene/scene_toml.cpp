@@ -446,6 +446,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     d.output.snapshot_interval = s.num("snapshot_interval", 0.0, nonneg, "non-negative (s)");
     d.output.checkpoint_interval = s.num("checkpoint_interval", 0.0, nonneg, "non-negative (s)");
     d.output.progress_interval = s.num("progress_interval", 2.0, positive, "positive (s)");
+    d.output.jam_interval = s.num("jam_interval", 0.1, nonneg, "non-negative (s)");
     s.finish();
   }
   {
@@ -590,7 +591,8 @@ std::string scene_to_toml(const SceneDesc& d) {
   t.insert("output", toml::table{{"load_interval", d.output.load_interval},
                                  {"snapshot_interval", d.output.snapshot_interval},
                                  {"checkpoint_interval", d.output.checkpoint_interval},
-                                 {"progress_interval", d.output.progress_interval}});
+                                 {"progress_interval", d.output.progress_interval},
+                                 {"jam_interval", d.output.jam_interval}});
   const auto& r = d.render;
   toml::array keys;
   for (const auto& k : r.keyframes) keys.push_back(toml::table{{"time", k.time}, {"eye", vec3(k.eye)}, {"target", vec3(k.target)}});

@@ -9,6 +9,7 @@
 #include "sim/core/material.h"
 #include "sim/core/sheet_builder.h"
 #include "sim/core/structure.h"
+#include "sim/io/jam_output.h"
 
 using namespace icedem;
 using physics::Vec3;
@@ -277,3 +278,58 @@ TEST_P(LegTest, CompliantLegMovesAlongItsDirection) {
 
 INSTANTIATE_TEST_SUITE_P(Backends, LegTest, ::testing::Values("cpu", "cuda"),
                          [](const auto& info) { return info.param; });
+
+// Jamming counts: a floe that touches two legs at once is counted with its particles; once
+// every bond has broken its particles are separate floes that touch one leg each, and none
+// is counted. The zone between the legs holds exactly the particles whose centres lie in it.
+TEST_P(LegTest, JamCountsFloesOnTwoLegsAndIceBetweenThem) {
+  SheetSpec spec;
+  spec.length = 2.0;
+  spec.width = 1.0;
+  spec.thickness = 0.5;
+  spec.diameter = 0.25;
+  spec.origin = {-1.0, -0.5, -0.25};
+  HostState s;
+  build_sheet(spec, s);
+  IceMaterial ice;
+  ice.density = 930;
+  NumericsSettings num;
+  num.gravity = {0, 0, 0};
+  const auto p = make_params(ice, spec.diameter, num, s);
+  double xmin = 1e9, xmax = -1e9;
+  for (const auto& x : s.x) {
+    xmin = std::min(xmin, x.x);
+    xmax = std::max(xmax, x.x);
+  }
+  // Two cylinders of diameter 1 m whose surfaces just reach the sheet's end particles.
+  StepperOptions o;
+  for (double side : {-1.0, 1.0}) {
+    LegSpec leg;
+    leg.name = side < 0 ? "west" : "east";
+    leg.cylinder = {1.0, -5.0, 5.0};
+    leg.x = side < 0 ? xmin - p.particle.radius - 0.5 : xmax + p.particle.radius + 0.5;
+    leg.y = 0.0;
+    add_leg(o.structure, leg);
+  }
+  const auto zone = io::jam_zone(o.structure);
+  ASSERT_EQ(zone.size(), 4u) << "two legs: the rectangle between their axes";
+  std::size_t inside = 0;
+  for (const auto& x : s.x) inside += std::abs(x.y) <= 0.5 && x.x > o.structure.legs[0].x && x.x < o.structure.legs[1].x;
+  {
+    auto st = make_stepper(backend_, s, p, o);
+    const JamStats j = st->jam_stats(zone, 0.25 * p.particle.radius);
+    EXPECT_EQ(j.floes_on_legs, 1);
+    EXPECT_EQ(j.jam_particles, static_cast<long long>(s.size()));
+    EXPECT_EQ(j.largest_jam, static_cast<long long>(s.size()));
+    EXPECT_EQ(j.zone_particles, static_cast<long long>(inside));
+    EXPECT_EQ(j.zone_broken, 0);
+  }
+  HostState broken = s;
+  for (auto& b : broken.bond_state) b.status = physics::kBondBroken;
+  auto st = make_stepper(backend_, broken, p, o);
+  const JamStats j = st->jam_stats(zone, 0.25 * p.particle.radius);
+  EXPECT_EQ(j.floes_on_legs, 0);
+  EXPECT_EQ(j.jam_particles, 0);
+  EXPECT_EQ(j.zone_particles, static_cast<long long>(inside));
+  EXPECT_EQ(j.zone_broken, static_cast<long long>(inside));
+}
