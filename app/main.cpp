@@ -6,6 +6,7 @@
 
 #include "app/bench.h"
 #include "app/calibrate.h"
+#include "app/shielding.h"
 #include "app/rerender.h"
 #include "app/run.h"
 #include "app/sweep.h"
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
   r->add_option("--set", run.sets, "Override a scene key: --set section.key=value")->expected(1)->take_all();
   r->add_option("--duration", run.duration, "Simulated seconds (overrides time.duration)")->check(CLI::PositiveNumber);
   r->add_flag("--force", run.force, "Replace an existing run folder");
+  r->add_option("--only-leg", run.only_leg, "Keep only this leg (one-leg reference for icedem shielding)");
 
   std::string info_scene;
   std::vector<std::string> info_sets;
@@ -81,6 +83,15 @@ int main(int argc, char** argv) {
   cal->add_option("--set", cal_sets, "Override a scene key")->expected(1)->take_all();
   cal->add_option("--backend", cal_backend, "cpu (default), cuda or auto")->check(CLI::IsMember({"auto", "cpu", "cuda"}));
 
+  std::string sh_rig;
+  std::vector<std::string> sh_refs;
+  double sh_window = 5.0;
+  auto* sh = app.add_subcommand("shielding", "Each leg's load in the rig against the same leg alone (shielding ratios)");
+  sh->add_option("rig", sh_rig, "Run folder of the rig")->required()->check(CLI::ExistingDirectory);
+  sh->add_option("--reference", sh_refs, "Run folder of one leg alone (icedem run SCENE --only-leg NAME)")
+      ->required()->expected(1)->take_all()->check(CLI::ExistingDirectory);
+  sh->add_option("--window", sh_window, "Seconds of the moving windows in shielding.csv")->check(CLI::PositiveNumber);
+
   app.footer("Exit codes: 0 ok, 2 bad input, 3 the simulation stopped (unstable), 1 other failures.");
   try {
     app.parse(argc, argv);
@@ -97,6 +108,7 @@ int main(int argc, char** argv) {
       return icedem::app::run_scene(run);
     }
     if (*sw) return icedem::app::run_sweep(sweep);
+    if (*sh) return icedem::app::shielding(sh_rig, sh_refs, sh_window);
     if (*cal) return icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend);
     if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);

@@ -135,9 +135,9 @@ int info_scene(const std::string& path, const std::vector<std::string>& sets) {
   std::printf("steps           %.0f for %g s\n", steps, d.time.duration);
   std::printf("draft           %.4g m\n", sim.draft);
   std::printf("device memory   %.0f bytes/particle, %.3f GB in all\n", bpp, bpp * n / 1e9);
-  // Measured throughputs (docs/performance.md): 2-core CPU 4.0e6, H100 4.5e8 particle-steps/s.
-  std::printf("wall time       cpu (2 cores): %s, cuda (H100): %s (estimates from docs/performance.md)\n",
-              fmt_time(n * steps / 4.0e6).c_str(), fmt_time(n * steps / 4.5e8).c_str());
+  // Measured throughputs (docs/performance.md): 2-core CPU 1.8e6, H200 7.5e8 particle-steps/s.
+  std::printf("wall time       cpu (2 cores): %s, cuda (H200): %s (estimates from docs/performance.md)\n",
+              fmt_time(n * steps / 1.8e6).c_str(), fmt_time(n * steps / 7.5e8).c_str());
   return 0;
 }
 
@@ -166,6 +166,23 @@ int run_scene(const RunOptions& o) {
   } else {
     d = scene::load_scene(o.scene, o.sets);
     if (o.duration > 0) d.time.duration = o.duration;
+    if (!o.only_leg.empty()) {
+      // The same ice against one of the legs alone: the reference of its shielding ratio.
+      Structure alone = d.structure;
+      alone.legs.clear();
+      alone.members.clear();
+      std::string names;
+      for (const auto& l : d.structure.legs) {
+        names += (names.empty() ? "" : ", ") + l.name;
+        if (l.name == o.only_leg) add_leg(alone, l);
+      }
+      if (alone.legs.empty()) {
+        std::cerr << "icedem: --only-leg " << o.only_leg << ": " << o.scene << " has no such leg (legs: " << names << ")\n";
+        return 2;
+      }
+      d.structure = alone;
+      d.name += "-" + o.only_leg + "-alone";
+    }
     out = o.out.empty() ? fs::path("out") / d.name : fs::path(o.out);
     if (fs::exists(out) && !fs::is_empty(out) && !o.force) {
       std::cerr << "icedem: " << out.string() << " exists and holds an earlier run; use --force to replace it\n";

@@ -14,6 +14,7 @@ struct RunOptions {
   double duration = 0;  // 0: the scene's
   bool force = false;
   std::string resume;   // run folder to continue from its checkpoint
+  std::string only_leg; // keep only this leg (the one-leg reference of a shielding study)
 };
 
 int run_scene(const RunOptions& o);

@@ -36,7 +36,9 @@ add_test(NAME cli.restart COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/restart.sh ${I
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 add_test(NAME cli.sweep_2x2 COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep.sh ${ICEDEM_BIN}
          ${PROJECT_SOURCE_DIR}/scenes/quickstart.toml)
-set_tests_properties(cli.bad_scenes cli.run_outputs cli.restart cli.sweep_2x2 PROPERTIES LABELS cli)
+add_test(NAME cli.jam_shielding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/jam_shielding.sh ${ICEDEM_BIN}
+         ${CMAKE_CURRENT_SOURCE_DIR}/data/two_legs.toml)
+set_tests_properties(cli.bad_scenes cli.run_outputs cli.restart cli.sweep_2x2 cli.jam_shielding PROPERTIES LABELS cli)
 
 # Renderer (label gl): needs an EGL context; llvmpipe is enough.
 add_executable(icedem_render_tests render/test_render.cpp)

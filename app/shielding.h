@@ -1,0 +1,12 @@
+#pragma once
+#include <string>
+#include <vector>
+
+namespace icedem::app {
+// `icedem shielding RIG_RUN --reference RUN ...`: each leg's shielding ratio, its horizontal
+// load in the rig against the same leg alone in the same ice (a run made with
+// `icedem run SCENE --only-leg NAME`), over the time both runs cover. Writes shielding.csv
+// (moving-window ratios) and shielding.json into RIG_RUN and adds a "shielding" block to
+// its summary.json.
+int shielding(const std::string& rig, const std::vector<std::string>& references, double window);
+}  // namespace icedem::app

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Claims: a rig of two legs writes jam.csv (one row every jam_interval) and a "jamming" block
+# in summary.json; --only-leg keeps one leg (and refuses a name the scene lacks); icedem
+# shielding compares a leg in the rig with the same leg alone and adds a "shielding" block.
+set -eu
+icedem=$1
+scene=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+"$icedem" run "$scene" --backend cpu --out "$tmp/rig" >/dev/null
+rows=$(($(wc -l < "$tmp/rig/jam.csv") - 1))
+[ "$rows" -ge 16 ] || { echo "FAIL: jam.csv has $rows rows, expected 0.8 s / 0.05 s + 1"; exit 1; }
+head -1 "$tmp/rig/jam.csv" | grep -q "^time_s,floes_on_2plus_legs,jam_mass_kg" || { echo "FAIL: jam.csv header"; exit 1; }
+grep -q '"jamming"' "$tmp/rig/summary.json" || { echo "FAIL: no jamming block"; exit 1; }
+grep -q '"zone_ice_mass_kg"' "$tmp/rig/summary.json" || { echo "FAIL: no zone mass"; exit 1; }
+set +e
+"$icedem" run "$scene" --backend cpu --only-leg west --out "$tmp/bad" 2>"$tmp/err"
+rc=$?
+set -e
+[ "$rc" -eq 2 ] && grep -q "no such leg (legs: south, north)" "$tmp/err" || { echo "FAIL: unknown leg: rc $rc"; cat "$tmp/err"; exit 1; }
+[ ! -e "$tmp/bad" ] || { echo "FAIL: output written for a refused run"; exit 1; }
+"$icedem" run "$scene" --backend cpu --only-leg south --out "$tmp/south" >/dev/null
+[ "$(grep -c '^\[\[legs\]\]' "$tmp/south/resolved.toml")" -eq 1 ] || { echo "FAIL: the reference keeps one leg"; exit 1; }
+[ ! -e "$tmp/south/jam.csv" ] || { echo "FAIL: one leg, no jamming counts"; exit 1; }
+"$icedem" shielding "$tmp/rig" --reference "$tmp/south" --window 0.2 > "$tmp/out.txt"
+grep -q '"ratio_mean"' "$tmp/rig/shielding.json" || { echo "FAIL: shielding.json"; exit 1; }
+grep -q '"shielding"' "$tmp/rig/summary.json" || { echo "FAIL: summary not updated"; exit 1; }
+python3 - "$tmp/rig/shielding.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+leg = d["legs"][0]
+assert leg["leg"] == "south", leg
+assert leg["alone_max_N"] > 0 and leg["rig_max_N"] > 0, "the ice must reach the leg in both runs"
+assert 0.2 < leg["ratio_mean"] < 5.0, leg
+PY
+echo "ok: $rows jam rows; shielding of south: $(grep -o '"ratio_mean": [0-9.e+-]*' "$tmp/rig/shielding.json")"
