@@ -83,6 +83,12 @@ int main(int argc, char** argv) {
   cal->add_option("--set", cal_sets, "Override a scene key")->expected(1)->take_all();
   cal->add_option("--backend", cal_backend, "cpu (default), cuda or auto")->check(CLI::IsMember({"auto", "cpu", "cuda"}));
 
+  std::string sum_dir;
+  bool sum_force = false;
+  auto* sm = app.add_subcommand("summary", "Recompute a run's summary.json from its loads.csv and jam.csv");
+  sm->add_option("run", sum_dir, "Run folder")->required()->check(CLI::ExistingDirectory);
+  sm->add_flag("--force", sum_force, "Replace an existing summary.json");
+
   std::string sh_rig;
   std::vector<std::string> sh_refs;
   double sh_window = 5.0;
@@ -108,6 +114,7 @@ int main(int argc, char** argv) {
       return icedem::app::run_scene(run);
     }
     if (*sw) return icedem::app::run_sweep(sweep);
+    if (*sm) return icedem::app::summarise_run(sum_dir, sum_force);
     if (*sh) return icedem::app::shielding(sh_rig, sh_refs, sh_window);
     if (*cal) return icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend);
     if (*ren) return icedem::app::rerender(rr);

@@ -96,7 +96,58 @@ json stats_json(const io::SeriesStats& s) {
   return {{"max", s.max},   {"min", s.min},
           {"mean", s.mean}, {"std", s.std},
           {"period_spectral_s", s.period_spectral}, {"period_peaks_s", s.period_peaks},
+          {"breaking_events", s.events}, {"period_events_s", s.period_events},
           {"peaks", s.peaks}};
+}
+
+// Loads (per leg with the ISO 19906 reference, base shear, overturning moment) and, with jam
+// counts, the jamming block, added to `summary`; returns the jamming line for the log.
+std::string add_load_summary(json& summary, const scene::SceneDesc& d, const io::LoadSummary& ls,
+                             const std::vector<JamStats>* jams, double ji,
+                             const std::vector<std::pair<double, double>>& zone, double particle_mass) {
+  json legs = json::array();
+  for (std::size_t k = 0; k < ls.legs.size(); ++k) {
+    const auto& l = ls.legs[k];
+    legs.push_back({{"name", l.name},
+                    {"iso19906", iso_json(d, d.structure.legs[k])},
+                    {"Fx_N", stats_json(l.fx)},
+                    {"Fy_N", stats_json(l.fy)},
+                    {"Fz_N", stats_json(l.fz)},
+                    {"Mx_Nm", stats_json(l.mx)},
+                    {"My_Nm", stats_json(l.my)},
+                    {"Mz_Nm", stats_json(l.mz)},
+                    {"F_horizontal_N", stats_json(l.horizontal)}});
+  }
+  summary["legs"] = legs;
+  summary["base_shear_N"] = stats_json(ls.shear);
+  summary["overturning_moment_Nm"] = stats_json(ls.moment);
+  if (!jams) return "";
+  const io::JamSummary js = io::summarise_jams(*jams, particle_mass, ji);
+  json zone_json = json::array();
+  for (const auto& [x, y] : zone) zone_json.push_back({x, y});
+  json events = json::array();
+  std::vector<io::JamEvent> ev = js.events;
+  std::stable_sort(ev.begin(), ev.end(), [](const auto& a, const auto& b) { return a.end - a.start > b.end - b.start; });
+  for (std::size_t k = 0; k < ev.size() && k < 20; ++k)
+    events.push_back({{"start_s", ev[k].start}, {"end_s", ev[k].end + ji}, {"max_floes", ev[k].max_floes},
+                      {"max_mass_kg", ev[k].max_mass}});
+  summary["jamming"] = {{"interval_s", ji},
+                        {"zone_xy_m", zone_json},
+                        {"samples", js.samples},
+                        {"events", js.events.size()},
+                        {"total_duration_s", js.total_duration},
+                        {"longest_s", js.longest},
+                        {"max_jam_mass_kg", js.max_jam_mass},
+                        {"max_jam_floe_kg", js.max_floe_mass},
+                        {"zone_ice_mass_kg", {{"max", js.zone_mass_max}, {"mean", js.zone_mass_mean}}},
+                        {"zone_broken_ice_mass_kg", {{"max", js.zone_broken_max}, {"mean", js.zone_broken_mean}}},
+                        {"longest_events", events}};
+  std::ostringstream m;
+  m << "jamming: " << js.events.size() << " events (floes on two legs or more), " << js.total_duration
+    << " s in all, longest " << js.longest << " s, largest jam " << js.max_jam_mass / 1e3
+    << " t; ice between the legs up to " << js.zone_mass_max / 1e3 << " t (broken " << js.zone_broken_max / 1e3
+    << " t)";
+  return m.str();
 }
 
 std::string fmt_time(double s) {
@@ -138,6 +189,58 @@ int info_scene(const std::string& path, const std::vector<std::string>& sets) {
   // Measured throughputs (docs/performance.md): 2-core CPU 1.8e6, H200 7.5e8 particle-steps/s.
   std::printf("wall time       cpu (2 cores): %s, cuda (H200): %s (estimates from docs/performance.md)\n",
               fmt_time(n * steps / 1.8e6).c_str(), fmt_time(n * steps / 7.5e8).c_str());
+  return 0;
+}
+
+int summarise_run(const std::string& dir, bool force) {
+  const fs::path out(dir);
+  for (const char* f : {"resolved.toml", "loads.csv"})
+    if (!fs::exists(out / f)) {
+      std::cerr << "icedem summary: " << dir << " holds no run (no " << f << ")\n";
+      return 2;
+    }
+  if (fs::exists(out / "summary.json") && !force) {
+    std::cerr << "icedem summary: " << (out / "summary.json").string() << " exists; use --force to recompute it\n";
+    return 2;
+  }
+  const scene::SceneDesc d = scene::load_scene((out / "resolved.toml").string());
+  const scene::Simulation sim = scene::build_simulation(d);
+  const auto loads = io::read_loads((out / "loads.csv").string(), d.structure.legs);
+  if (loads.size() < 2) {
+    std::cerr << "icedem summary: " << (out / "loads.csv").string() << " has fewer than two samples\n";
+    return 2;
+  }
+  const double sample_dt = (loads.back().time - loads.front().time) / static_cast<double>(loads.size() - 1);
+  json summary = {{"icedem", ICEDEM_VERSION},
+                  {"commit", ICEDEM_COMMIT},
+                  {"scene", (out / "resolved.toml").string()},
+                  {"name", d.name},
+                  {"recomputed_from", "loads.csv and jam.csv (icedem summary)"},
+                  {"particles", sim.state.size()},
+                  {"bonds", sim.state.bonds.size()},
+                  {"dt_s", sim.params.step.dt},
+                  {"simulated_s", loads.back().time},
+                  {"load_samples", loads.size()},
+                  {"load_interval_s", sample_dt}};
+  std::unique_ptr<io::JamWriter> jams;
+  const double ji = d.structure.legs.size() >= 2 ? d.output.jam_interval : 0.0;
+  if (ji > 0 && fs::exists(out / "jam.csv"))  // append mode with an infinite horizon reads every row
+    jams = std::make_unique<io::JamWriter>((out / "jam.csv").string(), sim.params.particle.mass, 1e300);
+  const io::LoadSummary ls = io::summarise(loads, d.structure.legs, sample_dt);
+  const std::string jam_line = add_load_summary(summary, d, ls, jams ? &jams->all() : nullptr, ji,
+                                                io::jam_zone(d.structure), sim.params.particle.mass);
+  const fs::path tmp = out / "summary.json.tmp";
+  {
+    std::ofstream f(tmp);
+    f << summary.dump(2) << "\n";
+    if (!f) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, out / "summary.json");
+  for (const auto& l : ls.legs)
+    std::printf("%s: Fx max %.1f kN, mean %.1f kN; Fy max %.1f kN, mean %.1f kN; breaking events every %.2f s\n",
+                l.name.c_str(), l.fx.max / 1e3, l.fx.mean / 1e3, l.fy.max / 1e3, l.fy.mean / 1e3, l.fx.period_events);
+  if (!jam_line.empty()) std::printf("%s\n", jam_line.c_str());
+  std::printf("wrote %s\n", (out / "summary.json").string().c_str());
   return 0;
 }
 
@@ -414,20 +517,6 @@ int run_scene(const RunOptions& o) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const double sample_dt = p.step.dt * sim.options.sample_every;
-  const io::LoadSummary ls = io::summarise(loads.all(), d.structure.legs, sample_dt);
-  json legs = json::array();
-  for (std::size_t k = 0; k < ls.legs.size(); ++k) {
-    const auto& l = ls.legs[k];
-    legs.push_back({{"name", l.name},
-                    {"iso19906", iso_json(d, d.structure.legs[k])},
-                    {"Fx_N", stats_json(l.fx)},
-                    {"Fy_N", stats_json(l.fy)},
-                    {"Fz_N", stats_json(l.fz)},
-                    {"Mx_Nm", stats_json(l.mx)},
-                    {"My_Nm", stats_json(l.my)},
-                    {"Mz_Nm", stats_json(l.mz)},
-                    {"F_horizontal_N", stats_json(l.horizontal)}});
-  }
   json summary = {{"icedem", ICEDEM_VERSION},
                   {"commit", ICEDEM_COMMIT},
                   {"scene", o.scene},
@@ -443,35 +532,10 @@ int run_scene(const RunOptions& o) {
                   {"wall_s", wall},
                   {"particle_steps_per_s", n * (done - done0) / wall},
                   {"load_samples", loads.all().size()},
-                  {"load_interval_s", sample_dt},
-                  {"legs", legs},
-                  {"base_shear_N", stats_json(ls.shear)},
-                  {"overturning_moment_Nm", stats_json(ls.moment)}};
-  if (jams) {
-    const io::JamSummary js = io::summarise_jams(jams->all(), p.particle.mass, ji);
-    json zone_json = json::array();
-    for (const auto& [x, y] : zone) zone_json.push_back({x, y});
-    json events = json::array();
-    std::vector<io::JamEvent> ev = js.events;
-    std::stable_sort(ev.begin(), ev.end(), [](const auto& a, const auto& b) { return a.end - a.start > b.end - b.start; });
-    for (std::size_t k = 0; k < ev.size() && k < 20; ++k)
-      events.push_back({{"start_s", ev[k].start}, {"end_s", ev[k].end + ji}, {"max_floes", ev[k].max_floes},
-                        {"max_mass_kg", ev[k].max_mass}});
-    summary["jamming"] = {{"interval_s", ji},
-                          {"zone_xy_m", zone_json},
-                          {"samples", js.samples},
-                          {"events", js.events.size()},
-                          {"total_duration_s", js.total_duration},
-                          {"longest_s", js.longest},
-                          {"max_jam_mass_kg", js.max_jam_mass},
-                          {"max_jam_floe_kg", js.max_floe_mass},
-                          {"zone_ice_mass_kg", {{"max", js.zone_mass_max}, {"mean", js.zone_mass_mean}}},
-                          {"zone_broken_ice_mass_kg", {{"max", js.zone_broken_max}, {"mean", js.zone_broken_mean}}},
-                          {"longest_events", events}};
-    log.line("jamming: ", js.events.size(), " events (floes on two legs or more), ", js.total_duration,
-             " s in all, longest ", js.longest, " s, largest jam ", js.max_jam_mass / 1e3, " t; ice between the legs up to ",
-             js.zone_mass_max / 1e3, " t (broken ", js.zone_broken_max / 1e3, " t)");
-  }
+                  {"load_interval_s", sample_dt}};
+  const io::LoadSummary ls = io::summarise(loads.all(), d.structure.legs, sample_dt);
+  const std::string jam_line = add_load_summary(summary, d, ls, jams ? &jams->all() : nullptr, ji, zone, p.particle.mass);
+  if (!jam_line.empty()) log.line(jam_line);
   {
     std::ofstream f(out / "summary.json");
     f << summary.dump(2) << "\n";
@@ -483,7 +547,8 @@ int run_scene(const RunOptions& o) {
            out.string());
   for (const auto& l : ls.legs)
     log.line(l.name, ": Fx max ", l.fx.max / 1e3, " kN, mean ", l.fx.mean / 1e3, " kN, std ", l.fx.std / 1e3,
-             " kN, period ", l.fx.period_peaks, " s (peaks), ", l.fx.period_spectral, " s (spectrum)");
+             " kN, period ", l.fx.period_events, " s (breaking events), ", l.fx.period_peaks, " s (peaks), ",
+             l.fx.period_spectral, " s (spectrum)");
   return 0;
 }
 

@@ -18,6 +18,9 @@ struct RunOptions {
 };
 
 int run_scene(const RunOptions& o);
+// `icedem summary RUN_DIR`: summary.json recomputed from the run's loads.csv and jam.csv (an
+// interrupted run has none); an existing one is replaced only with `force`.
+int summarise_run(const std::string& dir, bool force);
 int info_scene(const std::string& scene, const std::vector<std::string>& sets);
 int validate_scene(const std::string& scene, const std::vector<std::string>& sets);
 

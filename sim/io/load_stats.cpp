@@ -36,23 +36,41 @@ SeriesStats series_stats(const std::vector<double>& v, double dt) {
 
   // Peaks: the largest sample of each excursion above mean + std; an excursion ends when
   // the load falls back below the mean (hysteresis against noise).
-  const double high = s.mean + s.std;
-  std::vector<std::size_t> at;
-  bool in = false;
-  std::size_t arg = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    if (!in && v[k] > high) in = true, arg = k;
-    if (in) {
-      if (v[k] > v[arg]) arg = k;
-      if (v[k] < s.mean) {
-        at.push_back(arg);
-        in = false;
+  auto peaks = [](const std::vector<double>& y, double mean, double high) {
+    std::vector<std::size_t> at;
+    bool in = false;
+    std::size_t arg = 0;
+    for (std::size_t k = 0; k < y.size(); ++k) {
+      if (!in && y[k] > high) in = true, arg = k;
+      if (in) {
+        if (y[k] > y[arg]) arg = k;
+        if (y[k] < mean) {
+          at.push_back(arg);
+          in = false;
+        }
       }
     }
-  }
-  if (in) at.push_back(arg);
+    if (in) at.push_back(arg);
+    return at;
+  };
+  const std::vector<std::size_t> at = peaks(v, s.mean, s.mean + s.std);
   s.peaks = static_cast<int>(at.size());
   if (at.size() >= 2) s.period_peaks = (at.back() - at.front()) * dt / (at.size() - 1);
+
+  // Events: peaks of the centred 0.1 s moving average (same mean, its own std).
+  const std::size_t half = static_cast<std::size_t>(std::lround(0.05 / dt));
+  std::vector<double> avg(n);
+  std::vector<double> prefix(n + 1, 0.0);
+  for (std::size_t k = 0; k < n; ++k) prefix[k + 1] = prefix[k] + v[k];
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t lo = k > half ? k - half : 0, hi = std::min(n, k + half + 1);
+    avg[k] = (prefix[hi] - prefix[lo]) / static_cast<double>(hi - lo);
+  }
+  double avar = 0;
+  for (double y : avg) avar += (y - s.mean) * (y - s.mean);
+  const std::vector<std::size_t> ev = peaks(avg, s.mean, s.mean + std::sqrt(avar / n));
+  s.events = static_cast<int>(ev.size());
+  if (ev.size() >= 2) s.period_events = (ev.back() - ev.front()) * dt / (ev.size() - 1);
   return s;
 }
 

@@ -10,6 +10,10 @@ struct SeriesStats {
   double period_spectral = 0;  // s, 1 / frequency of the largest peak of the power spectrum (0: none)
   double period_peaks = 0;     // s, mean interval between peaks above mean + std (0: fewer than 2)
   int peaks = 0;               // number of such peaks
+  // Breaking events: the same peaks found in the 0.1 s moving average, where the rapid
+  // spikes of one breaking event (particle impacts) merge into one peak.
+  double period_events = 0;    // s, mean interval between events (0: fewer than 2)
+  int events = 0;
 };
 
 // `values` sampled every `dt` seconds.

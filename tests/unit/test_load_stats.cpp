@@ -38,3 +38,18 @@ TEST(LoadStats, ConstantHasNoPeriod) {
   EXPECT_EQ(s.period_spectral, 0.0);
   EXPECT_EQ(s.period_peaks, 0.0);
 }
+
+TEST(LoadStats, BurstsOfSpikesAreOneBreakingEventEach) {
+  // Every 2.1 s a breaking event: 0.4 s of spikes every 0.04 s (particle impacts), then
+  // quiet. Single peaks come at the spike spacing; events at the burst spacing.
+  const double dt = 0.005, T = 2.1;
+  std::vector<double> v;
+  for (int k = 0; k < 4200; ++k) {
+    const double t = std::fmod(k * dt, T);
+    v.push_back(t < 0.4 && std::fmod(t, 0.04) < 0.01 ? 80.0 : 2.0);
+  }
+  const auto s = series_stats(v, dt);
+  EXPECT_LT(s.period_peaks, 0.5) << "spikes are separate peaks";
+  EXPECT_NEAR(s.period_events, T, 0.02 * T);
+  EXPECT_EQ(s.events, 10);
+}
