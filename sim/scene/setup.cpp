@@ -94,7 +94,7 @@ double bytes_per_particle(const physics::SimParams& p, double bpp, int legs) {
   const double slots = 2.0;
   // i, j, rest length, state (x2), the two bond ends in the particles' rows.
   const double per_bond = 8 + 8 + 2 * sizeof(physics::BondState) + 2 * 8;
-  return per_particle + slots * per_slot + bpp * per_bond + legs * 6 * 4;
+  return per_particle + slots * per_slot + bpp * per_bond + legs * 6 * 8;
 }
 
 }  // namespace icedem::scene
