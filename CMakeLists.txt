@@ -40,11 +40,13 @@ find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)
 
-execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE ICEDEM_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT ICEDEM_COMMIT)
-  set(ICEDEM_COMMIT "unknown")
-endif()
+# The commit recorded in outputs is stamped at every build (generated/icedem_commit.h).
+set(ICEDEM_GENERATED ${CMAKE_BINARY_DIR}/generated)
+add_custom_target(icedem_commit_stamp ALL
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${ICEDEM_GENERATED}/icedem_commit.h
+          -P ${CMAKE_SOURCE_DIR}/cmake/commit_stamp.cmake
+  BYPRODUCTS ${ICEDEM_GENERATED}/icedem_commit.h
+  COMMENT "Stamping the git commit")
 
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
 

@@ -2,6 +2,7 @@
 // benchmark sheet and of a scene, the time of each part of the step, the bytes a
 // particle-step moves (counted by hand, below) and the fraction of the device's measured
 // copy bandwidth that this reaches.
+#include "icedem_commit.h"
 #include "app/bench.h"
 
 #include <chrono>

@@ -4,6 +4,7 @@
 #include <exception>
 #include <iostream>
 
+#include "icedem_commit.h"
 #include "app/bench.h"
 #include "app/calibrate.h"
 #include "app/shielding.h"

@@ -1,4 +1,5 @@
 // `icedem run`, `icedem info`, `icedem validate`.
+#include "icedem_commit.h"
 #include "app/run.h"
 
 #include <unistd.h>
@@ -503,8 +504,9 @@ int run_scene(const RunOptions& o) {
         std::fflush(stdout);
       } else {
         std::printf("%s\n", line);
+        std::fflush(stdout);  // a log file or pipe sees each line as it comes
       }
-      log.file() << line << "\n";
+      log.file() << line << std::endl;
       last_print = now;
     }
   }

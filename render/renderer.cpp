@@ -366,12 +366,7 @@ void Renderer::draw_overlay(double time) {
   std::snprintf(tbuf, sizeof tbuf, "t = %.2f s", time);
   quad(8, 8, 8 + 95 * sc, 8 + 12 * sc, {0, 0, 0, 0.45f});
   text(12, 10, tbuf, sc, {1, 1, 1, 1});
-  if (!status_.empty()) {
-    const float w = 6.0f * sc * static_cast<float>(status_.size()) * 0.8f + 10;
-    quad(8, 10 + 14 * sc, 8 + w, 10 + 26 * sc, status_alert_ ? std::array<float, 4>{0.75f, 0.05f, 0.05f, 0.8f}
-                                                             : std::array<float, 4>{0, 0, 0, 0.45f});
-    text(12, 12 + 14 * sc, status_, sc * 0.8f, {1, 1, 1, 1});
-  }
+
   // Legend of the colour mode.
   const char* names[] = {"bond state: intact -> broken", "floe", "speed", "depth"};
   const float lx = 8, ly = s_.height - 30 * sc;
@@ -384,6 +379,13 @@ void Renderer::draw_overlay(double time) {
                                       : std::array<float, 4>{0.98f - 0.13f * (2 * t - 1), 0.80f - 0.68f * (2 * t - 1),
                                                               0.25f - 0.15f * (2 * t - 1), 1};
     quad(lx + 4 + k * 8 * sc, ly + 10 * sc, lx + 4 + (k + 1) * 8 * sc, ly + 18 * sc, c);
+  }
+  // Status line (jamming) above the legend, clear of the strip chart.
+  if (!status_.empty()) {
+    const float w = 6.0f * sc * static_cast<float>(status_.size()) * 0.8f + 10, y = ly - 18 * sc;
+    quad(lx, y, lx + w, y + 12 * sc, status_alert_ ? std::array<float, 4>{0.75f, 0.05f, 0.05f, 0.8f}
+                                                  : std::array<float, 4>{0, 0, 0, 0.45f});
+    text(lx + 4, y + 2, status_, sc * 0.8f, {1, 1, 1, 1});
   }
   // Strip chart of each leg's Fx over the last 10 s (0 .. running maximum).
   if (!chart_t_.empty() && !chart_fx_.empty()) {

@@ -17,7 +17,7 @@ add_library(icedem_sim STATIC
   backend/cpu/cpu_stepper.cpp)
 target_include_directories(icedem_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(icedem_sim PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen tomlplusplus::tomlplusplus ZLIB::ZLIB)
-target_compile_definitions(icedem_sim PUBLIC ICEDEM_VERSION="${PROJECT_VERSION}" ICEDEM_COMMIT="${ICEDEM_COMMIT}")
+target_compile_definitions(icedem_sim PUBLIC ICEDEM_VERSION="${PROJECT_VERSION}")
 
 if(ICEDEM_HAVE_CUDA)
   target_sources(icedem_sim PRIVATE backend/cuda/cuda_stepper.cu)
