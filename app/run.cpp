@@ -176,7 +176,7 @@ int info_scene(const std::string& path, const std::vector<std::string>& sets) {
   const auto& p = sim.params;
   const double n = static_cast<double>(sim.state.size());
   const double steps = std::ceil(d.time.duration / p.step.dt);
-  const double bpp = scene::bytes_per_particle(p, sim.state.bonds.size() / n, static_cast<int>(d.structure.legs.size()));
+  const double bpp = scene::bytes_per_particle(p, sim.state.bonds.size() / n, static_cast<int>(d.structure.legs.size()), n);
   std::printf("scene           %s (%s)\n", d.name.c_str(), path.c_str());
   std::printf("particles       %.0f (%d layers, D = %g m)\n", n, sim.layout.layers, d.sheet.spec.diameter);
   std::printf("bonds           %zu\n", sim.state.bonds.size());
@@ -321,7 +321,8 @@ int run_scene(const RunOptions& o) {
     // Refuse before allocating: a scene that does not fit on the GPU.
     std::size_t free_b = 0, total_b = 0;
     const double need = scene::bytes_per_particle(sim.params, double(sim.state.bonds.size()) / sim.state.size(),
-                                                  static_cast<int>(d.structure.legs.size())) *
+                                                  static_cast<int>(d.structure.legs.size()),
+                                                  static_cast<double>(sim.state.size())) *
                         sim.state.size();
     if (cuda_memory(free_b, total_b) && need > 0.95 * free_b) {
       std::cerr << "icedem: " << (resuming ? o.resume : o.scene) << ": the scene needs about " << need / 1e9

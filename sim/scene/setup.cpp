@@ -83,8 +83,7 @@ Simulation build_simulation_checked(const SceneDesc& d) {
   return sim;
 }
 
-double bytes_per_particle(const physics::SimParams& p, double bpp, int legs) {
-  (void)p;
+double bytes_per_particle(const physics::SimParams& p, double bpp, int legs, double particles) {
   // x, v, w, f, t, f_ext, anchor (double); x_ref, edge normal (float); orientation; flags; slab;
   // cell keys and ids (x2); n_jgi, s_jgi (x2), reverse counts, starts and cursor; bond row start.
   const double per_particle = 7 * 24 + 2 * 12 + 32 + 1 + 8 + 16 + 4 + 8 + 12 + 4;
@@ -94,7 +93,9 @@ double bytes_per_particle(const physics::SimParams& p, double bpp, int legs) {
   const double slots = 2.0;
   // i, j, rest length, state (x2), the two bond ends in the particles' rows.
   const double per_bond = 8 + 8 + 2 * sizeof(physics::BondState) + 2 * 8;
-  return per_particle + slots * per_slot + bpp * per_bond + legs * 6 * 8;
+  // The search grid: first and last sorted index of every cell.
+  const double cells = static_cast<double>(p.grid.nx) * p.grid.ny * p.grid.nz;
+  return per_particle + slots * per_slot + bpp * per_bond + legs * 6 * 8 + 8.0 * cells / std::max(1.0, particles);
 }
 
 }  // namespace icedem::scene

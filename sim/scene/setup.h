@@ -20,6 +20,8 @@ physics::Vec3 drive_vector(double speed, double direction_deg);
 
 // Estimated device bytes per particle (the CUDA backend's layout), for `icedem info` and the
 // memory check made before allocating.
-double bytes_per_particle(const physics::SimParams& p, double bonds_per_particle, int legs);
+// Estimated device bytes a particle for `particles` particles (the search grid's cells are
+// shared among them).
+double bytes_per_particle(const physics::SimParams& p, double bonds_per_particle, int legs, double particles);
 
 }  // namespace icedem::scene
