@@ -120,6 +120,26 @@ std::string add_load_summary(json& summary, const scene::SceneDesc& d, const io:
                     {"F_horizontal_N", stats_json(l.horizontal)}});
   }
   summary["legs"] = legs;
+  if (ls.legs.size() >= 2) {
+    // The paper's shielding measure within the rig: each leg's max and mean Fx over those of
+    // the front leg (the one furthest upstream along the drive direction).
+    const double a = d.drive.direction_deg * M_PI / 180.0;
+    std::size_t front = 0;
+    for (std::size_t k = 1; k < d.structure.legs.size(); ++k) {
+      const auto& l = d.structure.legs[k];
+      const auto& f = d.structure.legs[front];
+      if (l.x * std::cos(a) + l.y * std::sin(a) < f.x * std::cos(a) + f.y * std::sin(a)) front = k;
+    }
+    json ratios = json::array();
+    for (std::size_t k = 0; k < ls.legs.size(); ++k) {
+      if (k == front) continue;
+      const auto& f = ls.legs[front].fx;
+      ratios.push_back({{"leg", ls.legs[k].name},
+                        {"max_Fx_over_front", f.max != 0 ? ls.legs[k].fx.max / f.max : 0.0},
+                        {"mean_Fx_over_front", f.mean != 0 ? ls.legs[k].fx.mean / f.mean : 0.0}});
+    }
+    summary["rear_over_front"] = {{"front", ls.legs[front].name}, {"legs", ratios}};
+  }
   summary["base_shear_N"] = stats_json(ls.shear);
   summary["overturning_moment_Nm"] = stats_json(ls.moment);
   if (!jams) return "";
@@ -230,6 +250,14 @@ int summarise_run(const std::string& dir, bool force) {
   const io::LoadSummary ls = io::summarise(loads, d.structure.legs, sample_dt);
   const std::string jam_line = add_load_summary(summary, d, ls, jams ? &jams->all() : nullptr, ji,
                                                 io::jam_zone(d.structure), sim.params.particle.mass);
+  if (fs::exists(out / "summary.json")) {
+    // Keep what other commands added (icedem shielding) and what only the run knew.
+    std::ifstream f(out / "summary.json");
+    const json old = json::parse(f, nullptr, false);
+    if (!old.is_discarded())
+      for (const char* k : {"shielding", "backend", "device", "wall_s", "particle_steps_per_s", "broken_bonds", "steps"})
+        if (old.contains(k)) summary[k] = old[k];
+  }
   const fs::path tmp = out / "summary.json.tmp";
   {
     std::ofstream f(tmp);

@@ -13,6 +13,7 @@ rows=$(($(wc -l < "$tmp/rig/jam.csv") - 1))
 head -1 "$tmp/rig/jam.csv" | grep -q "^time_s,floes_on_2plus_legs,jam_mass_kg" || { echo "FAIL: jam.csv header"; exit 1; }
 grep -q '"jamming"' "$tmp/rig/summary.json" || { echo "FAIL: no jamming block"; exit 1; }
 grep -q '"zone_ice_mass_kg"' "$tmp/rig/summary.json" || { echo "FAIL: no zone mass"; exit 1; }
+grep -q '"max_Fx_over_front"' "$tmp/rig/summary.json" || { echo "FAIL: no rear/front ratios"; exit 1; }
 set +e
 "$icedem" run "$scene" --backend cpu --only-leg west --out "$tmp/bad" 2>"$tmp/err"
 rc=$?
