@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Claims: a rig of two legs writes jam.csv (one row every jam_interval) and a "jamming" block
 # in summary.json; --only-leg keeps one leg (and refuses a name the scene lacks); icedem
-# shielding compares a leg in the rig with the same leg alone and adds a "shielding" block.
+# shielding compares a leg in the rig with the same leg alone and adds a "shielding" block,
+# which icedem summary keeps when it recomputes the summary (and only with --force).
 set -eu
 icedem=$1
 scene=$2
@@ -26,6 +27,13 @@ set -e
 "$icedem" shielding "$tmp/rig" --reference "$tmp/south" --window 0.2 > "$tmp/out.txt"
 grep -q '"ratio_mean"' "$tmp/rig/shielding.json" || { echo "FAIL: shielding.json"; exit 1; }
 grep -q '"shielding"' "$tmp/rig/summary.json" || { echo "FAIL: summary not updated"; exit 1; }
+set +e
+"$icedem" summary "$tmp/rig" >/dev/null 2>&1
+rc=$?
+set -e
+[ "$rc" -eq 2 ] || { echo "FAIL: summary must not replace an existing summary.json without --force"; exit 1; }
+"$icedem" summary "$tmp/rig" --force >/dev/null
+grep -q '"shielding"' "$tmp/rig/summary.json" || { echo "FAIL: a recomputed summary lost the shielding block"; exit 1; }
 python3 - "$tmp/rig/shielding.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
