@@ -243,12 +243,12 @@ int summarise_run(const std::string& dir, bool force) {
                   {"simulated_s", loads.back().time},
                   {"load_samples", loads.size()},
                   {"load_interval_s", sample_dt}};
-  std::unique_ptr<io::JamWriter> jams;
   const double ji = d.structure.legs.size() >= 2 ? d.output.jam_interval : 0.0;
-  if (ji > 0 && fs::exists(out / "jam.csv"))  // append mode with an infinite horizon reads every row
-    jams = std::make_unique<io::JamWriter>((out / "jam.csv").string(), sim.params.particle.mass, 1e300);
+  std::vector<JamStats> jams;
+  const bool have_jams = ji > 0 && fs::exists(out / "jam.csv");
+  if (have_jams) jams = io::read_jams((out / "jam.csv").string(), sim.params.particle.mass);
   const io::LoadSummary ls = io::summarise(loads, d.structure.legs, sample_dt);
-  const std::string jam_line = add_load_summary(summary, d, ls, jams ? &jams->all() : nullptr, ji,
+  const std::string jam_line = add_load_summary(summary, d, ls, have_jams ? &jams : nullptr, ji,
                                                 io::jam_zone(d.structure), sim.params.particle.mass);
   if (fs::exists(out / "summary.json")) {
     // Keep what other commands added (icedem shielding) and what only the run knew.

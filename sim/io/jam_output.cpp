@@ -91,28 +91,35 @@ const char* kHeader =
     "time_s,floes_on_2plus_legs,jam_mass_kg,largest_jam_floe_kg,zone_ice_mass_kg,zone_broken_ice_mass_kg";
 }
 
+std::vector<JamStats> read_jams(const std::string& path, double mass, double up_to, std::vector<std::string>* lines) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  std::vector<JamStats> rows;
+  std::string line;
+  if (std::getline(in, line) && lines) lines->push_back(line);
+  while (std::getline(in, line)) {
+    std::istringstream is(line);
+    JamStats r;
+    char c;
+    double jm, lm, zm, zb;
+    if (!(is >> r.time >> c >> r.floes_on_legs >> c >> jm >> c >> lm >> c >> zm >> c >> zb))
+      throw std::runtime_error(path + ": malformed row '" + line + "'");
+    if (r.time > up_to + 1e-9) break;
+    r.jam_particles = std::llround(jm / mass);
+    r.largest_jam = std::llround(lm / mass);
+    r.zone_particles = std::llround(zm / mass);
+    r.zone_broken = std::llround(zb / mass);
+    rows.push_back(r);
+    if (lines) lines->push_back(line);
+  }
+  return rows;
+}
+
 JamWriter::JamWriter(const std::string& path, double particle_mass, double append_after) : mass_(particle_mass) {
   if (append_after >= 0) {
-    std::ifstream in(path);
+    // Keep the rows up to the checkpoint verbatim; later ones were written after it.
     std::vector<std::string> keep;
-    std::string line;
-    if (std::getline(in, line)) keep.push_back(line);
-    while (std::getline(in, line)) {
-      std::istringstream is(line);
-      JamStats r;
-      char c;
-      double jm, lm, zm, zb;
-      if (!(is >> r.time >> c >> r.floes_on_legs >> c >> jm >> c >> lm >> c >> zm >> c >> zb))
-        throw std::runtime_error(path + ": malformed row '" + line + "'");
-      if (r.time > append_after + 1e-9) break;
-      r.jam_particles = std::llround(jm / mass_);
-      r.largest_jam = std::llround(lm / mass_);
-      r.zone_particles = std::llround(zm / mass_);
-      r.zone_broken = std::llround(zb / mass_);
-      rows_.push_back(r);
-      keep.push_back(line);
-    }
-    in.close();
+    if (std::filesystem::exists(path)) rows_ = read_jams(path, mass_, append_after, &keep);
     const std::string tmp = path + ".tmp";
     {
       std::ofstream t(tmp, std::ios::trunc);

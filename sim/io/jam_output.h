@@ -34,6 +34,11 @@ struct JamSummary {
 // sample plus one interval.
 JamSummary summarise_jams(const std::vector<JamStats>& rows, double particle_mass, double interval);
 
+// The rows of a jam.csv with time <= up_to (and, when `lines` is given, the header and those
+// rows' text).
+std::vector<JamStats> read_jams(const std::string& path, double particle_mass, double up_to = 1e300,
+                                std::vector<std::string>* lines = nullptr);
+
 class JamWriter {
  public:
   // append_after >= 0: continue an existing jam.csv, keeping its rows up to that time.
