@@ -52,25 +52,34 @@ struct StructureView {
   int record;
 };
 
-// One end of a bond as seen from a particle: the bond and the particle at its other end.
-struct BondRef {
-  int bond;
-  int other;
+// What a bond's owner computed for the particle at its other end: force and torque on j.
+struct PartnerLoad {
+  Vec3f force;
+  Vec3f torque;
 };
 
-// Bonds (i < j, sorted by i), their state double-buffered: a step reads `state` and the
-// owner of each bond (its particle i) writes the advanced state to `next`. `refs` holds,
-// row by row (CSR over `start`), every bond of every particle, in bond order.
+// Bonds (i < j, sorted by i). Each bond is computed once a step, by its owner i, which
+// updates the state in place and leaves j's share in `partner`; j gathers it afterwards
+// (BondGather). Bonds owned by i are [own_start[i], own_start[i + 1]); `in_bond` lists, row
+// by row (CSR over `in_start`), the bonds whose j is the particle, in bond order.
 struct BondView {
   const int* bi;
   const int* bj;
   const double* rest;
-  const BondState* state;
-  BondState* next;
-  const int* start;  // n + 1
-  const BondRef* refs;
+  BondState* state;
+  PartnerLoad* partner;
+  const int* own_start;  // n + 1
+  const int* in_start;   // n + 1
+  const int* in_bond;
   int n;
 };
+
+// Visits every bond of particle i, owned ones first: visit(bond, other particle).
+template <class Visit>
+ICEDEM_HD ICEDEM_INLINE void for_each_bond(const BondView& b, int i, Visit&& visit) {
+  for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k) visit(k, b.bj[k]);
+  for (int r = b.in_start[i]; r < b.in_start[i + 1]; ++r) visit(b.in_bond[r], b.bi[b.in_bond[r]]);
+}
 
 // Half neighbour list of the paper (Table 1) over the unbonded pairs: row i holds the j > i
 // within the cut-off that share no bond with i (bonded pairs interact through their bond,
@@ -245,12 +254,12 @@ struct LegUpdate {
 enum StepPart : int { kPartBonds = 1, kPartContacts = 2, kPartStructure = 4, kPartAll = 7 };
 
 
-// The forces on one particle after the drift, in a single pass (no per-pair force arrays):
-// its bonds (eq. 1; a broken bond goes on as a frictional contact), its unbonded contacts,
-// the legs, water, edge springs, gravity and damping. Each pair is computed
-// by both its particles with the same arguments in the same order (i < j), so the two
-// forces are exact negatives; the lower particle writes the pair's new history. Sums are
-// taken in a fixed order, so the result does not depend on the thread schedule.
+// The forces on one particle after the drift, in a single pass: the bonds it owns (eq. 1; a broken bond goes on as a frictional
+// contact), its unbonded contacts, the legs, water, edge springs, gravity and damping.
+// A bond's other particle adds its share in BondGather. An unbonded contact is computed by
+// both its particles with the same arguments in the same order (i < j), so the two forces
+// are exact negatives; the lower particle writes the pair's new history. Sums are taken in
+// a fixed order, so the result does not depend on the thread schedule.
 struct ParticleStep {
   ParticleView p;
   BondView b;
@@ -267,26 +276,20 @@ struct ParticleStep {
     const Kin self{p.x[i], p.v[i], p.w[i]};
     Vec3 f{0, 0, 0}, t{0, 0, 0};
     if (parts & kPartBonds) {
-      for (int r = b.start[i]; r < b.start[i + 1]; ++r) {
-        const BondRef e = b.refs[r];
-        const Kin other{p.x[e.other], p.v[e.other], p.w[e.other]};
-        const bool low = i < e.other;
-        const Kin lo = low ? self : other, hi = low ? other : self;
-        BondState st = b.state[e.bond];
+      for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k) {
+        const int j = b.bj[k];
+        const Kin other{p.x[j], p.v[j], p.w[j]};
+        BondState st = b.state[k];
         BondForce out{};
         if (st.status != physics::kBondBroken) {
-          out = physics::bond_update(bp, b.rest[e.bond], st, lo, hi, dt);
+          out = physics::bond_update(bp, b.rest[k], st, self, other, dt);
           if (st.status == physics::kBondBroken) st.shear = Vec3f{0.f, 0.f, 0.f};  // the contact starts unloaded
         }
-        if (st.status == physics::kBondBroken) out = physics::contact_update(cp, radius, st.shear, lo, hi, dt);
-        if (low) {
-          f += to_d(out.force_i);
-          t += to_d(out.torque_i);
-          b.next[e.bond] = st;
-        } else {
-          f -= to_d(out.force_i);
-          t += to_d(out.torque_j);
-        }
+        if (st.status == physics::kBondBroken) out = physics::contact_update(cp, radius, st.shear, self, other, dt);
+        b.state[k] = st;
+        b.partner[k] = PartnerLoad{Vec3f{-out.force_i.x, -out.force_i.y, -out.force_i.z}, out.torque_j};
+        f += to_d(out.force_i);
+        t += to_d(out.torque_i);
       }
     }
     if (parts & kPartContacts) {
@@ -325,10 +328,28 @@ struct ParticleStep {
   }
 };
 
-// True when particles i and j share a bond (searched in i's bond row, at most 12 long).
+// After ParticleStep: each particle adds the shares of the bonds it does not own.
+struct BondGather {
+  ParticleView p;
+  BondView b;
+  ICEDEM_HD void operator()(int i) const {
+    const int s = b.in_start[i], e = b.in_start[i + 1];
+    if (s == e) return;
+    Vec3 f = p.f[i], t = p.t[i];
+    for (int r = s; r < e; ++r) {
+      const PartnerLoad l = b.partner[b.in_bond[r]];
+      f += to_d(l.force);
+      t += to_d(l.torque);
+    }
+    p.f[i] = f;
+    p.t[i] = t;
+  }
+};
+
+// True when particles i < j share a bond (searched in the bonds i owns, at most 12).
 ICEDEM_HD ICEDEM_INLINE bool bonded(const BondView& b, int i, int j) {
-  for (int r = b.start[i]; r < b.start[i + 1]; ++r)
-    if (b.refs[r].other == j) return true;
+  for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k)
+    if (b.bj[k] == j) return true;
   return false;
 }
 
@@ -541,7 +562,7 @@ struct PackRender {
       pos_radius[4 * k + 3] = static_cast<float>(radius);
       float v = 0.f;
       if (mode == 0) {
-        for (int r = b.start[k]; r < b.start[k + 1]; ++r) v = fmaxf(v, damage(b.state[b.refs[r].bond], soft_ratio));
+        for_each_bond(b, k, [&](int bond, int) { v = fmaxf(v, damage(b.state[bond], soft_ratio)); });
       } else if (mode == 1) {
         v = static_cast<float>(floe[k]);
       } else if (mode == 2) {
@@ -603,8 +624,7 @@ struct JamMark {
     if (in_zone(zone, x.x, x.y)) {
       physics::atomic_add(&counters[3], 1);
       bool broken = false;
-      for (int r = b.start[i]; r < b.start[i + 1]; ++r)
-        broken = broken || b.state[b.refs[r].bond].status == physics::kBondBroken;
+      for_each_bond(b, i, [&](int bond, int) { broken = broken || b.state[bond].status == physics::kBondBroken; });
       if (broken) physics::atomic_add(&counters[4], 1);
     }
     if (s.n_members == 0) return;

@@ -51,9 +51,9 @@ class StepperCore final : public Stepper {
     f_.zero();
     t_.zero();
 
-    // Bonds: sorted by i (HostState::finalize_bonds); every particle's row of bond ends
-    // (CSR, both directions, in bond order), built once.
-    std::vector<int> bi(nb), bj(nb), start(n_ + 1, 0);
+    // Bonds: sorted by i (HostState::finalize_bonds), so the bonds each particle owns are
+    // a contiguous range; the bonds where it is j are listed in CSR rows, built once.
+    std::vector<int> bi(nb), bj(nb), own(n_ + 1, 0), in(n_ + 1, 0);
     std::vector<double> rest(nb);
     for (int k = 0; k < nb; ++k) {
       bi[k] = s.bonds[k].i;
@@ -61,23 +61,24 @@ class StepperCore final : public Stepper {
       rest[k] = s.bonds[k].rest;
       if (bi[k] < 0 || bj[k] >= n_ || bi[k] >= bj[k] || (k && bi[k] < bi[k - 1]))
         throw std::invalid_argument("bonds must have 0 <= i < j < n, sorted by i");
-      ++start[bi[k] + 1];
-      ++start[bj[k] + 1];
+      ++own[bi[k] + 1];
+      ++in[bj[k] + 1];
     }
-    for (int i = 0; i < n_; ++i) start[i + 1] += start[i];
-    std::vector<kernels::BondRef> refs(2 * static_cast<std::size_t>(nb));
-    std::vector<int> cur(start.begin(), start.end() - 1);
-    for (int k = 0; k < nb; ++k) {
-      refs[cur[bi[k]]++] = {k, bj[k]};
-      refs[cur[bj[k]]++] = {k, bi[k]};
+    for (int i = 0; i < n_; ++i) {
+      own[i + 1] += own[i];
+      in[i + 1] += in[i];
     }
+    std::vector<int> in_bond(nb);
+    std::vector<int> cur(in.begin(), in.end() - 1);
+    for (int k = 0; k < nb; ++k) in_bond[cur[bj[k]]++] = k;
     bi_.upload(bi);
     bj_.upload(bj);
     rest_.upload(rest);
-    bstate_[0].upload(s.bond_state);
-    bstate_[1].upload(s.bond_state);
-    bstart_.upload(start);
-    brefs_.upload(refs);
+    bstate_.upload(s.bond_state);
+    partner_.resize(nb);
+    own_start_.upload(own);
+    in_start_.upload(in);
+    in_bond_.upload(in_bond);
     nbonds_ = nb;
 
     const std::size_t cells = static_cast<std::size_t>(p_.grid.nx) * p_.grid.ny * p_.grid.nz;
@@ -241,7 +242,7 @@ class StepperCore final : public Stepper {
     q_.download(s.q);
     f_.download(s.force);
     t_.download(s.torque);
-    bstate_[bs_cur_].download(s.bond_state);
+    bstate_.download(s.bond_state);
   }
 
   std::vector<std::pair<int, int>> neighbor_pairs() override {
@@ -272,7 +273,7 @@ class StepperCore final : public Stepper {
   double time() const override { return static_cast<double>(counters_.steps) * p_.step.dt; }
   std::size_t broken_bonds() override {
     std::vector<physics::BondState> b;
-    bstate_[bs_cur_].download(b);
+    bstate_.download(b);
     std::size_t n = 0;
     for (const auto& x : b) n += x.status == physics::kBondBroken;
     return n;
@@ -285,7 +286,7 @@ class StepperCore final : public Stepper {
   std::size_t device_bytes() const override {
     std::size_t b = 0;
     auto add = [&b](const auto&... bufs) { ((b += bufs.bytes()), ...); };
-    add(x_, v_, w_, xref_, f_, t_, fext_, q_, flags_, bi_, bj_, bstart_, brefs_, rest_, bstate_[0], bstate_[1],
+    add(x_, v_, w_, xref_, f_, t_, fext_, q_, flags_, bi_, bj_, own_start_, in_start_, in_bond_, rest_, bstate_, partner_,
         key_, key_sorted_, id_, id_sorted_, cell_start_, cell_end_, n_jgi_, l_p_, s_jgi_[0], s_jgi_[1],
         l_n_[0], l_n_[1], spring_[0], spring_[1], rev_count_, rev_start_, rev_slot_, cursor_, status_,
         slab_lo_, slab_hi_, anchor_, edge_normal_, members_, bucket_start_, bucket_members_, leg_offset_,
@@ -491,8 +492,8 @@ class StepperCore final : public Stepper {
     slot_time_.clear();
   }
   kernels::BondView bview() {
-    return {bi_.data(), bj_.data(), rest_.data(), bstate_[bs_cur_].data(), bstate_[bs_cur_ ^ 1].data(),
-            bstart_.data(), brefs_.data(), nbonds_};
+    return {bi_.data(),        bj_.data(),       rest_.data(),    bstate_.data(), partner_.data(),
+            own_start_.data(), in_start_.data(), in_bond_.data(), nbonds_};
   }
   kernels::NeighborView nview() {
     return {key_.data(),        id_.data(),          cell_start_.data(),         cell_end_.data(),
@@ -554,13 +555,15 @@ class StepperCore final : public Stepper {
     kick_pending_ = false;
   }
 
-  // The fused particle step; then the freshly written bond states and springs are current.
+  // The fused particle step and the gather of the bond shares computed by their owners;
+  // then the freshly written contact springs are current.
   void particle_step(double dt, bool record, int parts) {
     exec_.for_each(n_, kernels::ParticleStep{pview(), bview(), nview(), sview(record), p_.bond, p_.contact,
-                                             p_.structure, p_.water, p_.step.gravity, p_.particle.mass, p_.particle.inertia, p_.particle.radius,
-                                             p_.step.damp_lin, p_.step.damp_rot, p_.step.edge_stiffness,
-                                             p_.step.edge_damping, dt, parts});
-    bs_cur_ ^= 1;
+                                             p_.structure, p_.water, p_.step.gravity, p_.particle.mass,
+                                             p_.particle.inertia, p_.particle.radius, p_.step.damp_lin,
+                                             p_.step.damp_rot, p_.step.edge_stiffness, p_.step.edge_damping, dt,
+                                             parts});
+    if ((parts & kernels::kPartBonds) && nbonds_) exec_.for_each(n_, kernels::BondGather{pview(), bview()});
     sp_cur_ ^= 1;
     kick_pending_ = dt > 0;
   }
@@ -706,7 +709,6 @@ class StepperCore final : public Stepper {
   int n_;
   int nbonds_ = 0;
   int cur_ = 0;     // list buffers (s_jgi_, l_n_) of the current neighbour list
-  int bs_cur_ = 0;  // bond state buffer holding the current state
   int sp_cur_ = 0;  // spring buffer holding the current contact histories
   std::size_t capacity_ = 0, grow_to_ = 0;
   int list_total_ = 0;  // slots used at the last build the host has seen
@@ -738,10 +740,10 @@ class StepperCore final : public Stepper {
   Buf<physics::Vec3f> xref_;
   Buf<physics::Quat> q_;
   Buf<unsigned char> flags_;
-  Buf<int> bi_, bj_, bstart_;
-  Buf<kernels::BondRef> brefs_;
+  Buf<int> bi_, bj_, own_start_, in_start_, in_bond_;
   Buf<double> rest_;
-  Buf<physics::BondState> bstate_[2];
+  Buf<physics::BondState> bstate_;
+  Buf<kernels::PartnerLoad> partner_;
   Buf<unsigned> key_, key_sorted_;
   Buf<int> id_, id_sorted_, cell_start_, cell_end_, n_jgi_, l_p_;
   Buf<int> s_jgi_[2], l_n_[2];
