@@ -48,64 +48,70 @@ ICEDEM_HD ICEDEM_INLINE double softening_envelope(double r, double soft_ratio) {
 
 // Advance bond history by one step and return the forces (units: N, N m).
 // rest: rest length L0 (m); a, b: particles i and j with half-step velocities; dt: s.
-// Normal displacement is total (|x_j - x_i| - L0, exact in double); shear, bending and twist
-// are incremental and rotated into the current bond plane every step.
+// Normal displacement is total, |x_j - x_i| - L0 in double (it is a small difference of
+// lengths); shear, bending and twist are incremental and rotated into the current bond plane
+// every step. The differences of positions and velocities are taken in double; the rest of
+// the bond's arithmetic (directions, increments, forces) is single precision, which is also
+// the precision of the stored history and of the returned forces.
 ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, BondState& s,
                                               const Kin& a, const Kin& b, double dt) {
   BondForce out{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}};
   if (s.status == kBondBroken) return out;
-  const Vec3 d = b.x - a.x;
-  const double len = norm(d);
-  const Vec3 n = (1.0 / len) * d;
-  const double dn = len - rest;
-  const Vec3 c = a.x + 0.5 * d;  // contact point, midpoint of equal spheres
-  const Vec3 ra = c - a.x, rb = c - b.x;
-  const Vec3 vrel = (b.v + cross(b.w, rb)) - (a.v + cross(a.w, ra));
-  const Vec3 vt = vrel - dot(vrel, n) * n;
-  const Vec3 dth = dt * (b.w - a.w);
-  const double dtwist = dot(dth, n);
+  const Vec3 dd = b.x - a.x;
+  const double len = norm(dd);
+  const float dn = static_cast<float>(len - rest);
+  const Vec3f d = to_f(dd);
+  const Vec3f n = static_cast<float>(1.0 / len) * d;
+  // Contact point at the midpoint of equal spheres: r_i = d/2, r_j = -d/2, so the relative
+  // velocity at it is (v_j - v_i) - (w_i + w_j) x d/2.
+  const Vec3f ra = 0.5f * d;
+  const Vec3f vrel = to_f(b.v - a.v) - cross(to_f(a.w + b.w), ra);
+  const Vec3f vt = vrel - dot(vrel, n) * n;
+  const float h = static_cast<float>(dt);
+  const Vec3f dth = to_f(dt * (b.w - a.w));
+  const float dtwist = dot(dth, n);
 
   // Rotate stored vectors into the plane normal to the current n, keeping their length.
-  Vec3 us = to_d(s.shear), tb = to_d(s.bend);
-  const double us0 = norm(us), tb0 = norm(tb);
+  Vec3f us = s.shear, tb = s.bend;
+  const float us0 = norm(us), tb0 = norm(tb);
   us = us - dot(us, n) * n;
   tb = tb - dot(tb, n) * n;
-  const double us1 = norm(us), tb1 = norm(tb);
-  if (us1 > 0.0) us = (us0 / us1) * us;
-  if (tb1 > 0.0) tb = (tb0 / tb1) * tb;
-  us += dt * vt;
-  tb += dth - dtwist * n;
-  const double tw = s.twist + dtwist;
+  const float us1 = norm(us), tb1 = norm(tb);
+  if (us1 > 0.f) us = (us0 / us1) * us;
+  if (tb1 > 0.f) tb = (tb0 / tb1) * tb;
+  us = us + h * vt;
+  tb = tb + (dth - dtwist * n);
+  const float tw = s.twist + dtwist;
 
   // Mode ratios: peak fibre stress over strength (tension, compression, shear).
-  const double tbn = norm(tb), usn = norm(us);
-  const double rt = (dn + p.radius * tbn) * p.kn / p.sigma_t;
-  const double rc = (-dn + p.radius * tbn) * p.kn / p.sigma_c;
-  const double rs = (usn + p.radius * fabs(tw)) * p.ks / p.tau;
-  double rn_max = s.rn_max, rs_max = s.rs_max;
-  rn_max = fmax(rn_max, fmax(rt, rc));
-  rs_max = fmax(rs_max, rs);
-  s.shear = to_f(us);
-  s.bend = to_f(tb);
-  s.twist = static_cast<float>(tw);
-  s.rn_max = static_cast<float>(rn_max);
-  s.rs_max = static_cast<float>(rs_max);
+  const float R = static_cast<float>(p.radius), kn = static_cast<float>(p.kn), ks = static_cast<float>(p.ks);
+  const float tbn = norm(tb), usn = norm(us);
+  const float rt = (dn + R * tbn) * kn / static_cast<float>(p.sigma_t);
+  const float rc = (-dn + R * tbn) * kn / static_cast<float>(p.sigma_c);
+  const float rs = (usn + R * fabsf(tw)) * ks / static_cast<float>(p.tau);
+  const float rn_max = fmaxf(s.rn_max, fmaxf(rt, rc));
+  const float rs_max = fmaxf(s.rs_max, rs);
+  s.shear = us;
+  s.bend = tb;
+  s.twist = tw;
+  s.rn_max = rn_max;
+  s.rs_max = rs_max;
   if (rn_max >= p.soft_ratio || rs_max >= p.soft_ratio) {
     s.status = kBondBroken;
     return out;
   }
-  s.status = (rn_max > 1.0 || rs_max > 1.0) ? kBondSoftening : kBondIntact;
-  const double fn_scale = softening_factor(rn_max, p.soft_ratio);
-  const double fs_scale = softening_factor(rs_max, p.soft_ratio);
+  s.status = (rn_max > 1.f || rs_max > 1.f) ? kBondSoftening : kBondIntact;
+  const float fn_scale = static_cast<float>(softening_factor(rn_max, p.soft_ratio));
+  const float fs_scale = static_cast<float>(softening_factor(rs_max, p.soft_ratio));
 
-  const Vec3 f_n = (fn_scale * p.kn * p.area * dn) * n;  // tension pulls i towards j
-  const Vec3 f_s = (fs_scale * p.ks * p.area) * us;
-  const Vec3 m_b = (fn_scale * p.kn * p.inertia) * tb;
-  const Vec3 m_t = (fs_scale * p.ks * p.polar * tw) * n;
-  const Vec3 fi = f_n + f_s;
-  out.force_i = to_f(fi);
-  out.torque_i = to_f(cross(ra, f_s) + m_b + m_t);
-  out.torque_j = to_f(cross(rb, -f_s) - m_b - m_t);
+  const Vec3f f_n = (fn_scale * kn * static_cast<float>(p.area) * dn) * n;  // tension pulls i towards j
+  const Vec3f f_s = (fs_scale * ks * static_cast<float>(p.area)) * us;
+  const Vec3f m_b = (fn_scale * kn * static_cast<float>(p.inertia)) * tb;
+  const Vec3f m_t = (fs_scale * ks * static_cast<float>(p.polar) * tw) * n;
+  const Vec3f r_fs = cross(ra, f_s);  // r_j = -r_i, so r_j x (-f_s) = r_i x f_s
+  out.force_i = f_n + f_s;
+  out.torque_i = r_fs + m_b + m_t;
+  out.torque_j = r_fs - m_b - m_t;
   return out;
 }
 

@@ -43,6 +43,15 @@ ICEDEM_HD ICEDEM_INLINE Vec3f to_f(Vec3 a) {
   return {static_cast<float>(a.x), static_cast<float>(a.y), static_cast<float>(a.z)};
 }
 ICEDEM_HD ICEDEM_INLINE Vec3 to_d(Vec3f a) { return {a.x, a.y, a.z}; }
+ICEDEM_HD ICEDEM_INLINE Vec3f operator+(Vec3f a, Vec3f b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+ICEDEM_HD ICEDEM_INLINE Vec3f operator-(Vec3f a, Vec3f b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+ICEDEM_HD ICEDEM_INLINE Vec3f operator-(Vec3f a) { return {-a.x, -a.y, -a.z}; }
+ICEDEM_HD ICEDEM_INLINE Vec3f operator*(float s, Vec3f a) { return {s * a.x, s * a.y, s * a.z}; }
+ICEDEM_HD ICEDEM_INLINE float dot(Vec3f a, Vec3f b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+ICEDEM_HD ICEDEM_INLINE Vec3f cross(Vec3f a, Vec3f b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+ICEDEM_HD ICEDEM_INLINE float norm(Vec3f a) { return sqrtf(dot(a, a)); }
 
 // Unit quaternion (w, x, y, z) for particle orientation.
 struct Quat {
