@@ -12,6 +12,7 @@
 #include <map>
 #include <sstream>
 
+#include "sim/backend/step_kernels.h"
 #include "sim/backend/stepper.h"
 #include "sim/core/bench_sheet.h"
 #include "sim/scene/scene_toml.h"
@@ -22,8 +23,7 @@ namespace {
 
 // Unique memory traffic of one particle-step, bytes, counted from the kernels (see
 // docs/performance.md, "Roofline"). Neighbour particles' x, v, w are read again for every
-// pair but come from cache, so each particle's are counted once; each bond's state is read
-// by both its particles, the second read from cache.
+// pair but come from cache, so each particle's are counted once.
 struct Traffic {
   double kick_drift, particle, bonds, slots, check, total;
 };
@@ -32,10 +32,13 @@ Traffic traffic(double bonds_per_particle, double slots_per_particle, int check_
   // KickDrift: flags, v, w, f, t, x, q read; v, w, x, q written.
   t.kick_drift = 1 + 4 * 24 + 24 + 32 + (2 * 24 + 24 + 32);
   // ParticleStep, per particle: x, v, w, slab (2 floats), edge normal, anchor, f_ext,
-  // bond-row start, s_jgi and reverse-row start read; f, t written.
-  t.particle = 3 * 24 + 8 + 12 + 24 + 24 + 3 * 4 + 2 * 24;
-  // Per bond: its two row entries (bond, other), rest length, state read and written.
-  t.bonds = bonds_per_particle * (2 * 8 + 8 + 2.0 * sizeof(physics::BondState));
+  // owned-bond start, s_jgi and reverse-row start read; f, t written. BondGather: the
+  // incoming-bond row start, f and t read and written.
+  t.particle = 3 * 24 + 8 + 12 + 24 + 24 + 3 * 4 + 2 * 24 + (4 + 4 * 24);
+  // Per bond (computed once, by its owner): j, rest length, state read and written, the
+  // partner's share written and gathered, its entry in the incoming row.
+  t.bonds = bonds_per_particle *
+            (4 + 8 + 2.0 * sizeof(physics::BondState) + 2.0 * sizeof(kernels::PartnerLoad) + 4);
   // Per list slot: L_n, L_p, reverse slot, spring read and written.
   t.slots = slots_per_particle * (3 * 4 + 2 * 12);
   // CheckStatus every check_interval steps: x, v, w, x_ref.

@@ -45,7 +45,7 @@ struct StructureView {
   physics::GridParams grid;
   const Vec3* leg_offset;    // rigid displacement of each leg (compliant legs)
   const Vec3* leg_velocity;
-  double* loads;             // [leg * 6 + c][particle]: F (3) and M about `reference` (3) on legs
+  float* loads;              // [leg * 6 + c][particle]: F (3) and M about `reference` (3) on legs (summed in double)
   Vec3 reference;
   int n_members;
   int n_legs;
@@ -172,7 +172,7 @@ ICEDEM_HD ICEDEM_INLINE void structure_force(const StructureView& s, const physi
   // Each leg's share goes straight into this particle's entries of `loads` (no other
   // thread touches them), zeroed first on record steps.
   if (s.record)
-    for (int c = 0; c < 6 * s.n_legs; ++c) s.loads[static_cast<long long>(c) * n + i] = 0.0;
+    for (int c = 0; c < 6 * s.n_legs; ++c) s.loads[static_cast<long long>(c) * n + i] = 0.f;
   const Vec3 x = a.x;
   const double gx = (x.x - s.grid.origin.x) / s.grid.cell, gy = (x.y - s.grid.origin.y) / s.grid.cell,
                gz = (x.z - s.grid.origin.z) / s.grid.cell;
@@ -199,13 +199,13 @@ ICEDEM_HD ICEDEM_INLINE void structure_force(const StructureView& s, const physi
     tt += cross(rc, f - fn * nrm);
     if (s.record) {
       const Vec3 mo = cross(h.point - s.reference, f);
-      double* L = s.loads + static_cast<long long>(m.leg) * 6 * n + i;
-      L[0 * n] -= f.x;
-      L[1 * n] -= f.y;
-      L[2 * n] -= f.z;
-      L[3 * n] -= mo.x;
-      L[4 * n] -= mo.y;
-      L[5 * n] -= mo.z;
+      float* L = s.loads + static_cast<long long>(m.leg) * 6 * n + i;
+      L[0 * n] -= static_cast<float>(f.x);
+      L[1 * n] -= static_cast<float>(f.y);
+      L[2 * n] -= static_cast<float>(f.z);
+      L[3 * n] -= static_cast<float>(mo.x);
+      L[4 * n] -= static_cast<float>(mo.y);
+      L[5 * n] -= static_cast<float>(mo.z);
     }
   }
 }

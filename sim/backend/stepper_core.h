@@ -732,7 +732,8 @@ class StepperCore final : public Stepper {
   Buf<int> bucket_start_, bucket_members_;
   Buf<physics::Vec3> leg_offset_, leg_velocity_;
   Buf<kernels::LegDynamics> leg_dyn_;
-  Buf<double> loads_, sums_, samples_;
+  Buf<float> loads_;
+  Buf<double> sums_, samples_;
   Buf<float> render_pos_, render_key_, render_bonds_;
   Buf<int> floe_, floe_changed_, floe_legs_, floe_size_, jam_counters_;
 

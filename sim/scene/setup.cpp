@@ -1,5 +1,6 @@
 #include "sim/scene/setup.h"
 
+#include "sim/backend/step_kernels.h"
 #include "sim/scene/scene_toml.h"
 
 #include <cmath>
@@ -85,17 +86,18 @@ Simulation build_simulation_checked(const SceneDesc& d) {
 
 double bytes_per_particle(const physics::SimParams& p, double bpp, int legs, double particles) {
   // x, v, w, f, t, f_ext, anchor (double); x_ref, edge normal (float); orientation; flags; slab;
-  // cell keys and ids (x2); n_jgi, s_jgi (x2), reverse counts, starts and cursor; bond row start.
-  const double per_particle = 7 * 24 + 2 * 12 + 32 + 1 + 8 + 16 + 4 + 8 + 12 + 4;
+  // cell keys and ids (x2); n_jgi, s_jgi (x2), reverse counts, starts and cursor; starts of
+  // the owned and incoming bond rows.
+  const double per_particle = 7 * 24 + 2 * 12 + 32 + 1 + 8 + 16 + 4 + 8 + 12 + 8;
   // l_p, l_n (x2), springs (x2), reverse slot; the list keeps at least twice the used slots
   // and starts at one slot a particle (it grows as the ice breaks).
   const double per_slot = 4 + 2 * 4 + 2 * 12 + 4;
   const double slots = 2.0;
-  // i, j, rest length, state (x2), the two bond ends in the particles' rows.
-  const double per_bond = 8 + 8 + 2 * sizeof(physics::BondState) + 2 * 8;
+  // i, j, rest length, state, the partner's share, the entry in j's incoming row.
+  const double per_bond = 8 + 8 + sizeof(physics::BondState) + sizeof(kernels::PartnerLoad) + 4;
   // The search grid: first and last sorted index of every cell.
   const double cells = static_cast<double>(p.grid.nx) * p.grid.ny * p.grid.nz;
-  return per_particle + slots * per_slot + bpp * per_bond + legs * 6 * 8 + 8.0 * cells / std::max(1.0, particles);
+  return per_particle + slots * per_slot + bpp * per_bond + legs * 6 * 4 + 8.0 * cells / std::max(1.0, particles);
 }
 
 }  // namespace icedem::scene

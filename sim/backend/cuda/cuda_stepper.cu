@@ -76,7 +76,8 @@ struct Exec {
     ICEDEM_CUDA_CHECK(cub::DeviceScan::InclusiveSum(temp_.data(), need, in, out, n));
   }
 
-  void segmented_sum(const double* in, double* out, int segments, int len) {
+  // Sums in double (CUB's accumulator is the output type's).
+  void segmented_sum(const float* in, double* out, int segments, int len) {
     if (seg_count_ != segments || seg_len_ != len) {
       std::vector<int> off(segments + 1);
       for (int s = 0; s <= segments; ++s) off[s] = s * len;
