@@ -254,9 +254,9 @@ struct LegUpdate {
 enum StepPart : int { kPartBonds = 1, kPartContacts = 2, kPartStructure = 4, kPartAll = 7 };
 
 
-// The forces on one particle after the drift, in a single pass: the bonds it owns (eq. 1; a broken bond goes on as a frictional
-// contact), its unbonded contacts, the legs, water, edge springs, gravity and damping.
-// A bond's other particle adds its share in BondGather. An unbonded contact is computed by
+// The forces on one particle after the drift, in a single pass: the bonds it owns (eq. 1;
+// a broken bond goes on as a frictional contact), its unbonded contacts, the legs, water,
+// edge springs, gravity and damping. A bond's other particle adds its share in BondGather. An unbonded contact is computed by
 // both its particles with the same arguments in the same order (i < j), so the two forces
 // are exact negatives; the lower particle writes the pair's new history. Sums are taken in
 // a fixed order, so the result does not depend on the thread schedule.
