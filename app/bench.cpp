@@ -38,7 +38,7 @@ Traffic traffic(double bonds_per_particle, double slots_per_particle, int check_
   // Per bond (computed once, by its owner): j, rest length, state read and written, the
   // partner's share written and gathered, its entry in the incoming row.
   t.bonds = bonds_per_particle *
-            (4 + 8 + 2.0 * sizeof(physics::BondState) + 2.0 * sizeof(kernels::PartnerLoad) + 4);
+            (4 + 8 + 2.0 * (4 * kernels::kStateFields + 1) + 2.0 * 4 * kernels::kPartnerFields + 4);
   // Per list slot: L_n, L_p, reverse slot, spring read and written.
   t.slots = slots_per_particle * (3 * 4 + 2 * 12);
   // CheckStatus every check_interval steps: x, v, w, x_ref.

@@ -58,6 +58,11 @@ struct PartnerLoad {
   Vec3f torque;
 };
 
+// Per-bond data on the device is held field by field (structure of arrays): field c of
+// bond k at [c * n + k], so that a warp's loads coalesce whatever bond each lane is at.
+constexpr int kStateFields = 9;    // shear (3), bend (3), twist, rn_max, rs_max
+constexpr int kPartnerFields = 6;  // force (3), torque (3)
+
 // Bonds (i < j, sorted by i). Each bond is computed once a step, by its owner i, which
 // updates the state in place and leaves j's share in `partner`; j gathers it afterwards
 // (BondGather). Bonds owned by i are [own_start[i], own_start[i + 1]); `in_bond` lists, row
@@ -66,12 +71,52 @@ struct BondView {
   const int* bi;
   const int* bj;
   const double* rest;
-  BondState* state;
-  PartnerLoad* partner;
-  const int* own_start;  // n + 1
-  const int* in_start;   // n + 1
+  float* state;           // kStateFields x n
+  unsigned char* status;  // BondStatus per bond
+  float* partner;         // kPartnerFields x n
+  const int* own_start;   // n + 1
+  const int* in_start;    // n + 1
   const int* in_bond;
   int n;
+
+  ICEDEM_HD BondState load(int k) const {
+    const float* f = state + k;
+    BondState s;
+    s.shear = Vec3f{f[0], f[n], f[2 * n]};
+    s.bend = Vec3f{f[3 * n], f[4 * n], f[5 * n]};
+    s.twist = f[6 * n];
+    s.rn_max = f[7 * n];
+    s.rs_max = f[8 * n];
+    s.status = status[k];
+    return s;
+  }
+  ICEDEM_HD void store(int k, const BondState& s) const {
+    float* f = state + k;
+    f[0] = s.shear.x;
+    f[n] = s.shear.y;
+    f[2 * n] = s.shear.z;
+    f[3 * n] = s.bend.x;
+    f[4 * n] = s.bend.y;
+    f[5 * n] = s.bend.z;
+    f[6 * n] = s.twist;
+    f[7 * n] = s.rn_max;
+    f[8 * n] = s.rs_max;
+    status[k] = s.status;
+  }
+  ICEDEM_HD bool broken(int k) const { return status[k] == physics::kBondBroken; }
+  ICEDEM_HD void store_partner(int k, const PartnerLoad& l) const {
+    float* f = partner + k;
+    f[0] = l.force.x;
+    f[n] = l.force.y;
+    f[2 * n] = l.force.z;
+    f[3 * n] = l.torque.x;
+    f[4 * n] = l.torque.y;
+    f[5 * n] = l.torque.z;
+  }
+  ICEDEM_HD PartnerLoad load_partner(int k) const {
+    const float* f = partner + k;
+    return {Vec3f{f[0], f[n], f[2 * n]}, Vec3f{f[3 * n], f[4 * n], f[5 * n]}};
+  }
 };
 
 // Visits every bond of particle i, owned ones first: visit(bond, other particle).
@@ -279,15 +324,15 @@ struct ParticleStep {
       for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k) {
         const int j = b.bj[k];
         const Kin other{p.x[j], p.v[j], p.w[j]};
-        BondState st = b.state[k];
+        BondState st = b.load(k);
         BondForce out{};
         if (st.status != physics::kBondBroken) {
           out = physics::bond_update(bp, b.rest[k], st, self, other, dt);
           if (st.status == physics::kBondBroken) st.shear = Vec3f{0.f, 0.f, 0.f};  // the contact starts unloaded
         }
         if (st.status == physics::kBondBroken) out = physics::contact_update(cp, radius, st.shear, self, other, dt);
-        b.state[k] = st;
-        b.partner[k] = PartnerLoad{Vec3f{-out.force_i.x, -out.force_i.y, -out.force_i.z}, out.torque_j};
+        b.store(k, st);
+        b.store_partner(k, PartnerLoad{Vec3f{-out.force_i.x, -out.force_i.y, -out.force_i.z}, out.torque_j});
         f += to_d(out.force_i);
         t += to_d(out.torque_i);
       }
@@ -337,7 +382,7 @@ struct BondGather {
     if (s == e) return;
     Vec3 f = p.f[i], t = p.t[i];
     for (int r = s; r < e; ++r) {
-      const PartnerLoad l = b.partner[b.in_bond[r]];
+      const PartnerLoad l = b.load_partner(b.in_bond[r]);
       f += to_d(l.force);
       t += to_d(l.torque);
     }
@@ -515,7 +560,7 @@ struct FloeHook {
   int* label;
   int* changed;
   ICEDEM_HD void operator()(int k) const {
-    if (b.state[k].status == physics::kBondBroken) return;
+    if (b.broken(k)) return;
     const int i = b.bi[k], j = b.bj[k];
     const int li = label[i], lj = label[j];
     if (li == lj) return;
@@ -562,7 +607,7 @@ struct PackRender {
       pos_radius[4 * k + 3] = static_cast<float>(radius);
       float v = 0.f;
       if (mode == 0) {
-        for_each_bond(b, k, [&](int bond, int) { v = fmaxf(v, damage(b.state[bond], soft_ratio)); });
+        for_each_bond(b, k, [&](int bond, int) { v = fmaxf(v, damage(b.load(bond), soft_ratio)); });
       } else if (mode == 1) {
         v = static_cast<float>(floe[k]);
       } else if (mode == 2) {
@@ -573,7 +618,7 @@ struct PackRender {
       key[k] = v;
     }
     if (k < b.n) {
-      const BondState& s = b.state[k];
+      const BondState s = b.load(k);
       const float old = bond_state[k];
       if (s.status == physics::kBondBroken)
         bond_state[k] = old >= 2.f ? old : 2.f + frame;  // remember the frame it broke
@@ -624,7 +669,7 @@ struct JamMark {
     if (in_zone(zone, x.x, x.y)) {
       physics::atomic_add(&counters[3], 1);
       bool broken = false;
-      for_each_bond(b, i, [&](int bond, int) { broken = broken || b.state[bond].status == physics::kBondBroken; });
+      for_each_bond(b, i, [&](int bond, int) { broken = broken || b.broken(bond); });
       if (broken) physics::atomic_add(&counters[4], 1);
     }
     if (s.n_members == 0) return;

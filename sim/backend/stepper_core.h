@@ -74,8 +74,8 @@ class StepperCore final : public Stepper {
     bi_.upload(bi);
     bj_.upload(bj);
     rest_.upload(rest);
-    bstate_.upload(s.bond_state);
-    partner_.resize(nb);
+    upload_bond_states(s.bond_state);
+    partner_.resize(static_cast<std::size_t>(kernels::kPartnerFields) * nb);
     own_start_.upload(own);
     in_start_.upload(in);
     in_bond_.upload(in_bond);
@@ -242,7 +242,7 @@ class StepperCore final : public Stepper {
     q_.download(s.q);
     f_.download(s.force);
     t_.download(s.torque);
-    bstate_.download(s.bond_state);
+    download_bond_states(s.bond_state);
   }
 
   std::vector<std::pair<int, int>> neighbor_pairs() override {
@@ -273,7 +273,7 @@ class StepperCore final : public Stepper {
   double time() const override { return static_cast<double>(counters_.steps) * p_.step.dt; }
   std::size_t broken_bonds() override {
     std::vector<physics::BondState> b;
-    bstate_.download(b);
+    download_bond_states(b);
     std::size_t n = 0;
     for (const auto& x : b) n += x.status == physics::kBondBroken;
     return n;
@@ -286,7 +286,7 @@ class StepperCore final : public Stepper {
   std::size_t device_bytes() const override {
     std::size_t b = 0;
     auto add = [&b](const auto&... bufs) { ((b += bufs.bytes()), ...); };
-    add(x_, v_, w_, xref_, f_, t_, fext_, q_, flags_, bi_, bj_, own_start_, in_start_, in_bond_, rest_, bstate_, partner_,
+    add(x_, v_, w_, xref_, f_, t_, fext_, q_, flags_, bi_, bj_, own_start_, in_start_, in_bond_, rest_, bstate_, bstatus_, partner_,
         key_, key_sorted_, id_, id_sorted_, cell_start_, cell_end_, n_jgi_, l_p_, s_jgi_[0], s_jgi_[1],
         l_n_[0], l_n_[1], spring_[0], spring_[1], rev_count_, rev_start_, rev_slot_, cursor_, status_,
         slab_lo_, slab_hi_, anchor_, edge_normal_, members_, bucket_start_, bucket_members_, leg_offset_,
@@ -491,9 +491,37 @@ class StepperCore final : public Stepper {
     slot_ = 0;
     slot_time_.clear();
   }
+  // Bond states travel as HostState's records and live on the device field by field.
+  void upload_bond_states(const std::vector<physics::BondState>& b) {
+    const std::size_t nb = b.size();
+    std::vector<float> f(kernels::kStateFields * nb);
+    std::vector<unsigned char> st(nb);
+    for (std::size_t k = 0; k < nb; ++k) {
+      const physics::BondState& s = b[k];
+      const float v[kernels::kStateFields] = {s.shear.x, s.shear.y, s.shear.z, s.bend.x,  s.bend.y,
+                                              s.bend.z,  s.twist,   s.rn_max,  s.rs_max};
+      for (int c = 0; c < kernels::kStateFields; ++c) f[c * nb + k] = v[c];
+      st[k] = s.status;
+    }
+    bstate_.upload(f);
+    bstatus_.upload(st);
+  }
+  void download_bond_states(std::vector<physics::BondState>& b) {
+    std::vector<float> f;
+    std::vector<unsigned char> st;
+    bstate_.download(f);
+    bstatus_.download(st);
+    const std::size_t nb = st.size();
+    b.resize(nb);
+    for (std::size_t k = 0; k < nb; ++k) {
+      auto v = [&](int c) { return f[c * nb + k]; };
+      b[k] = physics::BondState{{v(0), v(1), v(2)}, {v(3), v(4), v(5)}, v(6), v(7), v(8), st[k]};
+    }
+  }
+
   kernels::BondView bview() {
-    return {bi_.data(),        bj_.data(),       rest_.data(),    bstate_.data(), partner_.data(),
-            own_start_.data(), in_start_.data(), in_bond_.data(), nbonds_};
+    return {bi_.data(),        bj_.data(),        rest_.data(),     bstate_.data(), bstatus_.data(),
+            partner_.data(),   own_start_.data(), in_start_.data(), in_bond_.data(), nbonds_};
   }
   kernels::NeighborView nview() {
     return {key_.data(),        id_.data(),          cell_start_.data(),         cell_end_.data(),
@@ -743,8 +771,9 @@ class StepperCore final : public Stepper {
   Buf<unsigned char> flags_;
   Buf<int> bi_, bj_, own_start_, in_start_, in_bond_;
   Buf<double> rest_;
-  Buf<physics::BondState> bstate_;
-  Buf<kernels::PartnerLoad> partner_;
+  Buf<float> bstate_;  // kStateFields x bonds (see BondView)
+  Buf<unsigned char> bstatus_;
+  Buf<float> partner_;  // kPartnerFields x bonds
   Buf<unsigned> key_, key_sorted_;
   Buf<int> id_, id_sorted_, cell_start_, cell_end_, n_jgi_, l_p_;
   Buf<int> s_jgi_[2], l_n_[2];

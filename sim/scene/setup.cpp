@@ -94,7 +94,7 @@ double bytes_per_particle(const physics::SimParams& p, double bpp, int legs, dou
   const double per_slot = 4 + 2 * 4 + 2 * 12 + 4;
   const double slots = 2.0;
   // i, j, rest length, state, the partner's share, the entry in j's incoming row.
-  const double per_bond = 8 + 8 + sizeof(physics::BondState) + sizeof(kernels::PartnerLoad) + 4;
+  const double per_bond = 8 + 8 + (4 * kernels::kStateFields + 1) + 4 * kernels::kPartnerFields + 4;
   // The search grid: first and last sorted index of every cell.
   const double cells = static_cast<double>(p.grid.nx) * p.grid.ny * p.grid.nz;
   return per_particle + slots * per_slot + bpp * per_bond + legs * 6 * 4 + 8.0 * cells / std::max(1.0, particles);
