@@ -65,13 +65,15 @@ Measured measure(const std::string& label, Backend b, const HostState& state, co
   m.label = label;
   auto st = make_stepper(b, state, params, opt);
   st->step(o.warmup);
-  HostState probe = state;
-  st->download(probe);  // also a device sync before timing
+  st->finish();
   const long long rebuilds0 = st->counters().rebuilds;
+  // Timed: the steps and a wait for the device, not the copy of the state back.
   const auto t0 = std::chrono::steady_clock::now();
   st->step(o.steps);
-  st->download(probe);
+  st->finish();
   m.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  HostState probe = state;
+  st->download(probe);
   m.particles = state.size();
   m.bonds = state.bonds.size();
   m.steps = o.steps;

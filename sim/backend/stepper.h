@@ -108,6 +108,8 @@ class Stepper {
   virtual ~Stepper() = default;
   // Advances n steps. Throws SimulationError naming the step and particle on a blow-up.
   virtual void step(int n) = 0;
+  // Waits until the device has finished every step launched (no copy back).
+  virtual void finish() = 0;
   // Copies particle state, forces and bond states back into `s` (sizes must match).
   virtual void download(HostState& s) = 0;
   // The current half neighbour list (L_p, L_n) of the paper's Table 1: the unbonded pairs

@@ -222,6 +222,8 @@ class StepperCore final : public Stepper {
     }
   }
 
+  void finish() override { exec_.sync(); }
+
   // The state at the end of the last step: the pending second half kick is applied to the
   // copy, as the next KickDrift will apply it on the device.
   void download(HostState& s) override {
