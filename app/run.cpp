@@ -431,7 +431,7 @@ int run_scene(const RunOptions& o) {
     next_jam = static_cast<long long>(std::floor(stepper->time() / ji + 1e-9)) + (resuming ? 1 : 0);
   }
   std::unique_ptr<VideoRecorder> video;
-  long long next_frame = 0;
+  long long next_frame = 0, first_frame = 0;
   if (d.render.enabled) {
     // A resumed run records its own part, named by the time it starts from.
     std::string part;
@@ -441,6 +441,7 @@ int run_scene(const RunOptions& o) {
       part = b;
       next_frame = static_cast<long long>(std::ceil(stepper->time() * d.render.fps - 1e-6));
     }
+    first_frame = next_frame;
     video = std::make_unique<VideoRecorder>(d, sim.state, *stepper, out.string(), true, part);
     log.line("rendering ", d.render.width, "x", d.render.height, " at ", d.render.fps, " frames per simulated second on ",
              video->context_description(), " into ", video->output());
@@ -457,6 +458,7 @@ int run_scene(const RunOptions& o) {
   std::size_t next_event = 0;
   while (next_event < d.timeline.size() && d.timeline[next_event].time < stepper->time() - 0.5 * p.step.dt)
     ++next_event;  // already applied before the checkpoint
+  const double t_start = stepper->time();
   const auto t0 = std::chrono::steady_clock::now();
   auto last_print = t0;
   const long long done0 = done;
@@ -543,14 +545,14 @@ int run_scene(const RunOptions& o) {
   loads.write(stepper->take_load_samples());
   if (video) {
     video->finish();
-    log.line("video: ", next_frame, " frames in ", video->output());
+    log.line("video: ", next_frame - first_frame, " frames in ", video->output());
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const double sample_dt = p.step.dt * sim.options.sample_every;
   json summary = {{"icedem", ICEDEM_VERSION},
                   {"commit", ICEDEM_COMMIT},
-                  {"scene", o.scene},
+                  {"scene", resuming ? (out / "resolved.toml").string() : o.scene},
                   {"name", d.name},
                   {"backend", backend_name(stepper->backend())},
                   {"device", stepper->device_name()},
@@ -564,6 +566,8 @@ int run_scene(const RunOptions& o) {
                   {"particle_steps_per_s", n * (done - done0) / wall},
                   {"load_samples", loads.all().size()},
                   {"load_interval_s", sample_dt}};
+  // wall_s and particle_steps_per_s are those of this command; a resumed one says where it began.
+  if (resuming) summary["resumed_from_s"] = t_start;
   const io::LoadSummary ls = io::summarise(loads.all(), d.structure.legs, sample_dt);
   const std::string jam_line = add_load_summary(summary, d, ls, jams ? &jams->all() : nullptr, ji, zone, p.particle.mass);
   if (!jam_line.empty()) log.line(jam_line);

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Claims: a CPU run interrupted by SIGINT writes a checkpoint, exits 130, and `--resume`
-# finishes it with loads.csv byte-identical to an uninterrupted run; a corrupted checkpoint
+# finishes it with loads.csv byte-identical to an uninterrupted run, its summary naming the
+# scene and the time it resumed from; a corrupted checkpoint
 # is refused with exit code 2.
 set -eu
 icedem=$1
@@ -21,6 +22,10 @@ if [ $rc -eq 0 ]; then echo "note: the run finished before the signal; resuming 
 [ $rc -eq 130 ] || [ $rc -eq 0 ] || { echo "FAIL: interrupted run exited $rc"; exit 1; }
 "$icedem" run --resume "$tmp/cut" --backend cpu >/dev/null
 cmp "$tmp/straight/loads.csv" "$tmp/cut/loads.csv" || { echo "FAIL: resumed loads differ"; exit 1; }
+if [ $rc -eq 130 ]; then
+  grep -q '"resumed_from_s": [0-9]' "$tmp/cut/summary.json" || { echo "FAIL: resumed summary lacks resumed_from_s"; exit 1; }
+  grep -q '"scene": ".*resolved.toml"' "$tmp/cut/summary.json" || { echo "FAIL: resumed summary names no scene"; exit 1; }
+fi
 printf 'XXXX' | dd of="$tmp/cut/checkpoint.bin" bs=1 seek=200 conv=notrunc 2>/dev/null
 set +e
 msg=$("$icedem" run --resume "$tmp/cut" --backend cpu 2>&1)
