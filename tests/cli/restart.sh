@@ -17,6 +17,7 @@ kill -INT $pid
 set +e
 wait $pid
 rc=$?
+rc_cut=$rc
 set -e
 if [ $rc -eq 0 ]; then echo "note: the run finished before the signal; resuming a finished run"; fi
 [ $rc -eq 130 ] || [ $rc -eq 0 ] || { echo "FAIL: interrupted run exited $rc"; exit 1; }
@@ -32,4 +33,4 @@ msg=$("$icedem" run --resume "$tmp/cut" --backend cpu 2>&1)
 rc=$?
 set -e
 [ $rc -eq 2 ] && grep -q "checksum" <<<"$msg" || { echo "FAIL: corrupt checkpoint accepted ($rc): $msg"; exit 1; }
-echo "ok: interrupted (exit $rc before) and resumed run identical; corrupt checkpoint refused: $msg"
+echo "ok: interrupted (exit $rc_cut) and resumed run identical; corrupt checkpoint refused: $msg"
