@@ -255,7 +255,8 @@ int summarise_run(const std::string& dir, bool force) {
     std::ifstream f(out / "summary.json");
     const json old = json::parse(f, nullptr, false);
     if (!old.is_discarded())
-      for (const char* k : {"shielding", "backend", "device", "wall_s", "particle_steps_per_s", "broken_bonds", "steps"})
+      for (const char* k : {"shielding", "backend", "device", "wall_s", "particle_steps_per_s", "broken_bonds", "steps",
+                            "resumed_from_s"})
         if (old.contains(k)) summary[k] = old[k];
   }
   const fs::path tmp = out / "summary.json.tmp";
@@ -270,6 +271,11 @@ int summarise_run(const std::string& dir, bool force) {
                 l.name.c_str(), l.fx.max / 1e3, l.fx.mean / 1e3, l.fy.max / 1e3, l.fy.mean / 1e3, l.fx.period_events);
   if (!jam_line.empty()) std::printf("%s\n", jam_line.c_str());
   std::printf("wrote %s\n", (out / "summary.json").string().c_str());
+  const std::string plot = io::plot_loads((out / "loads.csv").string(), (out / "loads.png").string(), d.structure.legs);
+  if (plot.empty())
+    std::printf("wrote %s\n", (out / "loads.png").string().c_str());
+  else
+    std::fprintf(stderr, "icedem summary: warning: loads.png not drawn: %s\n", plot.c_str());
   return 0;
 }
 
