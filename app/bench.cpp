@@ -14,6 +14,7 @@
 
 #include "sim/backend/step_kernels.h"
 #include "sim/backend/stepper.h"
+#include "app/run.h"
 #include "sim/core/bench_sheet.h"
 #include "sim/scene/scene_toml.h"
 #include "sim/scene/setup.h"
@@ -167,6 +168,22 @@ int run_bench(const BenchOptions& o) {
     print_row(all.back());
     std::printf("legs (%zu members) cost %.1f%% of the step (throughput without legs / with = %.3f)\n",
                 d.structure.members.size(), 100.0 * (all.back().rate / with - 1.0), all.back().rate / with);
+  }
+  if (!o.run.empty()) {
+    // A state later in a run (broken ice, contacts, rubble), from its checkpoint.
+    CheckpointedRun cr;
+    const std::string why = load_checkpointed_run(o.run, cr);
+    if (!why.empty()) {
+      std::cerr << "icedem bench: --run " << o.run << ": " << why << "\n";
+      return 2;
+    }
+    Backend b = parse_backend(o.backends.front());
+    if (b == Backend::kAuto) b = cuda_available() ? Backend::kCuda : Backend::kCpu;
+    char label[64];
+    std::snprintf(label, sizeof label, "%s at %.1f s", cr.scene.name.c_str(),
+                  static_cast<double>(cr.snap.steps) * cr.sim.params.step.dt);
+    all.push_back(measure(label, b, cr.sim.state, cr.sim.params, cr.sim.options, o, bw(b)));
+    print_row(all.back());
   }
   for (const auto& [k, v] : bandwidth) std::printf("copy bandwidth (%s, measured): %.1f GB/s\n", k.c_str(), v / 1e9);
   if (o.phases)

@@ -11,6 +11,7 @@ struct BenchOptions {
   int warmup = 20;
   std::string json;   // write results here when set
   std::string scene;  // also time this scene, with and without its legs
+  std::string run;    // also time the state of this run folder's last checkpoint
   bool phases = true;   // time the parts of the step after each run
   int phase_steps = 20;
 };

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   b->add_option("--warmup", bench.warmup, "Untimed steps first")->check(CLI::NonNegativeNumber);
   b->add_option("--json", bench.json, "Write the results as JSON to this file");
   b->add_option("--scene", bench.scene, "Also time this scene's first steps with and without its legs");
+  b->add_option("--run", bench.run, "Also time the state of this run folder's last checkpoint (later, broken ice)");
   b->add_flag("!--no-phases", bench.phases, "Skip the timing of the parts of the step");
   b->add_option("--phase-steps", bench.phase_steps, "Steps for each part's timing")->check(CLI::PositiveNumber);
 

@@ -279,27 +279,53 @@ int summarise_run(const std::string& dir, bool force) {
   return 0;
 }
 
+std::string load_checkpointed_run(const std::string& dir, CheckpointedRun& r) {
+  const fs::path rt = fs::path(dir) / "resolved.toml", ck = fs::path(dir) / "checkpoint.bin";
+  if (!fs::exists(rt) || !fs::exists(ck))
+    return dir + " holds no resumable run (needs resolved.toml and checkpoint.bin)";
+  r.scene = scene::load_scene(rt.string());
+  std::ifstream f(rt);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  r.resolved = ss.str();
+  r.scene_crc = io::crc32_of(r.resolved);
+  r.sim = scene::build_simulation(r.scene);
+  try {
+    r.snap = io::read_checkpoint(ck.string(), r.scene_crc);
+  } catch (const io::CheckpointError& e) {
+    return e.what();
+  }
+  if (r.snap.state.x.size() != r.sim.state.size())
+    return "checkpoint has " + std::to_string(r.snap.state.x.size()) + " particles, the scene " +
+           std::to_string(r.sim.state.size());
+  r.sim.state.x = r.snap.state.x;
+  r.sim.state.v = r.snap.state.v;
+  r.sim.state.w = r.snap.state.w;
+  r.sim.state.q = r.snap.state.q;
+  r.sim.state.bond_state = r.snap.state.bond_state;
+  r.sim.options.resume = &r.snap;
+  return "";
+}
+
 int run_scene(const RunOptions& o) {
   const bool resuming = !o.resume.empty();
   fs::path out;
   scene::SceneDesc d;
   std::string resolved;
+  CheckpointedRun cr;
   if (resuming) {
     out = o.resume;
     if (!o.sets.empty()) {
       std::cerr << "icedem: --set cannot change a run being resumed (its resolved.toml is fixed)\n";
       return 2;
     }
-    const fs::path rt = out / "resolved.toml";
-    if (!fs::exists(rt) || !fs::exists(out / "checkpoint.bin")) {
-      std::cerr << "icedem: " << out.string() << " holds no resumable run (needs resolved.toml and checkpoint.bin)\n";
+    const std::string why = load_checkpointed_run(o.resume, cr);
+    if (!why.empty()) {
+      std::cerr << "icedem: cannot resume: " << why << "\n";
       return 2;
     }
-    d = scene::load_scene(rt.string());
-    std::ifstream f(rt);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    resolved = ss.str();
+    d = cr.scene;
+    resolved = cr.resolved;
     if (o.duration > 0) d.time.duration = o.duration;
   } else {
     d = scene::load_scene(o.scene, o.sets);
@@ -329,27 +355,8 @@ int run_scene(const RunOptions& o) {
     resolved = scene::scene_to_toml(d);
   }
   const std::uint32_t scene_crc = io::crc32_of(resolved);
-  scene::Simulation sim = scene::build_simulation(d);
-  StepperSnapshot snap;
-  if (resuming) {
-    try {
-      snap = io::read_checkpoint((out / "checkpoint.bin").string(), scene_crc);
-    } catch (const io::CheckpointError& e) {
-      std::cerr << "icedem: cannot resume: " << e.what() << "\n";
-      return 2;
-    }
-    if (snap.state.x.size() != sim.state.size()) {
-      std::cerr << "icedem: cannot resume: checkpoint has " << snap.state.x.size() << " particles, the scene "
-                << sim.state.size() << "\n";
-      return 2;
-    }
-    sim.state.x = snap.state.x;
-    sim.state.v = snap.state.v;
-    sim.state.w = snap.state.w;
-    sim.state.q = snap.state.q;
-    sim.state.bond_state = snap.state.bond_state;
-    sim.options.resume = &snap;
-  }
+  scene::Simulation sim = resuming ? std::move(cr.sim) : scene::build_simulation(d);
+  if (resuming) sim.options.resume = &cr.snap;
   const Backend backend = parse_backend(o.backend);
   if (backend == Backend::kCuda || (backend == Backend::kAuto && cuda_available())) {
     // Refuse before allocating: a scene that does not fit on the GPU.

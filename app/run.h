@@ -1,6 +1,10 @@
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
+
+#include "sim/backend/stepper.h"
+#include "sim/scene/setup.h"
 
 namespace icedem::app {
 
@@ -18,6 +22,18 @@ struct RunOptions {
 };
 
 int run_scene(const RunOptions& o);
+
+// A run folder's scene and its last checkpoint (DIR/resolved.toml, DIR/checkpoint.bin):
+// `sim` is built from the scene and holds the checkpoint's state, `sim.options.resume`
+// points at `snap`. Returns "" or the reason the folder cannot be continued.
+struct CheckpointedRun {
+  scene::SceneDesc scene;
+  std::string resolved;  // the text of resolved.toml
+  std::uint32_t scene_crc = 0;
+  scene::Simulation sim;
+  StepperSnapshot snap;
+};
+std::string load_checkpointed_run(const std::string& dir, CheckpointedRun& r);
 // `icedem summary RUN_DIR`: summary.json recomputed from the run's loads.csv and jam.csv (an
 // interrupted run has none); an existing one is replaced only with `force`.
 int summarise_run(const std::string& dir, bool force);
