@@ -207,9 +207,10 @@ int info_scene(const std::string& path, const std::vector<std::string>& sets) {
   std::printf("steps           %.0f for %g s\n", steps, d.time.duration);
   std::printf("draft           %.4g m\n", sim.draft);
   std::printf("device memory   %.0f bytes/particle, %.3f GB in all\n", bpp, bpp * n / 1e9);
-  // Measured throughputs (docs/performance.md): 2-core CPU 3.6e6, H200 7.5e8 particle-steps/s.
-  std::printf("wall time       cpu (2 cores): %s, cuda (H200): %s (estimates from docs/performance.md)\n",
-              fmt_time(n * steps / 3.6e6).c_str(), fmt_time(n * steps / 7.5e8).c_str());
+  // Measured throughputs (docs/performance.md): 2-core CPU 3.6e6 particle-steps/s; H100 7.0e8,
+  // the average of the 75 s truss run with its video (breaking ice slows the step).
+  std::printf("wall time       cpu (2 cores): %s, cuda (H100): %s (estimates from docs/performance.md)\n",
+              fmt_time(n * steps / 3.6e6).c_str(), fmt_time(n * steps / 7.0e8).c_str());
   return 0;
 }
 
