@@ -135,6 +135,15 @@ std::string json_row(const Measured& m) {
 }  // namespace
 
 int run_bench(const BenchOptions& o) {
+  // A run folder is checked before anything is timed, so that a bad one costs nothing.
+  CheckpointedRun cr;
+  if (!o.run.empty()) {
+    const std::string why = load_checkpointed_run(o.run, cr);
+    if (!why.empty()) {
+      std::cerr << "icedem bench: --run " << o.run << ": " << why << "\n";
+      return 2;
+    }
+  }
   std::vector<Measured> all;
   std::map<std::string, double> bandwidth;
   std::printf("%-24s %-5s %10s %10s %7s %9s %9s %12s %7s %7s %8s %7s\n", "case", "back", "particles", "bonds",
@@ -171,12 +180,6 @@ int run_bench(const BenchOptions& o) {
   }
   if (!o.run.empty()) {
     // A state later in a run (broken ice, contacts, rubble), from its checkpoint.
-    CheckpointedRun cr;
-    const std::string why = load_checkpointed_run(o.run, cr);
-    if (!why.empty()) {
-      std::cerr << "icedem bench: --run " << o.run << ": " << why << "\n";
-      return 2;
-    }
     Backend b = parse_backend(o.backends.front());
     if (b == Backend::kAuto) b = cuda_available() ? Backend::kCuda : Backend::kCpu;
     char label[64];
