@@ -457,6 +457,7 @@ int run_scene(const RunOptions& o) {
     }
     first_frame = next_frame;
     video = std::make_unique<VideoRecorder>(d, sim.state, *stepper, out.string(), true, part);
+    if (resuming) video->add_history(loads.all());  // the chart covers the whole run
     log.line("rendering ", d.render.width, "x", d.render.height, " at ", d.render.fps, " frames per simulated second on ",
              video->context_description(), " into ", video->output());
     if (!resuming) {

@@ -50,6 +50,18 @@ VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial
   mode_ = static_cast<int>(rs.settings.color);
   renderer_ = std::make_unique<render::Renderer>(rs.settings, rs.frame, rs.legs, initial.size(), rs.bond_pairs);
   fps_ = r.fps;
+  // Bonds already broken when the recording starts (a resumed run) are marked as broken at
+  // frame 0 and the frame count starts past the fade, so they are not flashed as just broken.
+  frame_ = rs.settings.fade_frames + 1.f;
+  bonds_.assign(initial.bonds.size(), 0.f);
+  bool broken = false;
+  for (std::size_t k = 0; k < initial.bond_state.size(); ++k)
+    if (initial.bond_state[k].status == physics::kBondBroken) bonds_[k] = 2.f, broken = true;
+  if (broken) {
+    pos_.assign(4 * initial.size(), 0.f);
+    key_.assign(initial.size(), 0.f);
+    renderer_->upload(pos_.data(), key_.data(), bonds_.data());
+  }
   if (interop && stepper.backend() == Backend::kCuda && render::cuda_gl_interop_available())
     interop_ = std::make_unique<render::CudaGlInterop>(renderer_->position_buffer(), renderer_->color_buffer(),
                                                        renderer_->bond_state_buffer());
@@ -91,12 +103,16 @@ void VideoRecorder::set_jam(const JamStats& j, double m) {
   renderer_->set_status(s, j.floes_on_legs > 0);
 }
 
-void VideoRecorder::frame(Stepper& stepper, const std::vector<LoadSample>& samples) {
+void VideoRecorder::add_history(const std::vector<LoadSample>& samples) {
   for (const auto& s : samples) {
     std::vector<double> fx;
     for (const auto& l : s.legs) fx.push_back(l.force.x);
     renderer_->add_chart_sample(s.time, fx);
   }
+}
+
+void VideoRecorder::frame(Stepper& stepper, const std::vector<LoadSample>& samples) {
+  add_history(samples);
   render_only(stepper, rgb_);
   sink_->write(rgb_);
   frame_ += 1.f;

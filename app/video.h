@@ -29,13 +29,16 @@ RenderSetup render_setup(const scene::SceneDesc& d, const HostState& state);
 class VideoRecorder {
  public:
   // interop: on the CUDA backend, write render data through CUDA-GL interop (else upload).
-  // name: the file (name.mp4) or folder (PNG frames) in out_dir.
+  // name: the file (name.mp4) or folder (PNG frames) in out_dir. `initial`: the state the
+  // recording starts from (its broken bonds are not shown as just broken).
   VideoRecorder(const scene::SceneDesc& d, const HostState& initial, Stepper& stepper, const std::string& out_dir,
                 bool interop = true, const std::string& name = "");
   // Renders the current state into `rgb` without writing it to the sink (tests).
   void render_only(Stepper& stepper, std::vector<std::uint8_t>& rgb);
   bool uses_interop() const { return interop_ != nullptr; }
   void frame(Stepper& stepper, const std::vector<LoadSample>& new_samples);
+  // Load samples from before this recording (a resumed run's earlier part) for the chart.
+  void add_history(const std::vector<LoadSample>& samples);
   // The overlay's status line from the latest jamming count (shown from the next frame).
   void set_jam(const JamStats& j, double particle_mass);
   void finish();
