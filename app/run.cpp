@@ -257,7 +257,7 @@ int summarise_run(const std::string& dir, bool force) {
     const json old = json::parse(f, nullptr, false);
     if (!old.is_discarded())
       for (const char* k : {"shielding", "backend", "device", "wall_s", "particle_steps_per_s", "broken_bonds", "steps",
-                            "resumed_from_s"})
+                            "resumed_from_s", "list_builds", "list_pairs_last_build"})
         if (old.contains(k)) summary[k] = old[k];
   }
   const fs::path tmp = out / "summary.json.tmp";
@@ -583,6 +583,10 @@ int run_scene(const RunOptions& o) {
                   {"load_interval_s", sample_dt}};
   // wall_s and particle_steps_per_s are those of this command; a resumed one says where it began.
   if (resuming) summary["resumed_from_s"] = t_start;
+  // Neighbour-list builds over the whole run (steps per build: how fast the fastest particles move).
+  const ListStats ls_list = stepper->list_stats();
+  summary["list_builds"] = ls_list.rebuilds;
+  summary["list_pairs_last_build"] = ls_list.list_slots;
   const io::LoadSummary ls = io::summarise(loads.all(), d.structure.legs, sample_dt);
   const std::string jam_line = add_load_summary(summary, d, ls, jams ? &jams->all() : nullptr, ji, zone, p.particle.mass);
   if (!jam_line.empty()) log.line(jam_line);

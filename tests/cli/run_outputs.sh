@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Claims: a run folder holds resolved.toml (which reruns to the same loads), loads.csv with a
 # unit header and one row per sample, summary.json, log.txt, loads.png, well-formed VTK files
-# whose count matches the run, a .pvd listing each snapshot, the video; an existing run folder is
+# whose count matches the run, a .pvd listing each snapshot, the video; the summary counts at
+# least one neighbour-list build (the one at set-up) and its pairs; an existing run folder is
 # not overwritten without --force.
 set -eu
 icedem=$1
@@ -16,6 +17,9 @@ head -1 "$tmp/a/loads.csv" | grep -q "time_s,cylinder_Fx_N" || { echo "FAIL: loa
 rows=$(($(wc -l < "$tmp/a/loads.csv") - 1))
 samples=$(sed -n 's/.*"load_samples": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
 [ "$rows" -eq "$samples" ] && [ "$rows" -ge 70 ] || { echo "FAIL: $rows rows, summary says $samples"; exit 1; }
+builds=$(sed -n 's/.*"list_builds": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
+pairs=$(sed -n 's/.*"list_pairs_last_build": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
+[ -n "$builds" ] && [ "$builds" -ge 1 ] && [ -n "$pairs" ] || { echo "FAIL: list builds '$builds', pairs '$pairs'"; exit 1; }
 snaps=$(ls "$tmp/a/vtk"/ice_*.vtp | wc -l)
 listed=$(grep -c "<DataSet " "$tmp/a/vtk/ice.pvd")
 [ "$snaps" -eq 5 ] && [ "$listed" -eq 5 ] || { echo "FAIL: $snaps snapshots, $listed in the .pvd, expected 5"; exit 1; }
