@@ -4,7 +4,7 @@
 #include <array>
 #include <cmath>
 #include <stdexcept>
-#include <unordered_map>
+#include <vector>
 
 namespace icedem {
 
@@ -40,33 +40,56 @@ long long sheet_particle_count(const SheetSpec& spec) {
 
 void bond_touching(HostState& s, int first, double reach) {
   const int n = static_cast<int>(s.size());
-  auto key = [reach](const physics::Vec3& x) {
-    const long long cx = static_cast<long long>(std::floor(x.x / reach));
-    const long long cy = static_cast<long long>(std::floor(x.y / reach));
-    const long long cz = static_cast<long long>(std::floor(x.z / reach));
-    return std::array<long long, 3>{cx, cy, cz};
-  };
-  auto hash = [](long long a, long long b, long long c) {
-    return (a * 73856093LL) ^ (b * 19349663LL) ^ (c * 83492791LL);
-  };
-  std::unordered_multimap<long long, int> cells;
-  cells.reserve(static_cast<std::size_t>(n - first) * 2);
-  for (int i = first; i < n; ++i) {
-    auto k = key(s.x[i]);
-    cells.emplace(hash(k[0], k[1], k[2]), i);
+  if (n - first < 2) {
+    s.finalize_bonds();
+    return;
   }
+  // A dense grid over the particles' bounding box, filled by a counting sort. Cells are at
+  // least `reach` wide, so every pair within reach lies in neighbouring cells; they widen
+  // for sparse sets so that there are about as many cells as particles.
+  physics::Vec3 lo = s.x[first], hi = s.x[first];
+  for (int i = first; i < n; ++i) {
+    lo = {std::min(lo.x, s.x[i].x), std::min(lo.y, s.x[i].y), std::min(lo.z, s.x[i].z)};
+    hi = {std::max(hi.x, s.x[i].x), std::max(hi.y, s.x[i].y), std::max(hi.z, s.x[i].z)};
+  }
+  const double count = n - first;
+  const double volume = (hi.x - lo.x + reach) * (hi.y - lo.y + reach) * (hi.z - lo.z + reach);
+  const double cell = std::max(reach, std::cbrt(volume / count));
+  const long long nx = static_cast<long long>((hi.x - lo.x) / cell) + 1;
+  const long long ny = static_cast<long long>((hi.y - lo.y) / cell) + 1;
+  const long long nz = static_cast<long long>((hi.z - lo.z) / cell) + 1;
+  auto coord = [&](const physics::Vec3& x) {
+    return std::array<long long, 3>{std::min(nx - 1, static_cast<long long>((x.x - lo.x) / cell)),
+                                    std::min(ny - 1, static_cast<long long>((x.y - lo.y) / cell)),
+                                    std::min(nz - 1, static_cast<long long>((x.z - lo.z) / cell))};
+  };
+  auto index = [&](long long cx, long long cy, long long cz) { return (cz * ny + cy) * nx + cx; };
+  std::vector<long long> start(static_cast<std::size_t>(nx * ny * nz) + 1, 0);
+  std::vector<int> members(static_cast<std::size_t>(n - first));
+  for (int i = first; i < n; ++i) {
+    const auto c = coord(s.x[i]);
+    ++start[static_cast<std::size_t>(index(c[0], c[1], c[2])) + 1];
+  }
+  for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+  {
+    std::vector<long long> cursor(start.begin(), start.end() - 1);
+    for (int i = first; i < n; ++i) {
+      const auto c = coord(s.x[i]);
+      members[static_cast<std::size_t>(cursor[static_cast<std::size_t>(index(c[0], c[1], c[2]))]++)] = i;
+    }
+  }
+  s.bonds.reserve(s.bonds.size() + 6 * static_cast<std::size_t>(n - first));
+  s.bond_state.reserve(s.bonds.capacity());
   const double r2 = reach * reach;
   for (int i = first; i < n; ++i) {
-    auto k = key(s.x[i]);
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          auto range = cells.equal_range(hash(k[0] + dx, k[1] + dy, k[2] + dz));
-          for (auto it = range.first; it != range.second; ++it) {
-            const int j = it->second;
+    const auto c = coord(s.x[i]);
+    for (long long z = std::max(0LL, c[2] - 1); z <= std::min(nz - 1, c[2] + 1); ++z)
+      for (long long y = std::max(0LL, c[1] - 1); y <= std::min(ny - 1, c[1] + 1); ++y)
+        for (long long x = std::max(0LL, c[0] - 1); x <= std::min(nx - 1, c[0] + 1); ++x) {
+          const std::size_t k = static_cast<std::size_t>(index(x, y, z));
+          for (long long m = start[k]; m < start[k + 1]; ++m) {
+            const int j = members[static_cast<std::size_t>(m)];
             if (j <= i) continue;
-            const auto kj = key(s.x[j]);
-            if (kj[0] != k[0] + dx || kj[1] != k[1] + dy || kj[2] != k[2] + dz) continue;  // hash clash
             const double d2 = physics::norm2(s.x[j] - s.x[i]);
             if (d2 < r2) s.add_bond(i, j, std::sqrt(d2));
           }

@@ -35,7 +35,8 @@ long long sheet_particle_count(const SheetSpec& spec);
 // Returns the index of the first particle added.
 int build_sheet(const SheetSpec& spec, HostState& s);
 
-// Bonds every pair of particles in `s` whose centres are within `reach` (host, cell hash).
+// Bonds every pair of particles from `first` on whose centres are within `reach` (host, a
+// dense cell grid); bonds end sorted by (i, j).
 void bond_touching(HostState& s, int first, double reach);
 
 }  // namespace icedem
