@@ -408,7 +408,8 @@ int run_scene(const RunOptions& o) {
   const fs::path vtk = out / "vtk";
   io::PvdWriter pvd((vtk / "ice.pvd").string());
   long long next_snap = 0;
-  HostState snap_state = sim.state;
+  HostState snap_state;  // sized like the state only when snapshots are written
+  if (si > 0) snap_state = sim.state;
   auto snap_name = [](long long k) {
     char b[32];
     std::snprintf(b, sizeof b, "ice_%06lld.vtp", k);
