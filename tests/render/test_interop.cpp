@@ -9,6 +9,7 @@
 #include "app/video.h"
 #include "sim/scene/scene_toml.h"
 #include "sim/scene/setup.h"
+#include "tests/render/broken_tiny.h"
 
 using namespace icedem;
 
@@ -50,30 +51,19 @@ TEST(CudaGlInterop, InteropFrameEqualsUploadFrame) {
 // (a resumed run) shows them as the upload path does: not as just broken (no magenta).
 TEST(CudaGlInterop, ResumedRecordingDoesNotFlashEarlierBrokenBonds) {
   if (!cuda_available()) GTEST_SKIP() << cuda_unavailable_reason();
-  const char* env = std::getenv("ICEDEM_TEST_DATA");
-  scene::SceneDesc d = scene::load_scene(std::string(env ? env : ICEDEM_TEST_DATA) + "/tiny.toml");
-  d.render.enabled = true;
-  d.render.width = 320;
-  d.render.height = 240;
-  d.render.camera = "top";
-  scene::Simulation sim = scene::build_simulation(d);
-  HostState broken = sim.state;
-  for (auto& b : broken.bond_state) b.status = physics::kBondBroken;
-  for (std::size_t i = 0; i < broken.size(); i += 2) broken.x[i].z += 2.0 * sim.params.particle.radius;
-  auto st = make_stepper(Backend::kCuda, broken, sim.params, sim.options);
+  const test::BrokenTiny t = test::make_broken_tiny();
+  auto st = make_stepper(Backend::kCuda, t.broken, t.sim.params, t.sim.options);
   std::vector<std::uint8_t> a, b;
   {
-    app::VideoRecorder rec(d, broken, *st, "", true);
+    app::VideoRecorder rec(t.scene, t.broken, *st, "", true);
     ASSERT_TRUE(rec.uses_interop());
     rec.render_only(*st, a);
   }
   {
-    app::VideoRecorder rec(d, broken, *st, "", false);
+    app::VideoRecorder rec(t.scene, t.broken, *st, "", false);
     rec.render_only(*st, b);
   }
-  std::size_t magenta = 0;
-  for (std::size_t k = 0; k + 2 < a.size(); k += 3) magenta += a[k] > 200 && a[k + 1] < 60 && a[k + 2] > 200;
-  EXPECT_EQ(magenta, 0u);
+  EXPECT_EQ(test::magenta_pixels(a), 0u);
   ASSERT_EQ(a.size(), b.size());
   double sum = 0;
   for (std::size_t k = 0; k < a.size(); ++k) sum += std::abs(int(a[k]) - int(b[k]));
