@@ -40,7 +40,12 @@ int main(int argc, char** argv) {
   r->add_option("--set", run.sets, "Override a scene key: --set section.key=value")->expected(1)->take_all();
   r->add_option("--duration", run.duration, "Simulated seconds (overrides time.duration)")->check(CLI::PositiveNumber);
   r->add_flag("--force", run.force, "Replace an existing run folder");
-  r->add_option("--only-leg", run.only_leg, "Keep only this leg (one-leg reference for icedem shielding)");
+  auto* only = r->add_option("--only-leg", run.only_leg, "Keep only this leg (one-leg reference for icedem shielding)");
+  r->add_option("--lead", run.lead,
+                "With --only-leg: move the leg this many seconds of drive upstream, so the same ice meets it that "
+                "much sooner (icedem shielding shifts its times back)")
+      ->check(CLI::NonNegativeNumber)
+      ->needs(only);
 
   std::string info_scene;
   std::vector<std::string> info_sets;

@@ -244,6 +244,7 @@ int summarise_run(const std::string& dir, bool force) {
                   {"simulated_s", loads.back().time},
                   {"load_samples", loads.size()},
                   {"load_interval_s", sample_dt}};
+  if (d.time.lead > 0) summary["lead_s"] = d.time.lead;
   const double ji = d.structure.legs.size() >= 2 ? d.output.jam_interval : 0.0;
   std::vector<JamStats> jams;
   const bool have_jams = ji > 0 && fs::exists(out / "jam.csv");
@@ -337,9 +338,19 @@ int run_scene(const RunOptions& o) {
       alone.legs.clear();
       alone.members.clear();
       std::string names;
-      for (const auto& l : d.structure.legs) {
+      // --lead: the ice moves at the drive speed, so the ice that meets the leg at t meets it,
+      // moved lead x speed upstream, at t - lead; the rig's time is this run's plus time.lead.
+      const double step = o.lead * d.drive.speed, dir = d.drive.direction_deg * M_PI / 180.0;
+      if (o.lead > 0 && !(d.drive.speed > 0)) {
+        std::cerr << "icedem: --lead: " << o.scene << " has no drive (drive.speed = 0): the ice would not come sooner\n";
+        return 2;
+      }
+      for (auto l : d.structure.legs) {
         names += (names.empty() ? "" : ", ") + l.name;
-        if (l.name == o.only_leg) add_leg(alone, l);
+        if (l.name != o.only_leg) continue;
+        l.x -= step * std::cos(dir);
+        l.y -= step * std::sin(dir);
+        add_leg(alone, l);
       }
       if (alone.legs.empty()) {
         std::cerr << "icedem: --only-leg " << o.only_leg << ": " << o.scene << " has no such leg (legs: " << names << ")\n";
@@ -347,6 +358,11 @@ int run_scene(const RunOptions& o) {
       }
       d.structure = alone;
       d.name += "-" + o.only_leg + "-alone";
+      if (o.lead > 0) {
+        d.time.lead = o.lead;
+        // Timed changes of drive and current come lead s sooner too (those before lead at once).
+        for (auto& e : d.timeline) e.time = std::max(0.0, e.time - o.lead);
+      }
     }
     out = o.out.empty() ? fs::path("out") / d.name : fs::path(o.out);
     if (fs::exists(out) && !fs::is_empty(out) && !o.force) {
@@ -584,6 +600,7 @@ int run_scene(const RunOptions& o) {
                   {"load_interval_s", sample_dt}};
   // wall_s and particle_steps_per_s are those of this command; a resumed one says where it began.
   if (resuming) summary["resumed_from_s"] = t_start;
+  if (d.time.lead > 0) summary["lead_s"] = d.time.lead;  // the rig's time = this run's + lead_s
   // Neighbour-list builds over the whole run (steps per build: how fast the fastest particles move).
   const ListStats ls_list = stepper->list_stats();
   summary["list_builds"] = ls_list.rebuilds;

@@ -63,6 +63,8 @@ int shielding(const std::string& rig_dir, const std::vector<std::string>& refs, 
                               std::to_string(ref.d.structure.legs.size()));
     const std::string name = ref.d.structure.legs[0].name;
     if (!index.count(name)) throw scene::SceneError(dir + ": leg '" + name + "' is not a leg of " + rig_dir);
+    // A run made with --lead met the same ice time.lead s sooner: put it on the rig's clock.
+    for (auto& x : ref.loads) x.time += ref.d.time.lead;
     pairs.emplace_back(name, std::move(ref));
   }
   // The common time range of all runs.
@@ -96,7 +98,8 @@ int shielding(const std::string& rig_dir, const std::vector<std::string>& refs, 
                     {"ratio_mean", b > 0 ? a / b : 0.0},
                     {"rig_max_N", pa},
                     {"alone_max_N", pb},
-                    {"ratio_max", pb > 0 ? pa / pb : 0.0}});
+                    {"ratio_max", pb > 0 ? pa / pb : 0.0},
+                    {"alone_lead_s", ref.d.time.lead}});
     std::printf("%-12s %14.1f %14.1f %8.3f %14.1f %14.1f %8.3f\n", name.c_str(), a / 1e3, b / 1e3, b > 0 ? a / b : 0.0,
                 pa / 1e3, pb / 1e3, pb > 0 ? pa / pb : 0.0);
   }

@@ -39,6 +39,9 @@ struct TimelineEvent {
 struct TimeDesc {
   double duration = 10.0;  // s
   double dt = 0.0;         // s, 0: the stable step times dt_safety
+  // s: this run's time t stands for t + lead of the rig it is a reference of (a one-leg run
+  // whose leg was moved lead x drive speed upstream, so the same ice arrives lead s sooner).
+  double lead = 0.0;
 };
 
 struct OutputDesc {

@@ -427,6 +427,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     d.time.dt = s.num("dt", 0.0, nonneg, "non-negative (s; 0 for the stable step)");
     d.numerics.dt_safety = s.num("dt_safety", 0.2, [](double v) { return v > 0 && v <= 0.5; }, "in (0, 0.5]");
     d.numerics.dt = d.time.dt;
+    d.time.lead = s.num("lead", 0.0, nonneg, "non-negative (s)");
     s.finish();
   }
   {
@@ -581,7 +582,8 @@ std::string scene_to_toml(const SceneDesc& d) {
     tl.push_back(std::move(et));
   }
   if (!tl.empty()) t.insert("timeline", std::move(tl));
-  t.insert("time", toml::table{{"duration", d.time.duration}, {"dt", d.time.dt}, {"dt_safety", d.numerics.dt_safety}});
+  t.insert("time", toml::table{{"duration", d.time.duration}, {"dt", d.time.dt}, {"dt_safety", d.numerics.dt_safety},
+                                {"lead", d.time.lead}});
   t.insert("numerics", toml::table{{"skin_fraction", d.numerics.skin_fraction},
                                    {"max_neighbors", d.numerics.max_neighbors},
                                    {"gravity", vec3(d.numerics.gravity)},
