@@ -98,12 +98,14 @@ int main(int argc, char** argv) {
 
   std::string sh_rig;
   std::vector<std::string> sh_refs;
-  double sh_window = 5.0;
+  double sh_window = 5.0, sh_from = 0.0;
   auto* sh = app.add_subcommand("shielding", "Each leg's load in the rig against the same leg alone (shielding ratios)");
   sh->add_option("rig", sh_rig, "Run folder of the rig")->required()->check(CLI::ExistingDirectory);
   sh->add_option("--reference", sh_refs, "Run folder of one leg alone (icedem run SCENE --only-leg NAME)")
       ->required()->expected(1)->take_all()->check(CLI::ExistingDirectory);
   sh->add_option("--window", sh_window, "Seconds of the moving windows in shielding.csv")->check(CLI::PositiveNumber);
+  sh->add_option("--from", sh_from, "Compare from this time on (s, the rig's clock), e.g. after the first impact")
+      ->check(CLI::NonNegativeNumber);
 
   app.footer("Exit codes: 0 ok, 2 bad input, 3 the simulation stopped (unstable), 1 other failures.");
   try {
@@ -122,7 +124,7 @@ int main(int argc, char** argv) {
     }
     if (*sw) return icedem::app::run_sweep(sweep);
     if (*sm) return icedem::app::summarise_run(sum_dir, sum_force);
-    if (*sh) return icedem::app::shielding(sh_rig, sh_refs, sh_window);
+    if (*sh) return icedem::app::shielding(sh_rig, sh_refs, sh_window, sh_from);
     if (*cal) return icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend);
     if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);

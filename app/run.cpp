@@ -171,15 +171,6 @@ std::string add_load_summary(json& summary, const scene::SceneDesc& d, const io:
   return m.str();
 }
 
-std::string fmt_time(double s) {
-  if (!std::isfinite(s) || s < 0) return "?";
-  char b[32];
-  if (s < 120) std::snprintf(b, sizeof b, "%.0fs", s);
-  else if (s < 7200) std::snprintf(b, sizeof b, "%.0fm%02.0fs", std::floor(s / 60), std::fmod(s, 60));
-  else std::snprintf(b, sizeof b, "%.0fh%02.0fm", std::floor(s / 3600), std::fmod(s / 60, 60));
-  return b;
-}
-
 }  // namespace
 
 int validate_scene(const std::string& path, const std::vector<std::string>& sets) {
@@ -210,7 +201,7 @@ int info_scene(const std::string& path, const std::vector<std::string>& sets) {
   // Measured throughputs (docs/performance.md): 2-core CPU 3.6e6 particle-steps/s; H100 7.0e8,
   // the average of the 75 s truss run with its video (breaking ice slows the step).
   std::printf("wall time       cpu (2 cores): %s, cuda (H100): %s (estimates from docs/performance.md)\n",
-              fmt_time(n * steps / 3.6e6).c_str(), fmt_time(n * steps / 7.0e8).c_str());
+              io::format_duration(n * steps / 3.6e6).c_str(), io::format_duration(n * steps / 7.0e8).c_str());
   return 0;
 }
 
@@ -561,7 +552,7 @@ int run_scene(const RunOptions& o) {
       char line[256];
       std::snprintf(line, sizeof line, "t = %.3f / %.3f s (%5.1f%%)  %.0f steps/s  %.3g particle-steps/s  ETA %s  broken bonds %zu",
                     stepper->time(), d.time.duration, 100.0 * done / total, sps, sps * n,
-                    fmt_time((total - done) / sps).c_str(), broken);
+                    io::format_duration((total - done) / sps).c_str(), broken);
       if (tty) {
         std::printf("\r%s\033[K", line);
         std::fflush(stdout);

@@ -50,7 +50,7 @@ double mean_load(const std::vector<LoadSample>& s, int k, double t0, double t1, 
 }
 }  // namespace
 
-int shielding(const std::string& rig_dir, const std::vector<std::string>& refs, double window) {
+int shielding(const std::string& rig_dir, const std::vector<std::string>& refs, double window, double from) {
   const Run rig = read_run(rig_dir);
   std::map<std::string, int> index;
   for (std::size_t k = 0; k < rig.d.structure.legs.size(); ++k) index[rig.d.structure.legs[k].name] = static_cast<int>(k);
@@ -73,7 +73,10 @@ int shielding(const std::string& rig_dir, const std::vector<std::string>& refs, 
     t0 = std::max(t0, ref.loads.front().time);
     t1 = std::min(t1, ref.loads.back().time);
   }
-  if (!(t1 > t0)) throw scene::SceneError("the runs share no time range");
+  t0 = std::max(t0, from);
+  if (!(t1 > t0))
+    throw scene::SceneError(from > 0 ? "the runs share no time range after --from " + std::to_string(from) + " s"
+                                     : "the runs share no time range");
   std::ofstream csv(fs::path(rig_dir) / "shielding.csv");
   csv << "window_end_s";
   for (const auto& [name, ref] : pairs) csv << "," << name << "_rig_N," << name << "_alone_N," << name << "_ratio";

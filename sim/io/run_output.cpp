@@ -163,4 +163,19 @@ std::string plot_loads(const std::string& csv, const std::string& png, const std
   return "";
 }
 
+std::string format_duration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  char b[32];
+  if (s < 119.5) {
+    std::snprintf(b, sizeof b, "%.0fs", s);
+  } else if (s < 7170) {
+    const long t = std::lround(s);
+    std::snprintf(b, sizeof b, "%ldm%02lds", t / 60, t % 60);
+  } else {
+    const long m = std::lround(s / 60);
+    std::snprintf(b, sizeof b, "%ldh%02ldm", m / 60, m % 60);
+  }
+  return b;
+}
+
 }  // namespace icedem::io

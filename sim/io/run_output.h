@@ -34,6 +34,10 @@ class LoadWriter {
 // Reads the samples of a loads.csv that LoadWriter wrote.
 std::vector<LoadSample> read_loads(const std::string& path, const std::vector<LegSpec>& legs);
 
+// A duration for progress lines: "42s", "3m05s" (under 2 h), "2h07m"; rounded to the shown
+// unit first, so 179.6 s reads 3m00s. "?" for a negative or non-finite value.
+std::string format_duration(double seconds);
+
 struct LegSummary {
   std::string name;
   SeriesStats fx, fy, fz, mx, my, mz, horizontal;

@@ -6,7 +6,8 @@
 # --lead L moves the lone leg L s of drive upstream: the same ice meets it L s sooner (once the
 # drive is at speed, its first contact, put on the rig's clock, comes within two load samples
 # of the unmoved leg's),
-# and icedem shielding puts the reference on the rig's clock; a lead that puts the leg inside
+# and icedem shielding puts the reference on the rig's clock (--from starts the compared range
+# later; past the runs' end it is refused); a lead that puts the leg inside
 # the ice, or --lead without --only-leg, is refused.
 set -eu
 icedem=$1
@@ -54,6 +55,13 @@ set -e
 "$icedem" run "$scene" --backend cpu --only-leg south --set drive.ramp=0.05 --lead 0.15 --duration 0.35 \
   --out "$tmp/south-led" >/dev/null
 grep -q '"lead_s": 0.15' "$tmp/south-led/summary.json" || { echo "FAIL: summary.json lacks lead_s"; exit 1; }
+set +e
+"$icedem" shielding "$tmp/rig" --reference "$tmp/south-led" --from 0.9 > /dev/null 2>"$tmp/err3"
+rc3=$?
+set -e
+[ "$rc3" -eq 2 ] && grep -q "no time range after --from" "$tmp/err3" || { echo "FAIL: --from past the runs: rc $rc3"; exit 1; }
+"$icedem" shielding "$tmp/rig" --reference "$tmp/south-led" --window 0.1 --from 0.3 > /dev/null
+grep -q '"from_s": 0.3,' "$tmp/rig/shielding.json" || { echo "FAIL: --from 0.3 not the start of the range"; exit 1; }
 "$icedem" shielding "$tmp/rig" --reference "$tmp/south-led" --window 0.2 > "$tmp/out-led.txt"
 python3 - "$tmp/south-r/loads.csv" "$tmp/south-led/loads.csv" "$tmp/rig/shielding.json" <<'PY'
 import csv, json, sys

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "sim/io/load_stats.h"
+#include "sim/io/run_output.h"
 
 using icedem::io::series_stats;
 
@@ -52,4 +53,15 @@ TEST(LoadStats, BurstsOfSpikesAreOneBreakingEventEach) {
   EXPECT_LT(s.period_peaks, 0.5) << "spikes are separate peaks";
   EXPECT_NEAR(s.period_events, T, 0.02 * T);
   EXPECT_EQ(s.events, 10);
+}
+
+// Progress lines: each unit rounds before it is split, so no "2m60s" (179.6 s) or "1h60m".
+TEST(FormatDuration, RoundsBeforeSplittingIntoUnits) {
+  EXPECT_EQ(icedem::io::format_duration(42.4), "42s");
+  EXPECT_EQ(icedem::io::format_duration(119.6), "2m00s");
+  EXPECT_EQ(icedem::io::format_duration(179.6), "3m00s");
+  EXPECT_EQ(icedem::io::format_duration(185.0), "3m05s");
+  EXPECT_EQ(icedem::io::format_duration(7199.0), "2h00m");
+  EXPECT_EQ(icedem::io::format_duration(3 * 3600 + 59 * 60 + 45), "4h00m");
+  EXPECT_EQ(icedem::io::format_duration(-1.0), "?");
 }
