@@ -187,6 +187,22 @@ int run_bench(const BenchOptions& o) {
                   static_cast<double>(cr.snap.steps) * cr.sim.params.step.dt);
     all.push_back(measure(label, b, cr.sim.state, cr.sim.params, cr.sim.options, o, bw(b)));
     print_row(all.back());
+    // The same state on a grid fitted to the initial sheet only, without the ice's drift: drifted
+    // ice then piles into the clamped cells at the grid's edge.
+    physics::SimParams initial_box = cr.sim.params;
+    fit_grid(initial_box.grid, scene::build_simulation(cr.scene).state, initial_box.grid.cell,
+             cr.scene.numerics.grid_margin);
+    if (initial_box.grid.nx != cr.sim.params.grid.nx || initial_box.grid.ny != cr.sim.params.grid.ny ||
+        initial_box.grid.nz != cr.sim.params.grid.nz) {
+      const double swept = all.back().rate;
+      all.push_back(measure(std::string(label) + ", initial-box grid", b, cr.sim.state, initial_box, cr.sim.options, o,
+                            bw(b)));
+      print_row(all.back());
+      std::printf("grid over the ice's drift (%d x %d x %d cells) against the initial box only (%d x %d x %d): "
+                  "throughput ratio %.3f\n",
+                  cr.sim.params.grid.nx, cr.sim.params.grid.ny, cr.sim.params.grid.nz, initial_box.grid.nx,
+                  initial_box.grid.ny, initial_box.grid.nz, swept / all.back().rate);
+    }
   }
   for (const auto& [k, v] : bandwidth) std::printf("copy bandwidth (%s, measured): %.1f GB/s\n", k.c_str(), v / 1e9);
   if (o.phases)

@@ -16,27 +16,49 @@ double critical_time_step(const physics::SimParams& p) {
   return std::sqrt(p.particle.mass / k);
 }
 
-void fit_grid(physics::GridParams& g, const HostState& s, double cell, double margin) {
+double fit_grid(physics::GridParams& g, const HostState& s, double cell, double margin,
+                std::span<const physics::Vec3> travel) {
   physics::Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
   for (const auto& x : s.x) {
     lo = {std::min(lo.x, x.x), std::min(lo.y, x.y), std::min(lo.z, x.z)};
     hi = {std::max(hi.x, x.x), std::max(hi.y, x.y), std::max(hi.z, x.z)};
   }
   if (s.x.empty()) lo = hi = {0, 0, 0};
-  g.cell = cell;
-  g.origin = {lo.x - margin, lo.y - margin, lo.z - margin};
   auto cells = [&](double a, double b) {
     const double n = std::ceil((b - a + 2 * margin) / cell) + 1;
     if (!(n < 1.0e6)) throw std::invalid_argument("search grid too large: extent / cell = " + std::to_string(n));
     return std::max(1, static_cast<int>(n));
   };
-  g.nx = cells(lo.x, hi.x);
-  g.ny = cells(lo.y, hi.y);
-  g.nz = cells(lo.z, hi.z);
-  const double total = double(g.nx) * g.ny * g.nz;
-  if (total > 4.0e8)
-    throw std::invalid_argument("search grid has " + std::to_string(total) +
+  // The box swept by the particles' box moved by `fraction` of each displacement.
+  auto fit = [&](double fraction) {
+    physics::Vec3 a = lo, b = hi;
+    for (const auto& d : travel) {
+      a = {std::min(a.x, lo.x + fraction * d.x), std::min(a.y, lo.y + fraction * d.y),
+           std::min(a.z, lo.z + fraction * d.z)};
+      b = {std::max(b.x, hi.x + fraction * d.x), std::max(b.y, hi.y + fraction * d.y),
+           std::max(b.z, hi.z + fraction * d.z)};
+    }
+    g.cell = cell;
+    g.origin = {a.x - margin, a.y - margin, a.z - margin};
+    g.nx = cells(a.x, b.x);
+    g.ny = cells(a.y, b.y);
+    g.nz = cells(a.z, b.z);
+    return double(g.nx) * g.ny * g.nz;
+  };
+  const double base = fit(0.0);
+  if (base > 4.0e8)
+    throw std::invalid_argument("search grid has " + std::to_string(base) +
                                 " cells; reduce the domain margin or enlarge the cells");
+  const double budget = std::min(4.0e8, std::max(kSweptGridGrowth * base, kSweptCellsPerParticle * static_cast<double>(s.x.size())));
+  if (travel.empty() || fit(1.0) <= budget) return 1.0;
+  // The cell count grows monotonically with the fraction: bisect for the largest that fits.
+  double ok = 0.0, too_far = 1.0;
+  for (int i = 0; i < 40; ++i) {
+    const double mid = 0.5 * (ok + too_far);
+    (fit(mid) <= budget ? ok : too_far) = mid;
+  }
+  fit(ok);
+  return ok;
 }
 
 void apply_water(physics::SimParams& p, const WaterSettings& w) {

@@ -1,5 +1,7 @@
 #pragma once
 // Ice material and numerical settings, and the rules that turn them into kernel parameters.
+#include <span>
+
 #include "sim/core/host_state.h"
 #include "sim/physics/params.h"
 
@@ -70,7 +72,16 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
                                const HostState& s, const WaterSettings& water = {},
                                const PlateInfo* plate = nullptr);
 
-// Refits the grid to the bounding box of `s` (host side; used at set-up).
-void fit_grid(physics::GridParams& g, const HostState& s, double cell, double margin);
+// Refits the grid to the bounding box of `s` plus `margin` (host side; used at set-up). With
+// `travel`, the box also covers the particles moved by each displacement in it (the sheet's
+// drift over the run), so that drifting ice keeps its own cells instead of piling into the
+// clamped cells of the grid's edge. The travel is cut back, all displacements by the same
+// fraction, where the swept grid would hold more than `max(kSweptGridGrowth x the cells of the
+// unswept grid, kSweptCellsPerParticle x particles)` cells (8 B each); the fraction of the
+// travel covered is returned.
+inline constexpr double kSweptGridGrowth = 4.0;
+inline constexpr double kSweptCellsPerParticle = 32.0;
+double fit_grid(physics::GridParams& g, const HostState& s, double cell, double margin,
+                std::span<const physics::Vec3> travel = {});
 
 }  // namespace icedem

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <vector>
 
 namespace icedem::scene {
 
@@ -96,6 +97,21 @@ Simulation build_simulation_checked(const SceneDesc& d) {
   }
   auto& st = sim.params.step;
   st.drive_velocity = drive_vector(d.drive.speed, d.drive.direction_deg);
+  // The grid covers where the ice can go during the run: pushed by the drive, or drifting with
+  // the current or its initial velocity, for the scene's duration.
+  // A timeline's drive and current count at their speeds for the whole run (a bound).
+  std::vector<physics::Vec3> speeds{st.drive_velocity, d.water.enabled ? d.water.current : physics::Vec3{},
+                                    d.sheet.initial_velocity};
+  for (const TimelineEvent& e : d.timeline) {
+    if (e.set_drive) speeds.push_back(drive_vector(e.drive_speed, e.drive_direction_deg));
+    if (e.set_current && d.water.enabled) speeds.push_back(e.current);
+  }
+  std::vector<physics::Vec3> travel;
+  for (const physics::Vec3& u : speeds)
+    if (physics::norm(u) > 0) travel.push_back(d.time.duration * u);
+  sim.grid_travel_covered = fit_grid(sim.params.grid, sim.state, sim.params.grid.cell, d.numerics.grid_margin, travel);
+  sim.grid_travel_m = 0;
+  for (const auto& t : travel) sim.grid_travel_m = std::max(sim.grid_travel_m, physics::norm(t));
   if (d.boundaries.edge_band > 0) {
     // Default: a far-field strip of ice as wide as the sheet, E (h D) / W for each edge particle.
     st.edge_stiffness = d.boundaries.edge_stiffness > 0

@@ -11,6 +11,8 @@ struct Simulation {
   StepperOptions options;
   SheetLayout layout;
   double draft = 0;  // m, the sheet's initial floating draft
+  double grid_travel_m = 0;        // the longest drift of the ice over the run (drive, current)
+  double grid_travel_covered = 1;  // the fraction of it the search grid covers (fit_grid)
 };
 
 Simulation build_simulation(const SceneDesc& d);
