@@ -191,7 +191,7 @@ int run_bench(const BenchOptions& o) {
     // ice then piles into the clamped cells at the grid's edge.
     physics::SimParams initial_box = cr.sim.params;
     fit_grid(initial_box.grid, scene::build_simulation(cr.scene).state, initial_box.grid.cell,
-             cr.scene.numerics.grid_margin);
+             cr.scene.numerics.grid_margin, cr.scene.numerics.grid_margin_z);
     if (initial_box.grid.nx != cr.sim.params.grid.nx || initial_box.grid.ny != cr.sim.params.grid.ny ||
         initial_box.grid.nz != cr.sim.params.grid.nz) {
       const double swept = all.back().rate;

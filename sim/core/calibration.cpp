@@ -13,6 +13,7 @@ NumericsSettings lab_numerics() {
   NumericsSettings n;
   n.gravity = {0, 0, 0};
   n.grid_margin = 1.0;
+  n.grid_margin_z = 1.0;
   n.damp_lin = 5.0;  // damps the specimen's vibrations; the loading itself is quasi-static
   n.damp_rot = 5.0;
   n.drive_ramp = 0.0;

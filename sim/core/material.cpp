@@ -16,7 +16,7 @@ double critical_time_step(const physics::SimParams& p) {
   return std::sqrt(p.particle.mass / k);
 }
 
-double fit_grid(physics::GridParams& g, const HostState& s, double cell, double margin,
+double fit_grid(physics::GridParams& g, const HostState& s, double cell, double margin, double margin_z,
                 std::span<const physics::Vec3> travel) {
   physics::Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
   for (const auto& x : s.x) {
@@ -24,8 +24,8 @@ double fit_grid(physics::GridParams& g, const HostState& s, double cell, double 
     hi = {std::max(hi.x, x.x), std::max(hi.y, x.y), std::max(hi.z, x.z)};
   }
   if (s.x.empty()) lo = hi = {0, 0, 0};
-  auto cells = [&](double a, double b) {
-    const double n = std::ceil((b - a + 2 * margin) / cell) + 1;
+  auto cells = [&](double a, double b, double m) {
+    const double n = std::ceil((b - a + 2 * m) / cell) + 1;
     if (!(n < 1.0e6)) throw std::invalid_argument("search grid too large: extent / cell = " + std::to_string(n));
     return std::max(1, static_cast<int>(n));
   };
@@ -39,10 +39,10 @@ double fit_grid(physics::GridParams& g, const HostState& s, double cell, double 
            std::max(b.z, hi.z + fraction * d.z)};
     }
     g.cell = cell;
-    g.origin = {a.x - margin, a.y - margin, a.z - margin};
-    g.nx = cells(a.x, b.x);
-    g.ny = cells(a.y, b.y);
-    g.nz = cells(a.z, b.z);
+    g.origin = {a.x - margin, a.y - margin, a.z - margin_z};
+    g.nx = cells(a.x, b.x, margin);
+    g.ny = cells(a.y, b.y, margin);
+    g.nz = cells(a.z, b.z, margin_z);
     return double(g.nx) * g.ny * g.nz;
   };
   const double base = fit(0.0);
@@ -139,7 +139,7 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
   const double dt_stable = critical_time_step(p);
   p.step.dt = n.dt > 0 ? n.dt : n.dt_safety * dt_stable;
   p.step.vmax_abort = 0.5 * r / p.step.dt;  // half a radius per step: the search breaks down
-  fit_grid(p.grid, s, 2.0 * r + p.step.skin, n.grid_margin);
+  fit_grid(p.grid, s, 2.0 * r + p.step.skin, n.grid_margin, n.grid_margin_z);
   return p;
 }
 

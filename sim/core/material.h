@@ -33,7 +33,8 @@ struct NumericsSettings {
   double damp_rot = 0.0;       // 1/s
   int max_neighbors = 16;
   physics::Vec3 gravity{0, 0, -9.81};
-  double grid_margin = 5.0;    // m beyond the initial bounding box
+  double grid_margin = 5.0;    // m beyond the ice's reach in plan (x and y)
+  double grid_margin_z = 2.0;  // m above and below it
   double drive_ramp = 1.0;     // s over which the drive speed rises from zero
 };
 
@@ -66,13 +67,14 @@ struct PlateInfo {
 };
 
 // Builds kernel parameters for equal spheres of diameter d. The search grid covers the
-// particles' bounding box plus `grid_margin`. With `plate`, particles carry the plate model's
+// particles' bounding box plus `grid_margin` (`grid_margin_z` vertically). With `plate`, particles carry the plate model's
 // mass (see apply_plate_model); the time step follows from the final mass.
 physics::SimParams make_params(const IceMaterial& m, double diameter, const NumericsSettings& n,
                                const HostState& s, const WaterSettings& water = {},
                                const PlateInfo* plate = nullptr);
 
-// Refits the grid to the bounding box of `s` plus `margin` (host side; used at set-up). With
+// Refits the grid to the bounding box of `s` plus `margin` in x and y and `margin_z` in z
+// (host side; used at set-up). With
 // `travel`, the box also covers the particles moved by each displacement in it (the sheet's
 // drift over the run), so that drifting ice keeps its own cells instead of piling into the
 // clamped cells of the grid's edge. The travel is cut back, all displacements by the same
@@ -81,7 +83,7 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
 // travel covered is returned.
 inline constexpr double kSweptGridGrowth = 4.0;
 inline constexpr double kSweptCellsPerParticle = 32.0;
-double fit_grid(physics::GridParams& g, const HostState& s, double cell, double margin,
+double fit_grid(physics::GridParams& g, const HostState& s, double cell, double margin, double margin_z,
                 std::span<const physics::Vec3> travel = {});
 
 }  // namespace icedem

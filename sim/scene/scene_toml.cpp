@@ -436,6 +436,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     d.numerics.max_neighbors = s.integer("max_neighbors", 16, 12, 64);
     d.numerics.gravity = s.vec("gravity", {0, 0, -9.81}, false);
     d.numerics.grid_margin = s.num("grid_margin", 5.0, positive, "positive (m)");
+    d.numerics.grid_margin_z = s.num("grid_margin_z", 2.0, positive, "positive (m)");
     d.numerics.damp_lin = s.num("linear_damping", 0.0, nonneg, "non-negative (1/s)");
     d.numerics.damp_rot = s.num("rotational_damping", 0.0, nonneg, "non-negative (1/s)");
     d.numerics.drive_ramp = d.drive.ramp;
@@ -588,6 +589,7 @@ std::string scene_to_toml(const SceneDesc& d) {
                                    {"max_neighbors", d.numerics.max_neighbors},
                                    {"gravity", vec3(d.numerics.gravity)},
                                    {"grid_margin", d.numerics.grid_margin},
+                                   {"grid_margin_z", d.numerics.grid_margin_z},
                                    {"linear_damping", d.numerics.damp_lin},
                                    {"rotational_damping", d.numerics.damp_rot}});
   t.insert("output", toml::table{{"load_interval", d.output.load_interval},

@@ -109,7 +109,8 @@ Simulation build_simulation_checked(const SceneDesc& d) {
   std::vector<physics::Vec3> travel;
   for (const physics::Vec3& u : speeds)
     if (physics::norm(u) > 0) travel.push_back(d.time.duration * u);
-  sim.grid_travel_covered = fit_grid(sim.params.grid, sim.state, sim.params.grid.cell, d.numerics.grid_margin, travel);
+  sim.grid_travel_covered = fit_grid(sim.params.grid, sim.state, sim.params.grid.cell, d.numerics.grid_margin,
+                                     d.numerics.grid_margin_z, travel);
   sim.grid_travel_m = 0;
   for (const auto& t : travel) sim.grid_travel_m = std::max(sim.grid_travel_m, physics::norm(t));
   if (d.boundaries.edge_band > 0) {

@@ -4,6 +4,8 @@
 // where the swept grid would exceed its cell budget.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 #include <vector>
 
@@ -44,9 +46,9 @@ TEST(SearchGrid, DriftedSheetKeepsItsOwnCells) {
   const double cell = 0.275, margin = 2.0;
   const physics::Vec3 drift{30, 0, 0};  // 1 m/s for 30 s along +x
   physics::GridParams fixed{}, swept{};
-  EXPECT_DOUBLE_EQ(fit_grid(fixed, s, cell, margin), 1.0);
+  EXPECT_DOUBLE_EQ(fit_grid(fixed, s, cell, margin, margin), 1.0);
   const std::vector<physics::Vec3> travel{drift};
-  EXPECT_DOUBLE_EQ(fit_grid(swept, s, cell, margin, travel), 1.0);
+  EXPECT_DOUBLE_EQ(fit_grid(swept, s, cell, margin, margin, travel), 1.0);
   EXPECT_EQ(fixed.ny, swept.ny);
   EXPECT_EQ(fixed.nz, swept.nz);
   // The swept grid reaches the drifted sheet's far edge plus the margin.
@@ -59,15 +61,26 @@ TEST(SearchGrid, DriftedSheetKeepsItsOwnCells) {
   EXPECT_LT(distinct_cells(fixed, s, drift), at_rest / 10);
 }
 
+TEST(SearchGrid, VerticalMarginIsItsOwn) {
+  const HostState s = sheet(4, 3);
+  double xlo = 1e300, zlo = 1e300, zhi = -1e300;
+  for (const auto& x : s.x) xlo = std::min(xlo, x.x), zlo = std::min(zlo, x.z), zhi = std::max(zhi, x.z);
+  physics::GridParams g{};
+  fit_grid(g, s, 0.275, 5.0, 1.0);
+  EXPECT_DOUBLE_EQ(g.origin.z, zlo - 1.0);
+  EXPECT_EQ(g.nz, static_cast<int>(std::ceil((zhi - zlo + 2.0) / 0.275)) + 1);
+  EXPECT_DOUBLE_EQ(g.origin.x, xlo - 5.0);  // the plan margin stays 5 m
+}
+
 TEST(SearchGrid, DriftIsCutBackToTheCellBudget) {
   const HostState s = sheet(10, 6);
   const double cell = 0.275, margin = 2.0;
   physics::GridParams fixed{}, swept{};
-  fit_grid(fixed, s, cell, margin);
+  fit_grid(fixed, s, cell, margin, margin);
   const double base = double(fixed.nx) * fixed.ny * fixed.nz;
   // 1 km of drift in x and 1 km in y would need about 100 times the fixed grid's cells.
   const std::vector<physics::Vec3> travel{{1000, 0, 0}, {0, -1000, 0}};
-  const double covered = fit_grid(swept, s, cell, margin, travel);
+  const double covered = fit_grid(swept, s, cell, margin, margin, travel);
   EXPECT_GT(covered, 0.0);
   EXPECT_LT(covered, 1.0);
   const double cells = double(swept.nx) * swept.ny * swept.nz;
