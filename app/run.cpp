@@ -18,6 +18,7 @@
 #include "sim/core/iso19906.h"
 #include "sim/core/material.h"
 #include "sim/io/checkpoint.h"
+#include "sim/io/floe_sizes.h"
 #include "sim/io/jam_output.h"
 #include "sim/io/run_output.h"
 #include "sim/io/vtk_writer.h"
@@ -251,7 +252,7 @@ int summarise_run(const std::string& dir, bool force) {
     const json old = json::parse(f, nullptr, false);
     if (!old.is_discarded())
       for (const char* k : {"shielding", "backend", "device", "wall_s", "particle_steps_per_s", "broken_bonds", "steps",
-                            "resumed_from_s", "list_builds", "list_pairs_last_build"})
+                            "resumed_from_s", "list_builds", "list_pairs_last_build", "floes"})
         if (old.contains(k)) summary[k] = old[k];
   }
   const fs::path tmp = out / "summary.json.tmp";
@@ -603,6 +604,47 @@ int run_scene(const RunOptions& o) {
   const io::LoadSummary ls = io::summarise(loads.all(), d.structure.legs, sample_dt);
   const std::string jam_line = add_load_summary(summary, d, ls, jams ? &jams->all() : nullptr, ji, zone, p.particle.mass);
   if (!jam_line.empty()) log.line(jam_line);
+  {
+    // The floes of the final state: their extent along the drift is the breaking length.
+    HostState final_state = sim.state;
+    stepper->download(final_state);
+    const physics::Vec3 drift = physics::norm(p.step.drive_velocity) > 0 ? p.step.drive_velocity : p.water.current;
+    const double speed = std::hypot(drift.x, drift.y);
+    const double D = d.sheet.spec.diameter, h = d.sheet.spec.thickness;
+    long long parent = 0;
+    const auto floes = io::measure_floes(stepper->floe_labels(), final_state, p.particle.mass, D, sim.layout.layers,
+                                         drift, &parent);
+    // A piece of plan area below h^2 is rubble, not a floe.
+    const double per_particle = std::sqrt(3.0) / 2.0 * D * D / sim.layout.layers;
+    const int min_particles = std::max(2, static_cast<int>(std::ceil(h * h / per_particle)));
+    const io::FloeSummary fs_ = io::summarise_floes(floes, min_particles, parent);
+    json fj = {{"at_s", stepper->time()},
+               {"rule", "connected pieces of unbroken bonds, less the parent sheet (driven, fixed or edge-spring "
+                        "particles); pieces of plan area below h^2 are rubble"},
+               {"min_particles", fs_.min_particles},
+               {"floes", fs_.floes},
+               {"rubble_pieces", fs_.rubble_pieces},
+               {"rubble_particles", fs_.rubble_particles},
+               {"parent_particles", fs_.parent_particles},
+               {"along_mean_m", fs_.along_mean},
+               {"along_median_m", fs_.along_median},
+               {"along_mass_weighted_m", fs_.along_mass_weighted},
+               {"across_mean_m", fs_.across_mean},
+               {"area_mean_m2", fs_.area_mean},
+               {"largest_mass_kg", fs_.largest_mass_kg},
+               {"along_mean_over_h", fs_.along_mean / h}};
+    if (speed > 0 && fs_.floes > 0) fj["implied_period_s"] = fs_.along_mean / speed;  // T = L / v
+    summary["floes"] = fj;
+    const std::string why = io::write_floes_csv((out / "floes.csv").string(), floes);
+    if (!why.empty()) log.line("warning: ", why);
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "floes at %.2f s: %d of at least %d particles (%d rubble pieces); along the drift mean %.3g m, "
+                  "median %.3g m (%.2g h)",
+                  stepper->time(), fs_.floes, fs_.min_particles, fs_.rubble_pieces, fs_.along_mean, fs_.along_median,
+                  fs_.along_mean / h);
+    log.line(line);
+  }
   {
     std::ofstream f(out / "summary.json");
     f << summary.dump(2) << "\n";

@@ -11,6 +11,7 @@ add_library(icedem_sim STATIC
   scene/setup.cpp
   io/run_output.cpp
   io/jam_output.cpp
+  io/floe_sizes.cpp
   io/checkpoint.cpp
   io/vtk_writer.cpp
   backend/stepper_factory.cpp

@@ -8,6 +8,7 @@ add_executable(icedem_tests
   unit/test_iso19906.cpp
   unit/test_calibration.cpp
   unit/test_search_grid.cpp
+  unit/test_floe_sizes.cpp
   backend/test_backends.cpp
   backend/test_water_structure.cpp
   backend/test_checkpoint.cpp)
