@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Claims: a run folder holds resolved.toml (which reruns to the same loads), loads.csv with a
 # unit header and one row per sample, summary.json, log.txt, loads.png, well-formed VTK files
-# whose count matches the run, a .pvd listing each snapshot, the video; the summary counts at
+# whose count matches the run, a .pvd listing each snapshot, the video, floes.csv (every
+# particle in the parent sheet or in one listed piece); the summary counts at
 # least one neighbour-list build (the one at set-up) and its pairs; an existing run folder is
 # not overwritten without --force.
 set -eu
@@ -10,7 +11,7 @@ scene=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 "$icedem" run "$scene" --out "$tmp/a" --backend cpu >/dev/null
-for f in resolved.toml loads.csv summary.json log.txt loads.png checkpoint.bin video.mp4 vtk/ice.pvd vtk/legs.vtp; do
+for f in resolved.toml loads.csv floes.csv summary.json log.txt loads.png checkpoint.bin video.mp4 vtk/ice.pvd vtk/legs.vtp; do
   [ -s "$tmp/a/$f" ] || { echo "FAIL: $f missing"; exit 1; }
 done
 head -1 "$tmp/a/loads.csv" | grep -q "time_s,cylinder_Fx_N" || { echo "FAIL: loads.csv header"; exit 1; }
@@ -26,6 +27,12 @@ listed=$(grep -c "<DataSet " "$tmp/a/vtk/ice.pvd")
 xmllint --noout "$tmp/a/vtk"/*.vtp "$tmp/a/vtk/ice.pvd" || { echo "FAIL: malformed VTK XML"; exit 1; }
 particles=$(sed -n 's/.*"particles": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
 grep -q "NumberOfPoints=\"$particles\"" "$tmp/a/vtk/ice_000004.vtp" || { echo "FAIL: snapshot point count"; exit 1; }
+# Every particle is in the parent sheet or in one piece of floes.csv.
+head -1 "$tmp/a/floes.csv" | grep -q "^label,particles,mass_kg" || { echo "FAIL: floes.csv header"; exit 1; }
+parent=$(sed -n 's/.*"parent_particles": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
+pieces=$(awk -F, 'NR > 1 { n += $2 } END { print n + 0 }' "$tmp/a/floes.csv")
+[ -n "$parent" ] && [ $((parent + pieces)) -eq "$particles" ] ||
+  { echo "FAIL: parent '$parent' + pieces $pieces != $particles particles"; exit 1; }
 # The resolved scene reruns to the same loads.
 "$icedem" run "$tmp/a/resolved.toml" --out "$tmp/b" --backend cpu >/dev/null
 cmp "$tmp/a/loads.csv" "$tmp/b/loads.csv" || { echo "FAIL: resolved.toml does not repeat the run"; exit 1; }
