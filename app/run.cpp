@@ -198,8 +198,12 @@ int info_scene(const std::string& path, const std::vector<std::string>& sets) {
               critical_time_step(p), d.numerics.dt_safety);
   std::printf("steps           %.0f for %g s\n", steps, d.time.duration);
   std::printf("draft           %.4g m\n", sim.draft);
-  std::printf("search grid     %d x %d x %d cells of %.4g m, covering %.0f%% of the ice's %.4g m drift\n", p.grid.nx,
-              p.grid.ny, p.grid.nz, p.grid.cell, 100.0 * sim.grid_travel_covered, sim.grid_travel_m);
+  if (sim.grid_travel_m > 0)
+    std::printf("search grid     %d x %d x %d cells of %.4g m, covering %.0f%% of the ice's %.4g m drift\n", p.grid.nx,
+                p.grid.ny, p.grid.nz, p.grid.cell, 100.0 * sim.grid_travel_covered, sim.grid_travel_m);
+  else
+    std::printf("search grid     %d x %d x %d cells of %.4g m (no drive, current or initial velocity)\n", p.grid.nx,
+                p.grid.ny, p.grid.nz, p.grid.cell);
   std::printf("device memory   %.0f bytes/particle, %.3f GB in all\n", bpp, bpp * n / 1e9);
   // Measured throughputs (docs/performance.md): 2-core CPU 3.6e6 particle-steps/s; H100 7.0e8,
   // the average of the 75 s truss run with its video (breaking ice slows the step).
@@ -402,8 +406,11 @@ int run_scene(const RunOptions& o) {
   log.line("backend ", backend_name(stepper->backend()), " on ", stepper->device_name());
   log.line(sim.state.size(), " particles, ", sim.state.bonds.size(), " bonds, ", d.structure.legs.size(), " legs, dt ",
            p.step.dt, " s, duration ", d.time.duration, " s");
-  log.line("search grid ", p.grid.nx, " x ", p.grid.ny, " x ", p.grid.nz, " cells of ", p.grid.cell, " m, covering ",
-           100.0 * sim.grid_travel_covered, "% of the ice's ", sim.grid_travel_m, " m drift");
+  if (sim.grid_travel_m > 0)
+    log.line("search grid ", p.grid.nx, " x ", p.grid.ny, " x ", p.grid.nz, " cells of ", p.grid.cell, " m, covering ",
+             100.0 * sim.grid_travel_covered, "% of the ice's ", sim.grid_travel_m, " m drift");
+  else
+    log.line("search grid ", p.grid.nx, " x ", p.grid.ny, " x ", p.grid.nz, " cells of ", p.grid.cell, " m");
   io::LoadWriter loads((out / "loads.csv").string(), d.structure.legs, resuming ? stepper->time() : -1.0);
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
