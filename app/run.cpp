@@ -172,6 +172,19 @@ std::string add_load_summary(json& summary, const scene::SceneDesc& d, const io:
   return m.str();
 }
 
+// "673 x 364 x 17 cells of 0.275 m, covering 100% of the ice's 75 m drift" (icedem info, log).
+std::string grid_description(const scene::Simulation& sim) {
+  const auto& g = sim.params.grid;
+  char b[160];
+  if (sim.grid_travel_m > 0)
+    std::snprintf(b, sizeof b, "%d x %d x %d cells of %.4g m, covering %.0f%% of the ice's %.4g m drift", g.nx, g.ny,
+                  g.nz, g.cell, 100.0 * sim.grid_travel_covered, sim.grid_travel_m);
+  else
+    std::snprintf(b, sizeof b, "%d x %d x %d cells of %.4g m (no drive, current or initial velocity)", g.nx, g.ny, g.nz,
+                  g.cell);
+  return b;
+}
+
 }  // namespace
 
 int validate_scene(const std::string& path, const std::vector<std::string>& sets) {
@@ -198,12 +211,7 @@ int info_scene(const std::string& path, const std::vector<std::string>& sets) {
               critical_time_step(p), d.numerics.dt_safety);
   std::printf("steps           %.0f for %g s\n", steps, d.time.duration);
   std::printf("draft           %.4g m\n", sim.draft);
-  if (sim.grid_travel_m > 0)
-    std::printf("search grid     %d x %d x %d cells of %.4g m, covering %.0f%% of the ice's %.4g m drift\n", p.grid.nx,
-                p.grid.ny, p.grid.nz, p.grid.cell, 100.0 * sim.grid_travel_covered, sim.grid_travel_m);
-  else
-    std::printf("search grid     %d x %d x %d cells of %.4g m (no drive, current or initial velocity)\n", p.grid.nx,
-                p.grid.ny, p.grid.nz, p.grid.cell);
+  std::printf("search grid     %s\n", grid_description(sim).c_str());
   std::printf("device memory   %.0f bytes/particle, %.3f GB in all\n", bpp, bpp * n / 1e9);
   // Measured throughputs (docs/performance.md): 2-core CPU 3.6e6 particle-steps/s; H100 7.0e8,
   // the average of the 75 s truss run with its video (breaking ice slows the step).
@@ -406,11 +414,7 @@ int run_scene(const RunOptions& o) {
   log.line("backend ", backend_name(stepper->backend()), " on ", stepper->device_name());
   log.line(sim.state.size(), " particles, ", sim.state.bonds.size(), " bonds, ", d.structure.legs.size(), " legs, dt ",
            p.step.dt, " s, duration ", d.time.duration, " s");
-  if (sim.grid_travel_m > 0)
-    log.line("search grid ", p.grid.nx, " x ", p.grid.ny, " x ", p.grid.nz, " cells of ", p.grid.cell, " m, covering ",
-             100.0 * sim.grid_travel_covered, "% of the ice's ", sim.grid_travel_m, " m drift");
-  else
-    log.line("search grid ", p.grid.nx, " x ", p.grid.ny, " x ", p.grid.nz, " cells of ", p.grid.cell, " m");
+  log.line("search grid ", grid_description(sim));
   io::LoadWriter loads((out / "loads.csv").string(), d.structure.legs, resuming ? stepper->time() : -1.0);
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
@@ -621,10 +625,8 @@ int run_scene(const RunOptions& o) {
     long long parent = 0;
     const auto floes = io::measure_floes(stepper->floe_labels(), final_state, p.particle.mass, D, sim.layout.layers,
                                          drift, &parent);
-    // A piece of plan area below h^2 is rubble, not a floe.
-    const double per_particle = std::sqrt(3.0) / 2.0 * D * D / sim.layout.layers;
-    const int min_particles = std::max(2, static_cast<int>(std::ceil(h * h / per_particle)));
-    const io::FloeSummary fs_ = io::summarise_floes(floes, min_particles, parent);
+    const io::FloeSummary fs_ =
+        io::summarise_floes(floes, io::floe_min_particles(D, h, sim.layout.layers), parent);
     json fj = {{"at_s", stepper->time()},
                {"rule", "connected pieces of unbroken bonds, less the parent sheet (driven, fixed or edge-spring "
                         "particles); pieces of plan area below h^2 are rubble"},

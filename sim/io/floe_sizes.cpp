@@ -7,6 +7,14 @@
 
 namespace icedem::io {
 
+double plan_area_per_particle(double diameter, int layers) {
+  return std::sqrt(3.0) / 2.0 * diameter * diameter / std::max(1, layers);
+}
+
+int floe_min_particles(double diameter, double thickness, int layers) {
+  return std::max(2, static_cast<int>(std::ceil(thickness * thickness / plan_area_per_particle(diameter, layers))));
+}
+
 std::vector<FloeSize> measure_floes(const std::vector<int>& label, const HostState& s, double particle_mass,
                                     double diameter, int layers, physics::Vec3 drift, long long* parent_particles) {
   const double len = std::hypot(drift.x, drift.y);
@@ -31,7 +39,7 @@ std::vector<FloeSize> measure_floes(const std::vector<int>& label, const HostSta
                       (s.edge_normal[k].x != 0.f || s.edge_normal[k].y != 0.f || s.edge_normal[k].z != 0.f);
     if (held || edge) a.parent = true;
   }
-  const double column = std::sqrt(3.0) / 2.0 * diameter * diameter / std::max(1, layers);
+  const double column = plan_area_per_particle(diameter, layers);
   std::vector<FloeSize> out;
   long long parent = 0;
   for (const auto& [l, a] : acc) {

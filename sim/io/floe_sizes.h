@@ -29,6 +29,12 @@ struct FloeSummary {
   double across_mean = 0, area_mean = 0, largest_mass_kg = 0;
 };
 
+// Plan area a particle stands for in a sheet of `layers` layers: sqrt(3)/2 D^2 / layers.
+double plan_area_per_particle(double diameter, int layers);
+
+// The smallest floe: a piece of plan area below h^2 is rubble (at least 2 particles).
+int floe_min_particles(double diameter, double thickness, int layers);
+
 // Floes of `s` (positions and flags) from the labels. A component holding a driven or fixed
 // particle, or one with a far-field edge spring, is the parent sheet and is left out.
 // `drift` gives the direction of "along" (normalised here; +x when zero).

@@ -67,6 +67,13 @@ TEST(FloeSizes, EdgeSpringPiecesBelongToTheParent) {
   EXPECT_NEAR(floes[0].area_m2, 3 * 0.8660254037844386 * D * D / 2, 1e-12);  // two layers
 }
 
+TEST(FloeSizes, RubbleCutIsAPieceOfPlanAreaBelowThicknessSquared) {
+  // 0.5 m ice of D = 0.25 m in two layers: 0.0271 m^2 a particle, h^2 = 0.25 m^2 -> 10 particles.
+  EXPECT_NEAR(io::plan_area_per_particle(0.25, 2), 0.8660254037844386 * 0.0625 / 2, 1e-15);
+  EXPECT_EQ(io::floe_min_particles(0.25, 0.5, 2), 10);
+  EXPECT_EQ(io::floe_min_particles(1.0, 0.1, 1), 2);  // never a single particle
+}
+
 TEST(FloeSizes, SummaryMedianAndMassWeightedMean) {
   std::vector<io::FloeSize> f(3);
   f[0].particles = 30, f[0].mass_kg = 30, f[0].along_m = 3.0;
