@@ -94,7 +94,11 @@ int main(int argc, char** argv) {
   bool sum_force = false;
   auto* sm = app.add_subcommand("summary", "Recompute a run's summary.json from its loads.csv and jam.csv");
   sm->add_option("run", sum_dir, "Run folder")->required()->check(CLI::ExistingDirectory);
-  sm->add_flag("--force", sum_force, "Replace an existing summary.json");
+  sm->add_flag("--force", sum_force, "Replace an existing summary.json (or the window's file)");
+  icedem::app::SummaryWindow sum_window;
+  sm->add_option("--from", sum_window.from, "Statistics from this time on (s); written beside summary.json");
+  sm->add_option("--to", sum_window.to, "Statistics up to this time (s)");
+  sm->add_option("--output", sum_window.output, "File for a window's summary (default RUN/summary-FROM-TOs.json)");
 
   std::string sh_rig;
   std::vector<std::string> sh_refs;
@@ -123,7 +127,7 @@ int main(int argc, char** argv) {
       return icedem::app::run_scene(run);
     }
     if (*sw) return icedem::app::run_sweep(sweep);
-    if (*sm) return icedem::app::summarise_run(sum_dir, sum_force);
+    if (*sm) return icedem::app::summarise_run(sum_dir, sum_force, sum_window);
     if (*sh) return icedem::app::shielding(sh_rig, sh_refs, sh_window, sh_from);
     if (*cal) return icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend);
     if (*ren) return icedem::app::rerender(rr);

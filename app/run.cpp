@@ -220,23 +220,62 @@ int info_scene(const std::string& path, const std::vector<std::string>& sets) {
   return 0;
 }
 
-int summarise_run(const std::string& dir, bool force) {
+std::string window_name(const SummaryWindow& w) {
+  char buf[64];
+  if (w.to)
+    std::snprintf(buf, sizeof buf, "%g-%gs", w.from.value_or(0.0), *w.to);
+  else
+    std::snprintf(buf, sizeof buf, "%gs-end", w.from.value_or(0.0));
+  return buf;
+}
+
+int summarise_run(const std::string& dir, bool force, const SummaryWindow& w) {
   const fs::path out(dir);
+  const bool windowed = w.from.has_value() || w.to.has_value();
+  // A windowed summary never replaces the run's own summary.json.
+  const fs::path target = !windowed ? out / "summary.json"
+                          : !w.output.empty() ? fs::path(w.output)
+                                              : out / ("summary-" + window_name(w) + ".json");
   for (const char* f : {"resolved.toml", "loads.csv"})
     if (!fs::exists(out / f)) {
       std::cerr << "icedem summary: " << dir << " holds no run (no " << f << ")\n";
       return 2;
     }
-  if (fs::exists(out / "summary.json") && !force) {
-    std::cerr << "icedem summary: " << (out / "summary.json").string() << " exists; use --force to recompute it\n";
+  if (windowed && target == out / "summary.json") {
+    std::cerr << "icedem summary: --output: a windowed summary may not replace the run's summary.json\n";
+    return 2;
+  }
+  if (fs::exists(target) && !force) {
+    std::cerr << "icedem summary: " << target.string() << " exists; use --force to recompute it\n";
     return 2;
   }
   const scene::SceneDesc d = scene::load_scene((out / "resolved.toml").string());
   const scene::Simulation sim = scene::build_simulation(d);
-  const auto loads = io::read_loads((out / "loads.csv").string(), d.structure.legs);
+  auto loads = io::read_loads((out / "loads.csv").string(), d.structure.legs);
   if (loads.size() < 2) {
     std::cerr << "icedem summary: " << (out / "loads.csv").string() << " has fewer than two samples\n";
     return 2;
+  }
+  const double record_end = loads.back().time;
+  const double from = w.from.value_or(0.0), to = w.to.value_or(record_end);
+  if (windowed) {
+    // A window may end up to one sample interval past the last sample (a 30 s run's last
+    // sample falls just short of 30 s).
+    const double tol = (loads.back().time - loads.front().time) / static_cast<double>(loads.size() - 1);
+    if (!(from >= 0.0) || !(to > from)) {
+      std::cerr << "icedem summary: --from " << from << " --to " << to << ": the window must have 0 <= from < to\n";
+      return 2;
+    }
+    if (to > record_end + tol) {
+      std::cerr << "icedem summary: --to " << to << " s is past the end of " << (out / "loads.csv").string()
+                << " (" << record_end << " s)\n";
+      return 2;
+    }
+    std::erase_if(loads, [&](const LoadSample& s) { return s.time < from || s.time > to; });
+    if (loads.size() < 2) {
+      std::cerr << "icedem summary: the window " << from << "-" << to << " s holds fewer than two load samples\n";
+      return 2;
+    }
   }
   const double sample_dt = (loads.back().time - loads.front().time) / static_cast<double>(loads.size() - 1);
   json summary = {{"icedem", ICEDEM_VERSION},
@@ -251,15 +290,18 @@ int summarise_run(const std::string& dir, bool force) {
                   {"load_samples", loads.size()},
                   {"load_interval_s", sample_dt}};
   if (d.time.lead > 0) summary["lead_s"] = d.time.lead;
+  if (windowed) summary["window_s"] = {from, to};
   const double ji = d.structure.legs.size() >= 2 ? d.output.jam_interval : 0.0;
   std::vector<JamStats> jams;
   const bool have_jams = ji > 0 && fs::exists(out / "jam.csv");
   if (have_jams) jams = io::read_jams((out / "jam.csv").string(), sim.params.particle.mass);
+  if (windowed) std::erase_if(jams, [&](const JamStats& j) { return j.time < from || j.time > to; });
   const io::LoadSummary ls = io::summarise(loads, d.structure.legs, sample_dt);
   const std::string jam_line = add_load_summary(summary, d, ls, have_jams ? &jams : nullptr, ji,
                                                 io::jam_zone(d.structure), sim.params.particle.mass);
-  if (fs::exists(out / "summary.json")) {
-    // Keep what other commands added (icedem shielding) and what only the run knew.
+  if (!windowed && fs::exists(out / "summary.json")) {
+    // Keep what other commands added (icedem shielding) and what only the run knew (the
+    // floes are of the final state: a window's summary leaves them out).
     std::ifstream f(out / "summary.json");
     const json old = json::parse(f, nullptr, false);
     if (!old.is_discarded())
@@ -267,18 +309,19 @@ int summarise_run(const std::string& dir, bool force) {
                             "resumed_from_s", "list_builds", "list_pairs_last_build", "floes"})
         if (old.contains(k)) summary[k] = old[k];
   }
-  const fs::path tmp = out / "summary.json.tmp";
+  const fs::path tmp = target.string() + ".tmp";
   {
     std::ofstream f(tmp);
     f << summary.dump(2) << "\n";
     if (!f) throw std::runtime_error("cannot write " + tmp.string());
   }
-  fs::rename(tmp, out / "summary.json");
+  fs::rename(tmp, target);
   for (const auto& l : ls.legs)
     std::printf("%s: Fx max %.1f kN, mean %.1f kN; Fy max %.1f kN, mean %.1f kN; breaking events every %.2f s\n",
                 l.name.c_str(), l.fx.max / 1e3, l.fx.mean / 1e3, l.fy.max / 1e3, l.fy.mean / 1e3, l.fx.period_events);
   if (!jam_line.empty()) std::printf("%s\n", jam_line.c_str());
-  std::printf("wrote %s\n", (out / "summary.json").string().c_str());
+  std::printf("wrote %s\n", target.string().c_str());
+  if (windowed) return 0;  // loads.png shows the whole record
   const std::string plot = io::plot_loads((out / "loads.csv").string(), (out / "loads.png").string(), d.structure.legs);
   if (plot.empty())
     std::printf("wrote %s\n", (out / "loads.png").string().c_str());

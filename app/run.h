@@ -1,5 +1,6 @@
 #pragma once
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,8 +37,15 @@ struct CheckpointedRun {
 };
 std::string load_checkpointed_run(const std::string& dir, CheckpointedRun& r);
 // `icedem summary RUN_DIR`: summary.json recomputed from the run's loads.csv and jam.csv (an
-// interrupted run has none); an existing one is replaced only with `force`.
-int summarise_run(const std::string& dir, bool force);
+// interrupted run has none); an existing one is replaced only with `force`. With a window
+// (`from` and/or `to`, s) the statistics cover the samples in [from, to] only and go to
+// `output` (default RUN_DIR/summary-FROM-TOs.json), never to summary.json.
+struct SummaryWindow {
+  std::optional<double> from, to;
+  std::string output;
+};
+std::string window_name(const SummaryWindow& w);  // "6-30s", "0-12s", "6s-end"
+int summarise_run(const std::string& dir, bool force, const SummaryWindow& w = {});
 int info_scene(const std::string& scene, const std::vector<std::string>& sets);
 int validate_scene(const std::string& scene, const std::vector<std::string>& sets);
 

@@ -4,7 +4,7 @@
 # whose count matches the run, a .pvd listing each snapshot, the video, floes.csv (every
 # particle in the parent sheet or in one listed piece); the summary counts at
 # least one neighbour-list build (the one at set-up) and its pairs; an existing run folder is
-# not overwritten without --force.
+# not overwritten without --force; a summary of a time window goes to its own file.
 set -eu
 icedem=$1
 scene=$2
@@ -33,6 +33,24 @@ parent=$(sed -n 's/.*"parent_particles": \([0-9]*\).*/\1/p' "$tmp/a/summary.json
 pieces=$(awk -F, 'NR > 1 { n += $2 } END { print n + 0 }' "$tmp/a/floes.csv")
 [ -n "$parent" ] && [ $((parent + pieces)) -eq "$particles" ] ||
   { echo "FAIL: parent '$parent' + pieces $pieces != $particles particles"; exit 1; }
+# A window's summary counts only the samples inside it, goes to its own file and leaves
+# summary.json as it was; a window past the record's end, or reversed, is refused.
+end=$(tail -1 "$tmp/a/loads.csv" | cut -d, -f1)
+from=$(awk -v e="$end" 'BEGIN { printf "%.4f", e / 4 }')
+to=$(awk -v e="$end" 'BEGIN { printf "%.4f", e * 3 / 4 }')
+before=$(md5sum < "$tmp/a/summary.json")
+"$icedem" summary "$tmp/a" --from "$from" --to "$to" --output "$tmp/window.json" >/dev/null
+inside=$(awk -F, -v f="$from" -v t="$to" 'NR > 1 && $1 >= f && $1 <= t { n++ } END { print n + 0 }' "$tmp/a/loads.csv")
+wsamples=$(sed -n 's/.*"load_samples": \([0-9]*\).*/\1/p' "$tmp/window.json")
+[ "$wsamples" -eq "$inside" ] && [ "$inside" -lt "$rows" ] && [ "$inside" -gt 2 ] ||
+  { echo "FAIL: window $from-$to s summarised $wsamples samples, $inside lie inside it"; exit 1; }
+grep -q '"window_s"' "$tmp/window.json" || { echo "FAIL: window summary lacks window_s"; exit 1; }
+[ "$(md5sum < "$tmp/a/summary.json")" = "$before" ] || { echo "FAIL: a window changed summary.json"; exit 1; }
+for bad in "--to $(awk -v e="$end" 'BEGIN { print e * 2 }')" "--from $to --to $from" "--from $from --output $tmp/a/summary.json"; do
+  rc=0; "$icedem" summary "$tmp/a" $bad >/dev/null 2>&1 || rc=$?
+  [ "$rc" -eq 2 ] || { echo "FAIL: summary $bad gave rc $rc, expected 2"; exit 1; }
+done
+[ "$(md5sum < "$tmp/a/summary.json")" = "$before" ] || { echo "FAIL: a refused window changed summary.json"; exit 1; }
 # The resolved scene reruns to the same loads.
 "$icedem" run "$tmp/a/resolved.toml" --out "$tmp/b" --backend cpu >/dev/null
 cmp "$tmp/a/loads.csv" "$tmp/b/loads.csv" || { echo "FAIL: resolved.toml does not repeat the run"; exit 1; }
