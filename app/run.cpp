@@ -99,7 +99,7 @@ json stats_json(const io::SeriesStats& s) {
           {"mean", s.mean}, {"std", s.std},
           {"period_spectral_s", s.period_spectral}, {"period_peaks_s", s.period_peaks},
           {"breaking_events", s.events}, {"period_events_s", s.period_events},
-          {"peaks", s.peaks}};
+          {"peaks", s.peaks}, {"quiet_share", s.quiet_share}};
 }
 
 // Loads (per leg with the ISO 19906 reference, base shear, overturning moment) and, with jam

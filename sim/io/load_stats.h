@@ -1,6 +1,7 @@
 #pragma once
 // Statistics of a sampled load history: extremes, mean, standard deviation, and the period
-// of load peaks by two methods (spectral peak; mean interval between peaks).
+// of load peaks by two methods (spectral peak; mean interval between peaks), breaking events
+// and the share of quiet samples.
 #include <vector>
 
 namespace icedem::io {
@@ -14,6 +15,9 @@ struct SeriesStats {
   // spikes of one breaking event (particle impacts) merge into one peak.
   double period_events = 0;    // s, mean interval between events (0: fewer than 2)
   int events = 0;
+  // Share of the samples whose magnitude is below 1% of the largest: the time the structure
+  // is (nearly) free of ice. Near 0 when broken ice keeps the face loaded between failures.
+  double quiet_share = 0;
 };
 
 // `values` sampled every `dt` seconds.

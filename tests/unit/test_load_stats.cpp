@@ -55,6 +55,21 @@ TEST(LoadStats, BurstsOfSpikesAreOneBreakingEventEach) {
   EXPECT_EQ(s.events, 10);
 }
 
+TEST(LoadStats, QuietShareIsTheTimeTheLoadLetsGo) {
+  // Ramps to 100 over 1 s, then 1 s of no load, five times: half the samples are quiet (plus
+  // the ramp's first 1%). An offset sine never lets go, and an all-zero record is all quiet.
+  const double dt = 0.005;
+  std::vector<double> cycles, sine;
+  for (int k = 0; k < 2000; ++k) {
+    const double t = std::fmod(k * dt, 2.0);
+    cycles.push_back(t < 1.0 ? 100.0 * t : 0.0);
+    sine.push_back(50.0 + 20.0 * std::sin(2 * M_PI * k * dt));
+  }
+  EXPECT_NEAR(series_stats(cycles, dt).quiet_share, 0.505, 0.003);
+  EXPECT_EQ(series_stats(sine, dt).quiet_share, 0.0);
+  EXPECT_EQ(series_stats(std::vector<double>(50, 0.0), dt).quiet_share, 1.0);
+}
+
 // Progress lines: each unit rounds before it is split, so no "2m60s" (179.6 s) or "1h60m".
 TEST(FormatDuration, RoundsBeforeSplittingIntoUnits) {
   EXPECT_EQ(icedem::io::format_duration(42.4), "42s");
