@@ -241,7 +241,7 @@ int summarise_run(const std::string& dir, bool force, const SummaryWindow& w) {
       std::cerr << "icedem summary: " << dir << " holds no run (no " << f << ")\n";
       return 2;
     }
-  if (windowed && target == out / "summary.json") {
+  if (windowed && fs::weakly_canonical(target) == fs::weakly_canonical(out / "summary.json")) {
     std::cerr << "icedem summary: --output: a windowed summary may not replace the run's summary.json\n";
     return 2;
   }

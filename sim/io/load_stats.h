@@ -15,7 +15,7 @@ struct SeriesStats {
   // spikes of one breaking event (particle impacts) merge into one peak.
   double period_events = 0;    // s, mean interval between events (0: fewer than 2)
   int events = 0;
-  // Share of the samples whose magnitude is below 1% of the largest: the time the structure
+  // Share of the samples whose magnitude is at most 1% of the largest: the time the structure
   // is (nearly) free of ice. Near 0 when broken ice keeps the face loaded between failures.
   double quiet_share = 0;
 };

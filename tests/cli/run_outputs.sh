@@ -46,7 +46,8 @@ wsamples=$(sed -n 's/.*"load_samples": \([0-9]*\).*/\1/p' "$tmp/window.json")
   { echo "FAIL: window $from-$to s summarised $wsamples samples, $inside lie inside it"; exit 1; }
 grep -q '"window_s"' "$tmp/window.json" || { echo "FAIL: window summary lacks window_s"; exit 1; }
 [ "$(md5sum < "$tmp/a/summary.json")" = "$before" ] || { echo "FAIL: a window changed summary.json"; exit 1; }
-for bad in "--to $(awk -v e="$end" 'BEGIN { print e * 2 }')" "--from $to --to $from" "--from $from --output $tmp/a/summary.json"; do
+for bad in "--to $(awk -v e="$end" 'BEGIN { print e * 2 }')" "--from $to --to $from" "--from $from --output $tmp/a/summary.json --force" \
+           "--from $from --output $tmp/a/./summary.json --force"; do
   rc=0; "$icedem" summary "$tmp/a" $bad >/dev/null 2>&1 || rc=$?
   [ "$rc" -eq 2 ] || { echo "FAIL: summary $bad gave rc $rc, expected 2"; exit 1; }
 done
