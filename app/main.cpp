@@ -1,8 +1,11 @@
 // The icedem command line.
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <exception>
+#include <filesystem>
 #include <iostream>
+#include <set>
 
 #include "icedem_commit.h"
 #include "app/bench.h"
@@ -14,22 +17,55 @@
 #include "sim/scene/scene_toml.h"
 #include "sim/backend/stepper.h"
 
+namespace {
+
+// Number checks with plain messages ("must be a finite number > 0"), not CLI11's ranges.
+CLI::Validator number(bool allow_zero) {
+  return CLI::Validator(
+      [allow_zero](std::string& v) -> std::string {
+        char* end = nullptr;
+        const double x = std::strtod(v.c_str(), &end);
+        if (v.empty() || *end) return "'" + v + "' is not a number";
+        if (!std::isfinite(x)) return "must be finite (is " + v + ")";
+        if (allow_zero ? x < 0 : x <= 0) return std::string("must be ") + (allow_zero ? ">= 0" : "> 0") + " (is " + v + ")";
+        return "";
+      },
+      "");
+}
+CLI::Validator whole(bool allow_zero) {
+  return CLI::Validator(
+      [allow_zero](std::string& v) -> std::string {
+        char* end = nullptr;
+        const long long x = std::strtoll(v.c_str(), &end, 10);
+        if (v.empty() || *end) return "'" + v + "' is not a whole number";
+        if (allow_zero ? x < 0 : x <= 0) return std::string("must be ") + (allow_zero ? ">= 0" : "> 0") + " (is " + v + ")";
+        return "";
+      },
+      "");
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"icedem: GPU discrete-element simulation of level ice on offshore structures"};
   app.set_version_flag("--version", std::string(ICEDEM_VERSION) + " (" + ICEDEM_COMMIT + ")");
   app.require_subcommand(1);
+  app.option_defaults()->always_capture_default();
+  const CLI::Validator positive = number(false), non_negative = number(true), count = whole(false),
+                       count0 = whole(true);
 
   icedem::app::BenchOptions bench;
   auto* b = app.add_subcommand("bench", "Measure particle-steps per second on a torn two-layer sheet");
   b->add_option("--particles,-n", bench.sizes, "Sheet sizes (particles), one run each")->expected(1, -1);
   b->add_option("--backend", bench.backends, "Backends: auto, cpu, cuda")->expected(1, -1);
-  b->add_option("--steps", bench.steps, "Timed steps")->check(CLI::PositiveNumber);
-  b->add_option("--warmup", bench.warmup, "Untimed steps first")->check(CLI::NonNegativeNumber);
+  b->add_option("--steps", bench.steps, "Timed steps")->check(count);
+  b->add_option("--warmup", bench.warmup, "Untimed steps first")->check(count0);
   b->add_option("--json", bench.json, "Write the results as JSON to this file");
   b->add_option("--scene", bench.scene, "Also time this scene's first steps with and without its legs");
   b->add_option("--run", bench.run, "Also time the state of this run folder's last checkpoint (later, broken ice)");
-  b->add_flag("!--no-phases", bench.phases, "Skip the timing of the parts of the step");
-  b->add_option("--phase-steps", bench.phase_steps, "Steps for each part's timing")->check(CLI::PositiveNumber);
+  bool no_phases = false;
+  b->add_flag("--no-phases", no_phases, "Skip the timing of the parts of the step");
+  b->add_option("--phase-steps", bench.phase_steps, "Steps for each part's timing")->check(count);
 
   icedem::app::RunOptions run;
   auto* r = app.add_subcommand("run", "Run a scene: loads.csv, summary.json, loads.png, log.txt in the run folder");
@@ -38,14 +74,19 @@ int main(int argc, char** argv) {
   r->add_option("--backend", run.backend, "auto, cpu or cuda")->check(CLI::IsMember({"auto", "cpu", "cuda"}));
   r->add_option("--out", run.out, "Run folder (default out/<scene name>)");
   r->add_option("--set", run.sets, "Override a scene key: --set section.key=value")->expected(1)->take_all();
-  r->add_option("--duration", run.duration, "Simulated seconds (overrides time.duration)")->check(CLI::PositiveNumber);
-  r->add_flag("--force", run.force, "Replace an existing run folder");
-  auto* only = r->add_option("--only-leg", run.only_leg, "Keep only this leg (one-leg reference for icedem shielding)");
+  r->add_option("--duration", run.duration,
+                "Simulated seconds (overrides time.duration; with --resume, a longer one extends a run)")
+      ->check(positive)
+      ->type_name("SECONDS")
+      ->default_str("the scene's");
+  r->add_flag("--force", run.force, "Replace an earlier run folder of icedem's (never a folder icedem did not make)");
+  r->add_option("--only-leg", run.only_leg, "Keep only this leg (one-leg reference for icedem shielding)")
+      ->type_name("NAME");
   r->add_option("--lead", run.lead,
-                "With --only-leg: move the leg this many seconds of drive upstream, so the same ice meets it that "
-                "much sooner (icedem shielding shifts its times back)")
-      ->check(CLI::NonNegativeNumber)
-      ->needs(only);
+                "With --only-leg: move the leg this many seconds of drive upstream (icedem shielding shifts its "
+                "times back)")
+      ->check(non_negative)
+      ->type_name("SECONDS");
 
   std::string info_scene;
   std::vector<std::string> info_sets;
@@ -53,10 +94,10 @@ int main(int argc, char** argv) {
   inf->add_option("scene", info_scene, "Scene file (TOML)")->required();
   inf->add_option("--set", info_sets, "Override a scene key")->expected(1)->take_all();
 
-  std::string val_scene;
+  std::vector<std::string> val_scenes;
   std::vector<std::string> val_sets;
-  auto* val = app.add_subcommand("validate", "Check a scene without running it");
-  val->add_option("scene", val_scene, "Scene file (TOML)")->required();
+  auto* val = app.add_subcommand("validate", "Check scenes without running them");
+  val->add_option("scene", val_scenes, "Scene files (TOML)")->required()->expected(1, -1);
   val->add_option("--set", val_sets, "Override a scene key")->expected(1)->take_all();
 
   icedem::app::SweepOptions sweep;
@@ -66,7 +107,10 @@ int main(int argc, char** argv) {
   sw->add_option("--set", sweep.sets, "Fixed override for every case")->expected(1)->take_all();
   sw->add_option("--out", sweep.out, "Sweep folder (default out/<scene name>-sweep)");
   sw->add_option("--backend", sweep.backend, "auto, cpu or cuda")->check(CLI::IsMember({"auto", "cpu", "cuda"}));
-  sw->add_option("--duration", sweep.duration, "Simulated seconds for every case")->check(CLI::PositiveNumber);
+  sw->add_option("--duration", sweep.duration, "Simulated seconds for every case")
+      ->check(positive)
+      ->type_name("SECONDS")
+      ->default_str("the scene's");
   sw->add_flag("--force", sweep.force, "Replace an existing sweep folder");
   sw->add_flag("--emit-slurm", sweep.emit_slurm, "Write a Slurm job-array script (one task a case) instead of running");
   sw->add_flag("--collect", sweep.collect, "Only gather the finished cases into sweep.csv");
@@ -79,9 +123,9 @@ int main(int argc, char** argv) {
   ren->add_option("--color", rr.color, "bond_state, floe, speed, depth")
       ->check(CLI::IsMember({"bond_state", "floe", "speed", "depth"}));
   ren->add_option("--format", rr.format, "mp4 or png")->check(CLI::IsMember({"mp4", "png"}));
-  ren->add_option("--width", rr.width, "Frame width")->check(CLI::PositiveNumber);
-  ren->add_option("--height", rr.height, "Frame height")->check(CLI::PositiveNumber);
-  ren->add_option("--fps", rr.fps, "Video frame rate (default: one frame per snapshot in real time)");
+  ren->add_option("--width", rr.width, "Frame width")->check(count)->default_str("the scene's");
+  ren->add_option("--height", rr.height, "Frame height")->check(count)->default_str("the scene's");
+  ren->add_option("--fps", rr.fps, "Video frame rate")->check(positive)->default_str("one frame per snapshot in real time");
 
   std::string cal_scene, cal_backend = "cpu";
   std::vector<std::string> cal_sets;
@@ -107,21 +151,41 @@ int main(int argc, char** argv) {
   sh->add_option("rig", sh_rig, "Run folder of the rig")->required()->check(CLI::ExistingDirectory);
   sh->add_option("--reference", sh_refs, "Run folder of one leg alone (icedem run SCENE --only-leg NAME)")
       ->required()->expected(1)->take_all()->check(CLI::ExistingDirectory);
-  sh->add_option("--window", sh_window, "Seconds of the moving windows in shielding.csv")->check(CLI::PositiveNumber);
+  sh->add_option("--window", sh_window, "Seconds of the moving windows in shielding.csv")->check(positive);
   sh->add_option("--from", sh_from, "Compare from this time on (s, the rig's clock), e.g. after the first impact")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative);
 
-  app.footer("Exit codes: 0 ok, 2 bad input, 3 the simulation stopped (unstable), 1 other failures.");
+  app.footer(
+      "Exit codes: 0 ok, 2 bad input (scene, options, files, checkpoint), 3 the simulation stopped (unstable), "
+      "130 interrupted (SIGINT or SIGTERM; a checkpoint was written), 1 other failures.");
+  // A first word that is no command and no option: name it and list the commands.
+  if (argc > 1 && argv[1][0] != '-') {
+    std::set<std::string> names;
+    std::string list;
+    for (const auto* c : app.get_subcommands([](const CLI::App*) { return true; })) {
+      names.insert(c->get_name());
+      list += (list.empty() ? "" : ", ") + c->get_name();
+    }
+    if (!names.count(argv[1])) {
+      std::cerr << "icedem: unknown command '" << argv[1] << "' (commands: " << list << "; icedem --help)\n";
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
+  bench.phases = !no_phases;
   try {
     if (*b) return icedem::app::run_bench(bench);
     if (*r) {
       if (run.scene.empty() == run.resume.empty()) {
         std::cerr << "icedem run: give either a scene file or --resume RUN_DIR\n";
+        return 2;
+      }
+      if (run.lead > 0 && run.only_leg.empty()) {
+        std::cerr << "icedem run: --lead needs --only-leg (it moves that leg upstream)\n";
         return 2;
       }
       return icedem::app::run_scene(run);
@@ -132,7 +196,21 @@ int main(int argc, char** argv) {
     if (*cal) return icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend);
     if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);
-    if (*val) return icedem::app::validate_scene(val_scene, val_sets);
+    if (*val) {
+      int rc = 0;
+      for (const auto& f : val_scenes) {
+        try {
+          icedem::app::validate_scene(f, val_sets);
+        } catch (const icedem::scene::SceneError& e) {
+          std::cerr << "icedem: " << e.what() << "\n";
+          rc = 2;
+        } catch (const std::invalid_argument& e) {
+          std::cerr << "icedem: " << f << ": " << e.what() << "\n";
+          rc = 2;
+        }
+      }
+      return rc;
+    }
   } catch (const icedem::scene::SceneError& e) {
     std::cerr << "icedem: " << e.what() << "\n";
     return 2;
@@ -141,6 +219,15 @@ int main(int argc, char** argv) {
     return 3;
   } catch (const std::invalid_argument& e) {
     std::cerr << "icedem: " << e.what() << "\n";
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path that cannot be written or read: name it and say why.
+    std::cerr << "icedem: " << e.path1().string() << ": " << e.code().message();
+    if (!e.path2().empty()) std::cerr << " (" << e.path2().string() << ")";
+    std::cerr << "\n";
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "icedem: out of memory (the scene is too large for this machine; icedem info SCENE estimates it)\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "icedem: " << e.what() << "\n";

@@ -20,6 +20,7 @@
 #include "sim/io/checkpoint.h"
 #include "sim/io/floe_sizes.h"
 #include "sim/io/jam_output.h"
+#include "sim/io/run_folder.h"
 #include "sim/io/run_output.h"
 #include "sim/io/vtk_writer.h"
 #include "app/video.h"
@@ -94,11 +95,22 @@ json iso_json(const scene::SceneDesc& d, const LegSpec& l) {
   return {};
 }
 
+// A period that the record does not define (fewer than two peaks or events, no spectral
+// peak) is null, never 0.
+json period(double s) { return s > 0 && std::isfinite(s) ? json(s) : json(nullptr); }
+
+std::string period_text(double s) {
+  if (!(s > 0) || !std::isfinite(s)) return "undefined";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g s", s);
+  return b;
+}
+
 json stats_json(const io::SeriesStats& s) {
   return {{"max", s.max},   {"min", s.min},
           {"mean", s.mean}, {"std", s.std},
-          {"period_spectral_s", s.period_spectral}, {"period_peaks_s", s.period_peaks},
-          {"breaking_events", s.events}, {"period_events_s", s.period_events},
+          {"period_spectral_s", period(s.period_spectral)}, {"period_peaks_s", period(s.period_peaks)},
+          {"breaking_events", s.events}, {"period_events_s", period(s.period_events)},
           {"peaks", s.peaks}, {"quiet_share", s.quiet_share}};
 }
 
@@ -136,8 +148,8 @@ std::string add_load_summary(json& summary, const scene::SceneDesc& d, const io:
       if (k == front) continue;
       const auto& f = ls.legs[front].fx;
       ratios.push_back({{"leg", ls.legs[k].name},
-                        {"max_Fx_over_front", f.max != 0 ? ls.legs[k].fx.max / f.max : 0.0},
-                        {"mean_Fx_over_front", f.mean != 0 ? ls.legs[k].fx.mean / f.mean : 0.0}});
+                        {"max_Fx_over_front", f.max != 0 ? json(ls.legs[k].fx.max / f.max) : json(nullptr)},
+                        {"mean_Fx_over_front", f.mean != 0 ? json(ls.legs[k].fx.mean / f.mean) : json(nullptr)}});
     }
     summary["rear_over_front"] = {{"front", ls.legs[front].name}, {"legs", ratios}};
   }
@@ -191,7 +203,7 @@ int validate_scene(const std::string& path, const std::vector<std::string>& sets
   const scene::SceneDesc d = scene::load_scene(path, sets);
   const scene::Simulation sim = scene::build_simulation(d);
   std::cout << path << ": valid (" << sim.state.size() << " particles, " << sim.state.bonds.size() << " bonds, "
-            << d.structure.legs.size() << " legs)\n";
+            << d.structure.legs.size() << (d.structure.legs.size() == 1 ? " leg)\n" : " legs)\n");
   return 0;
 }
 
@@ -280,7 +292,9 @@ int summarise_run(const std::string& dir, bool force, const SummaryWindow& w) {
   const double sample_dt = (loads.back().time - loads.front().time) / static_cast<double>(loads.size() - 1);
   json summary = {{"icedem", ICEDEM_VERSION},
                   {"commit", ICEDEM_COMMIT},
-                  {"scene", (out / "resolved.toml").string()},
+                  {"scene", io::marker_scene(out, io::FolderKind::kRun).empty()
+                                ? (out / "resolved.toml").string()
+                                : io::marker_scene(out, io::FolderKind::kRun)},
                   {"name", d.name},
                   {"recomputed_from", "loads.csv and jam.csv (icedem summary)"},
                   {"particles", sim.state.size()},
@@ -317,8 +331,9 @@ int summarise_run(const std::string& dir, bool force, const SummaryWindow& w) {
   }
   fs::rename(tmp, target);
   for (const auto& l : ls.legs)
-    std::printf("%s: Fx max %.1f kN, mean %.1f kN; Fy max %.1f kN, mean %.1f kN; breaking events every %.2f s\n",
-                l.name.c_str(), l.fx.max / 1e3, l.fx.mean / 1e3, l.fy.max / 1e3, l.fy.mean / 1e3, l.fx.period_events);
+    std::printf("%s: Fx max %.1f kN, mean %.1f kN; Fy max %.1f kN, mean %.1f kN; breaking events every %s\n",
+                l.name.c_str(), l.fx.max / 1e3, l.fx.mean / 1e3, l.fy.max / 1e3, l.fy.mean / 1e3,
+                period_text(l.fx.period_events).c_str());
   if (!jam_line.empty()) std::printf("%s\n", jam_line.c_str());
   std::printf("wrote %s\n", target.string().c_str());
   if (windowed) return 0;  // loads.png shows the whole record
@@ -330,19 +345,30 @@ int summarise_run(const std::string& dir, bool force, const SummaryWindow& w) {
   return 0;
 }
 
+std::uint32_t scene_checksum(scene::SceneDesc d) {
+  d.time.duration = 0;  // --resume --duration may extend a run: its checkpoints stay valid
+  return io::crc32_of(scene::scene_to_toml(d));
+}
+
 std::string load_checkpointed_run(const std::string& dir, CheckpointedRun& r) {
   const fs::path rt = fs::path(dir) / "resolved.toml", ck = fs::path(dir) / "checkpoint.bin";
-  if (!fs::exists(rt) || !fs::exists(ck))
-    return dir + " holds no resumable run (needs resolved.toml and checkpoint.bin)";
+  if (!fs::is_directory(dir)) return dir + " is not a run folder";
+  if (!fs::exists(rt)) return dir + " holds no run (no resolved.toml)";
+  if (!fs::exists(ck))
+    return dir + " has no checkpoint.bin: the run stopped before its first checkpoint. Checkpoints are written every "
+                 "output.checkpoint_wall_interval s of wall time (default 600), every output.checkpoint_interval s "
+                 "of simulated time (default none), at SIGINT or SIGTERM and at the end of the run";
   r.scene = scene::load_scene(rt.string());
   std::ifstream f(rt);
   std::stringstream ss;
   ss << f.rdbuf();
   r.resolved = ss.str();
-  r.scene_crc = io::crc32_of(r.resolved);
+  r.scene_crc = scene_checksum(r.scene);
   r.sim = scene::build_simulation(r.scene);
   try {
-    r.snap = io::read_checkpoint(ck.string(), r.scene_crc);
+    std::string rec;
+    r.snap = io::read_checkpoint(ck.string(), r.scene_crc, &rec);
+    r.record = io::decode_record(rec, ck.string());
   } catch (const io::CheckpointError& e) {
     return e.what();
   }
@@ -358,11 +384,50 @@ std::string load_checkpointed_run(const std::string& dir, CheckpointedRun& r) {
   return "";
 }
 
+namespace {
+
+// The scene of a new run: the file with its overrides, --duration and --only-leg applied.
+// Returns "" or the reason (exit 2).
+std::string scene_of_new_run(const RunOptions& o, scene::SceneDesc& d) {
+  d = scene::load_scene(o.scene, o.sets);
+  if (o.duration > 0) d.time.duration = o.duration;
+  if (o.only_leg.empty()) return "";
+  // The same ice against one of the legs alone: the reference of its shielding ratio.
+  Structure alone = d.structure;
+  alone.legs.clear();
+  alone.members.clear();
+  std::string names;
+  // --lead: the ice moves at the drive speed, so the ice that meets the leg at t meets it,
+  // moved lead x speed upstream, at t - lead; the rig's time is this run's plus time.lead.
+  const double step = o.lead * d.drive.speed, dir = d.drive.direction_deg * M_PI / 180.0;
+  if (o.lead > 0 && !(d.drive.speed > 0))
+    return "--lead: " + o.scene + " has no drive (drive.speed = 0): the ice would not come sooner";
+  for (auto l : d.structure.legs) {
+    names += (names.empty() ? "" : ", ") + l.name;
+    if (l.name != o.only_leg) continue;
+    l.x -= step * std::cos(dir);
+    l.y -= step * std::sin(dir);
+    add_leg(alone, l);
+  }
+  if (alone.legs.empty())
+    return "--only-leg " + o.only_leg + ": " + o.scene + " has no such leg (legs: " + (names.empty() ? "none" : names) + ")";
+  d.structure = alone;
+  d.name += "-" + o.only_leg + "-alone";
+  if (o.lead > 0) {
+    d.time.lead = o.lead;
+    // Timed changes of drive and current come lead s sooner too (those before lead at once).
+    for (auto& e : d.timeline) e.time = std::max(0.0, e.time - o.lead);
+  }
+  return "";
+}
+
+}  // namespace
+
 int run_scene(const RunOptions& o) {
   const bool resuming = !o.resume.empty();
   fs::path out;
   scene::SceneDesc d;
-  std::string resolved;
+  std::string resolved, scene_path;
   CheckpointedRun cr;
   if (resuming) {
     out = o.resume;
@@ -376,51 +441,41 @@ int run_scene(const RunOptions& o) {
       return 2;
     }
     d = cr.scene;
-    resolved = cr.resolved;
-    if (o.duration > 0) d.time.duration = o.duration;
-  } else {
-    d = scene::load_scene(o.scene, o.sets);
-    if (o.duration > 0) d.time.duration = o.duration;
-    if (!o.only_leg.empty()) {
-      // The same ice against one of the legs alone: the reference of its shielding ratio.
-      Structure alone = d.structure;
-      alone.legs.clear();
-      alone.members.clear();
-      std::string names;
-      // --lead: the ice moves at the drive speed, so the ice that meets the leg at t meets it,
-      // moved lead x speed upstream, at t - lead; the rig's time is this run's plus time.lead.
-      const double step = o.lead * d.drive.speed, dir = d.drive.direction_deg * M_PI / 180.0;
-      if (o.lead > 0 && !(d.drive.speed > 0)) {
-        std::cerr << "icedem: --lead: " << o.scene << " has no drive (drive.speed = 0): the ice would not come sooner\n";
+    const double dt = cr.sim.params.step.dt;
+    const double at = static_cast<double>(cr.snap.steps) * dt;
+    const long long planned = static_cast<long long>(std::ceil(d.time.duration / dt - 1e-9));
+    if (o.duration > 0) {
+      if (static_cast<long long>(std::ceil(o.duration / dt - 1e-9)) <= cr.snap.steps) {
+        std::cerr << "icedem: cannot resume: " << o.resume << " is already at t = " << at << " s; --duration "
+                  << o.duration << " must be longer than that\n";
         return 2;
       }
-      for (auto l : d.structure.legs) {
-        names += (names.empty() ? "" : ", ") + l.name;
-        if (l.name != o.only_leg) continue;
-        l.x -= step * std::cos(dir);
-        l.y -= step * std::sin(dir);
-        add_leg(alone, l);
-      }
-      if (alone.legs.empty()) {
-        std::cerr << "icedem: --only-leg " << o.only_leg << ": " << o.scene << " has no such leg (legs: " << names << ")\n";
-        return 2;
-      }
-      d.structure = alone;
-      d.name += "-" + o.only_leg + "-alone";
-      if (o.lead > 0) {
-        d.time.lead = o.lead;
-        // Timed changes of drive and current come lead s sooner too (those before lead at once).
-        for (auto& e : d.timeline) e.time = std::max(0.0, e.time - o.lead);
-      }
-    }
-    out = o.out.empty() ? fs::path("out") / d.name : fs::path(o.out);
-    if (fs::exists(out) && !fs::is_empty(out) && !o.force) {
-      std::cerr << "icedem: " << out.string() << " exists and holds an earlier run; use --force to replace it\n";
+      d.time.duration = o.duration;
+    } else if (cr.snap.steps >= planned) {
+      std::cerr << "icedem: cannot resume: " << o.resume << " finished its " << d.time.duration
+                << " s (time.duration); to extend it, give a longer --duration, e.g. --resume " << o.resume
+                << " --duration " << 2 * d.time.duration << "\n";
       return 2;
     }
     resolved = scene::scene_to_toml(d);
+    scene_path = io::marker_scene(out, io::FolderKind::kRun);
+    if (scene_path.empty()) scene_path = (out / "resolved.toml").string();
+  } else {
+    const std::string why = scene_of_new_run(o, d);
+    if (!why.empty()) {
+      std::cerr << "icedem: " << why << "\n";
+      return 2;
+    }
+    out = o.out.empty() ? fs::path("out") / d.name : fs::path(o.out);
+    const std::string refuse = io::why_not_writable(out, io::FolderKind::kRun, o.force);
+    if (!refuse.empty()) {
+      std::cerr << "icedem: --out " << refuse << "\n";
+      return 2;
+    }
+    resolved = scene::scene_to_toml(d);
+    scene_path = fs::absolute(o.scene).lexically_normal().string();
   }
-  const std::uint32_t scene_crc = io::crc32_of(resolved);
+  const std::uint32_t scene_crc = scene_checksum(d);
   scene::Simulation sim = resuming ? std::move(cr.sim) : scene::build_simulation(d);
   if (resuming) sim.options.resume = &cr.snap;
   const Backend backend = parse_backend(o.backend);
@@ -440,39 +495,71 @@ int run_scene(const RunOptions& o) {
   }
   auto stepper = make_stepper(backend, sim.state, sim.params, sim.options);
   // The inputs are good and the device holds the run: only now touch the output folder.
+  std::vector<std::string> foreign;
   if (!resuming) {
-    if (fs::exists(out)) fs::remove_all(out);
-    fs::create_directories(out);
-    std::ofstream r(out / "resolved.toml");
-    r << resolved;
+    if (fs::exists(out)) foreign = io::clear_outputs(out, io::FolderKind::kRun);
+    io::create_folder(out, io::FolderKind::kRun, scene_path);
+  } else {
+    // The earlier run's results describe a record that is about to change: they go now and
+    // come back, complete, when this run ends.
+    for (const char* f : {"summary.json", "loads.png", "floes.csv"}) fs::remove(out / f);
   }
+  io::write_file_atomic(out / "resolved.toml", resolved);  // with the duration this run goes to
   Log log(out / "log.txt", resuming);
   const auto& p = stepper->params();
+  const double dt = p.step.dt;
   const double n = static_cast<double>(sim.state.size());
   if (resuming)
     log.line("resumed at t = ", stepper->time(), " s (step ", stepper->counters().steps, ") from ",
-             (out / "checkpoint.bin").string());
+             (out / "checkpoint.bin").string(), ", running to ", d.time.duration, " s");
   else
-    log.line("icedem ", ICEDEM_VERSION, " (", ICEDEM_COMMIT, ") run of ", o.scene);
+    log.line("icedem ", ICEDEM_VERSION, " (", ICEDEM_COMMIT, ") run of ", scene_path);
+  if (!foreign.empty()) {
+    std::string list;
+    for (const auto& f : foreign) list += (list.empty() ? "" : ", ") + f;
+    log.line("note: --force kept what icedem did not write in ", out.string(), ": ", list);
+  }
   log.line("backend ", backend_name(stepper->backend()), " on ", stepper->device_name());
-  log.line(sim.state.size(), " particles, ", sim.state.bonds.size(), " bonds, ", d.structure.legs.size(), " legs, dt ",
-           p.step.dt, " s, duration ", d.time.duration, " s");
+  log.line(sim.state.size(), " particles, ", sim.state.bonds.size(), " bonds, ", d.structure.legs.size(),
+           d.structure.legs.size() == 1 ? " leg" : " legs", ", dt ", dt, " s, duration ", d.time.duration, " s");
   log.line("search grid ", grid_description(sim));
-  io::LoadWriter loads((out / "loads.csv").string(), d.structure.legs, resuming ? stepper->time() : -1.0);
+  for (const auto& w : sim.warnings) log.line("warning: ", w);
+
+  // Everything periodic happens at whole steps: what is due at time T happens at the first step
+  // at or after T, whatever else splits the stepping (checkpoints, frames, signals).
+  auto step_at = [dt](double T) { return static_cast<long long>(std::ceil(T / dt - 1e-9)); };
+  const long long total = step_at(d.time.duration);
+  long long done = stepper->counters().steps;
+  // The first index k >= 0 of a series k * interval whose step is at least `from`.
+  auto first_due = [&](double interval, long long from) {
+    long long k = std::max<long long>(0, static_cast<long long>(std::floor(static_cast<double>(from) * dt / interval)) - 1);
+    while (step_at(static_cast<double>(k) * interval) < from) ++k;
+    return k;
+  };
+
+  io::LoadWriter loads((out / "loads.csv").string(), d.structure.legs, resuming ? stepper->time() : -1.0,
+                       resuming ? &cr.record.loads : nullptr);
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
+  std::unique_ptr<io::JamWriter> jams;
+  auto last_ckpt_wall = std::chrono::steady_clock::now();
   auto checkpoint = [&] {
     loads.write(stepper->take_load_samples());
-    io::write_checkpoint((out / "checkpoint.bin").string(), stepper->snapshot(), scene_crc);
-    log.file() << "checkpoint at t = " << stepper->time() << " s\n";
+    io::RunRecord rec{loads.all(), jams ? jams->all() : std::vector<JamStats>{}};
+    io::write_checkpoint((out / "checkpoint.bin").string(), stepper->snapshot(), scene_crc, io::encode_record(rec));
+    log.file() << "checkpoint at t = " << stepper->time() << " s" << std::endl;
+    last_ckpt_wall = std::chrono::steady_clock::now();
   };
   const double ck = d.output.checkpoint_interval;
-  double next_ckpt = ck > 0 ? (std::floor(stepper->time() / ck + 1e-9) + 1) * ck : 1e300;
+  const double ck_wall = d.output.checkpoint_wall_interval;
+  // Steps after `done` at which the next simulated-time checkpoint falls (written after the step).
+  long long next_ckpt = ck > 0 ? first_due(ck, done + 1) : 0;
 
-  // VTK snapshots k = 0, 1, ... at k * snapshot_interval; on resume, keep those up to the checkpoint.
+  // VTK snapshots k = 0, 1, ... at step_at(k * snapshot_interval); a resumed run keeps those
+  // written before its checkpoint (at their own times) and removes later ones.
   const double si = d.output.snapshot_interval;
   const fs::path vtk = out / "vtk";
-  io::PvdWriter pvd((vtk / "ice.pvd").string());
+  io::PvdWriter pvd((vtk / "ice.pvd").string(), d.structure.legs.empty() ? "" : "legs.vtp");
   long long next_snap = 0;
   HostState snap_state;  // sized like the state only when snapshots are written
   if (si > 0) snap_state = sim.state;
@@ -491,8 +578,8 @@ int run_scene(const RunOptions& o) {
     fs::create_directories(vtk);
     if (!d.structure.legs.empty()) io::write_mesh_vtp((vtk / "legs.vtp").string(), io::structure_mesh(d.structure));
     if (resuming) {
-      while (next_snap * si <= stepper->time() + 0.5 * p.step.dt && fs::exists(vtk / snap_name(next_snap))) {
-        pvd.add(next_snap * si, snap_name(next_snap));
+      while (step_at(static_cast<double>(next_snap) * si) <= done && fs::exists(vtk / snap_name(next_snap))) {
+        pvd.add(static_cast<double>(step_at(static_cast<double>(next_snap) * si)) * dt, snap_name(next_snap));
         ++next_snap;
       }
       for (long long k = next_snap; fs::exists(vtk / snap_name(k)); ++k) fs::remove(vtk / snap_name(k));
@@ -501,26 +588,29 @@ int run_scene(const RunOptions& o) {
     }
   }
 
-  // Jamming counts between the legs every jam_interval (rigs of two legs or more).
+  // Jamming counts between the legs every jam_interval (rigs of two legs or more), taken before
+  // the step they fall on.
   const double ji = d.structure.legs.size() >= 2 ? d.output.jam_interval : 0.0;
   const auto zone = io::jam_zone(d.structure);
   const double jam_reach = 0.25 * p.particle.radius;
-  std::unique_ptr<io::JamWriter> jams;
   long long next_jam = 0;
   if (ji > 0) {
-    jams = std::make_unique<io::JamWriter>((out / "jam.csv").string(), p.particle.mass, resuming ? stepper->time() : -1.0);
-    next_jam = static_cast<long long>(std::floor(stepper->time() / ji + 1e-9)) + (resuming ? 1 : 0);
+    jams = std::make_unique<io::JamWriter>((out / "jam.csv").string(), p.particle.mass,
+                                           resuming ? stepper->time() : -1.0, resuming ? &cr.record.jams : nullptr);
+    next_jam = first_due(ji, done);
   }
   std::unique_ptr<VideoRecorder> video;
   long long next_frame = 0, first_frame = 0;
+  double frame_dt = 0;
   if (d.render.enabled) {
     // A resumed run records its own part, named by the time it starts from.
     std::string part;
+    frame_dt = 1.0 / d.render.fps;
     if (resuming) {
       char b[64];
       std::snprintf(b, sizeof b, "video_from_%gs", stepper->time());
       part = b;
-      next_frame = static_cast<long long>(std::ceil(stepper->time() * d.render.fps - 1e-6));
+      next_frame = first_due(frame_dt, done + 1);
     }
     first_frame = next_frame;
     video = std::make_unique<VideoRecorder>(d, sim.state, *stepper, out.string(), true, part);
@@ -534,107 +624,98 @@ int run_scene(const RunOptions& o) {
       ++next_frame;
     }
   }
-  const long long total = static_cast<long long>(std::ceil(d.time.duration / p.step.dt - 1e-9));
-  long long done = stepper->counters().steps;
   const bool tty = isatty(STDOUT_FILENO);
   std::size_t next_event = 0;
-  while (next_event < d.timeline.size() && d.timeline[next_event].time < stepper->time() - 0.5 * p.step.dt)
+  while (next_event < d.timeline.size() && step_at(d.timeline[next_event].time) < done)
     ++next_event;  // already applied before the checkpoint
   const double t_start = stepper->time();
   const auto t0 = std::chrono::steady_clock::now();
   auto last_print = t0;
   const long long done0 = done;
-  const int chunk = 200;
-  std::size_t broken = 0;
-  while (done < total) {
-    if (ji > 0 && stepper->time() >= next_jam * ji - 0.5 * p.step.dt) {
-      const JamStats js = stepper->jam_stats(zone, jam_reach);
-      jams->write(js);
-      if (video) video->set_jam(js, p.particle.mass);
-      ++next_jam;
-    }
-    while (next_event < d.timeline.size() && d.timeline[next_event].time <= stepper->time() + 0.5 * p.step.dt) {
-      const auto& e = d.timeline[next_event++];
-      if (e.set_drive) stepper->set_drive_velocity(scene::drive_vector(e.drive_speed, e.drive_direction_deg));
-      if (e.set_current) stepper->set_current(e.current);
-      log.line("t = ", stepper->time(), " s: timeline event ", next_event);
-    }
-    long long n_now = std::min<long long>(chunk, total - done);
-    if (next_event < d.timeline.size()) {
-      const long long to_event =
-          static_cast<long long>(std::ceil((d.timeline[next_event].time - stepper->time()) / p.step.dt - 1e-9));
-      n_now = std::max<long long>(1, std::min(n_now, to_event));
-    }
-    const long long to_ckpt = static_cast<long long>(std::ceil((next_ckpt - stepper->time()) / p.step.dt - 1e-9));
-    n_now = std::max<long long>(1, std::min(n_now, to_ckpt));
-    if (video) {
-      const long long to_frame = static_cast<long long>(
-          std::ceil((next_frame * video->frame_interval() - stepper->time()) / p.step.dt - 1e-9));
-      n_now = std::max<long long>(1, std::min(n_now, to_frame));
-    }
-    if (ji > 0) {
-      const long long to_jam = static_cast<long long>(std::ceil((next_jam * ji - stepper->time()) / p.step.dt - 1e-9));
-      n_now = std::max<long long>(1, std::min(n_now, to_jam));
-    }
-    if (si > 0) {
-      const long long to_snap =
-          static_cast<long long>(std::ceil((next_snap * si - stepper->time()) / p.step.dt - 1e-9));
-      n_now = std::max<long long>(1, std::min(n_now, to_snap));
-    }
-    stepper->step(static_cast<int>(n_now));
-    done += n_now;
-    if (si > 0 && stepper->time() >= next_snap * si - 0.5 * p.step.dt) snapshot();
-    if (video && stepper->time() >= next_frame * video->frame_interval() - 0.5 * p.step.dt) {
-      auto smp = stepper->take_load_samples();
-      loads.write(smp);
-      video->frame(*stepper, smp);
-      ++next_frame;
-    }
-    if (stepper->time() >= next_ckpt - 0.5 * p.step.dt) {
-      checkpoint();
-      next_ckpt += ck;
-    }
-    if (g_stop) {
-      checkpoint();
-      if (video) video->finish();  // the part recorded so far stays a playable file
-      if (tty) std::printf("\n");
-      log.line("interrupted at t = ", stepper->time(), " s; continue with: icedem run --resume ", out.string());
-      return 130;
-    }
-    const auto now = std::chrono::steady_clock::now();
-    const double since = std::chrono::duration<double>(now - last_print).count();
-    if (since >= d.output.progress_interval || done == total) {
-      loads.write(stepper->take_load_samples());
-      broken = stepper->broken_bonds();
-      const double wall = std::chrono::duration<double>(now - t0).count();
-      const double sps = (done - done0) / wall;
-      char line[256];
-      std::snprintf(line, sizeof line, "t = %.3f / %.3f s (%5.1f%%)  %.0f steps/s  %.3g particle-steps/s  ETA %s  broken bonds %zu",
-                    stepper->time(), d.time.duration, 100.0 * done / total, sps, sps * n,
-                    io::format_duration((total - done) / sps).c_str(), broken);
-      if (tty) {
-        std::printf("\r%s\033[K", line);
-        std::fflush(stdout);
-      } else {
-        std::printf("%s\n", line);
-        std::fflush(stdout);  // a log file or pipe sees each line as it comes
+  const long long chunk = 200;
+  std::size_t broken = stepper->broken_bonds();
+  try {
+    while (done < total) {
+      if (ji > 0 && done >= step_at(static_cast<double>(next_jam) * ji)) {
+        const JamStats js = stepper->jam_stats(zone, jam_reach);
+        jams->write(js);
+        if (video) video->set_jam(js, p.particle.mass);
+        ++next_jam;
       }
-      log.file() << line << std::endl;
-      last_print = now;
+      while (next_event < d.timeline.size() && step_at(d.timeline[next_event].time) <= done) {
+        const auto& e = d.timeline[next_event++];
+        if (e.set_drive) stepper->set_drive_velocity(scene::drive_vector(e.drive_speed, e.drive_direction_deg));
+        if (e.set_current) stepper->set_current(e.current);
+        log.line("t = ", stepper->time(), " s: timeline event ", next_event);
+      }
+      long long until = std::min(done + chunk, total);
+      if (next_event < d.timeline.size()) until = std::min(until, step_at(d.timeline[next_event].time));
+      if (ck > 0) until = std::min(until, step_at(static_cast<double>(next_ckpt) * ck));
+      if (video) until = std::min(until, step_at(static_cast<double>(next_frame) * frame_dt));
+      if (ji > 0) until = std::min(until, step_at(static_cast<double>(next_jam) * ji));
+      if (si > 0) until = std::min(until, step_at(static_cast<double>(next_snap) * si));
+      const long long n_now = std::max<long long>(1, until - done);
+      stepper->step(static_cast<int>(n_now));
+      done += n_now;
+      if (si > 0 && done >= step_at(static_cast<double>(next_snap) * si)) snapshot();
+      if (video && done >= step_at(static_cast<double>(next_frame) * frame_dt)) {
+        auto smp = stepper->take_load_samples();
+        loads.write(smp);
+        video->frame(*stepper, smp);
+        ++next_frame;
+      }
+      const auto now = std::chrono::steady_clock::now();
+      if (ck > 0 && done >= step_at(static_cast<double>(next_ckpt) * ck)) {
+        checkpoint();
+        next_ckpt = first_due(ck, done + 1);
+      } else if (ck_wall > 0 && std::chrono::duration<double>(now - last_ckpt_wall).count() >= ck_wall && done < total) {
+        checkpoint();
+      }
+      if (g_stop) {
+        checkpoint();
+        if (video) video->finish();  // the part recorded so far stays a playable file
+        if (tty) std::printf("\n");
+        log.line("interrupted at t = ", stepper->time(), " s; continue with: icedem run --resume ", out.string());
+        return 130;
+      }
+      const double since = std::chrono::duration<double>(now - last_print).count();
+      if (since >= d.output.progress_interval || done == total) {
+        loads.write(stepper->take_load_samples());
+        broken = stepper->broken_bonds();
+        const double wall = std::chrono::duration<double>(now - t0).count();
+        const double sps = (done - done0) / wall;
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "t = %.3f / %.3f s (%5.1f%%)  %.0f steps/s  %.3g particle-steps/s  ETA %s  broken bonds %zu",
+                      stepper->time(), d.time.duration, 100.0 * done / total, sps, sps * n,
+                      io::format_duration((total - done) / sps).c_str(), broken);
+        if (tty) {
+          std::printf("\r%s\033[K", line);
+          std::fflush(stdout);
+        } else {
+          std::printf("%s\n", line);
+          std::fflush(stdout);  // a log file or pipe sees each line as it comes
+        }
+        log.file() << line << std::endl;
+        last_print = now;
+      }
     }
+  } catch (const SimulationError& e) {
+    if (tty) std::printf("\n");
+    log.file() << "simulation stopped at t = " << stepper->time() << " s: " << e.what() << std::endl;
+    throw;
   }
   if (tty) std::printf("\n");
-  loads.write(stepper->take_load_samples());
+  checkpoint();  // the final state: `--resume --duration` extends the run from here
   if (video) {
     video->finish();
     log.line("video: ", next_frame - first_frame, " frames in ", video->output());
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-
   const double sample_dt = p.step.dt * sim.options.sample_every;
   json summary = {{"icedem", ICEDEM_VERSION},
                   {"commit", ICEDEM_COMMIT},
-                  {"scene", resuming ? (out / "resolved.toml").string() : o.scene},
+                  {"scene", scene_path},
                   {"name", d.name},
                   {"backend", backend_name(stepper->backend())},
                   {"device", stepper->device_name()},
@@ -697,10 +778,8 @@ int run_scene(const RunOptions& o) {
                   fs_.along_mean / h);
     log.line(line);
   }
-  {
-    std::ofstream f(out / "summary.json");
-    f << summary.dump(2) << "\n";
-  }
+  if (!sim.warnings.empty()) summary["warnings"] = sim.warnings;
+  io::write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
   const std::string plot = io::plot_loads((out / "loads.csv").string(), (out / "loads.png").string(), d.structure.legs);
   if (!plot.empty()) log.line("warning: loads.png not drawn: ", plot);
   log.line("done: ", done - done0, " steps in ", wall, " s wall, ", n * (done - done0) / wall,
@@ -708,8 +787,8 @@ int run_scene(const RunOptions& o) {
            out.string());
   for (const auto& l : ls.legs)
     log.line(l.name, ": Fx max ", l.fx.max / 1e3, " kN, mean ", l.fx.mean / 1e3, " kN, std ", l.fx.std / 1e3,
-             " kN, period ", l.fx.period_events, " s (breaking events), ", l.fx.period_peaks, " s (peaks), ",
-             l.fx.period_spectral, " s (spectrum)");
+             " kN, period ", period_text(l.fx.period_events), " (breaking events), ", period_text(l.fx.period_peaks),
+             " (peaks), ", period_text(l.fx.period_spectral), " (spectrum)");
   return 0;
 }
 

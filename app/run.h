@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "sim/backend/stepper.h"
+#include "sim/io/checkpoint.h"
 #include "sim/scene/setup.h"
 
 namespace icedem::app {
@@ -25,6 +26,10 @@ struct RunOptions {
 
 int run_scene(const RunOptions& o);
 
+// The checksum a run's checkpoints carry: of its resolved scene without time.duration (which
+// `--resume --duration` may change).
+std::uint32_t scene_checksum(scene::SceneDesc d);
+
 // A run folder's scene and its last checkpoint (DIR/resolved.toml, DIR/checkpoint.bin):
 // `sim` is built from the scene and holds the checkpoint's state, `sim.options.resume`
 // points at `snap`. Returns "" or the reason the folder cannot be continued.
@@ -34,6 +39,7 @@ struct CheckpointedRun {
   std::uint32_t scene_crc = 0;
   scene::Simulation sim;
   StepperSnapshot snap;
+  io::RunRecord record;  // the loads and jam counts up to the checkpoint, full precision
 };
 std::string load_checkpointed_run(const std::string& dir, CheckpointedRun& r);
 // `icedem summary RUN_DIR`: summary.json recomputed from the run's loads.csv and jam.csv (an

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "app/run.h"
+#include "sim/io/run_folder.h"
 #include "sim/scene/scene_toml.h"
 
 namespace icedem::app {
@@ -22,16 +23,40 @@ struct Axis {
   std::vector<std::string> values;
 };
 
+// Values of one --vary: separated by ',' or ';' outside brackets and quotes, so that arrays
+// can be varied: water.current=[1,0];[0.5,0.5] (or [1,0],[0.5,0.5]).
+std::vector<std::string> split_values(const std::string& list) {
+  std::vector<std::string> out;
+  std::string cur;
+  int depth = 0;
+  char quote = 0;
+  for (char c : list) {
+    if (quote) {
+      if (c == quote) quote = 0;
+    } else if (c == '"' || c == '\'') {
+      quote = c;
+    } else if (c == '[' || c == '{') {
+      ++depth;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    } else if ((c == ',' || c == ';') && depth == 0) {
+      if (!cur.empty()) out.push_back(cur);
+      cur.clear();
+      continue;
+    }
+    cur += c;
+  }
+  if (!cur.empty()) out.push_back(cur);
+  return out;
+}
+
 std::vector<Axis> parse_axes(const std::vector<std::string>& vary) {
   std::vector<Axis> axes;
   for (const auto& v : vary) {
     const auto eq = v.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == v.size())
       throw scene::SceneError("--vary " + v + ": expected key=v1,v2,... e.g. --vary sheet.thickness=0.3,0.5");
-    Axis a{v.substr(0, eq), {}};
-    std::stringstream ss(v.substr(eq + 1));
-    for (std::string x; std::getline(ss, x, ',');)
-      if (!x.empty()) a.values.push_back(x);
+    Axis a{v.substr(0, eq), split_values(v.substr(eq + 1))};
     if (a.values.empty()) throw scene::SceneError("--vary " + v + ": no values");
     axes.push_back(a);
   }
@@ -43,13 +68,44 @@ std::string case_name(std::size_t i) {
   std::snprintf(b, sizeof b, "%03zu", i);
   return b;
 }
+
+// A word for a POSIX shell, single-quoted.
+std::string sh(const std::string& w) {
+  std::string q = "'";
+  for (char c : w) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// The path of this icedem binary (for scripts run elsewhere).
+std::string self_path() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("icedem") : p.string();
+}
+
+// A number of summary.json for a CSV cell: empty when absent or null.
+std::string cell(const nlohmann::json& j) { return j.is_null() ? "" : j.dump(); }
+
+// Status of a case folder: ok (summary.json), interrupted (a checkpoint, no summary),
+// failed (a run that stopped), missing (nothing run).
+std::string case_status(const fs::path& dir) {
+  if (fs::exists(dir / "summary.json")) return "ok";
+  if (!fs::exists(dir / "resolved.toml")) return "missing";
+  std::ifstream log(dir / "log.txt");
+  for (std::string line; std::getline(log, line);)
+    if (line.find("simulation stopped") != std::string::npos) return "failed";
+  return fs::exists(dir / "checkpoint.bin") ? "interrupted" : "failed";
+}
 }  // namespace
 
 int run_sweep(const SweepOptions& o) {
   const auto axes = parse_axes(o.vary);
   if (axes.empty()) throw scene::SceneError("icedem sweep needs at least one --vary key=v1,v2,...");
   std::size_t total = 1;
-  for (const auto& a : axes) total *= a.values.size();
+  for (const auto& a : axes) {
+    total *= a.values.size();
+    if (total > 100000) throw scene::SceneError("--vary: more than 100,000 cases");
+  }
   std::vector<std::vector<std::string>> cases;  // the --set list of each case
   for (std::size_t i = 0; i < total; ++i) {
     // The last axis varies fastest; the sets follow the axes' order (the columns of sweep.csv).
@@ -68,32 +124,70 @@ int run_sweep(const SweepOptions& o) {
   }
   const scene::SceneDesc base = scene::load_scene(o.scene, o.sets);
   const fs::path out = o.out.empty() ? fs::path("out") / (base.name + "-sweep") : fs::path(o.out);
-  if (!o.collect) {
-    if (fs::exists(out) && !fs::is_empty(out) && !o.force) {
-      std::cerr << "icedem: " << out.string() << " exists and holds an earlier sweep; use --force to replace it\n";
+  if (o.collect) {
+    if (!fs::is_directory(out) || !fs::exists(out / io::marker_name(io::FolderKind::kSweep))) {
+      std::cerr << "icedem sweep --collect: " << out.string() << " is not a sweep folder (no "
+                << io::marker_name(io::FolderKind::kSweep) << "); give the --out of the sweep\n";
       return 2;
     }
-    fs::create_directories(out);
+  } else {
+    const std::string refuse = io::why_not_writable(out, io::FolderKind::kSweep, o.force);
+    if (!refuse.empty()) {
+      std::cerr << "icedem sweep: --out " << refuse << "\n";
+      return 2;
+    }
+    if (fs::exists(out)) io::clear_outputs(out, io::FolderKind::kSweep);
+    io::create_folder(out, io::FolderKind::kSweep, o.scene);
   }
   if (o.emit_slurm) {
-    std::ofstream c(out / "cases.txt");
+    // Absolute paths throughout: the script runs from wherever sbatch was called, on any node.
+    const fs::path aout = fs::absolute(out).lexically_normal();
+    const std::string ascene = fs::absolute(o.scene).lexically_normal().string();
+    std::ostringstream cases_txt;
     for (const auto& sets : cases) {
-      for (std::size_t k = o.sets.size(); k < sets.size(); ++k) c << (k > o.sets.size() ? " " : "") << "--set " << sets[k];
-      c << "\n";
+      for (std::size_t k = o.sets.size(); k < sets.size(); ++k) cases_txt << (k > o.sets.size() ? " " : "") << "--set " << sh(sets[k]);
+      cases_txt << "\n";
     }
-    std::ofstream s(out / "sweep.slurm");
+    io::write_file_atomic(out / "cases.txt", cases_txt.str());
+    // Slurm opens each task's log before the task starts: the case folders exist beforehand.
+    for (std::size_t i = 0; i < total; ++i)
+      if (!fs::exists(aout / case_name(i) / io::marker_name(io::FolderKind::kRun)))
+        io::create_folder(aout / case_name(i), io::FolderKind::kRun, ascene);
+    std::string collect = sh(self_path()) + " sweep " + sh(ascene);
+    for (const auto& v : o.vary) collect += " --vary " + sh(v);
+    for (const auto& st : o.sets) collect += " --set " + sh(st);
+    collect += " --collect --out " + sh(aout.string());
+    std::ostringstream s;
     s << "#!/bin/bash\n#SBATCH --job-name=" << base.name << "-sweep\n#SBATCH --array=0-" << total - 1
-      << "\n#SBATCH --gres=gpu:1\n#SBATCH --output=" << (out / "%a.out").string() << "\n"
-      << "# One icedem run per array task; afterwards: icedem sweep " << o.scene << " --vary ... --collect --out "
-      << out.string() << "\nset -euo pipefail\n"
-      << "case=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " << (out / "cases.txt").string() << ")\n"
-      << "dir=" << out.string() << "/$(printf %03d \"$SLURM_ARRAY_TASK_ID\")\n"
-      << "icedem run " << o.scene;
-    for (const auto& st : o.sets) s << " --set " << st;
+      << "\n#SBATCH --gres=gpu:1\n#SBATCH --requeue\n#SBATCH --signal=B:TERM@120\n"
+      << "#SBATCH --output=" << (aout / "%3a" / "slurm-%A_%a.out").string() << "\n"
+      << "# One icedem run per array task, in " << aout.string() << "/NNN (NNN = the task id).\n"
+      << "# Checkpoints every output.checkpoint_wall_interval s of wall time and at SIGTERM (sent 120 s\n"
+      << "# before the time limit); a requeued task resumes from its checkpoint.\n"
+      << "# Afterwards, gather the table with:\n#   " << collect << "\n"
+      << "set -euo pipefail\n"
+      << "icedem=" << sh(self_path()) << "\n"
+      << "scene=" << sh(ascene) << "\n"
+      << "task=${SLURM_ARRAY_TASK_ID:?not run as a Slurm array task}\n"
+      << "dir=" << sh(aout.string()) << "/$(printf %03d \"$task\")\n"
+      << "case \"$task\" in\n";
+    for (std::size_t i = 0; i < total; ++i) {
+      s << "  " << i << ") set --";
+      for (std::size_t k = 0; k < cases[i].size(); ++k) s << " --set " << sh(cases[i][k]);
+      s << " ;;\n";
+    }
+    s << "  *) echo \"sweep.slurm: no case $task (0-" << total - 1 << ")\" >&2; exit 2 ;;\nesac\n"
+      << "if [ -s \"$dir/summary.json\" ]; then echo \"case $task already finished in $dir\"; exit 0; fi\n"
+      << "if [ -s \"$dir/checkpoint.bin\" ]; then exec \"$icedem\" run --resume \"$dir\" --backend " << o.backend << "; fi\n"
+      << "# --force replaces only icedem's own files in this case folder (never the Slurm log).\n"
+      << "exec \"$icedem\" run \"$scene\" \"$@\"";
     if (o.duration > 0) s << " --duration " << o.duration;
-    s << " --backend " << o.backend << " $case --out \"$dir\" --force\n";
+    s << " --backend " << o.backend << " --out \"$dir\" --force\n";
+    io::write_file_atomic(out / "sweep.slurm", s.str());
+    fs::permissions(out / "sweep.slurm", fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
     std::cout << "wrote " << (out / "sweep.slurm").string() << " (" << total << " array tasks) and "
-              << (out / "cases.txt").string() << "; submit with: sbatch " << (out / "sweep.slurm").string() << "\n";
+              << (out / "cases.txt").string() << "; submit with: sbatch " << (aout / "sweep.slurm").string()
+              << "\nthen collect with: " << collect << "\n";
     return 0;
   }
   int failures = 0;
@@ -104,18 +198,23 @@ int run_sweep(const SweepOptions& o) {
     r.out = (out / case_name(i)).string();
     r.backend = o.backend;
     r.duration = o.duration;
-    r.force = true;
+    r.force = true;  // a case folder of this sweep (made by icedem; nothing else is touched)
     std::cout << "sweep case " << i + 1 << "/" << total << ":";
     for (std::size_t k = o.sets.size(); k < cases[i].size(); ++k) std::cout << " " << cases[i][k];
     std::cout << "\n";
-    const int rc = run_scene(r);
+    int rc = 1;
+    try {
+      rc = run_scene(r);
+    } catch (const std::exception& e) {
+      std::cerr << "icedem: sweep case " << case_name(i) << ": " << e.what() << "\n";
+    }
     if (rc != 0) {
       ++failures;
       std::cerr << "icedem: sweep case " << case_name(i) << " failed with exit code " << rc << "\n";
     }
   }
   // sweep.csv: the varied values, then the summary statistics of each run.
-  std::ofstream csv(out / "sweep.csv");
+  std::ostringstream csv;
   csv << "case";
   for (const auto& a : axes) csv << "," << a.key;
   csv << ",status,particles,broken_bonds,wall_s,particle_steps_per_s,base_shear_max_N,base_shear_mean_N,"
@@ -124,26 +223,57 @@ int run_sweep(const SweepOptions& o) {
     csv << "," << l.name << "_Fx_max_N," << l.name << "_Fx_mean_N," << l.name << "_Fx_std_N," << l.name
         << "_Fy_max_N," << l.name << "_Fx_period_s";
   csv << "\n";
+  std::vector<std::string> not_ok;
   for (std::size_t i = 0; i < total; ++i) {
     csv << case_name(i);
-    for (std::size_t k = o.sets.size(); k < cases[i].size(); ++k)
-      csv << "," << cases[i][k].substr(cases[i][k].find('=') + 1);
-    const fs::path sj = out / case_name(i) / "summary.json";
-    std::ifstream f(sj);
-    if (!f) {
-      csv << ",missing\n";
+    for (std::size_t k = o.sets.size(); k < cases[i].size(); ++k) {
+      std::string v = cases[i][k].substr(cases[i][k].find('=') + 1);
+      if (v.find_first_of(",\"") != std::string::npos) {  // a CSV cell in quotes
+        std::string q = "\"";
+        for (char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+        v = q + "\"";
+      }
+      csv << "," << v;
+    }
+    const fs::path dir = out / case_name(i);
+    const std::string status = case_status(dir);
+    if (status != "ok") {
+      csv << "," << status << "\n";
+      not_ok.push_back(case_name(i) + " (" + status + ")");
       continue;
     }
-    const nlohmann::json j = nlohmann::json::parse(f);
-    csv << ",ok," << j["particles"] << "," << j["broken_bonds"] << "," << j["wall_s"] << "," << j["particle_steps_per_s"]
-        << "," << j["base_shear_N"]["max"] << "," << j["base_shear_N"]["mean"] << "," << j["overturning_moment_Nm"]["max"];
+    std::ifstream f(dir / "summary.json");
+    const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
+    if (j.is_discarded() || !j.contains("legs")) {
+      csv << ",unreadable\n";
+      not_ok.push_back(case_name(i) + " (summary.json unreadable)");
+      continue;
+    }
+    csv << ",ok," << cell(j["particles"]) << "," << cell(j["broken_bonds"]) << "," << cell(j["wall_s"]) << ","
+        << cell(j["particle_steps_per_s"]) << "," << cell(j["base_shear_N"]["max"]) << ","
+        << cell(j["base_shear_N"]["mean"]) << "," << cell(j["overturning_moment_Nm"]["max"]);
     for (const auto& l : j["legs"])
-      csv << "," << l["Fx_N"]["max"] << "," << l["Fx_N"]["mean"] << "," << l["Fx_N"]["std"] << "," << l["Fy_N"]["max"]
-          << "," << l["Fx_N"]["period_peaks_s"];
+      csv << "," << cell(l["Fx_N"]["max"]) << "," << cell(l["Fx_N"]["mean"]) << "," << cell(l["Fx_N"]["std"]) << ","
+          << cell(l["Fy_N"]["max"]) << "," << cell(l["Fx_N"]["period_peaks_s"]);
     csv << "\n";
   }
-  std::cout << "sweep: " << total << " runs, " << failures << " failed; table in " << (out / "sweep.csv").string()
-            << "\n";
+  try {
+    io::write_file_atomic(out / "sweep.csv", csv.str());
+  } catch (const fs::filesystem_error& e) {
+    std::cerr << "icedem sweep: cannot write the table " << (out / "sweep.csv").string() << ": " << e.code().message()
+              << "\n";
+    return 2;
+  }
+  const std::size_t ok = total - not_ok.size();
+  std::cout << "sweep: " << total << " cases, " << ok << " ok";
+  if (!o.collect) std::cout << ", " << failures << " failed to run";
+  std::cout << "; table in " << (out / "sweep.csv").string() << "\n";
+  if (!not_ok.empty()) {
+    std::string list;
+    for (const auto& c : not_ok) list += (list.empty() ? "" : ", ") + c;
+    std::cerr << "icedem sweep: " << not_ok.size() << " of " << total << " cases have no results: " << list << "\n";
+    return 1;
+  }
   return failures ? 1 : 0;
 }
 

@@ -2,6 +2,8 @@
 
 #include <stb/stb_image_write.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
@@ -59,7 +61,7 @@ class Mp4Sink final : public FrameSink {
     const int rate = static_cast<int>(std::lround(fps * 1000));
     ctx_->time_base = AVRational{1000, rate};
     ctx_->framerate = AVRational{rate, 1000};
-    ctx_->gop_size = 60;
+    ctx_->gop_size = std::max(1, static_cast<int>(std::lround(fps)));  // a keyframe (and fragment) a second of film
     av_opt_set(ctx_->priv_data, "crf", std::to_string(crf).c_str(), 0);
     av_opt_set(ctx_->priv_data, "preset", "medium", 0);
     if (fmt_->oformat->flags & AVFMT_GLOBALHEADER) ctx_->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
@@ -68,8 +70,12 @@ class Mp4Sink final : public FrameSink {
     stream_->time_base = ctx_->time_base;
     if ((e = avio_open(&fmt_->pb, path.c_str(), AVIO_FLAG_WRITE)) < 0)
       throw std::runtime_error("MP4: cannot open " + path + ": " + av_err(e));
+    // Fragmented MP4: the header (an empty moov) first, then a fragment (moof + mdat) from each
+    // keyframe, every gop_size frames, each flushed to disk, so a run killed while recording
+    // leaves a file that plays up to its last complete fragment.
     AVDictionary* opts = nullptr;
-    av_dict_set(&opts, "movflags", "+faststart", 0);
+    av_dict_set(&opts, "movflags", "+frag_keyframe+empty_moov+default_base_moof", 0);
+    fmt_->flags |= AVFMT_FLAG_FLUSH_PACKETS;
     e = avformat_write_header(fmt_, &opts);
     av_dict_free(&opts);
     if (e < 0) throw std::runtime_error("MP4: write header: " + av_err(e));

@@ -13,6 +13,7 @@ add_library(icedem_sim STATIC
   io/jam_output.cpp
   io/floe_sizes.cpp
   io/checkpoint.cpp
+  io/run_folder.cpp
   io/vtk_writer.cpp
   backend/stepper_factory.cpp
   backend/cpu/cpu_stepper.cpp)

@@ -51,10 +51,13 @@ std::unique_ptr<Stepper> make_stepper(Backend b, const HostState& s, const physi
   if (b == Backend::kAuto) b = cuda_available() ? Backend::kCuda : Backend::kCpu;
   if (b == Backend::kCpu) return cpu::make_stepper(s, p, o);
 #ifdef ICEDEM_HAVE_CUDA
-  if (!cuda_available()) throw std::runtime_error("backend cuda: " + cuda_unavailable_reason());
+  if (!cuda_available())
+    throw std::runtime_error("backend cuda: " + cuda_unavailable_reason() + "; run with --backend cpu (or auto, which "
+                             "takes the GPU when there is one)");
   return cuda::make_stepper(s, p, o);
 #else
-  throw std::runtime_error("backend cuda: " + cuda_unavailable_reason());
+  throw std::runtime_error("backend cuda: " + cuda_unavailable_reason() + "; run with --backend cpu (or auto, which "
+                           "takes the GPU when there is one)");
 #endif
 }
 

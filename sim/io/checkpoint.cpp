@@ -9,6 +9,8 @@
 #include <type_traits>
 #include <vector>
 
+#include "sim/io/run_folder.h"
+
 namespace icedem::io {
 namespace {
 
@@ -102,30 +104,60 @@ std::uint32_t crc32_of(const std::string& text) {
       crc32(0L, reinterpret_cast<const Bytef*>(text.data()), static_cast<uInt>(text.size())));
 }
 
-void write_checkpoint(const std::string& path, const StepperSnapshot& s, std::uint32_t scene_crc) {
+void write_checkpoint(const std::string& path, const StepperSnapshot& s, std::uint32_t scene_crc,
+                      const std::string& record) {
   Writer w;
   auto& mut = const_cast<StepperSnapshot&>(s);  // fields() is shared with the reader
   fields(w, mut);
+  w.pod(static_cast<std::uint64_t>(record.size()));
+  w.buf.insert(w.buf.end(), record.begin(), record.end());
   const std::uint32_t crc =
       static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(w.buf.data()), static_cast<uInt>(w.buf.size())));
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw CheckpointError("cannot write " + tmp);
-    const std::uint64_t size = w.buf.size();
-    f.write(kMagic, 8);
-    f.write(reinterpret_cast<const char*>(&kCheckpointVersion), 4);
-    f.write(reinterpret_cast<const char*>(&scene_crc), 4);
-    f.write(reinterpret_cast<const char*>(&size), 8);
-    f.write(w.buf.data(), static_cast<std::streamsize>(w.buf.size()));
-    f.write(reinterpret_cast<const char*>(&crc), 4);
-    f.flush();
-    if (!f) throw CheckpointError("writing " + tmp + " failed (disk full?)");
+  std::string file;
+  const std::uint64_t size = w.buf.size();
+  file.reserve(28 + w.buf.size());
+  file.append(kMagic, 8);
+  file.append(reinterpret_cast<const char*>(&kCheckpointVersion), 4);
+  file.append(reinterpret_cast<const char*>(&scene_crc), 4);
+  file.append(reinterpret_cast<const char*>(&size), 8);
+  file.append(w.buf.data(), w.buf.size());
+  file.append(reinterpret_cast<const char*>(&crc), 4);
+  try {
+    write_file_atomic(path, file);
+  } catch (const std::filesystem::filesystem_error& e) {
+    throw CheckpointError(std::string("writing the checkpoint failed (disk full?): ") + e.what());
   }
-  std::filesystem::rename(tmp, path);
 }
 
-StepperSnapshot read_checkpoint(const std::string& path, std::uint32_t scene_crc) {
+std::string encode_record(const RunRecord& r) {
+  Writer w;
+  w.pod(static_cast<std::uint64_t>(r.loads.size()));
+  for (const auto& s : r.loads) {
+    w.pod(s.time);
+    w.vec(s.legs);
+  }
+  w.vec(r.jams);
+  return std::string(w.buf.begin(), w.buf.end());
+}
+
+RunRecord decode_record(const std::string& bytes, const std::string& file) {
+  RunRecord r;
+  if (bytes.empty()) return r;
+  Reader rd(bytes.data(), bytes.size(), file);
+  std::uint64_t n = 0;
+  rd.pod(n);
+  if (n > bytes.size()) throw CheckpointError(file + ": corrupt checkpoint (record length)");
+  r.loads.resize(n);
+  for (auto& s : r.loads) {
+    rd.pod(s.time);
+    rd.vec(s.legs);
+  }
+  rd.vec(r.jams);
+  if (!rd.done()) throw CheckpointError(file + ": corrupt checkpoint (record)");
+  return r;
+}
+
+StepperSnapshot read_checkpoint(const std::string& path, std::uint32_t scene_crc, std::string* record) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw CheckpointError(path + ": cannot open checkpoint");
   std::vector<char> all((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
@@ -150,7 +182,13 @@ StepperSnapshot read_checkpoint(const std::string& path, std::uint32_t scene_crc
   StepperSnapshot s;
   Reader r(all.data() + head, size, path);
   fields(r, s);
+  std::uint64_t rn = 0;
+  r.pod(rn);
+  std::string rec(rn <= size ? rn : 0, '\0');
+  if (rn > size) throw CheckpointError(path + ": corrupt checkpoint (record length)");
+  for (auto& c : rec) r.pod(c);
   if (!r.done()) throw CheckpointError(path + ": trailing bytes in checkpoint");
+  if (record) *record = std::move(rec);
   return s;
 }
 

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "sim/backend/stepper.h"
 
@@ -15,13 +16,28 @@ class CheckpointError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-constexpr std::uint32_t kCheckpointVersion = 2;
+constexpr std::uint32_t kCheckpointVersion = 3;
 
 std::uint32_t crc32_of(const std::string& text);
 
-void write_checkpoint(const std::string& path, const StepperSnapshot& s, std::uint32_t scene_crc);
+// `record`: the run's own record up to this state (its load samples and jam counts at full
+// precision, see RunRecord), stored after the stepper's state under the same CRC. The file is
+// written beside its place, flushed to disk and renamed: a kill at any moment leaves the
+// previous checkpoint or the new one, never a part.
+void write_checkpoint(const std::string& path, const StepperSnapshot& s, std::uint32_t scene_crc,
+                      const std::string& record = {});
 // Throws CheckpointError naming the file and what is wrong (truncated, corrupt, another
 // version, another scene).
-StepperSnapshot read_checkpoint(const std::string& path, std::uint32_t scene_crc);
+StepperSnapshot read_checkpoint(const std::string& path, std::uint32_t scene_crc, std::string* record = nullptr);
+
+// What a run has measured so far, carried in its checkpoints so that a resumed run's
+// statistics use the same numbers as an uninterrupted one (not the CSV's 9 digits).
+struct RunRecord {
+  std::vector<LoadSample> loads;
+  std::vector<JamStats> jams;
+};
+std::string encode_record(const RunRecord& r);
+// Throws CheckpointError on a malformed record.
+RunRecord decode_record(const std::string& bytes, const std::string& file);
 
 }  // namespace icedem::io

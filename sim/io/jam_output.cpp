@@ -115,11 +115,20 @@ std::vector<JamStats> read_jams(const std::string& path, double mass, double up_
   return rows;
 }
 
-JamWriter::JamWriter(const std::string& path, double particle_mass, double append_after) : mass_(particle_mass) {
+JamWriter::JamWriter(const std::string& path, double particle_mass, double append_after,
+                     const std::vector<JamStats>* kept)
+    : mass_(particle_mass) {
   if (append_after >= 0) {
     // Keep the rows up to the checkpoint verbatim; later ones were written after it.
     std::vector<std::string> keep;
-    if (std::filesystem::exists(path)) rows_ = read_jams(path, mass_, append_after, &keep);
+    if (std::filesystem::exists(path)) rows_ = read_jams(path, mass_, kept ? 1e300 : append_after, &keep);
+    if (kept) {
+      // The checkpoint says how many rows it had seen (full precision); later ones came after it.
+      if (keep.size() < kept->size() + 1)
+        throw std::runtime_error(path + ": fewer rows than the checkpoint holds (the file was changed)");
+      keep.resize(kept->size() + 1);
+      rows_ = *kept;
+    }
     const std::string tmp = path + ".tmp";
     {
       std::ofstream t(tmp, std::ios::trunc);

@@ -41,8 +41,10 @@ std::vector<JamStats> read_jams(const std::string& path, double particle_mass, d
 
 class JamWriter {
  public:
-  // append_after >= 0: continue an existing jam.csv, keeping its rows up to that time.
-  JamWriter(const std::string& path, double particle_mass, double append_after = -1);
+  // append_after >= 0: continue an existing jam.csv, keeping its rows up to that time (and
+  // taking `kept`, the checkpoint's rows, as the numbers of those rows).
+  JamWriter(const std::string& path, double particle_mass, double append_after = -1,
+            const std::vector<JamStats>* kept = nullptr);
   void write(const JamStats& s);
   const std::vector<JamStats>& all() const { return rows_; }
 

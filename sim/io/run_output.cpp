@@ -60,12 +60,21 @@ std::vector<LoadSample> read_loads(const std::string& path, const std::vector<Le
   return read_rows(path, legs, 1e300, lines);
 }
 
-LoadWriter::LoadWriter(const std::string& path, const std::vector<LegSpec>& legs, double append_after)
+LoadWriter::LoadWriter(const std::string& path, const std::vector<LegSpec>& legs, double append_after,
+                       const std::vector<LoadSample>* kept)
     : legs_(legs) {
   if (append_after >= 0) {
     // Keep the rows up to the checkpoint verbatim; later ones were written after it.
     std::vector<std::string> lines;
-    kept_ = read_rows(path, legs, append_after, lines);
+    kept_ = read_rows(path, legs, kept ? 1e300 : append_after, lines);
+    if (kept) {
+      // The checkpoint says how many rows it had seen; later rows were written after it.
+      if (kept_.size() < kept->size())
+        throw std::runtime_error(path + ": " + std::to_string(kept_.size()) + " rows, the checkpoint holds " +
+                                 std::to_string(kept->size()) + " samples (the file was changed)");
+      lines.resize(kept->size() + 1);
+      kept_ = *kept;
+    }
     const std::string tmp = path + ".tmp";
     {
       std::ofstream t(tmp, std::ios::trunc);

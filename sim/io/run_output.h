@@ -20,8 +20,10 @@ RigTotals rig_totals(const LoadSample& s);
 // legs), then the rig totals; the header names each column with its unit.
 class LoadWriter {
  public:
-  // append_after >= 0: continue an existing file, keeping its rows up to that time.
-  LoadWriter(const std::string& path, const std::vector<LegSpec>& legs, double append_after = -1);
+  // append_after >= 0: continue an existing file, keeping its rows up to that time (and taking
+  // `kept`, the checkpoint's samples, as the numbers of those rows: full precision).
+  LoadWriter(const std::string& path, const std::vector<LegSpec>& legs, double append_after = -1,
+             const std::vector<LoadSample>* kept = nullptr);
   void write(const std::vector<LoadSample>& samples);
   const std::vector<LoadSample>& all() const { return kept_; }
 

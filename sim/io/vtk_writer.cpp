@@ -153,8 +153,12 @@ void PvdWriter::add(double time, const std::string& file) {
   entries_.emplace_back(time, file);
   std::ofstream f = open_tmp(path_);
   f << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\">\n<Collection>\n";
-  for (const auto& [t, name] : entries_)
-    f << "  <DataSet timestep=\"" << t << "\" group=\"\" part=\"0\" file=\"" << name << "\"/>\n";
+  f.precision(17);  // the snapshot's own time, as it is in the file
+  for (const auto& [t, name] : entries_) {
+    f << "  <DataSet timestep=\"" << t << "\" group=\"\" part=\"0\" name=\"ice\" file=\"" << name << "\"/>\n";
+    if (!legs_.empty())
+      f << "  <DataSet timestep=\"" << t << "\" group=\"\" part=\"1\" name=\"legs\" file=\"" << legs_ << "\"/>\n";
+  }
   f << "</Collection>\n</VTKFile>\n";
   commit(f, path_);
 }

@@ -26,13 +26,16 @@ struct Mesh {
 Mesh structure_mesh(const Structure& st, int segments = 24);
 void write_mesh_vtp(const std::string& path, const Mesh& m);
 
+// The time series ParaView opens: each snapshot as part 0 and, when `legs_file` is given, the
+// legs (a fixed mesh) as part 1 at every time, so both show through the whole series.
 class PvdWriter {
  public:
-  explicit PvdWriter(std::string path) : path_(std::move(path)) {}
+  explicit PvdWriter(std::string path, std::string legs_file = "")
+      : path_(std::move(path)), legs_(std::move(legs_file)) {}
   void add(double time, const std::string& file);  // rewrites the .pvd each time (always complete)
 
  private:
-  std::string path_;
+  std::string path_, legs_;
   std::vector<std::pair<double, std::string>> entries_;
 };
 

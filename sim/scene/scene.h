@@ -48,6 +48,9 @@ struct OutputDesc {
   double load_interval = 0.01;      // s between load samples
   double snapshot_interval = 0.0;   // s between VTK snapshots (0: none)
   double checkpoint_interval = 0.0; // s of simulated time between checkpoints (0: none)
+  // s of wall time between checkpoints (0: none); a checkpoint is also written at SIGINT or
+  // SIGTERM and at the end of every run, so a SIGKILL loses at most this much work.
+  double checkpoint_wall_interval = 600.0;
   double progress_interval = 2.0;   // s of wall time between progress lines
   double jam_interval = 0.1;        // s between jamming counts (rigs of two legs or more; 0: none)
 };

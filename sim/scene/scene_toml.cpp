@@ -11,6 +11,8 @@
 #include <set>
 #include <sstream>
 
+#include "sim/io/run_folder.h"
+
 namespace icedem::scene {
 namespace {
 
@@ -111,8 +113,9 @@ class Section {
     }
     return v;
   }
-  // An array of 2 (z = 0) or 3 numbers.
-  physics::Vec3 vec(const std::string& k, physics::Vec3 def, bool allow2 = true) {
+  // An array of 2 (z = 0) or 3 finite numbers, each of magnitude at most `bound`.
+  physics::Vec3 vec(const std::string& k, physics::Vec3 def, bool allow2 = true, double bound = 1e6,
+                    const char* unit = "m") {
     const toml::node* n = node(k);
     if (!n) return def;
     const toml::array* a = n->as_array();
@@ -123,6 +126,9 @@ class Section {
       auto f = (*a)[i].value<double>();
       if (!f || !((*a)[i].is_floating_point() || (*a)[i].is_integer())) fail(n, k, "array entries must be numbers");
       c[i] = *f;
+      if (!std::isfinite(c[i])) fail(n, k, "entry " + std::to_string(i) + " must be finite (is " + fmt(c[i]) + ")");
+      if (std::abs(c[i]) > bound)
+        fail(n, k, "entry " + std::to_string(i) + " must lie within +-" + fmt(bound) + " " + unit + " (is " + fmt(c[i]) + ")");
     }
     return {c[0], c[1], c[2]};
   }
@@ -165,12 +171,20 @@ class Section {
 };
 
 const auto positive = [](double v) { return v > 0; };
+const auto coord = [](double v) { return std::abs(v) <= 1e6; };   // plan coordinates, m
+const auto zr = [](double v) { return std::abs(v) <= 1e4; };      // heights, m
+const auto speed = [](double v) { return v >= 0 && v <= 50; };    // m/s
+const auto angle = [](double v) { return std::abs(v) <= 360; };   // degrees
 const auto nonneg = [](double v) { return v >= 0; };
 
 toml::table parse_file(const fs::path& p, int depth) {
   if (depth > 8) throw SceneError(p.string() + ": 'extends' chain deeper than 8 files (a cycle?)");
   std::error_code ec;
   if (!fs::exists(p, ec)) throw SceneError(p.string() + ": no such scene file");
+  if (fs::is_directory(p, ec)) throw SceneError(p.string() + ": is a folder, not a scene file");
+  if (!fs::is_regular_file(p, ec))
+    throw SceneError(p.string() + ": not a regular file (a device, FIFO or socket); give a scene file (TOML)");
+  if (fs::file_size(p, ec) == 0) throw SceneError(p.string() + ": the scene file is empty");
   toml::table t;
   try {
     t = toml::parse_file(p.string());
@@ -185,6 +199,8 @@ toml::table parse_file(const fs::path& p, int depth) {
     if (base.is_relative()) base = p.parent_path() / base;
     if (std::error_code e2; !fs::exists(base, e2))
       throw SceneError(where(ext, p.string()) + ": key 'extends': " + base.string() + ": no such scene file");
+    if (std::error_code e2; !fs::is_regular_file(base, e2))
+      throw SceneError(where(ext, p.string()) + ": key 'extends': " + base.string() + ": not a scene file");
     toml::table merged = parse_file(base, depth + 1);
     std::function<void(toml::table&, const toml::table&)> merge = [&](toml::table& dst, const toml::table& src) {
       for (const auto& [k, v] : src) {
@@ -206,6 +222,9 @@ void apply_override(toml::table& t, const std::string& kv) {
   if (eq == std::string::npos || eq == 0)
     throw SceneError("--set " + kv + ": expected key=value, e.g. --set sheet.thickness=0.4");
   const std::string key = kv.substr(0, eq), val = kv.substr(eq + 1);
+  if (key == "extends")
+    throw SceneError("--set " + kv + ": 'extends' cannot be set from the command line (it is read with the file); "
+                     "name the base scene in the file, or run the base scene with --set");
   toml::table parsed;
   try {
     parsed = toml::parse("v = " + val);
@@ -225,8 +244,10 @@ void apply_override(toml::table& t, const std::string& kv) {
       char* end = nullptr;
       const long idx = std::strtol(parts[i].c_str(), &end, 10);
       if (parts[i].empty() || *end || idx < 0 || static_cast<std::size_t>(idx) >= ar->size())
-        throw SceneError("--set " + kv + ": '" + parts[i] + "' is not an index of " + parts[i - 1] + " (0.." +
-                         std::to_string(ar->size()) + ")");
+        throw SceneError("--set " + kv + ": '" + parts[i] + "' is not an index of " + parts[i - 1] +
+                         (ar->empty() ? std::string(" (it has no entries)")
+                                      : " (" + (ar->size() == 1 ? std::string("0, its only entry")
+                                                                : "0.." + std::to_string(ar->size() - 1)) + ")"));
       cur = &(*ar)[static_cast<std::size_t>(idx)];
     } else {
       throw SceneError("--set " + kv + ": '" + parts[i] + "' is not a table");
@@ -242,14 +263,16 @@ LegSpec read_leg(const toml::table* lt, const std::string& path, const std::stri
   Section s(lt, path, file);
   LegSpec leg;
   leg.name = s.text("name", "leg" + std::to_string(index + 1));
+  if (const std::string why = io::check_folder_name(leg.name); !why.empty())
+    s.fail(s.node("name"), "name", "a leg's name names its loads.csv columns and a run folder: " + why.substr(0, why.find(" (")));
   const std::string type = s.text("type", "cylinder", {"cylinder", "cone", "truss"});
-  leg.x = s.num("x", 0.0);
-  leg.y = s.num("y", 0.0);
-  leg.orientation_deg = s.num("orientation_deg", 0.0);
+  leg.x = s.num("x", 0.0, coord, "within +-1e6 m");
+  leg.y = s.num("y", 0.0, coord, "within +-1e6 m");
+  leg.orientation_deg = s.num("orientation_deg", 0.0, [](double v) { return std::abs(v) <= 360; }, "within +-360 degrees");
   if (type == "cylinder") {
     leg.type = LegSpec::Type::kCylinder;
     leg.cylinder.diameter = s.num("diameter", 4.0, positive, "positive");
-    leg.cylinder.z_bottom = s.num("z_bottom", -12.0);
+    leg.cylinder.z_bottom = s.num("z_bottom", -12.0, zr, "within +-1e4 m");
     leg.cylinder.z_top = s.num("z_top", 8.0, [&](double v) { return v > leg.cylinder.z_bottom; }, "above z_bottom");
   } else if (type == "cone") {
     leg.type = LegSpec::Type::kCone;
@@ -260,9 +283,9 @@ LegSpec read_leg(const toml::table* lt, const std::string& path, const std::stri
                            "positive and below waterline_diameter");
     c.bottom_diameter = s.num("bottom_diameter", 4.0, [&](double v) { return v > c.waterline_diameter; },
                               "above waterline_diameter (an upward-breaking cone widens downwards)");
-    c.z_waterline = s.num("z_waterline", 0.0);
-    c.z_bottom = s.num("z_bottom", -8.0);
-    c.z_top = s.num("z_top", 8.0);
+    c.z_waterline = s.num("z_waterline", 0.0, zr, "within +-1e4 m");
+    c.z_bottom = s.num("z_bottom", -8.0, zr, "within +-1e4 m");
+    c.z_top = s.num("z_top", 8.0, zr, "within +-1e4 m");
   } else {
     leg.type = LegSpec::Type::kTruss;
     auto& t = leg.truss;
@@ -271,7 +294,7 @@ LegSpec read_leg(const toml::table* lt, const std::string& path, const std::stri
                              "positive and below chord_spacing");
     t.brace_diameter = s.num("brace_diameter", 0.4, positive, "positive");
     t.bay_height = s.num("bay_height", 4.0, positive, "positive");
-    t.z_bottom = s.num("z_bottom", -12.0);
+    t.z_bottom = s.num("z_bottom", -12.0, zr, "within +-1e4 m");
     t.z_top = s.num("z_top", 8.0, [&](double v) { return v > t.z_bottom; }, "above z_bottom");
   }
   if (const toml::table* ct = s.sub("compliant")) {
@@ -280,7 +303,7 @@ LegSpec read_leg(const toml::table* lt, const std::string& path, const std::stri
     leg.compliant.mass = c.num("mass", 1.0e5, positive, "positive");
     leg.compliant.stiffness = c.num("stiffness", 2.0e7, positive, "positive");
     leg.compliant.damping_ratio = c.num("damping_ratio", 0.05, nonneg, "non-negative");
-    leg.compliant.direction = c.vec("direction", {1, 0, 0});
+    leg.compliant.direction = c.vec("direction", {1, 0, 0}, true, 1e6, "");
     if (physics::norm(leg.compliant.direction) == 0) c.fail(ct, "direction", "must not be zero");
     c.finish();
   }
@@ -305,7 +328,8 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
   const auto* sc = top.sub("scene");
   {
     Section s(sc, "scene", file);
-    d.name = s.text("name", fs::path(path).stem().string());
+    d.name = s.text("name", io::folder_name_from(fs::path(path).stem().string()));
+    if (const std::string why = io::check_folder_name(d.name); !why.empty()) s.fail(s.node("name"), "name", why);
     s.finish();
   }
   {
@@ -335,21 +359,21 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
                         "positive and not larger than the ice thickness");
     if (sp.length < 2 * sp.diameter || sp.width < 2 * sp.diameter)
       s.fail(s.node("length"), "length", "the sheet must be at least two particles long and wide");
-    sp.origin.x = s.num("x", 0.0);
-    sp.origin.y = s.num("y", -0.5 * sp.width);
-    d.sheet.initial_velocity = s.vec("initial_velocity", {0, 0, 0});
+    sp.origin.x = s.num("x", 0.0, coord, "within +-1e6 m");
+    sp.origin.y = s.num("y", -0.5 * sp.width, coord, "within +-1e6 m");
+    d.sheet.initial_velocity = s.vec("initial_velocity", {0, 0, 0}, true, 50.0, "m/s");
     s.finish();
   }
   {
     Section s(top.sub("water"), "water", file);
     auto& w = d.water;
     w.enabled = s.boolean("enabled", true);
-    w.level = s.num("level", 0.0);
+    w.level = s.num("level", 0.0, zr, "within +-1e4 m");
     w.density = s.num("density", 1025.0, [](double v) { return v > 500 && v < 2000; }, "between 500 and 2000 kg/m^3");
     if (w.enabled && d.ice.density >= w.density)
       s.fail(s.node("density"), "density", "must exceed the ice density, or the ice sinks");
     w.drag_cd = s.num("drag_coefficient", 0.005, nonneg, "non-negative");
-    w.current = s.vec("current", {0, 0, 0});
+    w.current = s.vec("current", {0, 0, 0}, true, 20.0, "m/s");
     w.model = s.text("buoyancy", "plate", {"plate", "sphere"}) == "plate" ? physics::kBuoyancyPlate
                                                                             : physics::kBuoyancySphere;
     w.heave_damping = s.num("heave_damping", 3.0, nonneg, "non-negative (1/s)");
@@ -358,8 +382,8 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
   }
   {
     Section s(top.sub("drive"), "drive", file);
-    d.drive.speed = s.num("speed", 0.0, nonneg, "non-negative (m/s)");
-    d.drive.direction_deg = s.num("direction_deg", 0.0);
+    d.drive.speed = s.num("speed", 0.0, speed, "in [0, 50] m/s");
+    d.drive.direction_deg = s.num("direction_deg", 0.0, angle, "within +-360 degrees");
     d.drive.band = s.num("band", 0.0, [&](double v) { return v >= 0 && v < d.sheet.spec.length; },
                          "non-negative and shorter than the sheet");
     d.drive.ramp = s.num("ramp", 1.0, nonneg, "non-negative (s)");
@@ -377,7 +401,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     Section s(top.sub("structure"), "structure", file);
     d.structure.reference = s.vec("reference", {0, 0, -30}, false);
     d.structure.friction = s.num("friction", 0.1, nonneg, "non-negative");
-    d.structure.search_margin = s.num("search_margin", 0.5, nonneg, "non-negative (m)");
+    d.structure.search_margin = s.num("search_margin", 0.5, [](double v) { return v >= 0 && v <= 100; }, "in [0, 100] m");
     s.finish();
   }
   if (const toml::node* legs = top.node("legs")) {
@@ -395,6 +419,10 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
                          ") lies outside the ice's path (sheet spans y " + std::to_string(sp.origin.y) + " .. " +
                          std::to_string(sp.origin.y + sp.width) + ", drifting in +x from x = " +
                          std::to_string(sp.origin.x) + ")");
+      for (const auto& other : d.structure.legs)
+        if (other.name == leg.name)
+          throw SceneError(where(lt, file) + ": key 'legs[" + std::to_string(i) + "].name': '" + leg.name +
+                           "' names another leg too; every leg needs its own name (loads.csv columns, --only-leg)");
       try {
         add_leg(d.structure, leg);
       } catch (const std::invalid_argument& e) {
@@ -413,30 +441,30 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
       e.time = s.num("time", 0.0, [&](double v) { return v >= 0 && v >= last; }, "non-negative and in order");
       last = e.time;
       e.set_drive = s.node("drive_speed") != nullptr || s.node("drive_direction_deg") != nullptr;
-      e.drive_speed = s.num("drive_speed", d.drive.speed, nonneg, "non-negative");
-      e.drive_direction_deg = s.num("drive_direction_deg", d.drive.direction_deg);
+      e.drive_speed = s.num("drive_speed", d.drive.speed, speed, "in [0, 50] m/s");
+      e.drive_direction_deg = s.num("drive_direction_deg", d.drive.direction_deg, angle, "within +-360 degrees");
       e.set_current = s.node("current") != nullptr;
-      e.current = s.vec("current", d.water.current);
+      e.current = s.vec("current", d.water.current, true, 20.0, "m/s");
       s.finish();
       d.timeline.push_back(e);
     }
   }
   {
     Section s(top.sub("time"), "time", file);
-    d.time.duration = s.num("duration", 10.0, positive, "positive (s)");
+    d.time.duration = s.num("duration", 10.0, [](double v) { return v > 0 && v <= 1e7; }, "> 0 and at most 1e7 s");
     d.time.dt = s.num("dt", 0.0, nonneg, "non-negative (s; 0 for the stable step)");
     d.numerics.dt_safety = s.num("dt_safety", 0.2, [](double v) { return v > 0 && v <= 0.5; }, "in (0, 0.5]");
     d.numerics.dt = d.time.dt;
-    d.time.lead = s.num("lead", 0.0, nonneg, "non-negative (s)");
+    d.time.lead = s.num("lead", 0.0, [](double v) { return v >= 0 && v <= 1e7; }, "in [0, 1e7] s");
     s.finish();
   }
   {
     Section s(top.sub("numerics"), "numerics", file);
     d.numerics.skin_fraction = s.num("skin_fraction", 0.1, [](double v) { return v > 0 && v <= 1; }, "in (0, 1]");
     d.numerics.max_neighbors = s.integer("max_neighbors", 16, 12, 64);
-    d.numerics.gravity = s.vec("gravity", {0, 0, -9.81}, false);
-    d.numerics.grid_margin = s.num("grid_margin", 5.0, positive, "positive (m)");
-    d.numerics.grid_margin_z = s.num("grid_margin_z", 2.0, positive, "positive (m)");
+    d.numerics.gravity = s.vec("gravity", {0, 0, -9.81}, false, 100.0, "m/s^2");
+    d.numerics.grid_margin = s.num("grid_margin", 5.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
+    d.numerics.grid_margin_z = s.num("grid_margin_z", 2.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
     d.numerics.damp_lin = s.num("linear_damping", 0.0, nonneg, "non-negative (1/s)");
     d.numerics.damp_rot = s.num("rotational_damping", 0.0, nonneg, "non-negative (1/s)");
     d.numerics.drive_ramp = d.drive.ramp;
@@ -447,6 +475,8 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     d.output.load_interval = s.num("load_interval", 0.01, positive, "positive (s)");
     d.output.snapshot_interval = s.num("snapshot_interval", 0.0, nonneg, "non-negative (s)");
     d.output.checkpoint_interval = s.num("checkpoint_interval", 0.0, nonneg, "non-negative (s)");
+    d.output.checkpoint_wall_interval =
+        s.num("checkpoint_wall_interval", 600.0, nonneg, "non-negative (s of wall time; 0: none)");
     d.output.progress_interval = s.num("progress_interval", 2.0, positive, "positive (s)");
     d.output.jam_interval = s.num("jam_interval", 0.1, nonneg, "non-negative (s)");
     s.finish();
@@ -595,6 +625,7 @@ std::string scene_to_toml(const SceneDesc& d) {
   t.insert("output", toml::table{{"load_interval", d.output.load_interval},
                                  {"snapshot_interval", d.output.snapshot_interval},
                                  {"checkpoint_interval", d.output.checkpoint_interval},
+                                 {"checkpoint_wall_interval", d.output.checkpoint_wall_interval},
                                  {"progress_interval", d.output.progress_interval},
                                  {"jam_interval", d.output.jam_interval}});
   const auto& r = d.render;

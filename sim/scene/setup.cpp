@@ -67,10 +67,78 @@ Simulation build_simulation(const SceneDesc& d) {
   }
 }
 
+// Memory this machine can give now (MemAvailable), bytes; 0 when unknown.
+static double available_memory() {
+  std::FILE* f = std::fopen("/proc/meminfo", "r");
+  if (!f) return 0;
+  char line[256];
+  double kb = 0;
+  while (std::fgets(line, sizeof line, f))
+    if (std::sscanf(line, "MemAvailable: %lf kB", &kb) == 1) break;
+  std::fclose(f);
+  return kb * 1024.0;
+}
+
+// Host bytes a particle while the sheet is built and bonded: the state (about 200 B), up to 12
+// bonds of about 60 B each with their states, and the builder's grid and sort arrays.
+constexpr double kHostBytesPerParticle = 1200.0;
+
+// Refuses, before any allocation, a sheet this machine cannot hold.
+static void check_host_memory(const SheetSpec& spec) {
+  const SheetLayout l = sheet_layout(spec);
+  const double n = static_cast<double>(l.nx) * l.ny * l.layers;
+  const double need = n * kHostBytesPerParticle, have = available_memory();
+  if (have > 0 && need > 0.8 * have) {
+    char b[320];
+    std::snprintf(b, sizeof b,
+                  "keys 'sheet.length', 'sheet.width', 'sheet.particle_diameter': about %.3g particles need about "
+                  "%.3g GB of memory to build, and %.3g GB are available; reduce the sheet or enlarge the particles",
+                  n, need / 1e9, have / 1e9);
+    throw std::invalid_argument(b);
+  }
+}
+
+// A leg the ice cannot meet in this run: above or below the ice, or further downstream than the
+// ice drifts in the scene's duration. Returns the warning ("" when the ice can reach it).
+static std::string unreachable_leg(const SceneDesc& d, const LegSpec& leg, const Structure& st, double draft) {
+  double zlo = 1e300, zhi = -1e300, xlo = 1e300, rmax = 0;
+  for (const auto& m : st.members) {
+    if (st.legs[m.leg].name != leg.name) continue;
+    zlo = std::min({zlo, m.a.z - m.r0, m.b.z - m.r1});
+    zhi = std::max({zhi, m.a.z + m.r0, m.b.z + m.r1});
+    xlo = std::min({xlo, m.a.x - m.r0, m.b.x - m.r1});
+    rmax = std::max({rmax, m.r0, m.r1});
+  }
+  const double ice_lo = d.water.level - draft - 0.5 * d.sheet.spec.thickness;
+  const double ice_hi = d.water.level - draft + 1.5 * d.sheet.spec.thickness;
+  char b[320];
+  if (zhi < ice_lo || zlo > ice_hi) {
+    std::snprintf(b, sizeof b, "leg '%s' spans z %.3g .. %.3g m, clear of the ice (%.3g .. %.3g m): no load will act on it",
+                  leg.name.c_str(), zlo, zhi, ice_lo, ice_hi);
+    return b;
+  }
+  double speed = std::max({d.drive.speed, physics::norm(d.water.enabled ? d.water.current : physics::Vec3{}),
+                           physics::norm(d.sheet.initial_velocity)});
+  for (const auto& e : d.timeline) {
+    if (e.set_drive) speed = std::max(speed, e.drive_speed);
+    if (e.set_current && d.water.enabled) speed = std::max(speed, physics::norm(e.current));
+  }
+  const double front = d.sheet.spec.origin.x + d.sheet.spec.length + speed * d.time.duration;
+  if (xlo > front + rmax) {
+    std::snprintf(b, sizeof b,
+                  "leg '%s' starts at x = %.4g m; the ice front reaches at most x = %.4g m in %.4g s: no load will act "
+                  "on it",
+                  leg.name.c_str(), xlo, front, d.time.duration);
+    return b;
+  }
+  return "";
+}
+
 Simulation build_simulation_checked(const SceneDesc& d) {
   Simulation sim;
   SheetSpec spec = d.sheet.spec;
   sim.layout = sheet_layout(spec);
+  check_host_memory(spec);
   const double ratio = d.ice.density / d.water.density;
   spec.origin.z = 0.0;
   build_sheet(spec, sim.state);
@@ -88,6 +156,12 @@ Simulation build_simulation_checked(const SceneDesc& d) {
   const PlateInfo plate{spec.thickness, sim.layout.layers};
   const bool plate_model = d.water.model == physics::kBuoyancyPlate;
   sim.params = make_params(d.ice, spec.diameter, d.numerics, sim.state, d.water, plate_model ? &plate : nullptr);
+  {
+    const double steps = d.time.duration / sim.params.step.dt;
+    if (!(steps <= 1e12))
+      throw std::invalid_argument("keys 'time.duration' and 'time.dt': " + std::to_string(d.time.duration) + " s at dt = " +
+                                  std::to_string(sim.params.step.dt) + " s is more than 1e12 steps");
+  }
   if (d.time.dt > 0) {
     const double limit = 0.5 * critical_time_step(sim.params);
     if (d.time.dt > limit)
@@ -122,6 +196,8 @@ Simulation build_simulation_checked(const SceneDesc& d) {
   }
   sim.options.structure = d.structure;
   check_legs_clear_of_ice(d.structure, sim.state, 0.5 * spec.diameter);
+  for (const auto& leg : d.structure.legs)
+    if (const std::string w = unreachable_leg(d, leg, d.structure, sim.draft); !w.empty()) sim.warnings.push_back(w);
   sim.options.sample_every = std::max(1, static_cast<int>(std::lround(d.output.load_interval / st.dt)));
   return sim;
 }

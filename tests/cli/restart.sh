@@ -1,39 +1,89 @@
 #!/usr/bin/env bash
-# Claims: a CPU run interrupted by SIGINT writes a checkpoint, exits 130, and `--resume`
-# finishes it with loads.csv byte-identical to an uninterrupted run, its summary naming the
-# scene and the time it resumed from; `bench --run` times the checkpoint's state (its row
-# names the checkpoint's simulated time, after 0 s); a corrupted checkpoint
-# is refused with exit code 2.
+# Claims:
+# - a CPU run interrupted by SIGINT writes a checkpoint, exits 130, and `--resume` finishes it
+#   with loads.csv, jam-free summary.json (less the fields of the command itself: wall_s,
+#   particle_steps_per_s, resumed_from_s), ice.pvd and every .vtp byte-identical to an
+#   uninterrupted run; the summary names the scene file, not resolved.toml;
+# - a checkpoint interval does not move snapshots (the .pvd and .vtp files are the same with
+#   and without one);
+# - `--resume` of a finished run is refused and changes nothing; `--resume --duration` shorter
+#   than the run is refused; a longer one continues from the final state to the same loads as
+#   a straight run of that length, and resolved.toml then says the new duration;
+# - while a run is continued, the earlier summary.json is gone (it would describe other data);
+# - `bench --run` times the checkpoint's state; a corrupted checkpoint is refused (exit 2).
 set -eu
 icedem=$1
 scene=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-"$icedem" run "$scene" --out "$tmp/straight" --backend cpu --set time.duration=1.0 >/dev/null
-"$icedem" run "$scene" --out "$tmp/cut" --backend cpu --set time.duration=1.0 >/dev/null &
+fail() { echo "FAIL: $*"; exit 1; }
+# summary.json less what belongs to one command (its wall time and rate, where it resumed).
+strip() { python3 -c 'import json,sys; j=json.load(open(sys.argv[1]))
+for k in ("wall_s","particle_steps_per_s","resumed_from_s"): j.pop(k,None)
+print(json.dumps(j,indent=1,sort_keys=True))' "$1"; }
+same_run() {  # same_run A B: the results of two run folders agree byte for byte
+  cmp "$1/loads.csv" "$2/loads.csv" || fail "loads.csv of $1 and $2 differ"
+  cmp "$1/vtk/ice.pvd" "$2/vtk/ice.pvd" || fail "ice.pvd of $1 and $2 differ"
+  for f in "$1"/vtk/*.vtp; do cmp "$f" "$2/vtk/$(basename "$f")" || fail "$(basename "$f") of $1 and $2 differ"; done
+  [ "$(ls "$1/vtk" | wc -l)" -eq "$(ls "$2/vtk" | wc -l)" ] || fail "$1 and $2 hold different snapshots"
+  diff <(strip "$1/summary.json") <(strip "$2/summary.json") || fail "summary.json of $1 and $2 differ"
+}
+common=(--backend cpu --set render.enabled=false)
+"$icedem" run "$scene" --out "$tmp/straight" "${common[@]}" --set time.duration=1.0 >/dev/null
+"$icedem" run "$scene" --out "$tmp/cut" "${common[@]}" --set time.duration=1.0 --set output.checkpoint_interval=0 \
+  --set output.progress_interval=0.05 >"$tmp/cut.out" &
 pid=$!
-for _ in $(seq 100); do [ -s "$tmp/cut/checkpoint.bin" ] && break; sleep 0.1; done
-sleep 0.5
+for _ in $(seq 300); do grep -q "t = 0\.[2-9]" "$tmp/cut.out" 2>/dev/null && break; sleep 0.05; done
 kill -INT $pid
 set +e
 wait $pid
 rc=$?
-rc_cut=$rc
 set -e
-if [ $rc -eq 0 ]; then echo "note: the run finished before the signal; resuming a finished run"; fi
-[ $rc -eq 130 ] || [ $rc -eq 0 ] || { echo "FAIL: interrupted run exited $rc"; exit 1; }
+[ $rc -eq 130 ] || fail "interrupted run exited $rc, expected 130"
+grep -q "interrupted at t = " "$tmp/cut/log.txt" || fail "log.txt does not say where the run was interrupted"
 "$icedem" run --resume "$tmp/cut" --backend cpu >/dev/null
-cmp "$tmp/straight/loads.csv" "$tmp/cut/loads.csv" || { echo "FAIL: resumed loads differ"; exit 1; }
-if [ $rc -eq 130 ]; then
-  grep -q '"resumed_from_s": [0-9]' "$tmp/cut/summary.json" || { echo "FAIL: resumed summary lacks resumed_from_s"; exit 1; }
-  grep -q '"scene": ".*resolved.toml"' "$tmp/cut/summary.json" || { echo "FAIL: resumed summary names no scene"; exit 1; }
-fi
+same_run "$tmp/straight" "$tmp/cut"
+grep -q '"resumed_from_s": 0\.[1-9]' "$tmp/cut/summary.json" || fail "resumed summary lacks resumed_from_s"
+grep -q "\"scene\": \"$(cd "$(dirname "$scene")" && pwd)/$(basename "$scene")\"" "$tmp/cut/summary.json" ||
+  fail "resumed summary does not name the scene file: $(grep '"scene"' "$tmp/cut/summary.json")"
+
+# A checkpoint interval leaves the snapshots where they were.
+"$icedem" run "$scene" --out "$tmp/ck" "${common[@]}" --set time.duration=1.0 --set output.checkpoint_interval=0.07 >/dev/null
+cmp "$tmp/straight/vtk/ice.pvd" "$tmp/ck/vtk/ice.pvd" || fail "a checkpoint interval moved the snapshots"
+for f in "$tmp/straight"/vtk/*.vtp; do cmp "$f" "$tmp/ck/vtk/$(basename "$f")" || fail "checkpoints changed $(basename "$f")"; done
+
+# A finished run: --resume alone is refused and leaves every file as it was.
+before=$(cd "$tmp/straight" && find . -type f | sort | xargs md5sum)
+set +e
+msg=$("$icedem" run --resume "$tmp/straight" --backend cpu 2>&1)
+rc=$?
+msg2=$("$icedem" run --resume "$tmp/straight" --duration 0.5 --backend cpu 2>&1)
+rc2=$?
+set -e
+[ $rc -eq 2 ] && grep -q "finished" <<<"$msg" && grep -q -- "--duration" <<<"$msg" ||
+  fail "resume of a finished run gave $rc: $msg"
+[ $rc2 -eq 2 ] && grep -q "already at t = " <<<"$msg2" || fail "resume --duration shorter than the run gave $rc2: $msg2"
+[ "$(cd "$tmp/straight" && find . -type f | sort | xargs md5sum)" = "$before" ] || fail "a refused resume changed files"
+
+# Extending it: the summary is gone while the run goes on, then back; the result equals a
+# straight 1.4 s run, and resolved.toml says 1.4.
+"$icedem" run "$scene" --out "$tmp/long" "${common[@]}" --set time.duration=1.4 >/dev/null
+"$icedem" run --resume "$tmp/straight" --duration 1.4 --backend cpu >"$tmp/ext.out" &
+pid=$!
+for _ in $(seq 300); do grep -q "t = 1\.[01]" "$tmp/ext.out" 2>/dev/null && break; sleep 0.05; done
+gone=1; [ -e "$tmp/straight/summary.json" ] && gone=0
+wait $pid
+[ $gone -eq 1 ] || fail "the earlier summary.json stayed while the run was continued"
+same_run "$tmp/long" "$tmp/straight"
+dur=$(python3 -c 'import tomllib,sys; print(tomllib.load(open(sys.argv[1],"rb"))["time"]["duration"])' "$tmp/straight/resolved.toml")
+[ "$dur" = "1.4" ] || fail "resolved.toml says duration $dur after --resume --duration 1.4"
+
 row=$("$icedem" bench --run "$tmp/cut" -n 500 --steps 5 --warmup 0 --no-phases --backend cpu | grep " at ")
-grep -Eq " at 0\.[1-9][0-9]* s|at [1-9][0-9.]* s" <<<"$row" || { echo "FAIL: bench --run row: $row"; exit 1; }
+grep -Eq " at 1(\.0*)? s| at 0\.99" <<<"$row" || fail "bench --run row: $row"
 printf 'XXXX' | dd of="$tmp/cut/checkpoint.bin" bs=1 seek=200 conv=notrunc 2>/dev/null
 set +e
-msg=$("$icedem" run --resume "$tmp/cut" --backend cpu 2>&1)
+"$icedem" run --resume "$tmp/cut" --duration 2 --backend cpu >"$tmp/corrupt.out" 2>&1
 rc=$?
 set -e
-[ $rc -eq 2 ] && grep -q "checksum" <<<"$msg" || { echo "FAIL: corrupt checkpoint accepted ($rc): $msg"; exit 1; }
-echo "ok: interrupted (exit $rc_cut) and resumed run identical; corrupt checkpoint refused: $msg"
+[ $rc -eq 2 ] && grep -q "checksum" "$tmp/corrupt.out" || fail "corrupt checkpoint accepted ($rc): $(cat "$tmp/corrupt.out")"
+echo "ok: interrupted and resumed run byte-identical (loads, summary, .pvd, .vtp); finished run refused, extended to a straight run's loads; corrupt checkpoint refused"

@@ -22,8 +22,10 @@ builds=$(sed -n 's/.*"list_builds": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
 pairs=$(sed -n 's/.*"list_pairs_last_build": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
 [ -n "$builds" ] && [ "$builds" -ge 1 ] && [ -n "$pairs" ] || { echo "FAIL: list builds '$builds', pairs '$pairs'"; exit 1; }
 snaps=$(ls "$tmp/a/vtk"/ice_*.vtp | wc -l)
-listed=$(grep -c "<DataSet " "$tmp/a/vtk/ice.pvd")
+listed=$(grep -c '<DataSet .*part="0"' "$tmp/a/vtk/ice.pvd")
+legs=$(grep -c '<DataSet .*part="1" name="legs" file="legs.vtp"' "$tmp/a/vtk/ice.pvd")
 [ "$snaps" -eq 5 ] && [ "$listed" -eq 5 ] || { echo "FAIL: $snaps snapshots, $listed in the .pvd, expected 5"; exit 1; }
+[ "$legs" -eq 5 ] || { echo "FAIL: the legs are listed at $legs of the 5 times in the .pvd"; exit 1; }
 xmllint --noout "$tmp/a/vtk"/*.vtp "$tmp/a/vtk/ice.pvd" || { echo "FAIL: malformed VTK XML"; exit 1; }
 particles=$(sed -n 's/.*"particles": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
 grep -q "NumberOfPoints=\"$particles\"" "$tmp/a/vtk/ice_000004.vtp" || { echo "FAIL: snapshot point count"; exit 1; }
