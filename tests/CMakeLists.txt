@@ -31,7 +31,11 @@ add_test(NAME cli.info_jackup_truss_particles COMMAND ${ICEDEM_BIN} info ${PROJE
 set_tests_properties(cli.info_jackup_truss_particles PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "particles +(32[5-9][0-9][0-9][0-9]|33[0-8][0-9][0-9][0-9]) ")
 add_test(NAME cli.bad_scenes COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_scenes.sh ${ICEDEM_BIN}
-         ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_scenes)
+         ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_scenes ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
+add_test(NAME cli.data_safety COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/data_safety.sh ${ICEDEM_BIN}
+         ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
+add_test(NAME cli.kill_recording COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_recording.sh ${ICEDEM_BIN}
+         ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 add_test(NAME cli.run_outputs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/run_outputs.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 add_test(NAME cli.restart COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/restart.sh ${ICEDEM_BIN}
@@ -40,7 +44,8 @@ add_test(NAME cli.sweep_2x2 COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep.sh ${I
          ${PROJECT_SOURCE_DIR}/scenes/quickstart.toml)
 add_test(NAME cli.jam_shielding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/jam_shielding.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/two_legs.toml)
-set_tests_properties(cli.bad_scenes cli.run_outputs cli.restart cli.sweep_2x2 cli.jam_shielding PROPERTIES LABELS cli)
+set_tests_properties(cli.bad_scenes cli.data_safety cli.kill_recording cli.run_outputs cli.restart cli.sweep_2x2
+                     cli.jam_shielding PROPERTIES LABELS cli)
 
 # Renderer (label gl): needs an EGL context; llvmpipe is enough.
 add_executable(icedem_render_tests render/test_render.cpp)

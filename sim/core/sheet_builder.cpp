@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <vector>
 
@@ -17,10 +18,14 @@ SheetLayout sheet_layout(const SheetSpec& spec) {
   // 2e9 in all, cannot be indexed (32-bit particle indices) and is refused before any int cast.
   const double fx = std::floor(spec.length / d + 1e-9), fy = std::floor(spec.width / (d * std::sqrt(3.0) / 2.0) + 1e-9);
   const double fl = 1 + std::floor((spec.thickness - d) / (d * std::sqrt(2.0 / 3.0)) + 1e-9);
-  if (!(fx <= 1e7) || !(fy <= 1e7) || !(fx * fy * fl <= 2e9))
-    throw std::invalid_argument("sheet.length x sheet.width at sheet.particle_diameter = " + std::to_string(d) +
-                                " m gives about " + std::to_string(static_cast<long double>(fx * fy * fl)) +
-                                " particles; icedem indexes at most 2e9 (and 1e7 along a side)");
+  if (!(fx <= 1e7) || !(fy <= 1e7) || !(fx * fy * fl <= 2e9)) {
+    char b[256];
+    std::snprintf(b, sizeof b,
+                  "keys 'sheet.length', 'sheet.width', 'sheet.particle_diameter': %.4g m x %.4g m at D = %.4g m gives "
+                  "about %.3g particles; icedem indexes at most 2e9 (and 1e7 along a side)",
+                  spec.length, spec.width, d, fx * fy * fl);
+    throw std::invalid_argument(b);
+  }
   SheetLayout l{};
   l.nx = static_cast<int>(std::floor(spec.length / d + 1e-9));
   l.ny = static_cast<int>(std::floor(spec.width / (d * std::sqrt(3.0) / 2.0) + 1e-9));

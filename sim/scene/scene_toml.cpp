@@ -193,6 +193,8 @@ toml::table parse_file(const fs::path& p, int depth) {
     throw SceneError(p.string() + ":" + std::to_string(s.begin.line) + ":" + std::to_string(s.begin.column) +
                      ": TOML syntax error: " + std::string(e.description()));
   }
+  if (t.empty())
+    throw SceneError(p.string() + ": the scene file holds no keys (only comments or blank lines); see docs/scenes.md");
   if (const toml::node* ext = t.get("extends")) {
     if (!ext->is_string()) throw SceneError(where(ext, p.string()) + ": key 'extends': expected a file name");
     fs::path base = fs::path(*ext->value<std::string>());

@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
-# Claim: every malformed scene in tests/data/bad_scenes is refused by `icedem validate` and
+# Claims: every malformed scene in tests/data/bad_scenes is refused by `icedem validate` and
 # `icedem run` with exit code 2, a message naming the file and the key (the `# expect:` line),
-# and no run folder written.
+# and no run folder written; so is every bad command line below (paths that are no scene
+# file, NaN by --set, --set extends, bad numbers, wrong indices, an unwritable --out). A leg
+# the ice can never reach is run, and warned of in log.txt and summary.json.
 set -u
 icedem=$1
 dir=$2
+scene=$3  # a small valid scene for the command-line cases
 tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
 fail=0
 count=0
 for f in "$dir"/*.toml; do
@@ -14,7 +18,7 @@ for f in "$dir"/*.toml; do
   for cmd in validate run; do
     out="$tmp/run-$(basename "$f" .toml)"
     if [ "$cmd" = run ]; then args=(run "$f" --out "$out" --backend cpu); else args=(validate "$f"); fi
-    msg=$("$icedem" "${args[@]}" 2>&1 >/dev/null)
+    msg=$(timeout 60 "$icedem" "${args[@]}" 2>&1 >/dev/null)
     rc=$?
     if [ $rc -ne 2 ]; then echo "FAIL $f ($cmd): exit code $rc, expected 2: $msg"; fail=1; fi
     if ! grep -qF -- "$expect" <<<"$msg"; then echo "FAIL $f ($cmd): message lacks '$expect': $msg"; fail=1; fi
@@ -23,6 +27,45 @@ for f in "$dir"/*.toml; do
   done
   echo "ok   $(basename "$f"): $msg"
 done
-rm -rf "$tmp"
-[ "$count" -ge 15 ] || { echo "FAIL: only $count bad scenes"; fail=1; }
+# Command lines: EXPECTED-MESSAGE | ARGUMENTS (@S the valid scene, @T a scratch folder).
+mkdir -p "$tmp/t" && : >"$tmp/t/empty.toml" && mkfifo "$tmp/t/fifo.toml" && echo x >"$tmp/t/afile"
+while IFS='|' read -r expect args; do
+  [ -z "$expect" ] && continue
+  count=$((count + 1))
+  args=${args//@S/$scene}
+  args=${args//@T/$tmp/t}
+  # shellcheck disable=SC2086
+  msg=$(timeout 60 "$icedem" $args 2>&1 >/dev/null </dev/null)
+  rc=$?
+  expect=${expect% }
+  if [ $rc -ne 2 ]; then echo "FAIL icedem $args: exit code $rc, expected 2: $msg"; fail=1; fi
+  if ! grep -qF -- "$expect" <<<"$msg"; then echo "FAIL icedem $args: message lacks '$expect': $msg"; fail=1; fi
+  [ -e "$tmp/t/out" ] && { echo "FAIL icedem $args: wrote a run folder"; fail=1; rm -rf "$tmp/t/out"; }
+  echo "ok   icedem $args: $msg"
+done <<'CASES'
+not a regular file |validate /dev/null
+not a regular file |validate /dev/zero
+not a regular file |run @T/fifo.toml --out @T/out
+is a folder |validate @T
+the scene file is empty |run @T/empty.toml --out @T/out
+water.current |run @S --set water.current=[nan,0] --out @T/out --backend cpu
+numerics.gravity |validate @S --set numerics.gravity=[0,0,inf]
+'extends' cannot be set |run @S --set extends=other.toml --out @T/out
+must be finite |run @S --duration nan --out @T/out
+must be > 0 |run @S --duration -1 --out @T/out
+is not a number |run @S --duration abc --out @T/out
+must be > 0 |bench --steps 0
+0, its only entry |validate @S --set legs.3.diameter=2
+unknown command 'frobnicate' |frobnicate
+afile/out: Not a directory |run @S --out @T/afile/out --backend cpu --set render.enabled=false
+is not a run folder |run --resume @T/nothing-here
+--lead needs --only-leg |run @S --lead 2 --out @T/out
+CASES
+# A leg the ice cannot reach within the run: it runs, and the log and summary say so.
+"$icedem" run "$scene" --backend cpu --out "$tmp/far" --duration 0.02 --set legs.0.x=90 --set render.enabled=false \
+  --set output.snapshot_interval=0 >/dev/null 2>&1 || { echo "FAIL: the far-leg run failed"; fail=1; }
+grep -q "warning: leg 'cylinder' starts at x = .*no load will act on it" "$tmp/far/log.txt" 2>/dev/null &&
+  grep -q '"warnings"' "$tmp/far/summary.json" 2>/dev/null || { echo "FAIL: an unreachable leg is not warned of"; fail=1; }
+[ "$count" -ge 40 ] || { echo "FAIL: only $count bad inputs"; fail=1; }
+echo "bad inputs refused: $count (fail=$fail)"
 exit $fail
