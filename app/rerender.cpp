@@ -1,7 +1,5 @@
 #include "app/rerender.h"
 
-#include <tinyxml2.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -12,6 +10,7 @@
 #include "render/frame_sink.h"
 #include "render/renderer.h"
 #include "sim/io/run_output.h"
+#include "sim/io/vtk_reader.h"
 #include "sim/io/vtk_writer.h"
 #include "app/video.h"
 #include "sim/scene/scene_toml.h"
@@ -19,7 +18,6 @@
 namespace icedem::app {
 
 namespace fs = std::filesystem;
-using tinyxml2::XMLElement;
 
 namespace {
 
@@ -28,36 +26,22 @@ struct Snapshot {
   std::vector<double> x, v, damage, floe, bond_state;  // flat arrays as stored
 };
 
-std::vector<double> numbers(const XMLElement* e, const std::string& file, const char* what) {
-  if (!e || !e->GetText()) throw std::runtime_error(file + ": no " + what + " array");
-  std::vector<double> out;
-  std::istringstream in(e->GetText());
-  for (double d; in >> d;) out.push_back(d);
-  return out;
-}
-
-const XMLElement* array(const XMLElement* parent, const char* name) {
-  for (const XMLElement* a = parent ? parent->FirstChildElement("DataArray") : nullptr; a;
-       a = a->NextSiblingElement("DataArray"))
-    if (a->Attribute("Name") && std::string(a->Attribute("Name")) == name) return a;
-  return nullptr;
-}
-
-Snapshot read_vtp(const std::string& file) {
-  tinyxml2::XMLDocument doc;
-  if (doc.LoadFile(file.c_str()) != tinyxml2::XML_SUCCESS)
-    throw std::runtime_error(file + ": cannot read VTK snapshot (" + std::string(doc.ErrorStr()) + ")");
-  const XMLElement* poly = doc.FirstChildElement("VTKFile") ? doc.FirstChildElement("VTKFile")->FirstChildElement("PolyData") : nullptr;
-  const XMLElement* piece = poly ? poly->FirstChildElement("Piece") : nullptr;
-  if (!piece) throw std::runtime_error(file + ": not an icedem ice snapshot");
+Snapshot read_snapshot(const std::string& file) {
+  io::VtpData d = io::read_vtp(file);
+  auto need = [&](std::map<std::string, std::vector<double>>& m, const char* name) {
+    auto it = m.find(name);
+    if (it == m.end()) throw std::runtime_error(file + ": no " + std::string(name) + " array (not an icedem ice snapshot)");
+    return std::move(it->second);
+  };
   Snapshot s;
-  s.time = numbers(array(poly->FirstChildElement("FieldData"), "TIME"), file, "TIME")[0];
-  s.x = numbers(piece->FirstChildElement("Points")->FirstChildElement("DataArray"), file, "Points");
-  const XMLElement* pd = piece->FirstChildElement("PointData");
-  s.v = numbers(array(pd, "velocity"), file, "velocity");
-  s.damage = numbers(array(pd, "damage"), file, "damage");
-  s.floe = numbers(array(pd, "floe"), file, "floe");
-  const std::vector<double> cells = numbers(array(piece->FirstChildElement("CellData"), "bond_state"), file, "bond_state");
+  const std::vector<double> t = need(d.field, "TIME");
+  if (t.empty()) throw std::runtime_error(file + ": empty TIME");
+  s.time = t[0];
+  s.x = std::move(d.coords);
+  s.v = need(d.point, "velocity");
+  s.damage = need(d.point, "damage");
+  s.floe = need(d.point, "floe");
+  const std::vector<double> cells = need(d.cell, "bond_state");
   const std::size_t n = s.x.size() / 3;
   if (cells.size() < n) throw std::runtime_error(file + ": bond_state shorter than the vertices");
   s.bond_state.assign(cells.begin() + static_cast<long>(n), cells.end());  // verts come first
@@ -85,15 +69,14 @@ int rerender(const RerenderOptions& o) {
     std::cerr << "icedem render: width and height must be even\n";
     return 2;
   }
-  tinyxml2::XMLDocument doc;
-  if (doc.LoadFile(pvd.string().c_str()) != tinyxml2::XML_SUCCESS) {
-    std::cerr << "icedem render: " << pvd.string() << ": " << doc.ErrorStr() << "\n";
+  std::vector<std::string> files;
+  try {
+    for (const auto& e : io::read_pvd(pvd.string()))
+      if (e.part == 0) files.push_back((dir / "vtk" / e.file).string());  // part 1: the legs
+  } catch (const std::runtime_error& e) {
+    std::cerr << "icedem render: " << e.what() << "\n";
     return 2;
   }
-  std::vector<std::string> files;
-  const XMLElement* col = doc.FirstChildElement("VTKFile") ? doc.FirstChildElement("VTKFile")->FirstChildElement("Collection") : nullptr;
-  for (const XMLElement* e = col ? col->FirstChildElement("DataSet") : nullptr; e; e = e->NextSiblingElement("DataSet"))
-    files.push_back((dir / "vtk" / e->Attribute("file")).string());
   if (files.empty()) {
     std::cerr << "icedem render: " << pvd.string() << " lists no snapshots\n";
     return 2;
@@ -123,7 +106,7 @@ int rerender(const RerenderOptions& o) {
   std::vector<float> pos(4 * s0.size()), key(s0.size()), bonds(s0.bonds.size(), 0.f);
   std::vector<std::uint8_t> rgb;
   for (std::size_t f = 0; f < files.size(); ++f) {
-    const Snapshot snap = read_vtp(files[f]);
+    const Snapshot snap = read_snapshot(files[f]);
     if (snap.x.size() != 3 * s0.size() || snap.bond_state.size() != s0.bonds.size())
       throw std::runtime_error(files[f] + ": particle or bond count differs from the scene");
     for (std::size_t i = 0; i < s0.size(); ++i) {

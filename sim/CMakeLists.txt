@@ -15,10 +15,12 @@ add_library(icedem_sim STATIC
   io/checkpoint.cpp
   io/run_folder.cpp
   io/vtk_writer.cpp
+  io/vtk_reader.cpp
   backend/stepper_factory.cpp
   backend/cpu/cpu_stepper.cpp)
 target_include_directories(icedem_sim PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(icedem_sim PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen tomlplusplus::tomlplusplus ZLIB::ZLIB)
+find_package(tinyxml2 REQUIRED)
+target_link_libraries(icedem_sim PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen tomlplusplus::tomlplusplus ZLIB::ZLIB tinyxml2::tinyxml2)
 target_compile_definitions(icedem_sim PUBLIC ICEDEM_VERSION="${PROJECT_VERSION}")
 
 if(ICEDEM_HAVE_CUDA)

@@ -9,6 +9,7 @@ add_executable(icedem_tests
   unit/test_calibration.cpp
   unit/test_search_grid.cpp
   unit/test_floe_sizes.cpp
+  unit/test_vtk_io.cpp
   backend/test_backends.cpp
   backend/test_water_structure.cpp
   backend/test_checkpoint.cpp)
@@ -34,6 +35,8 @@ add_test(NAME cli.bad_scenes COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_scenes.
          ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_scenes ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 add_test(NAME cli.data_safety COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/data_safety.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
+add_test(NAME cli.vtk_output COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/vtk_output.sh ${ICEDEM_BIN}
+         ${PROJECT_SOURCE_DIR}/scenes/quickstart.toml)
 add_test(NAME cli.kill_recording COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_recording.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 add_test(NAME cli.run_outputs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/run_outputs.sh ${ICEDEM_BIN}
@@ -44,7 +47,7 @@ add_test(NAME cli.sweep_2x2 COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep.sh ${I
          ${PROJECT_SOURCE_DIR}/scenes/quickstart.toml)
 add_test(NAME cli.jam_shielding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/jam_shielding.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/two_legs.toml)
-set_tests_properties(cli.bad_scenes cli.data_safety cli.kill_recording cli.run_outputs cli.restart cli.sweep_2x2
+set_tests_properties(cli.bad_scenes cli.data_safety cli.kill_recording cli.vtk_output cli.run_outputs cli.restart cli.sweep_2x2
                      cli.jam_shielding PROPERTIES LABELS cli)
 
 # Renderer (label gl): needs an EGL context; llvmpipe is enough.

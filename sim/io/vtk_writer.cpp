@@ -4,7 +4,10 @@
 #include <filesystem>
 #include <fstream>
 #include <numeric>
+#include <sstream>
 #include <stdexcept>
+
+#include <zlib.h>
 
 namespace icedem::io {
 
@@ -33,7 +36,7 @@ std::vector<int> floe_ids(const HostState& s) {
 
 namespace {
 std::ofstream open_tmp(const std::string& path) {
-  std::ofstream f(path + ".tmp");
+  std::ofstream f(path + ".tmp", std::ios::binary | std::ios::trunc);
   if (!f) throw std::runtime_error("cannot write " + path);
   f.precision(9);
   return f;
@@ -45,9 +48,68 @@ void commit(std::ofstream& f, const std::string& path) {
 }
 }  // namespace
 
+namespace {
+
+// VTK XML "appended" data, the layout VTK's own writers use: each DataArray in the XML head
+// names an offset into one raw block after <AppendedData encoding="raw">_, and each array
+// there is zlib-compressed in blocks with a UInt64 header [blocks, block size, last block
+// size, compressed size of each block] (vtkZLibDataCompressor).
+class Appended {
+ public:
+  template <class T>
+  std::string array(const char* type, const char* name, int components, const std::vector<T>& v, bool field = false) {
+    const std::string data(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    std::ostringstream tag;
+    tag << "<DataArray type=\"" << type << "\"";
+    if (name) tag << " Name=\"" << name << "\"";
+    if (components > 1) tag << " NumberOfComponents=\"" << components << "\"";
+    if (field) tag << " NumberOfTuples=\"" << v.size() << "\"";  // field data arrays carry their length
+    tag << " format=\"appended\" offset=\"" << blob_.size() << "\"/>\n";
+    compress(data);
+    return tag.str();
+  }
+  const std::string& blob() const { return blob_; }
+
+ private:
+  void compress(const std::string& data) {
+    constexpr std::size_t kBlock = 1 << 16;
+    const std::size_t blocks = (data.size() + kBlock - 1) / kBlock;
+    std::vector<std::uint64_t> head{blocks, kBlock, data.size() % kBlock};
+    std::string body;
+    for (std::size_t b = 0; b < blocks; ++b) {
+      const std::size_t n = std::min(kBlock, data.size() - b * kBlock);
+      uLongf out = compressBound(static_cast<uLong>(n));
+      std::string c(out, '\0');
+      if (compress2(reinterpret_cast<Bytef*>(c.data()), &out, reinterpret_cast<const Bytef*>(data.data() + b * kBlock),
+                    static_cast<uLong>(n), 6) != Z_OK)
+        throw std::runtime_error("zlib failed to compress a VTK array");
+      c.resize(out);
+      head.push_back(out);
+      body += c;
+    }
+    blob_.append(reinterpret_cast<const char*>(head.data()), head.size() * sizeof(std::uint64_t));
+    blob_ += body;
+  }
+  std::string blob_;
+};
+
+const char* kHead =
+    "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+    "header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\">\n<PolyData>\n";
+
+void write_appended(const std::string& path, const std::string& xml, const Appended& a) {
+  std::ofstream f = open_tmp(path);
+  f << kHead << xml << "</PolyData>\n<AppendedData encoding=\"raw\">\n_";
+  f.write(a.blob().data(), static_cast<std::streamsize>(a.blob().size()));
+  f << "\n</AppendedData>\n</VTKFile>\n";
+  commit(f, path);
+}
+
+}  // namespace
+
 void write_ice_vtp(const std::string& path, const HostState& s, const physics::BondParams& bp, double time) {
   const std::size_t n = s.size(), nb = s.bonds.size();
-  std::vector<int> intact(n, 0);
+  std::vector<std::uint8_t> intact(n, 0);
   std::vector<float> damage(n, 0.f);
   const double span = bp.soft_ratio - 1.0;
   for (std::size_t k = 0; k < nb; ++k) {
@@ -61,39 +123,38 @@ void write_ice_vtp(const std::string& path, const HostState& s, const physics::B
     }
   }
   const std::vector<int> floe = floe_ids(s);
-  std::ofstream f = open_tmp(path);
-  f << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\">\n"
-    << "<PolyData>\n<FieldData><DataArray type=\"Float64\" Name=\"TIME\" NumberOfTuples=\"1\" format=\"ascii\">"
-    << time << "</DataArray></FieldData>\n"
-    << "<Piece NumberOfPoints=\"" << n << "\" NumberOfVerts=\"" << n << "\" NumberOfLines=\"" << nb << "\">\n"
-    << "<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-  for (const auto& x : s.x) f << x.x << " " << x.y << " " << x.z << "\n";
-  f << "</DataArray></Points>\n<PointData Scalars=\"damage\" Vectors=\"velocity\">\n"
-    << "<DataArray type=\"Int32\" Name=\"id\" format=\"ascii\">\n";
-  for (std::size_t i = 0; i < n; ++i) f << i << "\n";
-  f << "</DataArray>\n<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-  for (const auto& v : s.v) f << v.x << " " << v.y << " " << v.z << "\n";
-  f << "</DataArray>\n<DataArray type=\"Int32\" Name=\"intact_bonds\" format=\"ascii\">\n";
-  for (int c : intact) f << c << "\n";
-  f << "</DataArray>\n<DataArray type=\"Float32\" Name=\"damage\" format=\"ascii\">\n";
-  for (float d : damage) f << d << "\n";
-  f << "</DataArray>\n<DataArray type=\"Int32\" Name=\"floe\" format=\"ascii\">\n";
-  for (int c : floe) f << c << "\n";
-  f << "</DataArray>\n</PointData>\n<CellData Scalars=\"bond_state\">\n"
-    << "<DataArray type=\"Int32\" Name=\"bond_state\" format=\"ascii\">\n";
-  // Verts first (state -1: a particle, not a bond), then the bonds (0 intact, 1 softening, 2 broken).
-  for (std::size_t i = 0; i < n; ++i) f << "-1\n";
-  for (const auto& b : s.bond_state) f << static_cast<int>(b.status) << "\n";
-  f << "</DataArray>\n</CellData>\n<Verts>\n<DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">\n";
-  for (std::size_t i = 0; i < n; ++i) f << i << "\n";
-  f << "</DataArray>\n<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">\n";
-  for (std::size_t i = 0; i < n; ++i) f << i + 1 << "\n";
-  f << "</DataArray>\n</Verts>\n<Lines>\n<DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">\n";
-  for (const auto& b : s.bonds) f << b.i << " " << b.j << "\n";
-  f << "</DataArray>\n<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">\n";
-  for (std::size_t k = 0; k < nb; ++k) f << 2 * (k + 1) << "\n";
-  f << "</DataArray>\n</Lines>\n</Piece>\n</PolyData>\n</VTKFile>\n";
-  commit(f, path);
+  // Positions and velocities in float (7 digits: 10 um at 100 m, ample for viewing and for
+  // floe analysis; the checkpoint keeps the exact state). The point index is the particle's.
+  std::vector<float> x(3 * n);
+  std::vector<float> v(3 * n);
+  std::vector<std::int32_t> vconn(n), voff(n), lconn(2 * nb), loff(nb);
+  std::vector<std::int8_t> state(n + nb, -1);  // verts first (-1: a particle), then bonds 0, 1, 2
+  for (std::size_t i = 0; i < n; ++i) {
+    x[3 * i] = float(s.x[i].x), x[3 * i + 1] = float(s.x[i].y), x[3 * i + 2] = float(s.x[i].z);
+    v[3 * i] = float(s.v[i].x), v[3 * i + 1] = float(s.v[i].y), v[3 * i + 2] = float(s.v[i].z);
+    vconn[i] = static_cast<std::int32_t>(i);
+    voff[i] = static_cast<std::int32_t>(i + 1);
+  }
+  for (std::size_t k = 0; k < nb; ++k) {
+    lconn[2 * k] = s.bonds[k].i, lconn[2 * k + 1] = s.bonds[k].j;
+    loff[k] = static_cast<std::int32_t>(2 * (k + 1));
+    state[n + k] = static_cast<std::int8_t>(s.bond_state[k].status);
+  }
+  Appended a;
+  std::ostringstream xml;
+  xml.precision(17);
+  xml << "<FieldData>" << a.array("Float64", "TIME", 1, std::vector<double>{time}, true) << "</FieldData>\n"
+      << "<Piece NumberOfPoints=\"" << n << "\" NumberOfVerts=\"" << n << "\" NumberOfLines=\"" << nb << "\">\n"
+      << "<Points>" << a.array("Float32", nullptr, 3, x) << "</Points>\n"
+      << "<PointData Scalars=\"damage\" Vectors=\"velocity\">\n"
+      << a.array("Float32", "velocity", 3, v)
+      << a.array("UInt8", "intact_bonds", 1, intact) << a.array("Float32", "damage", 1, damage)
+      << a.array("Int32", "floe", 1, floe) << "</PointData>\n<CellData Scalars=\"bond_state\">\n"
+      << a.array("Int8", "bond_state", 1, state) << "</CellData>\n"
+      << "<Verts>" << a.array("Int32", "connectivity", 1, vconn) << a.array("Int32", "offsets", 1, voff) << "</Verts>\n"
+      << "<Lines>" << a.array("Int32", "connectivity", 1, lconn) << a.array("Int32", "offsets", 1, loff) << "</Lines>\n"
+      << "</Piece>\n";
+  write_appended(path, xml.str(), a);
 }
 
 Mesh structure_mesh(const Structure& st, int seg) {
@@ -132,21 +193,19 @@ Mesh structure_mesh(const Structure& st, int seg) {
 }
 
 void write_mesh_vtp(const std::string& path, const Mesh& m) {
-  std::ofstream f = open_tmp(path);
   const std::size_t nt = m.triangles.size() / 3;
-  f << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\">\n<PolyData>\n"
-    << "<Piece NumberOfPoints=\"" << m.vertices.size() << "\" NumberOfPolys=\"" << nt << "\">\n"
-    << "<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-  for (const auto& x : m.vertices) f << x.x << " " << x.y << " " << x.z << "\n";
-  f << "</DataArray></Points>\n<CellData Scalars=\"leg\">\n<DataArray type=\"Int32\" Name=\"leg\" format=\"ascii\">\n";
-  for (int l : m.leg) f << l << "\n";
-  f << "</DataArray>\n</CellData>\n<Polys>\n<DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">\n";
-  for (std::size_t t = 0; t < nt; ++t)
-    f << m.triangles[3 * t] << " " << m.triangles[3 * t + 1] << " " << m.triangles[3 * t + 2] << "\n";
-  f << "</DataArray>\n<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">\n";
-  for (std::size_t t = 0; t < nt; ++t) f << 3 * (t + 1) << "\n";
-  f << "</DataArray>\n</Polys>\n</Piece>\n</PolyData>\n</VTKFile>\n";
-  commit(f, path);
+  std::vector<double> x;
+  for (const auto& p : m.vertices) x.insert(x.end(), {p.x, p.y, p.z});
+  std::vector<std::int32_t> conn(m.triangles.begin(), m.triangles.end()), off(nt), leg(m.leg.begin(), m.leg.end());
+  for (std::size_t t = 0; t < nt; ++t) off[t] = static_cast<std::int32_t>(3 * (t + 1));
+  Appended a;
+  std::ostringstream xml;
+  xml << "<Piece NumberOfPoints=\"" << m.vertices.size() << "\" NumberOfPolys=\"" << nt << "\">\n"
+      << "<Points>" << a.array("Float64", nullptr, 3, x) << "</Points>\n"
+      << "<CellData Scalars=\"leg\">" << a.array("Int32", "leg", 1, leg) << "</CellData>\n"
+      << "<Polys>" << a.array("Int32", "connectivity", 1, conn) << a.array("Int32", "offsets", 1, off) << "</Polys>\n"
+      << "</Piece>\n";
+  write_appended(path, xml.str(), a);
 }
 
 void PvdWriter::add(double time, const std::string& file) {
