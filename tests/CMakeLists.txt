@@ -63,3 +63,21 @@ add_executable(icedem_gpu_render_tests render/test_interop.cpp)
 target_link_libraries(icedem_gpu_render_tests PRIVATE icedem_app GTest::gtest GTest::gtest_main)
 target_compile_definitions(icedem_gpu_render_tests PRIVATE ICEDEM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(icedem_gpu_render_tests PROPERTIES LABELS "gpu;gl" DISCOVERY_TIMEOUT 60)
+
+# Fuzzing the scene loader (label fuzz): the loader's sources built again with AddressSanitizer
+# and UBSan, fed mutants of the scenes; CI runs 20,000 inputs (docs/scenes.md has a longer run).
+set(ICEDEM_FUZZ_SOURCES
+  ${PROJECT_SOURCE_DIR}/sim/scene/scene_toml.cpp ${PROJECT_SOURCE_DIR}/sim/scene/setup.cpp
+  ${PROJECT_SOURCE_DIR}/sim/core/material.cpp ${PROJECT_SOURCE_DIR}/sim/core/sheet_builder.cpp
+  ${PROJECT_SOURCE_DIR}/sim/core/host_state.cpp ${PROJECT_SOURCE_DIR}/sim/core/structure.cpp
+  ${PROJECT_SOURCE_DIR}/sim/io/run_folder.cpp)
+add_executable(icedem_scene_fuzz fuzz/scene_fuzz.cpp ${ICEDEM_FUZZ_SOURCES})
+target_include_directories(icedem_scene_fuzz PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(icedem_scene_fuzz PRIVATE ICEDEM_VERSION="${PROJECT_VERSION}")
+target_compile_options(icedem_scene_fuzz PRIVATE -fsanitize=address,undefined -fno-sanitize-recover=all -O1 -g)
+target_link_options(icedem_scene_fuzz PRIVATE -fsanitize=address,undefined)
+target_link_libraries(icedem_scene_fuzz PRIVATE tomlplusplus::tomlplusplus Eigen3::Eigen OpenMP::OpenMP_CXX)
+add_test(NAME fuzz.scene_loader COMMAND icedem_scene_fuzz ${PROJECT_SOURCE_DIR}/scenes
+         ${CMAKE_CURRENT_SOURCE_DIR}/data ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_scenes --inputs 20000 --seed 1)
+set_tests_properties(fuzz.scene_loader PROPERTIES LABELS fuzz TIMEOUT 300
+                     ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1")
