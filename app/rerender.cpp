@@ -42,9 +42,8 @@ Snapshot read_snapshot(const std::string& file) {
   s.damage = need(d.point, "damage");
   s.floe = need(d.point, "floe");
   const std::vector<double> cells = need(d.cell, "bond_state");
-  const std::size_t n = s.x.size() / 3;
-  if (cells.size() < n) throw std::runtime_error(file + ": bond_state shorter than the vertices");
-  s.bond_state.assign(cells.begin() + static_cast<long>(n), cells.end());  // verts come first
+  if (cells.size() < d.verts) throw std::runtime_error(file + ": bond_state shorter than the vertices");
+  s.bond_state.assign(cells.begin() + static_cast<long>(d.verts), cells.end());  // verts (older files) come first
   return s;
 }
 

@@ -127,31 +127,30 @@ void write_ice_vtp(const std::string& path, const HostState& s, const physics::B
   // floe analysis; the checkpoint keeps the exact state). The point index is the particle's.
   std::vector<float> x(3 * n);
   std::vector<float> v(3 * n);
-  std::vector<std::int32_t> vconn(n), voff(n), lconn(2 * nb), loff(nb);
-  std::vector<std::int8_t> state(n + nb, -1);  // verts first (-1: a particle), then bonds 0, 1, 2
+  // No vertex cells: every particle is an end of some bond line (broken bonds stay listed), and
+  // ParaView's Points and Point Gaussian views draw the points; the cells are the bonds alone.
+  std::vector<std::int32_t> lconn(2 * nb), loff(nb);
+  std::vector<std::int8_t> state(nb);  // 0 intact, 1 softening, 2 broken
   for (std::size_t i = 0; i < n; ++i) {
     x[3 * i] = float(s.x[i].x), x[3 * i + 1] = float(s.x[i].y), x[3 * i + 2] = float(s.x[i].z);
     v[3 * i] = float(s.v[i].x), v[3 * i + 1] = float(s.v[i].y), v[3 * i + 2] = float(s.v[i].z);
-    vconn[i] = static_cast<std::int32_t>(i);
-    voff[i] = static_cast<std::int32_t>(i + 1);
   }
   for (std::size_t k = 0; k < nb; ++k) {
     lconn[2 * k] = s.bonds[k].i, lconn[2 * k + 1] = s.bonds[k].j;
     loff[k] = static_cast<std::int32_t>(2 * (k + 1));
-    state[n + k] = static_cast<std::int8_t>(s.bond_state[k].status);
+    state[k] = static_cast<std::int8_t>(s.bond_state[k].status);
   }
   Appended a;
   std::ostringstream xml;
   xml.precision(17);
   xml << "<FieldData>" << a.array("Float64", "TIME", 1, std::vector<double>{time}, true) << "</FieldData>\n"
-      << "<Piece NumberOfPoints=\"" << n << "\" NumberOfVerts=\"" << n << "\" NumberOfLines=\"" << nb << "\">\n"
+      << "<Piece NumberOfPoints=\"" << n << "\" NumberOfLines=\"" << nb << "\">\n"
       << "<Points>" << a.array("Float32", nullptr, 3, x) << "</Points>\n"
       << "<PointData Scalars=\"damage\" Vectors=\"velocity\">\n"
       << a.array("Float32", "velocity", 3, v)
       << a.array("UInt8", "intact_bonds", 1, intact) << a.array("Float32", "damage", 1, damage)
       << a.array("Int32", "floe", 1, floe) << "</PointData>\n<CellData Scalars=\"bond_state\">\n"
       << a.array("Int8", "bond_state", 1, state) << "</CellData>\n"
-      << "<Verts>" << a.array("Int32", "connectivity", 1, vconn) << a.array("Int32", "offsets", 1, voff) << "</Verts>\n"
       << "<Lines>" << a.array("Int32", "connectivity", 1, lconn) << a.array("Int32", "offsets", 1, loff) << "</Lines>\n"
       << "</Piece>\n";
   write_appended(path, xml.str(), a);

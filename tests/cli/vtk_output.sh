@@ -41,7 +41,7 @@ for e in entries:
     for name in ("velocity", "damage", "floe", "intact_bonds"):
         assert o.GetPointData().GetArray(name) is not None, name
     lo, hi = o.GetCellData().GetArray("bond_state").GetRange()
-    assert lo == -1 and hi <= 2, (lo, hi)
+    assert lo >= 0 and hi <= 2 and o.GetNumberOfLines() == o.GetCellData().GetArray("bond_state").GetNumberOfTuples(), (lo, hi)
 print("VTK read", len(entries), "datasets")
 PY
   reader="VTK's vtkXMLPolyDataReader and icedem's reader"

@@ -48,10 +48,11 @@ TEST(VtkIo, IceSnapshotRoundTripsThroughTheReader) {
     EXPECT_FLOAT_EQ(d.point.at("velocity")[3 * i], static_cast<float>(s.v[i].x));
   }
   const auto& state = d.cell.at("bond_state");
-  ASSERT_EQ(state.size(), s.size() + s.bonds.size());
-  EXPECT_EQ(state[0], -1.0);                   // a vertex, not a bond
-  EXPECT_EQ(state[s.size() + 3], 2.0);         // broken
-  EXPECT_EQ(state[s.size() + 7], 1.0);         // softening
+  ASSERT_EQ(state.size(), s.bonds.size());  // one cell a bond
+  EXPECT_EQ(d.verts, 0u);
+  EXPECT_EQ(state[0], 0.0);  // intact
+  EXPECT_EQ(state[3], 2.0);  // broken
+  EXPECT_EQ(state[7], 1.0);  // softening
   EXPECT_EQ(d.line_connectivity[6], s.bonds[3].i);
   EXPECT_EQ(d.line_connectivity[7], s.bonds[3].j);
   const std::vector<int> floe = io::floe_ids(s);
