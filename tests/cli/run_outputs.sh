@@ -26,7 +26,13 @@ listed=$(grep -c '<DataSet .*part="0"' "$tmp/a/vtk/ice.pvd")
 legs=$(grep -c '<DataSet .*part="1" name="legs" file="legs.vtp"' "$tmp/a/vtk/ice.pvd")
 [ "$snaps" -eq 5 ] && [ "$listed" -eq 5 ] || { echo "FAIL: $snaps snapshots, $listed in the .pvd, expected 5"; exit 1; }
 [ "$legs" -eq 5 ] || { echo "FAIL: the legs are listed at $legs of the 5 times in the .pvd"; exit 1; }
-xmllint --noout "$tmp/a/vtk"/*.vtp "$tmp/a/vtk/ice.pvd" || { echo "FAIL: malformed VTK XML"; exit 1; }
+# The .pvd is XML; a .vtp is an XML head followed by raw appended data (VTK's binary form).
+xmllint --noout "$tmp/a/vtk/ice.pvd" || { echo "FAIL: malformed ice.pvd"; exit 1; }
+for f in "$tmp/a/vtk"/*.vtp; do
+  { sed -n '/<AppendedData/q;p' "$f"; echo "</VTKFile>"; } | xmllint --noout - ||
+    { echo "FAIL: malformed XML head in $(basename "$f")"; exit 1; }
+  tail -c 40 "$f" | grep -aq "</AppendedData>" || { echo "FAIL: $(basename "$f") does not end its appended data"; exit 1; }
+done
 particles=$(sed -n 's/.*"particles": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
 grep -q "NumberOfPoints=\"$particles\"" "$tmp/a/vtk/ice_000004.vtp" || { echo "FAIL: snapshot point count"; exit 1; }
 # Every particle is in the parent sheet or in one piece of floes.csv.
