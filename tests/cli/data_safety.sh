@@ -10,7 +10,7 @@ scene=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-run() { "$icedem" run "$scene" --backend cpu --set render.enabled=false --set output.snapshot_interval=0 "$@"; }
+run() { "$icedem" run "$scene" --backend cpu --duration 0.05 --set render.enabled=false --set output.snapshot_interval=0 "$@"; }
 expect_refused() {  # expect_refused WHAT MESSAGE-PART ARGS...: exit 2 with the message
   local what=$1 part=$2; shift 2
   local msg rc

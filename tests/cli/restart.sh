@@ -29,11 +29,11 @@ same_run() {  # same_run A B: the results of two run folders agree byte for byte
   diff <(strip "$1/summary.json") <(strip "$2/summary.json") || fail "summary.json of $1 and $2 differ"
 }
 common=(--backend cpu --set render.enabled=false)
-"$icedem" run "$scene" --out "$tmp/straight" "${common[@]}" --set time.duration=1.0 >/dev/null
-"$icedem" run "$scene" --out "$tmp/cut" "${common[@]}" --set time.duration=1.0 --set output.checkpoint_interval=0 \
+"$icedem" run "$scene" --out "$tmp/straight" "${common[@]}" --set time.duration=0.6 >/dev/null
+"$icedem" run "$scene" --out "$tmp/cut" "${common[@]}" --set time.duration=0.6 --set output.checkpoint_interval=0 \
   --set output.progress_interval=0.05 >"$tmp/cut.out" &
 pid=$!
-for _ in $(seq 300); do grep -q "t = 0\.[2-9]" "$tmp/cut.out" 2>/dev/null && break; sleep 0.05; done
+for _ in $(seq 300); do grep -q "t = 0\.[2-4]" "$tmp/cut.out" 2>/dev/null && break; sleep 0.05; done
 kill -INT $pid
 set +e
 wait $pid
@@ -48,7 +48,7 @@ grep -q "\"scene\": \"$(cd "$(dirname "$scene")" && pwd)/$(basename "$scene")\""
   fail "resumed summary does not name the scene file: $(grep '"scene"' "$tmp/cut/summary.json")"
 
 # A checkpoint interval leaves the snapshots where they were.
-"$icedem" run "$scene" --out "$tmp/ck" "${common[@]}" --set time.duration=1.0 --set output.checkpoint_interval=0.07 >/dev/null
+"$icedem" run "$scene" --out "$tmp/ck" "${common[@]}" --set time.duration=0.6 --set output.checkpoint_interval=0.07 >/dev/null
 cmp "$tmp/straight/vtk/ice.pvd" "$tmp/ck/vtk/ice.pvd" || fail "a checkpoint interval moved the snapshots"
 for f in "$tmp/straight"/vtk/*.vtp; do cmp "$f" "$tmp/ck/vtk/$(basename "$f")" || fail "checkpoints changed $(basename "$f")"; done
 
@@ -57,7 +57,7 @@ before=$(cd "$tmp/straight" && find . -type f | sort | xargs md5sum)
 set +e
 msg=$("$icedem" run --resume "$tmp/straight" --backend cpu 2>&1)
 rc=$?
-msg2=$("$icedem" run --resume "$tmp/straight" --duration 0.5 --backend cpu 2>&1)
+msg2=$("$icedem" run --resume "$tmp/straight" --duration 0.3 --backend cpu 2>&1)
 rc2=$?
 set -e
 [ $rc -eq 2 ] && grep -q "finished" <<<"$msg" && grep -q -- "--duration" <<<"$msg" ||
@@ -66,23 +66,23 @@ set -e
 [ "$(cd "$tmp/straight" && find . -type f | sort | xargs md5sum)" = "$before" ] || fail "a refused resume changed files"
 
 # Extending it: the summary is gone while the run goes on, then back; the result equals a
-# straight 1.4 s run, and resolved.toml says 1.4.
-"$icedem" run "$scene" --out "$tmp/long" "${common[@]}" --set time.duration=1.4 >/dev/null
-"$icedem" run --resume "$tmp/straight" --duration 1.4 --backend cpu >"$tmp/ext.out" &
+# straight 0.9 s run, and resolved.toml says 0.9.
+"$icedem" run "$scene" --out "$tmp/long" "${common[@]}" --set time.duration=0.9 >/dev/null
+"$icedem" run --resume "$tmp/straight" --duration 0.9 --backend cpu >"$tmp/ext.out" &
 pid=$!
-for _ in $(seq 300); do grep -q "t = 1\.[01]" "$tmp/ext.out" 2>/dev/null && break; sleep 0.05; done
+for _ in $(seq 300); do grep -q "t = 0\.[67]" "$tmp/ext.out" 2>/dev/null && break; sleep 0.05; done
 gone=1; [ -e "$tmp/straight/summary.json" ] && gone=0
 wait $pid
 [ $gone -eq 1 ] || fail "the earlier summary.json stayed while the run was continued"
 same_run "$tmp/long" "$tmp/straight"
 dur=$(python3 -c 'import tomllib,sys; print(tomllib.load(open(sys.argv[1],"rb"))["time"]["duration"])' "$tmp/straight/resolved.toml")
-[ "$dur" = "1.4" ] || fail "resolved.toml says duration $dur after --resume --duration 1.4"
+[ "$dur" = "0.9" ] || fail "resolved.toml says duration $dur after --resume --duration 0.9"
 
 row=$("$icedem" bench --run "$tmp/cut" -n 500 --steps 5 --warmup 0 --no-phases --backend cpu | grep " at ")
-grep -Eq " at 1(\.0*)? s| at 0\.99" <<<"$row" || fail "bench --run row: $row"
+grep -Eq " at 0\.(6|59)" <<<"$row" || fail "bench --run row: $row"
 printf 'XXXX' | dd of="$tmp/cut/checkpoint.bin" bs=1 seek=200 conv=notrunc 2>/dev/null
 set +e
-"$icedem" run --resume "$tmp/cut" --duration 2 --backend cpu >"$tmp/corrupt.out" 2>&1
+"$icedem" run --resume "$tmp/cut" --duration 1 --backend cpu >"$tmp/corrupt.out" 2>&1
 rc=$?
 set -e
 [ $rc -eq 2 ] && grep -q "checksum" "$tmp/corrupt.out" || fail "corrupt checkpoint accepted ($rc): $(cat "$tmp/corrupt.out")"
