@@ -27,6 +27,11 @@ foreach(scene ${ICEDEM_SCENES})
   add_test(NAME cli.validate.${name} COMMAND ${ICEDEM_BIN} validate ${scene})
   set_tests_properties(cli.validate.${name} PROPERTIES LABELS cli)
 endforeach()
+# validate takes several files and names each.
+add_test(NAME cli.validate_several COMMAND ${ICEDEM_BIN} validate ${PROJECT_SOURCE_DIR}/scenes/quickstart.toml
+         ${PROJECT_SOURCE_DIR}/scenes/cone-small.toml)
+set_tests_properties(cli.validate_several PROPERTIES LABELS cli
+  PASS_REGULAR_EXPRESSION "quickstart.toml: valid \\(3420 particles[^\n]*1 leg\\)\n[^\n]*cone-small.toml: valid")
 add_test(NAME cli.info_jackup_truss_particles COMMAND ${ICEDEM_BIN} info ${PROJECT_SOURCE_DIR}/scenes/jackup-truss.toml)
 # 3.32e5 within 2%: 325,360 .. 338,640 particles.
 set_tests_properties(cli.info_jackup_truss_particles PROPERTIES LABELS cli
