@@ -7,6 +7,9 @@ scripts/setup-debian.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j "$(nproc)"
 cd build
+# ctest runs as many tests at once as there are cores; one OpenMP thread each keeps the cores
+# from being oversubscribed (OpenMP's spinning barriers slow several-fold when they are).
+export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 set +e
 ctest --output-on-failure -j "$(nproc)" -LE slow 2>&1 | tee ctest.log
 rc=${PIPESTATUS[0]}
