@@ -273,31 +273,35 @@ LegSpec read_leg(const toml::table* lt, const std::string& path, const std::stri
   leg.orientation_deg = s.num("orientation_deg", 0.0, [](double v) { return std::abs(v) <= 360; }, "within +-360 degrees");
   if (type == "cylinder") {
     leg.type = LegSpec::Type::kCylinder;
-    leg.cylinder.diameter = s.num("diameter", 4.0, positive, "positive");
+    leg.cylinder.diameter = s.num("diameter", 4.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
     leg.cylinder.z_bottom = s.num("z_bottom", -12.0, zr, "within +-1e4 m");
-    leg.cylinder.z_top = s.num("z_top", 8.0, [&](double v) { return v > leg.cylinder.z_bottom; }, "above z_bottom");
+    leg.cylinder.z_top = s.num("z_top", 8.0, [&](double v) { return v > leg.cylinder.z_bottom && v <= 1e4; },
+                               "above z_bottom and at most 1e4 m");
   } else if (type == "cone") {
     leg.type = LegSpec::Type::kCone;
     auto& c = leg.cone;
-    c.waterline_diameter = s.num("waterline_diameter", 2.85, positive, "positive");
+    c.waterline_diameter = s.num("waterline_diameter", 2.85, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
     c.slope_deg = s.num("slope_deg", 65.0, [](double v) { return v > 0 && v < 90; }, "between 0 and 90 degrees");
     c.top_diameter = s.num("top_diameter", 1.6, [&](double v) { return v > 0 && v < c.waterline_diameter; },
                            "positive and below waterline_diameter");
-    c.bottom_diameter = s.num("bottom_diameter", 4.0, [&](double v) { return v > c.waterline_diameter; },
-                              "above waterline_diameter (an upward-breaking cone widens downwards)");
+    c.bottom_diameter = s.num("bottom_diameter", 4.0, [&](double v) { return v > c.waterline_diameter && v <= 1e3; },
+                              "above waterline_diameter (an upward-breaking cone widens downwards) and at most 1000 m");
     c.z_waterline = s.num("z_waterline", 0.0, zr, "within +-1e4 m");
     c.z_bottom = s.num("z_bottom", -8.0, zr, "within +-1e4 m");
     c.z_top = s.num("z_top", 8.0, zr, "within +-1e4 m");
   } else {
     leg.type = LegSpec::Type::kTruss;
     auto& t = leg.truss;
-    t.chord_spacing = s.num("chord_spacing", 12.0, positive, "positive");
+    t.chord_spacing = s.num("chord_spacing", 12.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
     t.chord_diameter = s.num("chord_diameter", 0.9, [&](double v) { return v > 0 && v < t.chord_spacing; },
                              "positive and below chord_spacing");
-    t.brace_diameter = s.num("brace_diameter", 0.4, positive, "positive");
-    t.bay_height = s.num("bay_height", 4.0, positive, "positive");
+    t.brace_diameter = s.num("brace_diameter", 0.4, [](double v) { return v > 0 && v <= 100; }, "in (0, 100] m");
+    t.bay_height = s.num("bay_height", 4.0, [](double v) { return v >= 0.01 && v <= 1e3; }, "in [0.01, 1000] m");
     t.z_bottom = s.num("z_bottom", -12.0, zr, "within +-1e4 m");
-    t.z_top = s.num("z_top", 8.0, [&](double v) { return v > t.z_bottom; }, "above z_bottom");
+    t.z_top = s.num("z_top", 8.0, [&](double v) { return v > t.z_bottom && v <= 1e4; }, "above z_bottom and at most 1e4 m");
+    // The generator makes members bay by bay: at most 10,000 bays a leg.
+    if ((t.z_top - t.z_bottom) / t.bay_height > 1e4)
+      s.fail(s.node("bay_height"), "bay_height", "gives more than 10,000 bays between z_bottom and z_top");
   }
   if (const toml::table* ct = s.sub("compliant")) {
     Section c(ct, path + ".compliant", file);
