@@ -52,7 +52,9 @@ add_test(NAME cli.sweep_2x2 COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep.sh ${I
          ${PROJECT_SOURCE_DIR}/scenes/quickstart.toml)
 add_test(NAME cli.jam_shielding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/jam_shielding.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/two_legs.toml)
-set_tests_properties(cli.bad_scenes cli.data_safety cli.kill_recording cli.vtk_output cli.run_outputs cli.restart cli.sweep_2x2
+add_test(NAME cli.behaviour_unchanged COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/behaviour_unchanged.sh ${ICEDEM_BIN}
+         ${PROJECT_SOURCE_DIR}/scenes/quickstart.toml ${CMAKE_CURRENT_SOURCE_DIR}/golden/quickstart_1s_loads.csv)
+set_tests_properties(cli.behaviour_unchanged cli.bad_scenes cli.data_safety cli.kill_recording cli.vtk_output cli.run_outputs cli.restart cli.sweep_2x2
                      cli.jam_shielding PROPERTIES LABELS cli)
 
 # Renderer (label gl): needs an EGL context; llvmpipe is enough.
