@@ -12,7 +12,7 @@
 #include <map>
 #include <sstream>
 
-#include "sim/backend/step_kernels.h"
+#include "sim/backend/device_memory.h"
 #include "sim/backend/stepper.h"
 #include "app/run.h"
 #include "sim/core/bench_sheet.h"
@@ -22,32 +22,6 @@
 namespace icedem::app {
 namespace {
 
-// Unique memory traffic of one particle-step, bytes, counted from the kernels (see
-// docs/performance.md, "Roofline"). Neighbour particles' x, v, w are read again for every
-// pair but come from cache, so each particle's are counted once.
-struct Traffic {
-  double kick_drift, particle, bonds, slots, check, total;
-};
-Traffic traffic(double bonds_per_particle, double slots_per_particle, int check_interval) {
-  Traffic t;
-  // KickDrift: flags, v, w, f, t, x, q read; v, w, x, q written.
-  t.kick_drift = 1 + 4 * 24 + 24 + 32 + (2 * 24 + 24 + 32);
-  // ParticleStep, per particle: x, v, w, slab (2 floats), edge normal, anchor, f_ext,
-  // owned-bond start, s_jgi and reverse-row start read; f, t written. BondGather: the
-  // incoming-bond row start, f and t read and written.
-  t.particle = 3 * 24 + 8 + 12 + 24 + 24 + 3 * 4 + 2 * 24 + (4 + 4 * 24);
-  // Per bond (computed once, by its owner): j, rest length, state read and written, the
-  // partner's share written and gathered, its entry in the incoming row.
-  t.bonds = bonds_per_particle *
-            (4 + 8 + 2.0 * (4 * kernels::kStateFields + 1) + 2.0 * 4 * kernels::kPartnerFields + 4);
-  // Per list slot: L_n, L_p, reverse slot, spring read and written.
-  t.slots = slots_per_particle * (3 * 4 + 2 * 12);
-  // CheckStatus every check_interval steps: x, v, w, x_ref.
-  t.check = (3 * 24 + 12) / static_cast<double>(check_interval);
-  t.total = t.kick_drift + t.particle + t.bonds + t.slots + t.check;
-  return t;
-}
-
 struct Measured {
   std::string label, backend, device;
   std::size_t particles = 0, bonds = 0;
@@ -55,7 +29,7 @@ struct Measured {
   double wall = 0, rate = 0, bytes_per_particle = 0, dt = 0;
   ListStats lists;
   PhaseTimes phases;
-  Traffic bytes{};
+  StepTraffic bytes{};  // unique bytes of one particle-step (sim/core/fields.h, rw column)
   double bandwidth = 0;  // measured copy bandwidth of the device, B/s
   std::size_t broken = 0;
 };
@@ -87,7 +61,7 @@ Measured measure(const std::string& label, Backend b, const HostState& state, co
   m.lists = st->list_stats();
   m.lists.rebuilds -= rebuilds0;
   m.lists.steps = o.steps;
-  m.bytes = traffic(static_cast<double>(m.bonds) / m.particles, static_cast<double>(m.lists.list_slots) / m.particles, 10);
+  m.bytes = step_traffic(static_cast<double>(m.bonds) / m.particles, static_cast<double>(m.lists.list_slots) / m.particles);
   m.bandwidth = bandwidth;
   if (o.phases) m.phases = st->profile(o.phase_steps);
   return m;
@@ -121,8 +95,8 @@ std::string json_row(const Measured& m) {
     << ", \"particle_steps_per_s\": " << m.rate << ", \"device_bytes_per_particle\": " << m.bytes_per_particle
     << ", \"dt\": " << m.dt << ", \"rebuilds\": " << m.lists.rebuilds << ", \"list_slots\": " << m.lists.list_slots
     << ", \"list_capacity\": " << m.lists.list_capacity << ", \"broken_bonds\": " << m.broken
-    << ", \"bytes_per_particle_step\": {\"kick_drift\": " << m.bytes.kick_drift << ", \"particle\": " << m.bytes.particle
-    << ", \"bonds\": " << m.bytes.bonds << ", \"slots\": " << m.bytes.slots << ", \"check\": " << m.bytes.check
+    << ", \"bytes_per_particle_step\": {\"particles\": " << m.bytes.particles
+    << ", \"bonds\": " << m.bytes.bonds << ", \"slots\": " << m.bytes.slots
     << ", \"total\": " << m.bytes.total << "}, \"copy_bandwidth_B_per_s\": " << m.bandwidth
     << ", \"bandwidth_fraction\": " << m.bytes.total * m.rate / m.bandwidth << ", \"phases_ms\": {\"kick_drift\": "
     << p.kick_drift_ms << ", \"particle_step\": " << p.particle_step_ms << ", \"bonds\": " << p.bonds_ms

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "sim/backend/device_memory.h"
 #include "sim/backend/stepper.h"
 #include "sim/core/iso19906.h"
 #include "sim/core/material.h"
@@ -213,7 +214,8 @@ int info_scene(const std::string& path, const std::vector<std::string>& sets) {
   const auto& p = sim.params;
   const double n = static_cast<double>(sim.state.size());
   const double steps = std::ceil(d.time.duration / p.step.dt);
-  const double bpp = scene::bytes_per_particle(p, sim.state.bonds.size() / n, static_cast<int>(d.structure.legs.size()), n);
+  const double bpp =
+      double(estimate_device_bytes(expected_sizes(sim.state.size(), sim.state.bonds.size(), p, d.structure))) / n;
   std::printf("scene           %s (%s)\n", d.name.c_str(), path.c_str());
   std::printf("particles       %.0f (%d layers, D = %g m)\n", n, sim.layout.layers, d.sheet.spec.diameter);
   std::printf("bonds           %zu\n", sim.state.bonds.size());
@@ -375,10 +377,12 @@ std::string load_checkpointed_run(const std::string& dir, CheckpointedRun& r) {
   if (r.snap.state.x.size() != r.sim.state.size())
     return "checkpoint has " + std::to_string(r.snap.state.x.size()) + " particles, the scene " +
            std::to_string(r.sim.state.size());
-  r.sim.state.x = r.snap.state.x;
-  r.sim.state.v = r.snap.state.v;
-  r.sim.state.w = r.snap.state.w;
-  r.sim.state.q = r.snap.state.q;
+  if (r.snap.state.bond_state.size() != r.sim.state.bonds.size())
+    return "checkpoint has " + std::to_string(r.snap.state.bond_state.size()) + " bonds, the scene " +
+           std::to_string(r.sim.state.bonds.size());
+#define ICEDEM_TAKE(name, T, init, use, rw, doc) r.sim.state.name = r.snap.state.name;
+  ICEDEM_PARTICLE_FIELDS(ICEDEM_TAKE)
+#undef ICEDEM_TAKE
   r.sim.state.bond_state = r.snap.state.bond_state;
   r.sim.options.resume = &r.snap;
   return "";
@@ -482,10 +486,8 @@ int run_scene(const RunOptions& o) {
   if (backend == Backend::kCuda || (backend == Backend::kAuto && cuda_available())) {
     // Refuse before allocating: a scene that does not fit on the GPU.
     std::size_t free_b = 0, total_b = 0;
-    const double need = scene::bytes_per_particle(sim.params, double(sim.state.bonds.size()) / sim.state.size(),
-                                                  static_cast<int>(d.structure.legs.size()),
-                                                  static_cast<double>(sim.state.size())) *
-                        sim.state.size();
+    const double need = double(
+        estimate_device_bytes(expected_sizes(sim.state.size(), sim.state.bonds.size(), sim.params, d.structure)));
     if (cuda_memory(free_b, total_b) && need > 0.95 * free_b) {
       std::cerr << "icedem: " << (resuming ? o.resume : o.scene) << ": the scene needs about " << need / 1e9
                 << " GB of GPU memory, " << free_b / 1e9 << " GB of " << total_b / 1e9

@@ -47,7 +47,7 @@ VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial
   ctx_ = std::make_unique<render::EglContext>(req);
   const RenderSetup rs = render_setup(d, initial);
   origin_ = rs.origin;
-  mode_ = static_cast<int>(rs.settings.color);
+  mode_ = rs.settings.color;
   renderer_ = std::make_unique<render::Renderer>(rs.settings, rs.frame, rs.legs, initial.size(), rs.bond_pairs);
   fps_ = r.fps;
   // Bonds already broken when the recording starts (a resumed run) are marked as broken at

@@ -52,7 +52,7 @@ class VideoRecorder {
   std::unique_ptr<render::FrameSink> sink_;
   std::unique_ptr<render::CudaGlInterop> interop_;
   physics::Vec3 origin_;
-  int mode_;
+  render_contract::ColorMode mode_;
   double fps_;
   float frame_ = 0;
   std::string output_;

@@ -4,13 +4,11 @@
 // Built only with CUDA; GL must not touch the buffers while they are mapped.
 #include <memory>
 
+#include "sim/render_contract.h"
+
 namespace icedem::render {
 
-struct MappedBuffers {
-  float* pos_radius;
-  float* key;
-  float* bond_state;
-};
+using MappedBuffers = render_contract::RenderBuffers;  // the layout of sim/render_contract.h
 
 class CudaGlInterop {
  public:

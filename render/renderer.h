@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "sim/render_contract.h"
+
 namespace icedem::render {
 
 struct Vec3f {
@@ -19,7 +21,7 @@ struct MeshData {
   std::vector<std::uint32_t> triangles;
 };
 
-enum class ColorMode { kBondState = 0, kFloe = 1, kSpeed = 2, kDepth = 3 };
+using ColorMode = render_contract::ColorMode;  // what a particle's key holds (sim/render_contract.h)
 enum class CameraPreset { kTop, kOblique, kSide, kLeg, kFollow, kPath };
 
 struct CameraKey {

@@ -17,6 +17,7 @@ add_library(icedem_sim STATIC
   io/vtk_writer.cpp
   io/vtk_reader.cpp
   backend/stepper_factory.cpp
+  backend/device_memory.cpp
   backend/cpu/cpu_stepper.cpp)
 target_include_directories(icedem_sim PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(tinyxml2 REQUIRED)

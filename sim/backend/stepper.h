@@ -11,6 +11,7 @@
 #include "sim/core/host_state.h"
 #include "sim/core/structure.h"
 #include "sim/physics/params.h"
+#include "sim/render_contract.h"
 
 namespace icedem {
 
@@ -87,14 +88,22 @@ struct JamStats {
 };
 
 // Render data written by Stepper::pack_render into buffers on the stepper's device (host memory
-// for cpu, device memory for cuda: a CUDA-GL interop mapping or a scratch buffer).
+// for cpu, device memory for cuda: a CUDA-GL interop mapping or a scratch buffer); the layout
+// and codes are sim/render_contract.h's.
 struct RenderPack {
-  float* pos_radius;  // 4 per particle: position relative to `origin`, radius
-  float* key;         // 1 per particle: damage (bond_state), speed, depth below water; floe: 0
-  float* bond_state;  // 1 per bond: damage, 1 + damage when softening, 2 + frame of breaking
+  float* pos_radius;
+  float* key;
+  float* bond_state;
   physics::Vec3 origin;
-  int mode;           // 0 bond state, 1 floe, 2 speed, 3 depth
+  render_contract::ColorMode mode;
   float frame;
+};
+
+// How many elements of each kind a stepper holds (sim/core/fields.h's `Per`), for the byte
+// estimates of sim/backend/device_memory.h.
+struct DeviceSizes {
+  std::size_t particles = 0, bonds = 0, slots = 0, cells = 0, legs = 0, members = 0, buckets = 0,
+              bucket_entries = 0;
 };
 
 struct StepperOptions {
@@ -128,7 +137,7 @@ class Stepper {
   // The same, into host arrays (the upload path): pos_radius 4 n, key n, bond_state nbonds;
   // bond_state keeps its values between calls (it remembers when bonds broke).
   virtual void pack_render_host(std::vector<float>& pos_radius, std::vector<float>& key,
-                                std::vector<float>& bond_state, physics::Vec3 origin, int mode, float frame) = 0;
+                                std::vector<float>& bond_state, physics::Vec3 origin, render_contract::ColorMode mode, float frame) = 0;
   // Load samples taken since the last call (oldest first).
   virtual std::vector<LoadSample> take_load_samples() = 0;
   virtual void set_drive_velocity(physics::Vec3 v) = 0;
@@ -137,6 +146,7 @@ class Stepper {
   virtual std::size_t broken_bonds() = 0;
   // Bytes of device memory held, for `icedem info` and the benchmark.
   virtual std::size_t device_bytes() const = 0;
+  virtual DeviceSizes device_sizes() const = 0;
   virtual ListStats list_stats() const = 0;
   // Jamming counts now; zone corners (x, y) counter-clockwise, at most 8 (none: no zone);
   // a particle within `reach` of a member touches it.

@@ -6,18 +6,9 @@
 namespace icedem {
 
 void HostState::resize(std::size_t n) {
-  x.resize(n);
-  v.resize(n, {0, 0, 0});
-  w.resize(n, {0, 0, 0});
-  q.resize(n, {1, 0, 0, 0});
-  f_ext.resize(n, {0, 0, 0});
-  flags.resize(n, kParticleFree);
-  slab_lo.resize(n, 0.f);
-  slab_hi.resize(n, 0.f);
-  anchor.resize(n, {0, 0, 0});
-  edge_normal.resize(n, {0.f, 0.f, 0.f});
-  force.resize(n, {0, 0, 0});
-  torque.resize(n, {0, 0, 0});
+#define ICEDEM_RESIZE(name, T, init, use, rw, doc) name.resize(n, T init);
+  ICEDEM_PARTICLE_FIELDS(ICEDEM_RESIZE)
+#undef ICEDEM_RESIZE
 }
 
 int HostState::add_particle(physics::Vec3 pos) {

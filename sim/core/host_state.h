@@ -4,17 +4,17 @@
 #include <cstdint>
 #include <vector>
 
+#include "sim/core/fields.h"
 #include "sim/physics/bond_law.h"
 #include "sim/physics/vec.h"
 
 namespace icedem {
 
-enum ParticleFlag : std::uint8_t {
-  kParticleFree = 0,
-  kParticleFixed = 1,   // velocity prescribed (held), not integrated
-  kParticleDriven = 2,  // horizontal velocity set to the drive velocity, vertical free
-  kParticleHeldZ = 4,   // vertical velocity prescribed (kept), horizontal motion and spin free
-};
+using physics::kParticleDriven;
+using physics::kParticleFixed;
+using physics::kParticleFree;
+using physics::kParticleHeldZ;
+using physics::ParticleFlag;
 
 struct BondPair {
   int i, j;     // i < j
@@ -22,14 +22,11 @@ struct BondPair {
 };
 
 struct HostState {
-  std::vector<physics::Vec3> x, v, w;  // position, velocity, angular velocity
-  std::vector<physics::Quat> q;        // orientation
-  std::vector<physics::Vec3> f_ext;    // external force, N (tests, loads)
-  std::vector<std::uint8_t> flags;
-  std::vector<float> slab_lo, slab_hi;      // plate buoyancy slab below/above the centre, m
-  std::vector<physics::Vec3> anchor;        // far-field edge spring anchor
-  std::vector<physics::Vec3f> edge_normal;  // edge spring direction, zero when none
-  std::vector<physics::Vec3> force, torque;  // last computed totals (filled by download)
+  // One array per row of ICEDEM_PARTICLE_FIELDS (sim/core/fields.h): x, v, w, q, f_ext, flags,
+  // slab_lo, slab_hi, anchor, edge_normal, force, torque.
+#define ICEDEM_HOST_ARRAY(name, T, init, use, rw, doc) std::vector<T> name;
+  ICEDEM_PARTICLE_FIELDS(ICEDEM_HOST_ARRAY)
+#undef ICEDEM_HOST_ARRAY
   std::vector<BondPair> bonds;               // sorted by (i, j)
   std::vector<physics::BondState> bond_state;
 

@@ -1,5 +1,8 @@
 #include "sim/core/material.h"
 
+#include "sim/core/structure.h"
+#include "sim/physics/water.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -140,7 +143,40 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
   p.step.dt = n.dt > 0 ? n.dt : n.dt_safety * dt_stable;
   p.step.vmax_abort = 0.5 * r / p.step.dt;  // half a radius per step: the search breaks down
   fit_grid(p.grid, s, 2.0 * r + p.step.skin, n.grid_margin, n.grid_margin_z);
+  p.structure = structure_contact_params(p, Structure{}.friction);
   return p;
+}
+
+physics::StructureParams structure_contact_params(const physics::SimParams& p, double friction) {
+  physics::StructureParams sp;
+  sp.kn = p.contact.kn;
+  const double zeta_n = p.contact.damp_n / (2.0 * std::sqrt(p.contact.kn * 0.5 * p.particle.mass));
+  sp.damp_n = 2.0 * zeta_n * std::sqrt(sp.kn * p.particle.mass);
+  sp.damp_t = sp.damp_n;
+  sp.friction = friction;
+  return sp;
+}
+
+double sphere_sheet_draft(const HostState& s, double r, double rho_ratio) {
+  double zmin = 1e300, zmax = -1e300;
+  for (const auto& x : s.x) zmin = std::min(zmin, x.z - r), zmax = std::max(zmax, x.z + r);
+  const double vol = 4.0 / 3.0 * M_PI * r * r * r;
+  double lo = zmin, hi = zmax;
+  for (int it = 0; it < 60; ++it) {
+    const double level = 0.5 * (lo + hi);
+    double sub = 0;
+    for (const auto& x : s.x) sub += physics::sphere_cap_volume(r, level - (x.z - r));
+    if (sub / (s.size() * vol) > rho_ratio) hi = level; else lo = level;
+  }
+  return 0.5 * (lo + hi) - zmin;
+}
+
+EdgeSpring edge_spring(const IceMaterial& m, double thickness, double diameter, double width, double given_stiffness,
+                       double damping_ratio, double particle_mass) {
+  EdgeSpring e;
+  e.stiffness = given_stiffness > 0 ? given_stiffness : m.youngs_modulus * thickness * diameter / width;
+  e.damping = damping_ratio * 2.0 * std::sqrt(e.stiffness * particle_mass);
+  return e;
 }
 
 }  // namespace icedem

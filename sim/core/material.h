@@ -73,6 +73,23 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
                                const HostState& s, const WaterSettings& water = {},
                                const PlateInfo* plate = nullptr);
 
+// Ice on rigid steel (physics::steel_contact): the normal stiffness of two ice spheres in
+// contact, and the damping that gives the ice-ice restitution with the sphere's own mass.
+physics::StructureParams structure_contact_params(const physics::SimParams& p, double friction);
+
+// Floating draft of a sheet of spheres (the sphere buoyancy model): the depth below the
+// sheet's top at which the submerged caps carry the weight, by bisection (m).
+double sphere_sheet_draft(const HostState& s, double radius, double density_ratio);
+
+// Far-field edge springs (docs/model.md "Boundaries"): the stiffness of a strip of ice as
+// wide as the sheet, E h D / W for each edge particle, unless one is given (> 0); damping
+// for the ratio `damping_ratio` with the particle's mass.
+struct EdgeSpring {
+  double stiffness, damping;
+};
+EdgeSpring edge_spring(const IceMaterial& m, double thickness, double diameter, double width, double given_stiffness,
+                       double damping_ratio, double particle_mass);
+
 // Refits the grid to the bounding box of `s` plus `margin` in x and y and `margin_z` in z
 // (host side; used at set-up). With
 // `travel`, the box also covers the particles moved by each displacement in it (the sheet's

@@ -1,6 +1,8 @@
 #include "sim/core/structure.h"
 
 #include <cmath>
+#include <algorithm>
+#include <cstdio>
 #include <stdexcept>
 
 namespace icedem {
@@ -91,6 +93,27 @@ int add_leg(Structure& st, const LegSpec& s) {
   st.members.insert(st.members.end(), m.begin(), m.end());
   st.legs.push_back(s);
   return leg;
+}
+
+// A leg must not start inside the ice: the first step would throw the particles it overlaps
+// out at the contact stiffness. Each member is tested against the particles in its box.
+void check_legs_clear_of_ice(const Structure& st, const HostState& s, double radius) {
+  for (const auto& m : st.members) {
+    const double r = std::max(m.r0, m.r1) + radius;
+    const physics::Vec3 lo{std::min(m.a.x, m.b.x) - r, std::min(m.a.y, m.b.y) - r, std::min(m.a.z, m.b.z) - r};
+    const physics::Vec3 hi{std::max(m.a.x, m.b.x) + r, std::max(m.a.y, m.b.y) + r, std::max(m.a.z, m.b.z) + r};
+    for (const auto& p : s.x) {
+      if (p.x < lo.x || p.x > hi.x || p.y < lo.y || p.y > hi.y || p.z < lo.z || p.z > hi.z) continue;
+      const physics::MemberHit h = physics::member_contact(m, {0, 0, 0}, p, radius);
+      if (h.mode != physics::kNoContact && h.overlap > 1e-3 * radius) {
+        char where[160];
+        std::snprintf(where, sizeof where, "a particle at (%.2f, %.2f, %.2f) m is %.3f m inside it", p.x, p.y, p.z,
+                      h.overlap);
+        throw std::invalid_argument("leg '" + st.legs[m.leg].name + "' starts inside the ice sheet: " + where +
+                                    "; move the leg (legs.x, legs.y) or the sheet (sheet.x, sheet.y)");
+      }
+    }
+  }
 }
 
 }  // namespace icedem

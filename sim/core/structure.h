@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "sim/physics/structure_contact.h"
+#include "sim/core/host_state.h"
 #include "sim/physics/vec.h"
 
 namespace icedem {
@@ -72,5 +73,10 @@ std::vector<physics::Member> leg_members(const LegSpec& s, int leg);
 
 // Adds a leg and its members; returns the leg index.
 int add_leg(Structure& st, const LegSpec& s);
+
+// Throws std::invalid_argument when a leg starts inside the ice (a particle of `s` overlaps a
+// member by more than 1e-3 radius): the first step would throw those particles out at the
+// contact stiffness.
+void check_legs_clear_of_ice(const Structure& st, const HostState& s, double radius);
 
 }  // namespace icedem

@@ -65,18 +65,10 @@ class Reader {
 
 template <class IO, class S>
 void fields(IO& io, S& s) {
-  io.vec(s.state.x);
-  io.vec(s.state.v);
-  io.vec(s.state.w);
-  io.vec(s.state.q);
-  io.vec(s.state.f_ext);
-  io.vec(s.state.flags);
-  io.vec(s.state.slab_lo);
-  io.vec(s.state.slab_hi);
-  io.vec(s.state.anchor);
-  io.vec(s.state.edge_normal);
-  io.vec(s.state.force);
-  io.vec(s.state.torque);
+  // The particle arrays in the order of sim/core/fields.h, then the bond states.
+#define ICEDEM_CHECKPOINT_FIELD(name, T, init, use, rw, doc) io.vec(s.state.name);
+  ICEDEM_PARTICLE_FIELDS(ICEDEM_CHECKPOINT_FIELD)
+#undef ICEDEM_CHECKPOINT_FIELD
   io.vec(s.state.bond_state);
   io.vec(s.x_ref);
   io.vec(s.leg_offset);

@@ -1,6 +1,8 @@
 #pragma once
 // Contact geometry between an ice sphere and a rigid leg member: cylinders with flat ends
 // (the paper's Fig. 5: side, base and edge modes) and cone frustums (upward-breaking cones).
+#include "sim/physics/bond_law.h"
+#include "sim/physics/params.h"
 #include "sim/physics/vec.h"
 
 namespace icedem::physics {
@@ -146,6 +148,31 @@ ICEDEM_HD ICEDEM_INLINE MemberHit member_contact(const Member& m, Vec3 offset, V
   const Vec3 A = m.a + offset, B = m.b + offset;
   if (m.kind == kMemberCylinder) return cylinder_contact(A, B, m.r0, P, rb);
   return frustum_contact(A, B, m.r0, m.r1, P, rb);
+}
+
+// The ice-steel contact law (paper Figs. 4-5): a spring-dashpot normal force clipped at zero
+// (a wall does not pull) and viscously regularised Coulomb friction, at the contact point
+// -radius * normal from the sphere's centre. `leg_velocity`: the member's velocity
+// (compliant legs). Returns the force and torque on the particle.
+struct SteelContact {
+  Vec3 force, torque;
+};
+ICEDEM_HD ICEDEM_INLINE SteelContact steel_contact(const StructureParams& sp, double radius, const MemberHit& h,
+                                                   const Kin& a, Vec3 leg_velocity) {
+  const Vec3 nrm = h.normal;
+  const Vec3 rc = (-radius) * nrm;
+  const Vec3 vrel = (a.v + cross(a.w, rc)) - leg_velocity;
+  const double vn = dot(vrel, nrm);
+  double fn = sp.kn * h.overlap - sp.damp_n * vn;
+  fn = fn > 0.0 ? fn : 0.0;
+  const Vec3 vt = vrel - vn * nrm;
+  const double vtn = norm(vt);
+  Vec3 f = fn * nrm;
+  if (vtn > 0.0) {
+    const double cap = sp.friction * fn, visc = sp.damp_t * vtn;
+    f -= ((cap < visc ? cap : visc) / vtn) * vt;
+  }
+  return {f, cross(rc, f - fn * nrm)};
 }
 
 }  // namespace icedem::physics

@@ -1,6 +1,7 @@
 #include "sim/scene/setup.h"
 
-#include "sim/backend/step_kernels.h"
+#include "sim/core/material.h"
+#include "sim/core/structure.h"
 #include "sim/physics/structure_contact.h"
 #include "sim/scene/scene_toml.h"
 
@@ -17,46 +18,8 @@ physics::Vec3 drive_vector(double speed, double direction_deg) {
   return {speed * std::cos(a), speed * std::sin(a), 0.0};
 }
 
-namespace {
-// Draft of a sphere-model sheet: the depth below the top-layer... found by bisection so that
-// the submerged cap volumes carry the weight.
-double sphere_draft(const HostState& s, double r, double rho_ratio) {
-  double zmin = 1e300, zmax = -1e300;
-  for (const auto& x : s.x) zmin = std::min(zmin, x.z - r), zmax = std::max(zmax, x.z + r);
-  const double vol = 4.0 / 3.0 * M_PI * r * r * r;
-  double lo = zmin, hi = zmax;
-  for (int it = 0; it < 60; ++it) {
-    const double level = 0.5 * (lo + hi);
-    double sub = 0;
-    for (const auto& x : s.x) sub += physics::sphere_cap_volume(r, level - (x.z - r));
-    if (sub / (s.size() * vol) > rho_ratio) hi = level; else lo = level;
-  }
-  return 0.5 * (lo + hi) - zmin;
-}
-}  // namespace
 
 Simulation build_simulation_checked(const SceneDesc& d);
-
-// A leg must not start inside the ice: the first step would throw the particles it overlaps
-// out at the contact stiffness. Each member is tested against the particles in its box.
-static void check_legs_clear_of_ice(const Structure& st, const HostState& s, double radius) {
-  for (const auto& m : st.members) {
-    const double r = std::max(m.r0, m.r1) + radius;
-    const physics::Vec3 lo{std::min(m.a.x, m.b.x) - r, std::min(m.a.y, m.b.y) - r, std::min(m.a.z, m.b.z) - r};
-    const physics::Vec3 hi{std::max(m.a.x, m.b.x) + r, std::max(m.a.y, m.b.y) + r, std::max(m.a.z, m.b.z) + r};
-    for (const auto& p : s.x) {
-      if (p.x < lo.x || p.x > hi.x || p.y < lo.y || p.y > hi.y || p.z < lo.z || p.z > hi.z) continue;
-      const physics::MemberHit h = physics::member_contact(m, {0, 0, 0}, p, radius);
-      if (h.mode != physics::kNoContact && h.overlap > 1e-3 * radius) {
-        char where[160];
-        std::snprintf(where, sizeof where, "a particle at (%.2f, %.2f, %.2f) m is %.3f m inside it", p.x, p.y, p.z,
-                      h.overlap);
-        throw std::invalid_argument("leg '" + st.legs[m.leg].name + "' starts inside the ice sheet: " + where +
-                                    "; move the leg (legs.x, legs.y) or the sheet (sheet.x, sheet.y)");
-      }
-    }
-  }
-}
 
 // Errors found while building (impossible combinations) name the scene file.
 Simulation build_simulation(const SceneDesc& d) {
@@ -145,7 +108,7 @@ Simulation build_simulation_checked(const SceneDesc& d) {
   if (d.water.enabled) {
     sim.draft = d.water.model == physics::kBuoyancyPlate
                     ? ratio * spec.thickness
-                    : sphere_draft(sim.state, 0.5 * spec.diameter, ratio) +
+                    : sphere_sheet_draft(sim.state, 0.5 * spec.diameter, ratio) +
                           (0.5 * (spec.thickness - (sim.layout.layers - 1) * spec.diameter * std::sqrt(2.0 / 3.0)) -
                            0.5 * spec.diameter);
     const double shift = d.water.level - sim.draft;
@@ -188,34 +151,18 @@ Simulation build_simulation_checked(const SceneDesc& d) {
   sim.grid_travel_m = 0;
   for (const auto& t : travel) sim.grid_travel_m = std::max(sim.grid_travel_m, physics::norm(t));
   if (d.boundaries.edge_band > 0) {
-    // Default: a far-field strip of ice as wide as the sheet, E (h D) / W for each edge particle.
-    st.edge_stiffness = d.boundaries.edge_stiffness > 0
-                            ? d.boundaries.edge_stiffness
-                            : d.ice.youngs_modulus * spec.thickness * spec.diameter / spec.width;
-    st.edge_damping = d.boundaries.edge_damping_ratio * 2.0 * std::sqrt(st.edge_stiffness * sim.params.particle.mass);
+    const EdgeSpring e = edge_spring(d.ice, spec.thickness, spec.diameter, spec.width, d.boundaries.edge_stiffness,
+                                     d.boundaries.edge_damping_ratio, sim.params.particle.mass);
+    st.edge_stiffness = e.stiffness;
+    st.edge_damping = e.damping;
   }
   sim.options.structure = d.structure;
+  sim.params.structure = structure_contact_params(sim.params, d.structure.friction);
   check_legs_clear_of_ice(d.structure, sim.state, 0.5 * spec.diameter);
   for (const auto& leg : d.structure.legs)
     if (const std::string w = unreachable_leg(d, leg, d.structure, sim.draft); !w.empty()) sim.warnings.push_back(w);
   sim.options.sample_every = std::max(1, static_cast<int>(std::lround(d.output.load_interval / st.dt)));
   return sim;
-}
-
-double bytes_per_particle(const physics::SimParams& p, double bpp, int legs, double particles) {
-  // x, v, w, f, t, f_ext, anchor (double); x_ref, edge normal (float); orientation; flags; slab;
-  // cell keys and ids (x2); n_jgi, s_jgi (x2), reverse counts, starts and cursor; starts of
-  // the owned and incoming bond rows.
-  const double per_particle = 7 * 24 + 2 * 12 + 32 + 1 + 8 + 16 + 4 + 8 + 12 + 8;
-  // l_p, l_n (x2), springs (x2), reverse slot; the list keeps at least twice the used slots
-  // and starts at one slot a particle (it grows as the ice breaks).
-  const double per_slot = 4 + 2 * 4 + 2 * 12 + 4;
-  const double slots = 2.0;
-  // i, j, rest length, state, the partner's share, the entry in j's incoming row.
-  const double per_bond = 8 + 8 + (4 * kernels::kStateFields + 1) + 4 * kernels::kPartnerFields + 4;
-  // The search grid: first and last sorted index of every cell.
-  const double cells = static_cast<double>(p.grid.nx) * p.grid.ny * p.grid.nz;
-  return per_particle + slots * per_slot + bpp * per_bond + legs * 6 * 4 + 8.0 * cells / std::max(1.0, particles);
 }
 
 }  // namespace icedem::scene

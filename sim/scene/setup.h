@@ -21,10 +21,4 @@ Simulation build_simulation(const SceneDesc& d);
 // Drive velocity for a speed and a direction from +x (degrees).
 physics::Vec3 drive_vector(double speed, double direction_deg);
 
-// Estimated device bytes per particle (the CUDA backend's layout), for `icedem info` and the
-// memory check made before allocating.
-// Estimated device bytes a particle for `particles` particles (the search grid's cells are
-// shared among them).
-double bytes_per_particle(const physics::SimParams& p, double bonds_per_particle, int legs, double particles);
-
 }  // namespace icedem::scene

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/backend/step_kernels.h"
+#include "sim/backend/kernels/views.h"
 #include "sim/backend/stepper.h"
 
 namespace icedem::cpu {

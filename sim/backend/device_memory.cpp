@@ -1,0 +1,64 @@
+#include "sim/backend/device_memory.h"
+
+#include "sim/backend/kernels/views.h"
+#include "sim/core/fields.h"
+
+namespace icedem {
+namespace {
+
+double count_of(fields::Per per, const DeviceSizes& z) {
+  switch (per) {
+    case fields::kPerParticle: return double(z.particles);
+    case fields::kPerBond: return double(z.bonds);
+    case fields::kPerSlot: return double(z.slots);
+    case fields::kPerCell: return double(z.cells);
+    case fields::kPerLeg: return double(z.legs);
+    case fields::kPerLegParticle: return double(z.legs) * double(z.particles);
+    case fields::kPerMember: return double(z.members);
+    case fields::kPerBucket: return double(z.buckets);
+    case fields::kPerBucketEntry: return double(z.bucket_entries);
+    case fields::kPerSampleSlot: return double(fields::kSampleSlots) * double(z.legs);
+    case fields::kOnce: return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+std::size_t estimate_device_bytes(const DeviceSizes& z) {
+  double b = 0;
+  for (const fields::Row& r : fields::kRows) {
+    const double n = count_of(r.per, z);
+    // A per-item array of no items is not allocated, but CSR row starts hold their closing
+    // entry and the member buckets their one start even then.
+    const double elements = n * r.width + ((n > 0 || r.per == fields::kPerBucket) ? r.extra : 0);
+    b += double(r.bytes) * r.copies * elements;
+  }
+  return static_cast<std::size_t>(b);
+}
+
+DeviceSizes expected_sizes(std::size_t particles, std::size_t bonds, const physics::SimParams& p,
+                           const Structure& st) {
+  DeviceSizes z;
+  z.particles = particles;
+  z.bonds = bonds;
+  z.slots = 2 * particles;
+  z.cells = static_cast<std::size_t>(p.grid.nx) * p.grid.ny * p.grid.nz;
+  z.legs = st.legs.size();
+  z.members = st.members.size();
+  return z;
+}
+
+StepTraffic step_traffic(double bonds_per_particle, double slots_per_particle) {
+  StepTraffic t;
+  for (const fields::Row& r : fields::kRows) {
+    const double per_item = double(r.bytes) * r.width * r.rw;
+    if (r.per == fields::kPerParticle) t.particles += per_item;
+    if (r.per == fields::kPerBond) t.bonds += bonds_per_particle * per_item;
+    if (r.per == fields::kPerSlot) t.slots += slots_per_particle * per_item;
+  }
+  t.total = t.particles + t.bonds + t.slots;
+  return t;
+}
+
+}  // namespace icedem

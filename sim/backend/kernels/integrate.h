@@ -1,0 +1,131 @@
+#pragma once
+// Kernels of the integration: velocity Verlet around the force pass, the fused force pass of
+// a particle (its bonds, contacts, legs, water, edge springs, body forces), and the gather
+// of the bond shares computed by their owners.
+#include "sim/backend/kernels/structure.h"
+#include "sim/backend/kernels/views.h"
+#include "sim/physics/body_forces.h"
+#include "sim/physics/bond_law.h"
+#include "sim/physics/contact_law.h"
+#include "sim/physics/integrator.h"
+#include "sim/physics/water.h"
+
+namespace icedem::kernels {
+
+// The second half kick of the previous step (when one is pending, i.e. after every force
+// pass but the set-up one), the first half kick of this step, and the drift. The second half
+// kick is taken here rather than at the end of the force pass because other particles read
+// this particle's velocity there.
+struct KickDrift {
+  ParticleView p;
+  Vec3 drive;
+  double dt, h_m, h_i;
+  int pending;
+  ICEDEM_HD void operator()(int i) const {
+    const unsigned char fl = p.flags[i];
+    Vec3 v = p.v[i], w = p.w[i];
+    const Vec3 f = p.force[i], t = p.torque[i];
+    if (pending) physics::half_kick(fl, v, w, f, t, h_m, h_i, drive);
+    physics::half_kick(fl, v, w, f, t, h_m, h_i, drive);
+    p.v[i] = v;
+    p.w[i] = w;
+    physics::drift(p.x[i], p.q[i], v, w, dt);
+  }
+};
+
+// What each part of ParticleStep computes; all on in a run, masked only by the profiler.
+enum StepPart : int { kPartBonds = 1, kPartContacts = 2, kPartStructure = 4, kPartAll = 7 };
+
+// The forces on one particle after the drift, in a single pass: the bonds it owns (eq. 1; a
+// broken bond goes on as a frictional contact), its unbonded contacts, the legs, water, edge
+// springs, gravity and damping. A bond's other particle adds its share in BondGather. An
+// unbonded contact is computed by both its particles with the same arguments in the same
+// order (i < j), so the two forces are exact negatives; the lower particle writes the pair's
+// new history. Sums are taken in a fixed order, so the result does not depend on the thread
+// schedule.
+struct ParticleStep {
+  ParticleView p;
+  BondView b;
+  NeighborView nb;
+  StructureView s;
+  physics::BondParams bp;
+  physics::ContactParams cp;
+  physics::StructureParams sp;
+  physics::WaterParams water;
+  Vec3 gravity;
+  double mass, inertia, radius, damp_lin, damp_rot, edge_k, edge_c, dt;
+  int parts;
+
+  ICEDEM_HD void bonds(int i, const Kin& self, Vec3& f, Vec3& t) const {
+    for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k) {
+      const int j = b.bj[k];
+      const Kin other{p.x[j], p.v[j], p.w[j]};
+      BondState st = b.load(k);
+      BondForce out{};
+      if (st.status != physics::kBondBroken) {
+        out = physics::bond_update(bp, b.rest[k], st, self, other, dt);
+        if (st.status == physics::kBondBroken) st.shear = Vec3f{0.f, 0.f, 0.f};  // the contact starts unloaded
+      }
+      if (st.status == physics::kBondBroken) out = physics::contact_update(cp, radius, st.shear, self, other, dt);
+      b.store(k, st);
+      b.store_partner(k, PartnerLoad{Vec3f{-out.force_i.x, -out.force_i.y, -out.force_i.z}, out.torque_j});
+      f += to_d(out.force_i);
+      t += to_d(out.torque_i);
+    }
+  }
+  ICEDEM_HD void contacts(int i, const Kin& self, Vec3& f, Vec3& t) const {
+    for (int k = nb.s_jgi[i]; k < nb.s_jgi[i + 1]; ++k) {
+      const int j = nb.l_n[k];
+      Vec3f h = nb.spring[k];
+      const BondForce out = physics::contact_update(cp, radius, h, self, Kin{p.x[j], p.v[j], p.w[j]}, dt);
+      nb.spring_next[k] = h;
+      f += to_d(out.force_i);
+      t += to_d(out.torque_i);
+    }
+    for (int r = nb.rev_start[i]; r < nb.rev_start[i + 1]; ++r) {
+      const int k = nb.rev_slot[r];
+      const int j = nb.l_p[k];
+      Vec3f h = nb.spring[k];
+      const BondForce out = physics::contact_update(cp, radius, h, Kin{p.x[j], p.v[j], p.w[j]}, self, dt);
+      f -= to_d(out.force_i);
+      t += to_d(out.torque_j);
+    }
+  }
+  ICEDEM_HD void operator()(int i) const {
+    const Kin self{p.x[i], p.v[i], p.w[i]};
+    Vec3 f{0, 0, 0}, t{0, 0, 0};
+    if (parts & kPartBonds) bonds(i, self, f, t);
+    if (parts & kPartContacts) contacts(i, self, f, t);
+    if ((parts & kPartStructure) && s.n_members > 0) structure_force(s, sp, radius, i, p.n, self, f, t);
+    const physics::WaterForce wf =
+        physics::water_force(water, radius, mass, inertia, self.x, self.v, self.w, p.slab_lo[i], p.slab_hi[i]);
+    f += wf.force;
+    t += wf.torque;
+    const Vec3 en = to_d(p.edge_normal[i]);
+    if (physics::has_edge_spring(en)) f += physics::edge_spring_force(self.x, self.v, p.anchor[i], en, edge_k, edge_c);
+    f += physics::body_force(mass, gravity, p.f_ext[i], damp_lin, self.v);
+    t -= physics::rotational_damping(inertia, damp_rot, self.w);
+    p.force[i] = f;
+    p.torque[i] = t;
+  }
+};
+
+// After ParticleStep: each particle adds the shares of the bonds it does not own.
+struct BondGather {
+  ParticleView p;
+  BondView b;
+  ICEDEM_HD void operator()(int i) const {
+    const int s = b.in_start[i], e = b.in_start[i + 1];
+    if (s == e) return;
+    Vec3 f = p.force[i], t = p.torque[i];
+    for (int r = s; r < e; ++r) {
+      const PartnerLoad l = b.load_partner(b.in_bond[r]);
+      f += to_d(l.force);
+      t += to_d(l.torque);
+    }
+    p.force[i] = f;
+    p.torque[i] = t;
+  }
+};
+
+}  // namespace icedem::kernels

@@ -1,0 +1,139 @@
+#pragma once
+// The one table of icedem's data: every array a stepper holds, per particle, per bond, per
+// neighbour-list slot, per grid cell, per leg and per leg member, with its element type, the
+// copies held on the device, what it takes part in, and how many times one step reads or
+// writes it (bench's traffic model, docs/performance.md "Roofline").
+//
+// Generated from it: HostState's members and their defaults, the stepper's particle buffers
+// with their upload, download and size checks, the snapshot's particle fields, the
+// checkpoint's layout, pack/unpack of whole particles (sim/backend/migration.h), and every
+// byte estimate (sim/backend/device_memory.h: `info`, `bench`, the memory check).
+// A new per-particle field is one row of ICEDEM_PARTICLE_FIELDS plus its physics.
+#include <cstddef>
+#include <cstdint>
+
+#include "sim/physics/bond_law.h"
+#include "sim/physics/compliant_leg.h"
+#include "sim/physics/particle_flags.h"
+#include "sim/physics/structure_contact.h"
+#include "sim/physics/vec.h"
+
+namespace icedem::fields {
+
+// What a field takes part in.
+enum Use : unsigned {
+  kHost = 1,       // a HostState array: uploaded at set-up, filled by download
+  kSnapshot = 2,   // in StepperSnapshot, and so in checkpoints
+  kVtk = 4,        // written to VTK snapshots
+  kRender = 8,     // read by render packing
+  kMigrate = 16,   // travels with its particle (pack/unpack)
+  kScratch = 32,   // rebuilt by the stepper, never saved
+};
+
+// What a field has one element of.
+enum Per : int {
+  kPerParticle,
+  kPerBond,
+  kPerSlot,          // neighbour-list slot (an unbonded contact)
+  kPerCell,          // search-grid cell
+  kPerLeg,
+  kPerLegParticle,   // one per leg and particle
+  kPerMember,
+  kPerBucket,        // leg-member bucket cell
+  kPerBucketEntry,   // member reference in a bucket
+  kPerSampleSlot,    // load sample held on the device, per leg
+  kOnce,
+};
+
+struct Row {
+  const char* name;
+  Per per;
+  std::size_t bytes;  // of one element
+  int width;          // elements per item (a bond state: 9 floats)
+  int copies;         // buffers held on the device (double-buffered: 2)
+  int extra;          // elements beyond width x count in each buffer (the closing entry of a CSR row start)
+  unsigned use;
+  double rw;          // reads + writes of each element of one buffer per step (every 10th step: 0.1)
+  const char* doc;
+};
+
+// The HostState particle arrays: name, element type, default of a new particle, use, rw.
+// Order is the checkpoint's order.
+#define ICEDEM_PARTICLE_FIELDS(X)                                                                        \
+  X(x, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kVtk | kRender | kMigrate, 3.1,       \
+    "position, m")                                                                                        \
+  X(v, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kVtk | kRender | kMigrate, 3.1,       \
+    "velocity, m/s")                                                                                      \
+  X(w, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kMigrate, 3.1, "angular velocity, 1/s") \
+  X(q, physics::Quat, (physics::Quat{1, 0, 0, 0}), kHost | kSnapshot | kMigrate, 2, "orientation")        \
+  X(f_ext, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kMigrate, 1, "external force, N") \
+  X(flags, std::uint8_t, (physics::kParticleFree), kHost | kSnapshot | kMigrate, 1, "ParticleFlag bits")  \
+  X(slab_lo, float, (0.f), kHost | kSnapshot | kMigrate, 1, "plate buoyancy slab below the centre, m")   \
+  X(slab_hi, float, (0.f), kHost | kSnapshot | kMigrate, 1, "plate buoyancy slab above the centre, m")   \
+  X(anchor, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kMigrate, 1,                     \
+    "far-field edge spring anchor, m")                                                                    \
+  X(edge_normal, physics::Vec3f, (physics::Vec3f{0.f, 0.f, 0.f}), kHost | kSnapshot | kMigrate, 1,        \
+    "edge spring direction, zero when none")                                                              \
+  X(force, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kMigrate, 4, "total force, N")    \
+  X(torque, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kMigrate, 4, "total torque, N m")
+
+// The bond state's single-precision fields as the device holds them, one array each
+// (BondView::load/store); their order is the device layout.
+#define ICEDEM_BOND_STATE_FLOATS(X) \
+  X(shear.x) X(shear.y) X(shear.z) X(bend.x) X(bend.y) X(bend.z) X(twist) X(rn_max) X(rs_max)
+
+#define ICEDEM_COUNT_ONE(...) +1
+inline constexpr int kBondStateFloats = 0 ICEDEM_BOND_STATE_FLOATS(ICEDEM_COUNT_ONE);
+inline constexpr int kPartnerFloats = 6;  // force (3) and torque (3) on a bond's other particle
+inline constexpr int kSampleSlots = 4096; // load samples held on the device before the host takes them
+inline constexpr int kLegSampleDoubles = 9;  // force, moment, offset
+
+#define ICEDEM_FIELD_ROW(name, T, init, use, rw, doc) Row{#name, kPerParticle, sizeof(T), 1, 1, 0, use, rw, doc},
+
+// Every array on the device. The stepper's device_bytes() equals the sum of these rows over
+// its sizes (a test holds it to that), so a buffer without a row cannot be added unnoticed.
+inline constexpr Row kRows[] = {
+    ICEDEM_PARTICLE_FIELDS(ICEDEM_FIELD_ROW)
+    // particles, device only
+    Row{"x_ref", kPerParticle, sizeof(physics::Vec3f), 1, 1, 0, kSnapshot | kMigrate, 0.1, "position at the last list build"},
+    Row{"own_start", kPerParticle, sizeof(int), 1, 1, 1, kScratch, 1, "start of the bonds a particle owns"},
+    Row{"in_start", kPerParticle, sizeof(int), 1, 1, 1, kScratch, 1, "start of its incoming-bond row"},
+    Row{"cell_key", kPerParticle, sizeof(unsigned), 1, 2, 0, kScratch, 0, "cell index, unsorted and sorted"},
+    Row{"cell_id", kPerParticle, sizeof(int), 1, 2, 0, kScratch, 0, "particle id, unsorted and sorted"},
+    Row{"n_jgi", kPerParticle, sizeof(int), 1, 1, 0, kScratch, 0, "count of neighbours j > i"},
+    Row{"s_jgi", kPerParticle, sizeof(int), 1, 2, 1, kSnapshot, 1, "prefix sum of n_jgi (eq. 2), current and next"},
+    Row{"rev_count", kPerParticle, sizeof(int), 1, 1, 0, kScratch, 0, "slots where the particle is L_n"},
+    Row{"rev_start", kPerParticle, sizeof(int), 1, 1, 1, kSnapshot, 1, "start of its reverse row"},
+    Row{"rev_cursor", kPerParticle, sizeof(int), 1, 1, 0, kScratch, 0, "fill cursor of its reverse row"},
+    // bonds
+    Row{"bond_i", kPerBond, sizeof(int), 1, 1, 0, kHost | kSnapshot | kVtk | kMigrate, 0, "lower particle"},
+    Row{"bond_j", kPerBond, sizeof(int), 1, 1, 0, kHost | kSnapshot | kVtk | kMigrate, 1, "higher particle"},
+    Row{"bond_rest", kPerBond, sizeof(double), 1, 1, 0, kHost | kSnapshot | kMigrate, 1, "rest length L0, m"},
+    Row{"bond_state", kPerBond, sizeof(float), kBondStateFloats, 1, 0, kHost | kSnapshot | kVtk | kRender | kMigrate, 2,
+        "eq. (1) history: shear, bend, twist, peak ratios"},
+    Row{"bond_status", kPerBond, sizeof(unsigned char), 1, 1, 0, kHost | kSnapshot | kVtk | kRender | kMigrate, 2,
+        "intact, softening or broken"},
+    Row{"bond_partner", kPerBond, sizeof(float), kPartnerFloats, 1, 0, kScratch, 2, "share of the other particle"},
+    Row{"in_bond", kPerBond, sizeof(int), 1, 1, 0, kScratch, 1, "incoming-bond rows"},
+    // neighbour-list slots
+    Row{"l_p", kPerSlot, sizeof(int), 1, 1, 0, kSnapshot | kMigrate, 1, "L_p (Table 1)"},
+    Row{"l_n", kPerSlot, sizeof(int), 1, 2, 0, kSnapshot | kMigrate, 1, "L_n (Table 1), current and previous"},
+    Row{"spring", kPerSlot, sizeof(physics::Vec3f), 1, 2, 0, kSnapshot | kMigrate, 2, "tangential contact history"},
+    Row{"rev_slot", kPerSlot, sizeof(int), 1, 1, 0, kSnapshot, 1, "reverse rows"},
+    // search grid
+    Row{"cell_start", kPerCell, sizeof(int), 1, 1, 0, kScratch, 0, "I_p^min (Fig. 7b)"},
+    Row{"cell_end", kPerCell, sizeof(int), 1, 1, 0, kScratch, 0, "I_p^max + 1"},
+    // legs
+    Row{"leg_offset", kPerLeg, sizeof(physics::Vec3), 1, 1, 0, kSnapshot, 0, "compliant leg displacement, m"},
+    Row{"leg_velocity", kPerLeg, sizeof(physics::Vec3), 1, 1, 0, kSnapshot, 0, "compliant leg velocity, m/s"},
+    Row{"leg_dynamics", kPerLeg, sizeof(physics::LegDynamics), 1, 1, 0, 0, 0, "mass, stiffness, damping, direction"},
+    Row{"leg_sums", kPerLeg, sizeof(double), 6, 1, 0, kScratch, 0, "summed force and moment"},
+    Row{"leg_samples", kPerSampleSlot, sizeof(double), kLegSampleDoubles, 1, 0, kScratch, 0, "samples not yet taken"},
+    Row{"leg_loads", kPerLegParticle, sizeof(float), 6, 1, 0, kScratch, 0, "each particle's share of each leg's load"},
+    Row{"members", kPerMember, sizeof(physics::Member), 1, 1, 0, 0, 0, "leg members"},
+    Row{"bucket_start", kPerBucket, sizeof(int), 1, 1, 1, 0, 0, "member buckets"},
+    Row{"bucket_members", kPerBucketEntry, sizeof(int), 1, 1, 0, 0, 0, "member of each bucket entry"},
+    Row{"status", kOnce, 20, 1, 1, 0, kSnapshot, 0, "StepStatus"},
+};
+
+}  // namespace icedem::fields

@@ -1,0 +1,28 @@
+#pragma once
+// A leg that is either rigid or a one-degree-of-freedom mass-spring-damper along `dir`
+// (a jackup leg's first bending mode seen at the ice: m u'' + c u' + k u = F . dir).
+#include "sim/physics/vec.h"
+
+namespace icedem::physics {
+
+struct LegDynamics {
+  double mass, stiffness, damping;  // kg, N/m, N s/m
+  Vec3 dir;                         // unit direction of motion
+  int compliant;                    // 0: rigid
+};
+
+// One step of semi-implicit Euler under the ice force F (N) on the leg: the velocity first,
+// then the offset with the new velocity. Both stay along dir. Rigid legs do not move.
+ICEDEM_HD ICEDEM_INLINE void advance_leg(const LegDynamics& d, const double* F, Vec3& offset, Vec3& velocity,
+                                         double dt) {
+  if (!d.compliant) return;
+  const Vec3 e = d.dir;
+  const double u = dot(offset, e), ud = dot(velocity, e);
+  const double fd = F[0] * e.x + F[1] * e.y + F[2] * e.z;
+  const double a = (fd - d.damping * ud - d.stiffness * u) / d.mass;
+  const double ud1 = ud + dt * a;
+  velocity = ud1 * e;
+  offset = (u + dt * ud1) * e;
+}
+
+}  // namespace icedem::physics
