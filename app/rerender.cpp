@@ -1,5 +1,6 @@
 #include "app/rerender.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -7,6 +8,7 @@
 #include <sstream>
 
 #include "render/egl_context.h"
+#include "sim/render_contract.h"
 #include "render/frame_sink.h"
 #include "render/renderer.h"
 #include "sim/io/run_output.h"
@@ -23,7 +25,8 @@ namespace {
 
 struct Snapshot {
   double time = 0;
-  std::vector<double> x, v, damage, floe, bond_state;  // flat arrays as stored
+  std::vector<double> x, v, damage, floe, bond_state, bond_damage;  // flat arrays as stored
+  std::vector<double> lines;  // the bonds' particle pairs
 };
 
 Snapshot read_snapshot(const std::string& file) {
@@ -38,12 +41,18 @@ Snapshot read_snapshot(const std::string& file) {
   if (t.empty()) throw std::runtime_error(file + ": empty TIME");
   s.time = t[0];
   s.x = std::move(d.coords);
+  s.lines = std::move(d.line_connectivity);
   s.v = need(d.point, "velocity");
   s.damage = need(d.point, "damage");
   s.floe = need(d.point, "floe");
   const std::vector<double> cells = need(d.cell, "bond_state");
   if (cells.size() < d.verts) throw std::runtime_error(file + ": bond_state shorter than the vertices");
   s.bond_state.assign(cells.begin() + static_cast<long>(d.verts), cells.end());  // verts (older files) come first
+  // Bond damage (files before it: none, a softening bond is then drawn at half damage).
+  if (auto it = d.cell.find("bond_damage"); it != d.cell.end())
+    s.bond_damage.assign(it->second.begin() + static_cast<long>(d.verts), it->second.end());
+  else
+    for (double st : s.bond_state) s.bond_damage.push_back(st == render_contract::kStatusBroken ? 1.0 : 0.5 * (st > 0));
   return s;
 }
 
@@ -92,7 +101,11 @@ int rerender(const RerenderOptions& o) {
   RenderSetup setup = render_setup(d, s0);
   const physics::Vec3 origin = setup.origin;
   const render::RenderSettings& rs = setup.settings;
-  setup.settings.fade_frames = 2.f;  // snapshots are far apart
+  // A just-broken bond stays visible for the same simulated time as in the live film
+  // (fade_frames at render.fps), here counted in snapshots; at least 2 where snapshots are
+  // far apart. With snapshot_interval = 1 / fps the frames are the live film's.
+  const double fade_s = setup.settings.fade_frames / std::max(1.0, double(d.render.fps));
+  setup.settings.fade_frames = std::max(2.f, float(fade_s / std::max(1e-9, d.output.snapshot_interval)));
   render::Renderer ren(setup.settings, setup.frame, setup.legs, s0.size(), setup.bond_pairs);
   const std::string name = "render_" + r.camera + "_" + r.color;
   std::unique_ptr<render::FrameSink> sink =
@@ -108,6 +121,10 @@ int rerender(const RerenderOptions& o) {
     const Snapshot snap = read_snapshot(files[f]);
     if (snap.x.size() != 3 * s0.size() || snap.bond_state.size() != s0.bonds.size())
       throw std::runtime_error(files[f] + ": particle or bond count differs from the scene");
+    if (f == 0)
+      for (std::size_t k = 0; k < s0.bonds.size(); ++k)
+        if (snap.lines[2 * k] != s0.bonds[k].i || snap.lines[2 * k + 1] != s0.bonds[k].j)
+          throw std::runtime_error(files[f] + ": bond " + std::to_string(k) + " joins other particles than the scene's");
     for (std::size_t i = 0; i < s0.size(); ++i) {
       for (int c = 0; c < 3; ++c) pos[4 * i + c] = float(snap.x[3 * i + c] - (c == 0 ? origin.x : c == 1 ? origin.y : origin.z));
       pos[4 * i + 3] = float(0.5 * sp.diameter);
@@ -118,8 +135,8 @@ int rerender(const RerenderOptions& o) {
                                                          : float(d.water.level - snap.x[3 * i + 2]);
     }
     for (std::size_t k = 0; k < bonds.size(); ++k) {
-      const double st = snap.bond_state[k];
-      bonds[k] = st >= 2 ? (bonds[k] >= 2 ? bonds[k] : 2.f + float(f)) : (st >= 1 ? 1.5f : 0.f);
+      bonds[k] = render_contract::bond_code(static_cast<int>(snap.bond_state[k]), float(snap.bond_damage[k]), bonds[k],
+                                            float(f));
     }
     while (next_load < loads.size() && loads[next_load].time <= snap.time + 1e-9) {
       std::vector<double> fx;

@@ -18,6 +18,7 @@ add_library(icedem_sim STATIC
   io/vtk_reader.cpp
   backend/stepper_factory.cpp
   backend/device_memory.cpp
+  backend/migration.cpp
   backend/cpu/cpu_stepper.cpp)
 target_include_directories(icedem_sim PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(tinyxml2 REQUIRED)

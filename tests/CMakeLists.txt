@@ -12,7 +12,9 @@ add_executable(icedem_tests
   unit/test_vtk_io.cpp
   backend/test_backends.cpp
   backend/test_water_structure.cpp
-  backend/test_checkpoint.cpp)
+  backend/test_checkpoint.cpp
+  backend/test_fields.cpp
+  unit/test_physics_laws.cpp)
 target_link_libraries(icedem_tests PRIVATE icedem_sim GTest::gtest GTest::gtest_main)
 # CUDA instances of the backend suites are named */cuda and carry the label gpu; they skip
 # (and ctest reports them skipped) where no CUDA device is present.
@@ -54,6 +56,9 @@ add_test(NAME cli.jam_shielding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/jam_shie
          ${CMAKE_CURRENT_SOURCE_DIR}/data/two_legs.toml)
 add_test(NAME cli.behaviour_unchanged COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/behaviour_unchanged.sh ${ICEDEM_BIN}
          ${PROJECT_SOURCE_DIR}/scenes/quickstart.toml ${CMAKE_CURRENT_SOURCE_DIR}/golden/quickstart_1s_loads.csv)
+add_test(NAME cli.rerender_matches_live COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/rerender_matches_live.sh ${ICEDEM_BIN}
+         ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
+set_tests_properties(cli.rerender_matches_live PROPERTIES LABELS "cli;gl")
 set_tests_properties(cli.behaviour_unchanged cli.bad_scenes cli.data_safety cli.kill_recording cli.vtk_output cli.run_outputs cli.restart cli.sweep_2x2
                      cli.jam_shielding PROPERTIES LABELS cli)
 

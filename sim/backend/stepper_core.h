@@ -98,6 +98,7 @@ class StepperCore final : public Stepper {
     z.members = structures_.any() ? structures_.members() : 0;
     z.buckets = structures_.buckets();
     z.bucket_entries = structures_.bucket_entries();
+    z.scratch_bytes = exec_.scratch_bytes();
     return z;
   }
   std::size_t device_bytes() const override {

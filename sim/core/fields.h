@@ -60,22 +60,22 @@ struct Row {
 // The HostState particle arrays: name, element type, default of a new particle, use, rw.
 // Order is the checkpoint's order.
 #define ICEDEM_PARTICLE_FIELDS(X)                                                                        \
-  X(x, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kVtk | kRender | kMigrate, 3.1,       \
+  X(x, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kVtk | fields::kRender | fields::kMigrate, 3.1,       \
     "position, m")                                                                                        \
-  X(v, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kVtk | kRender | kMigrate, 3.1,       \
+  X(v, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kVtk | fields::kRender | fields::kMigrate, 3.1,       \
     "velocity, m/s")                                                                                      \
-  X(w, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kMigrate, 3.1, "angular velocity, 1/s") \
-  X(q, physics::Quat, (physics::Quat{1, 0, 0, 0}), kHost | kSnapshot | kMigrate, 2, "orientation")        \
-  X(f_ext, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kMigrate, 1, "external force, N") \
-  X(flags, std::uint8_t, (physics::kParticleFree), kHost | kSnapshot | kMigrate, 1, "ParticleFlag bits")  \
-  X(slab_lo, float, (0.f), kHost | kSnapshot | kMigrate, 1, "plate buoyancy slab below the centre, m")   \
-  X(slab_hi, float, (0.f), kHost | kSnapshot | kMigrate, 1, "plate buoyancy slab above the centre, m")   \
-  X(anchor, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kMigrate, 1,                     \
+  X(w, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 3.1, "angular velocity, 1/s") \
+  X(q, physics::Quat, (physics::Quat{1, 0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 2, "orientation")        \
+  X(f_ext, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 1, "external force, N") \
+  X(flags, std::uint8_t, (physics::kParticleFree), fields::kHost | fields::kSnapshot | fields::kMigrate, 1, "ParticleFlag bits")  \
+  X(slab_lo, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1, "plate buoyancy slab below the centre, m")   \
+  X(slab_hi, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1, "plate buoyancy slab above the centre, m")   \
+  X(anchor, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                     \
     "far-field edge spring anchor, m")                                                                    \
-  X(edge_normal, physics::Vec3f, (physics::Vec3f{0.f, 0.f, 0.f}), kHost | kSnapshot | kMigrate, 1,        \
+  X(edge_normal, physics::Vec3f, (physics::Vec3f{0.f, 0.f, 0.f}), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,        \
     "edge spring direction, zero when none")                                                              \
-  X(force, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kMigrate, 4, "total force, N")    \
-  X(torque, physics::Vec3, (physics::Vec3{0, 0, 0}), kHost | kSnapshot | kMigrate, 4, "total torque, N m")
+  X(force, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 4, "total force, N")    \
+  X(torque, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 4, "total torque, N m")
 
 // The bond state's single-precision fields as the device holds them, one array each
 // (BondView::load/store); their order is the device layout.

@@ -9,6 +9,8 @@
 
 #include <zlib.h>
 
+#include "sim/render_contract.h"
+
 namespace icedem::io {
 
 std::vector<int> floe_ids(const HostState& s) {
@@ -111,12 +113,11 @@ void write_ice_vtp(const std::string& path, const HostState& s, const physics::B
   const std::size_t n = s.size(), nb = s.bonds.size();
   std::vector<std::uint8_t> intact(n, 0);
   std::vector<float> damage(n, 0.f);
-  const double span = bp.soft_ratio - 1.0;
+  std::vector<float> bond_damage(nb);  // sim/render_contract.h, as the live render codes it
   for (std::size_t k = 0; k < nb; ++k) {
     const auto& st = s.bond_state[k];
-    const float d = st.status == physics::kBondBroken
-                        ? 1.f
-                        : static_cast<float>(std::max(0.0, (std::max(st.rn_max, st.rs_max) - 1.0) / span));
+    const float d = render_contract::bond_damage(st.status, st.rn_max, st.rs_max, bp.soft_ratio);
+    bond_damage[k] = d;
     for (int p : {s.bonds[k].i, s.bonds[k].j}) {
       if (st.status != physics::kBondBroken) ++intact[p];
       damage[p] = std::max(damage[p], d);
@@ -150,7 +151,8 @@ void write_ice_vtp(const std::string& path, const HostState& s, const physics::B
       << a.array("Float32", "velocity", 3, v)
       << a.array("UInt8", "intact_bonds", 1, intact) << a.array("Float32", "damage", 1, damage)
       << a.array("Int32", "floe", 1, floe) << "</PointData>\n<CellData Scalars=\"bond_state\">\n"
-      << a.array("Int8", "bond_state", 1, state) << "</CellData>\n"
+      << a.array("Int8", "bond_state", 1, state) << a.array("Float32", "bond_damage", 1, bond_damage)
+      << "</CellData>\n"
       << "<Lines>" << a.array("Int32", "connectivity", 1, lconn) << a.array("Int32", "offsets", 1, loff) << "</Lines>\n"
       << "</Piece>\n";
   write_appended(path, xml.str(), a);

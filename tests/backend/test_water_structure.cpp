@@ -179,7 +179,9 @@ TEST_P(WaterTest, DriveBandPushesSheet) {
   st->download(s);
   const double u = (com_x() - x0) / (st->time() - t0);
   for (std::size_t i = 0; i < s.size(); ++i)
-    if (s.flags[i] & kParticleDriven) EXPECT_DOUBLE_EQ(s.v[i].x, 0.5);
+    if (s.flags[i] & kParticleDriven) {
+      EXPECT_DOUBLE_EQ(s.v[i].x, 0.5);
+    }
   EXPECT_NEAR(u, 0.5, 0.025) << "the undriven part of the bonded sheet follows the drive";
   EXPECT_EQ(s.count_bonds(physics::kBondBroken), 0u);
 }

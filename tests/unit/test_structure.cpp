@@ -85,7 +85,9 @@ void check_member(const Member& m, std::uint32_t seed, int modes_seen[4]) {
       ASSERT_EQ(h.mode, kNoContact) << "false contact at distance " << ref.dist;
       continue;
     }
-    if (ref.dist <= rb - 1e-9) ASSERT_NE(h.mode, kNoContact) << "missed contact at distance " << ref.dist;
+    if (ref.dist <= rb - 1e-9) {
+      ASSERT_NE(h.mode, kNoContact) << "missed contact at distance " << ref.dist;
+    }
     if (h.mode == kNoContact) continue;
     ++modes_seen[h.mode];
     ASSERT_NEAR(h.overlap, rb - ref.dist, 1e-6);

@@ -16,7 +16,14 @@ namespace icedem::cpu {
 template <class T>
 class HostBuffer {
  public:
-  void resize(std::size_t n) { v_.resize(n); }
+  // As DeviceBuffer::resize: a new size drops the contents (they are filled with 0xA5 bytes,
+  // so that code relying on them fails on the CPU as it would on the GPU); the same size
+  // keeps them.
+  void resize(std::size_t n) {
+    if (n == v_.size()) return;
+    std::vector<T>(n).swap(v_);
+    if (n) std::memset(static_cast<void*>(v_.data()), 0xA5, n * sizeof(T));
+  }
   void upload(const std::vector<T>& src) { v_ = src; }
   void upload(const T* src, std::size_t n) { v_.assign(src, src + n); }
   void upload_into(const std::vector<T>& src) {

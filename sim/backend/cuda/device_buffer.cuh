@@ -26,6 +26,7 @@ class DeviceBuffer {
   }
   ~DeviceBuffer() { release(); }
 
+  // A new size drops the contents (HostBuffer::resize does the same); the same size keeps them.
   void resize(std::size_t n) {
     if (n == n_) return;
     release();

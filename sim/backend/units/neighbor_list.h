@@ -159,6 +159,7 @@ class NeighborList {
     capacity_ = cap;
     l_p_.resize(cap);
     l_n_[cur_].resize(cap);
+    l_n_[cur_ ^ 1].resize(cap);  // nothing of the other copy is read before the next build writes it
     rev_slot_.resize(cap);
     spring_[sp_cur_].resize(cap);
     spring_[sp_cur_ ^ 1].resize(cap);

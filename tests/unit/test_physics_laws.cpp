@@ -1,0 +1,189 @@
+// Each law of sim/physics called directly, not through a stepper:
+// - a single intact bond resists a relative rotation about an axis normal to it with the
+//   bending stiffness k_n I and about its axis with the twist stiffness k_s J (N m/rad), with
+//   equal and opposite torques on its ends and no force;
+// - the ice-steel contact (steel_contact) pushes along the normal with k_n overlap - c_n v_n,
+//   never pulls, caps friction at mu F_n against the sliding direction and is viscous below
+//   the cap; a sphere dropped on the wall with structure_contact_params bounces with the ice's
+//   restitution (the clip at zero force lets it leave slightly faster than the linear
+//   spring-dashpot's e);
+// - velocity Verlet (half_kick, drift) keeps a linear spring's energy within (w dt)^2 / 4 of
+//   its start over one period and closes the orbit to within (w dt)^2; fixed, driven and
+//   held-z particles obey their flags.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim/core/material.h"
+#include "sim/physics/bond_law.h"
+#include "sim/physics/body_forces.h"
+#include "sim/physics/compliant_leg.h"
+#include "sim/physics/integrator.h"
+#include "sim/physics/structure_contact.h"
+
+using namespace icedem;
+using physics::Kin;
+using physics::Vec3;
+
+namespace {
+physics::BondParams strong_bond() {
+  physics::BondParams p{};
+  p.kn = 4e9;
+  p.ks = p.kn / (2.0 * 1.33);
+  p.radius = 0.125;
+  p.area = M_PI * p.radius * p.radius;
+  p.inertia = 0.25 * M_PI * std::pow(p.radius, 4);
+  p.polar = 0.5 * M_PI * std::pow(p.radius, 4);
+  p.sigma_t = p.sigma_c = p.tau = 1e12;  // stays intact
+  p.soft_ratio = 1.5;
+  return p;
+}
+}  // namespace
+
+TEST(BondLaw, BendingStiffnessOfOneBondIsKnI) {
+  const physics::BondParams p = strong_bond();
+  const double L = 0.25, w = 0.2, dt = 1e-3;  // a relative rotation of 2e-4 rad about y
+  physics::BondState s{};
+  // Equal and opposite spins: no velocity at the bond's midpoint, only relative rotation.
+  const Kin a{{0, 0, 0}, {0, 0, 0}, {0, -0.5 * w, 0}}, b{{L, 0, 0}, {0, 0, 0}, {0, 0.5 * w, 0}};
+  const physics::BondForce f = physics::bond_update(p, L, s, a, b, dt);
+  const double theta = w * dt;
+  EXPECT_NEAR(f.torque_i.y, p.kn * p.inertia * theta, 1e-5 * p.kn * p.inertia * theta);
+  EXPECT_FLOAT_EQ(f.torque_j.y, -f.torque_i.y);
+  EXPECT_EQ(f.torque_i.x, 0.f);
+  EXPECT_EQ(f.force_i.x, 0.f);
+  EXPECT_EQ(f.force_i.z, 0.f);
+  EXPECT_EQ(s.status, physics::kBondIntact);
+}
+
+TEST(BondLaw, TwistStiffnessOfOneBondIsKsJ) {
+  const physics::BondParams p = strong_bond();
+  const double L = 0.25, w = 0.2, dt = 1e-3;
+  physics::BondState s{};
+  const Kin a{{0, 0, 0}, {0, 0, 0}, {-0.5 * w, 0, 0}}, b{{L, 0, 0}, {0, 0, 0}, {0.5 * w, 0, 0}};
+  const physics::BondForce f = physics::bond_update(p, L, s, a, b, dt);
+  const double theta = w * dt;
+  EXPECT_NEAR(f.torque_i.x, p.ks * p.polar * theta, 1e-5 * p.ks * p.polar * theta);
+  EXPECT_FLOAT_EQ(f.torque_j.x, -f.torque_i.x);
+  EXPECT_EQ(f.torque_i.y, 0.f);
+  EXPECT_EQ(f.torque_i.z, 0.f);
+}
+
+namespace {
+physics::StructureParams steel() {
+  physics::StructureParams sp{};
+  sp.kn = 1e8;
+  sp.damp_n = 1e4;
+  sp.damp_t = 1e4;
+  sp.friction = 0.1;
+  return sp;
+}
+physics::MemberHit wall_hit(double overlap) {  // a wall below the sphere, normal +z
+  return {physics::kSideContact, overlap, {0, 0, 1}, {0, 0, 0}};
+}
+}  // namespace
+
+TEST(SteelContact, NormalSpringDashpotAndNoPull) {
+  const physics::StructureParams sp = steel();
+  const double r = 0.125, d = 1e-3;
+  const auto rest = physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, 0}, {0, 0, 0}}, {0, 0, 0});
+  EXPECT_DOUBLE_EQ(rest.force.z, sp.kn * d);
+  const auto in = physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, -2}, {0, 0, 0}}, {0, 0, 0});
+  EXPECT_DOUBLE_EQ(in.force.z, sp.kn * d + 2 * sp.damp_n);
+  // Leaving faster than the spring pushes: the dashpot would pull; the wall does not.
+  const auto out = physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, 50}, {0, 0, 0}}, {0, 0, 0});
+  EXPECT_EQ(out.force.z, 0.0);
+  EXPECT_EQ(out.force.x, 0.0);
+  // A wall moving with the sphere: no dashpot force.
+  const auto along = physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, -2}, {0, 0, 0}}, {0, 0, -2});
+  EXPECT_DOUBLE_EQ(along.force.z, sp.kn * d);
+}
+
+TEST(SteelContact, FrictionCappedAtMuFnAndViscousBelow) {
+  const physics::StructureParams sp = steel();
+  const double r = 0.125, d = 1e-3;
+  const double fn = sp.kn * d;
+  const auto fast = physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {3, 0, 0}, {0, 0, 0}}, {0, 0, 0});
+  EXPECT_NEAR(fast.force.x, -sp.friction * fn, 1e-9 * fn);
+  // The friction acts at the contact point, -r n from the centre: torque r x F about y.
+  EXPECT_NEAR(fast.torque.y, r * sp.friction * fn, 1e-9 * fn);
+  const double v = 1e-3;  // c_t v = 10 N < mu F_n = 1e4 N
+  const auto slow = physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, v, 0}, {0, 0, 0}}, {0, 0, 0});
+  EXPECT_NEAR(slow.force.y, -sp.damp_t * v, 1e-12);
+}
+
+TEST(SteelContact, BounceHasTheIceRestitution) {
+  IceMaterial ice;  // restitution 0.5
+  NumericsSettings num;
+  num.gravity = {0, 0, 0};
+  HostState s;
+  s.add_particle({0, 0, 0});
+  const physics::SimParams p = make_params(ice, 0.25, num, s);
+  const physics::StructureParams sp = structure_contact_params(p, 0.0);
+  const double m = p.particle.mass, r = p.particle.radius, dt = 0.02 * std::sqrt(m / sp.kn);
+  Vec3 x{0, 0, r}, v{0, 0, -1}, w{0, 0, 0};
+  physics::Quat q{1, 0, 0, 0};
+  Vec3 f{0, 0, 0}, t{0, 0, 0};
+  for (int k = 0; k < 100000 && !(x.z > r && v.z > 0); ++k) {
+    physics::half_kick(0, v, w, f, t, 0.5 * dt / m, 0.5 * dt / p.particle.inertia, {});
+    physics::drift(x, q, v, w, dt);
+    const double overlap = r - x.z;
+    const auto c = overlap > 0 ? physics::steel_contact(sp, r, wall_hit(overlap), Kin{x, v, w}, {0, 0, 0})
+                               : physics::SteelContact{{0, 0, 0}, {0, 0, 0}};
+    f = c.force;
+    physics::half_kick(0, v, w, f, t, 0.5 * dt / m, 0.5 * dt / p.particle.inertia, {});
+  }
+  EXPECT_GT(v.z, 0.5);
+  EXPECT_LT(v.z, 0.6) << "rebound speed over impact speed";
+}
+
+TEST(Integrator, SpringEnergyOverOnePeriod) {
+  const double m = 2.0, k = 800.0, omega = std::sqrt(k / m), dt = 2 * M_PI / omega / 100;
+  Vec3 x{0.1, 0, 0}, v{0, 0, 0}, w{0, 0, 0};
+  physics::Quat q{1, 0, 0, 0};
+  Vec3 f = -k * x;
+  const double e0 = 0.5 * k * 0.01;
+  double worst = 0;
+  for (int s = 0; s < 100; ++s) {
+    physics::half_kick(physics::kParticleFree, v, w, f, {0, 0, 0}, 0.5 * dt / m, 0, {});
+    physics::drift(x, q, v, w, dt);
+    f = -k * x;
+    physics::half_kick(physics::kParticleFree, v, w, f, {0, 0, 0}, 0.5 * dt / m, 0, {});
+    const double e = 0.5 * m * physics::norm2(v) + 0.5 * k * physics::norm2(x);
+    worst = std::max(worst, std::fabs(e - e0) / e0);
+  }
+  const double wdt2 = (omega * dt) * (omega * dt);
+  EXPECT_LT(worst, 0.25 * wdt2);
+  EXPECT_GT(worst, 0.0);
+  EXPECT_NEAR(x.x, 0.1, 0.1 * wdt2);
+}
+
+TEST(Integrator, FlagsHoldFixedDrivenAndVerticalMotion) {
+  const Vec3 f{10, 10, 10}, drive{0.5, -0.25, 0};
+  Vec3 v{1, 1, 1}, w{0, 0, 0};
+  physics::half_kick(physics::kParticleFixed, v, w, f, f, 0.1, 0.1, drive);
+  EXPECT_EQ(v.x, 1.0);
+  EXPECT_EQ(w.x, 0.0);
+  physics::half_kick(physics::kParticleDriven, v, w, f, f, 0.1, 0.1, drive);
+  EXPECT_EQ(v.x, 0.5);
+  EXPECT_EQ(v.y, -0.25);
+  EXPECT_EQ(v.z, 2.0);  // vertical motion free
+  physics::half_kick(physics::kParticleHeldZ, v, w, f, f, 0.1, 0.1, drive);
+  EXPECT_EQ(v.z, 2.0);
+  EXPECT_EQ(v.x, 1.5);
+}
+
+TEST(BodyForces, EdgeSpringAndCompliantLeg) {
+  const Vec3 n{0, 1, 0};
+  const Vec3 f = physics::edge_spring_force({0, 0.01, 0}, {0, 0.5, 0}, {0, 0, 0}, n, 1e6, 100);
+  EXPECT_DOUBLE_EQ(f.y, -(1e6 * 0.01 + 100 * 0.5));
+  EXPECT_FALSE(physics::has_edge_spring({0, 0, 0}));
+  // A leg released from rest under a constant force settles at F/k (critically damped).
+  const double k = 1e6, mass = 1e4;
+  const physics::LegDynamics d{mass, k, 2.0 * std::sqrt(k * mass), {1, 0, 0}, 1};
+  Vec3 u{0, 0, 0}, ud{0, 0, 0};
+  const double F[3] = {1e4, 5e3, 0};
+  for (int s = 0; s < 20000; ++s) physics::advance_leg(d, F, u, ud, 1e-4);
+  EXPECT_NEAR(u.x, F[0] / k, 1e-6);
+  EXPECT_EQ(u.y, 0.0);  // motion only along its direction
+}
