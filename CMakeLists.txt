@@ -49,6 +49,11 @@ add_custom_target(icedem_commit_stamp ALL
   COMMENT "Stamping the git commit")
 
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
+# CI builds with warnings as errors (scripts/test.sh); a user's build only reports them.
+option(ICEDEM_WERROR "Treat compiler warnings as errors" OFF)
+if(ICEDEM_WERROR)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Werror>)
+endif()
 
 find_package(Threads REQUIRED)
 add_subdirectory(sim)

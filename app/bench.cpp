@@ -29,7 +29,7 @@ struct Measured {
   double wall = 0, rate = 0, bytes_per_particle = 0, dt = 0;
   ListStats lists;
   PhaseTimes phases;
-  StepTraffic bytes{};  // unique bytes of one particle-step (sim/core/fields.h, rw column)
+  StepTraffic bytes{};   // unique bytes of one particle-step (sim/core/fields.h, rw column)
   double bandwidth = 0;  // measured copy bandwidth of the device, B/s
   std::size_t broken = 0;
 };
@@ -61,7 +61,8 @@ Measured measure(const std::string& label, Backend b, const HostState& state, co
   m.lists = st->list_stats();
   m.lists.rebuilds -= rebuilds0;
   m.lists.steps = o.steps;
-  m.bytes = step_traffic(static_cast<double>(m.bonds) / m.particles, static_cast<double>(m.lists.list_slots) / m.particles);
+  m.bytes =
+      step_traffic(static_cast<double>(m.bonds) / m.particles, static_cast<double>(m.lists.list_slots) / m.particles);
   m.bandwidth = bandwidth;
   if (o.phases) m.phases = st->profile(o.phase_steps);
   return m;
@@ -79,11 +80,12 @@ void print_phases(const Measured& m) {
   const double per_build = p.neighbor_build_ms;
   const double build_share = m.lists.steps > 0 ? per_build * m.lists.rebuilds / m.lists.steps : 0.0;
   const double step = 1e3 * m.wall / m.steps;
-  std::printf("  %s: ms per step %.4f = kick-drift %.4f + particle step %.4f [bonds %.4f, contacts %.4f, legs %.4f, "
-              "water+rest %.4f] + check/10 %.4f + list build %.3f x %lld/%lld steps = %.4f; render pack %.4f ms a frame\n",
-              m.label.c_str(), step, p.kick_drift_ms, p.particle_step_ms, p.bonds_ms, p.contacts_ms, p.structure_ms,
-              p.water_kick_ms, p.check_ms / 10, per_build, static_cast<long long>(m.lists.rebuilds),
-              static_cast<long long>(m.lists.steps), build_share, p.render_pack_ms);
+  std::printf(
+      "  %s: ms per step %.4f = kick-drift %.4f + particle step %.4f [bonds %.4f, contacts %.4f, legs %.4f, "
+      "water+rest %.4f] + check/10 %.4f + list build %.3f x %lld/%lld steps = %.4f; render pack %.4f ms a frame\n",
+      m.label.c_str(), step, p.kick_drift_ms, p.particle_step_ms, p.bonds_ms, p.contacts_ms, p.structure_ms,
+      p.water_kick_ms, p.check_ms / 10, per_build, static_cast<long long>(m.lists.rebuilds),
+      static_cast<long long>(m.lists.steps), build_share, p.render_pack_ms);
 }
 
 std::string json_row(const Measured& m) {
@@ -95,14 +97,14 @@ std::string json_row(const Measured& m) {
     << ", \"particle_steps_per_s\": " << m.rate << ", \"device_bytes_per_particle\": " << m.bytes_per_particle
     << ", \"dt\": " << m.dt << ", \"rebuilds\": " << m.lists.rebuilds << ", \"list_slots\": " << m.lists.list_slots
     << ", \"list_capacity\": " << m.lists.list_capacity << ", \"broken_bonds\": " << m.broken
-    << ", \"bytes_per_particle_step\": {\"particles\": " << m.bytes.particles
-    << ", \"bonds\": " << m.bytes.bonds << ", \"slots\": " << m.bytes.slots
-    << ", \"total\": " << m.bytes.total << "}, \"copy_bandwidth_B_per_s\": " << m.bandwidth
-    << ", \"bandwidth_fraction\": " << m.bytes.total * m.rate / m.bandwidth << ", \"phases_ms\": {\"kick_drift\": "
-    << p.kick_drift_ms << ", \"particle_step\": " << p.particle_step_ms << ", \"bonds\": " << p.bonds_ms
-    << ", \"contacts\": " << p.contacts_ms << ", \"structure\": " << p.structure_ms << ", \"water_and_rest\": "
-    << p.water_kick_ms << ", \"check\": " << p.check_ms << ", \"neighbor_build\": " << p.neighbor_build_ms
-    << ", \"render_pack\": " << p.render_pack_ms << "}}";
+    << ", \"bytes_per_particle_step\": {\"particles\": " << m.bytes.particles << ", \"bonds\": " << m.bytes.bonds
+    << ", \"slots\": " << m.bytes.slots << ", \"total\": " << m.bytes.total
+    << "}, \"copy_bandwidth_B_per_s\": " << m.bandwidth
+    << ", \"bandwidth_fraction\": " << m.bytes.total * m.rate / m.bandwidth
+    << ", \"phases_ms\": {\"kick_drift\": " << p.kick_drift_ms << ", \"particle_step\": " << p.particle_step_ms
+    << ", \"bonds\": " << p.bonds_ms << ", \"contacts\": " << p.contacts_ms << ", \"structure\": " << p.structure_ms
+    << ", \"water_and_rest\": " << p.water_kick_ms << ", \"check\": " << p.check_ms
+    << ", \"neighbor_build\": " << p.neighbor_build_ms << ", \"render_pack\": " << p.render_pack_ms << "}}";
   return j.str();
 }
 
@@ -120,8 +122,8 @@ int run_bench(const BenchOptions& o) {
   }
   std::vector<Measured> all;
   std::map<std::string, double> bandwidth;
-  std::printf("%-24s %-5s %10s %10s %7s %9s %9s %12s %7s %7s %8s %7s\n", "case", "back", "particles", "bonds",
-              "steps", "wall_s", "ms/step", "p-steps/s", "B/part", "B/p-st", "GB/s", "of copy");
+  std::printf("%-24s %-5s %10s %10s %7s %9s %9s %12s %7s %7s %8s %7s\n", "case", "back", "particles", "bonds", "steps",
+              "wall_s", "ms/step", "p-steps/s", "B/part", "B/p-st", "GB/s", "of copy");
   auto bw = [&](Backend b) {
     const std::string k = backend_name(b);
     if (!bandwidth.count(k)) bandwidth[k] = copy_bandwidth(b);
@@ -169,13 +171,14 @@ int run_bench(const BenchOptions& o) {
     if (initial_box.grid.nx != cr.sim.params.grid.nx || initial_box.grid.ny != cr.sim.params.grid.ny ||
         initial_box.grid.nz != cr.sim.params.grid.nz) {
       const double swept = all.back().rate;
-      all.push_back(measure(std::string(label) + ", initial-box grid", b, cr.sim.state, initial_box, cr.sim.options, o,
-                            bw(b)));
+      all.push_back(
+          measure(std::string(label) + ", initial-box grid", b, cr.sim.state, initial_box, cr.sim.options, o, bw(b)));
       print_row(all.back());
-      std::printf("grid over the ice's drift (%d x %d x %d cells) against the initial box only (%d x %d x %d): "
-                  "throughput ratio %.3f\n",
-                  cr.sim.params.grid.nx, cr.sim.params.grid.ny, cr.sim.params.grid.nz, initial_box.grid.nx,
-                  initial_box.grid.ny, initial_box.grid.nz, swept / all.back().rate);
+      std::printf(
+          "grid over the ice's drift (%d x %d x %d cells) against the initial box only (%d x %d x %d): "
+          "throughput ratio %.3f\n",
+          cr.sim.params.grid.nx, cr.sim.params.grid.ny, cr.sim.params.grid.nz, initial_box.grid.nx, initial_box.grid.ny,
+          initial_box.grid.nz, swept / all.back().rate);
     }
   }
   for (const auto& [k, v] : bandwidth) std::printf("copy bandwidth (%s, measured): %.1f GB/s\n", k.c_str(), v / 1e9);
@@ -183,7 +186,8 @@ int run_bench(const BenchOptions& o) {
     for (const auto& m : all) print_phases(m);
   if (!o.json.empty()) {
     std::ostringstream json;
-    json << "{\n  \"icedem\": \"" << ICEDEM_VERSION << "\",\n  \"commit\": \"" << ICEDEM_COMMIT << "\",\n  \"results\": [\n";
+    json << "{\n  \"icedem\": \"" << ICEDEM_VERSION << "\",\n  \"commit\": \"" << ICEDEM_COMMIT
+         << "\",\n  \"results\": [\n";
     for (std::size_t k = 0; k < all.size(); ++k) json << json_row(all[k]) << (k + 1 < all.size() ? ",\n" : "\n");
     json << "  ]\n}\n";
     std::ofstream f(o.json);

@@ -9,10 +9,10 @@ struct BenchOptions {
   std::vector<std::string> backends{"auto"};
   int steps = 200;
   int warmup = 20;
-  std::string json;   // write results here when set
-  std::string scene;  // also time this scene, with and without its legs
-  std::string run;    // also time the state of this run folder's last checkpoint
-  bool phases = true;   // time the parts of the step after each run
+  std::string json;    // write results here when set
+  std::string scene;   // also time this scene, with and without its legs
+  std::string run;     // also time the state of this run folder's last checkpoint
+  bool phases = true;  // time the parts of the step after each run
   int phase_steps = 20;
 };
 

@@ -27,9 +27,10 @@ int calibrate_scene(const std::string& path, const std::vector<std::string>& set
     std::printf("did not converge within 5%% in %zu iterations\n", r.steps.size());
     return 1;
   }
-  std::printf("converged: put these in the scene's [ice] table\n[ice]\ntensile_factor = %.4f\nshear_factor = %.4f\n"
-              "compressive_factor = %.4f\n",
-              r.material.tensile_factor, r.material.shear_factor, r.material.compressive_factor);
+  std::printf(
+      "converged: put these in the scene's [ice] table\n[ice]\ntensile_factor = %.4f\nshear_factor = %.4f\n"
+      "compressive_factor = %.4f\n",
+      r.material.tensile_factor, r.material.shear_factor, r.material.compressive_factor);
   return 0;
 }
 

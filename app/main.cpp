@@ -27,7 +27,8 @@ CLI::Validator number(bool allow_zero) {
         const double x = std::strtod(v.c_str(), &end);
         if (v.empty() || *end) return "'" + v + "' is not a number";
         if (!std::isfinite(x)) return "must be finite (is " + v + ")";
-        if (allow_zero ? x < 0 : x <= 0) return std::string("must be ") + (allow_zero ? ">= 0" : "> 0") + " (is " + v + ")";
+        if (allow_zero ? x < 0 : x <= 0)
+          return std::string("must be ") + (allow_zero ? ">= 0" : "> 0") + " (is " + v + ")";
         return "";
       },
       "");
@@ -38,7 +39,8 @@ CLI::Validator whole(bool allow_zero) {
         char* end = nullptr;
         const long long x = std::strtoll(v.c_str(), &end, 10);
         if (v.empty() || *end) return "'" + v + "' is not a whole number";
-        if (allow_zero ? x < 0 : x <= 0) return std::string("must be ") + (allow_zero ? ">= 0" : "> 0") + " (is " + v + ")";
+        if (allow_zero ? x < 0 : x <= 0)
+          return std::string("must be ") + (allow_zero ? ">= 0" : "> 0") + " (is " + v + ")";
         return "";
       },
       "");
@@ -125,14 +127,18 @@ int main(int argc, char** argv) {
   ren->add_option("--format", rr.format, "mp4 or png")->check(CLI::IsMember({"mp4", "png"}));
   ren->add_option("--width", rr.width, "Frame width")->check(count)->default_str("the scene's");
   ren->add_option("--height", rr.height, "Frame height")->check(count)->default_str("the scene's");
-  ren->add_option("--fps", rr.fps, "Video frame rate")->check(positive)->default_str("one frame per snapshot in real time");
+  ren->add_option("--fps", rr.fps, "Video frame rate")
+      ->check(positive)
+      ->default_str("one frame per snapshot in real time");
 
   std::string cal_scene, cal_backend = "cpu";
   std::vector<std::string> cal_sets;
-  auto* cal = app.add_subcommand("calibrate", "Virtual bending and compression tests; bond strengths for the scene's targets");
+  auto* cal =
+      app.add_subcommand("calibrate", "Virtual bending and compression tests; bond strengths for the scene's targets");
   cal->add_option("scene", cal_scene, "Scene file (TOML)")->required();
   cal->add_option("--set", cal_sets, "Override a scene key")->expected(1)->take_all();
-  cal->add_option("--backend", cal_backend, "cpu (default), cuda or auto")->check(CLI::IsMember({"auto", "cpu", "cuda"}));
+  cal->add_option("--backend", cal_backend, "cpu (default), cuda or auto")
+      ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
 
   std::string sum_dir;
   bool sum_force = false;
@@ -147,10 +153,14 @@ int main(int argc, char** argv) {
   std::string sh_rig;
   std::vector<std::string> sh_refs;
   double sh_window = 5.0, sh_from = 0.0;
-  auto* sh = app.add_subcommand("shielding", "Each leg's load in the rig against the same leg alone (shielding ratios)");
+  auto* sh =
+      app.add_subcommand("shielding", "Each leg's load in the rig against the same leg alone (shielding ratios)");
   sh->add_option("rig", sh_rig, "Run folder of the rig")->required()->check(CLI::ExistingDirectory);
   sh->add_option("--reference", sh_refs, "Run folder of one leg alone (icedem run SCENE --only-leg NAME)")
-      ->required()->expected(1)->take_all()->check(CLI::ExistingDirectory);
+      ->required()
+      ->expected(1)
+      ->take_all()
+      ->check(CLI::ExistingDirectory);
   sh->add_option("--window", sh_window, "Seconds of the moving windows in shielding.csv")->check(positive);
   sh->add_option("--from", sh_from, "Compare from this time on (s, the rig's clock), e.g. after the first impact")
       ->check(non_negative);

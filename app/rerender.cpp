@@ -26,14 +26,15 @@ namespace {
 struct Snapshot {
   double time = 0;
   std::vector<double> x, v, damage, floe, bond_state, bond_damage;  // flat arrays as stored
-  std::vector<double> lines;  // the bonds' particle pairs
+  std::vector<double> lines;                                        // the bonds' particle pairs
 };
 
 Snapshot read_snapshot(const std::string& file) {
   io::VtpData d = io::read_vtp(file);
   auto need = [&](std::map<std::string, std::vector<double>>& m, const char* name) {
     auto it = m.find(name);
-    if (it == m.end()) throw std::runtime_error(file + ": no " + std::string(name) + " array (not an icedem ice snapshot)");
+    if (it == m.end())
+      throw std::runtime_error(file + ": no " + std::string(name) + " array (not an icedem ice snapshot)");
     return std::move(it->second);
   };
   Snapshot s;
@@ -124,9 +125,11 @@ int rerender(const RerenderOptions& o) {
     if (f == 0)
       for (std::size_t k = 0; k < s0.bonds.size(); ++k)
         if (snap.lines[2 * k] != s0.bonds[k].i || snap.lines[2 * k + 1] != s0.bonds[k].j)
-          throw std::runtime_error(files[f] + ": bond " + std::to_string(k) + " joins other particles than the scene's");
+          throw std::runtime_error(files[f] + ": bond " + std::to_string(k) +
+                                   " joins other particles than the scene's");
     for (std::size_t i = 0; i < s0.size(); ++i) {
-      for (int c = 0; c < 3; ++c) pos[4 * i + c] = float(snap.x[3 * i + c] - (c == 0 ? origin.x : c == 1 ? origin.y : origin.z));
+      for (int c = 0; c < 3; ++c)
+        pos[4 * i + c] = float(snap.x[3 * i + c] - (c == 0 ? origin.x : c == 1 ? origin.y : origin.z));
       pos[4 * i + 3] = float(0.5 * sp.diameter);
       const double sx = snap.v[3 * i], sy = snap.v[3 * i + 1], sz = snap.v[3 * i + 2];
       key[i] = rs.color == render::ColorMode::kBondState ? float(snap.damage[i])

@@ -9,7 +9,7 @@ struct RerenderOptions {
   std::string color;   // empty: the scene's
   std::string format;  // empty: the scene's
   int width = 0, height = 0;
-  double fps = 0;      // video frame rate; 0: one frame per snapshot, at the snapshots' rate
+  double fps = 0;  // video frame rate; 0: one frame per snapshot, at the snapshots' rate
 };
 
 // `icedem render RUN_DIR`: a video (or PNG frames) from the run's stored VTK snapshots, with

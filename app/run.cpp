@@ -65,7 +65,8 @@ json iso_json(const scene::SceneDesc& d, const LegSpec& l) {
   };
   switch (l.type) {
     case LegSpec::Type::kCylinder:
-      return {{"method", "crushing, ISO 19906 A.8.2.4.3.3, w = leg diameter"}, {"crushing", crush(l.cylinder.diameter)}};
+      return {{"method", "crushing, ISO 19906 A.8.2.4.3.3, w = leg diameter"},
+              {"crushing", crush(l.cylinder.diameter)}};
     case LegSpec::Type::kTruss:
       return {{"method", "crushing on one chord, ISO 19906 A.8.2.4.3.3 (no shielding between chords)"},
               {"crushing_per_chord", crush(l.truss.chord_diameter)}};
@@ -108,11 +109,16 @@ std::string period_text(double s) {
 }
 
 json stats_json(const io::SeriesStats& s) {
-  return {{"max", s.max},   {"min", s.min},
-          {"mean", s.mean}, {"std", s.std},
-          {"period_spectral_s", period(s.period_spectral)}, {"period_peaks_s", period(s.period_peaks)},
-          {"breaking_events", s.events}, {"period_events_s", period(s.period_events)},
-          {"peaks", s.peaks}, {"quiet_share", s.quiet_share}};
+  return {{"max", s.max},
+          {"min", s.min},
+          {"mean", s.mean},
+          {"std", s.std},
+          {"period_spectral_s", period(s.period_spectral)},
+          {"period_peaks_s", period(s.period_peaks)},
+          {"breaking_events", s.events},
+          {"period_events_s", period(s.period_events)},
+          {"peaks", s.peaks},
+          {"quiet_share", s.quiet_share}};
 }
 
 // Loads (per leg with the ISO 19906 reference, base shear, overturning moment) and, with jam
@@ -162,9 +168,12 @@ std::string add_load_summary(json& summary, const scene::SceneDesc& d, const io:
   for (const auto& [x, y] : zone) zone_json.push_back({x, y});
   json events = json::array();
   std::vector<io::JamEvent> ev = js.events;
-  std::stable_sort(ev.begin(), ev.end(), [](const auto& a, const auto& b) { return a.end - a.start > b.end - b.start; });
+  std::stable_sort(ev.begin(), ev.end(),
+                   [](const auto& a, const auto& b) { return a.end - a.start > b.end - b.start; });
   for (std::size_t k = 0; k < ev.size() && k < 20; ++k)
-    events.push_back({{"start_s", ev[k].start}, {"end_s", ev[k].end + ji}, {"max_floes", ev[k].max_floes},
+    events.push_back({{"start_s", ev[k].start},
+                      {"end_s", ev[k].end + ji},
+                      {"max_floes", ev[k].max_floes},
                       {"max_mass_kg", ev[k].max_mass}});
   summary["jamming"] = {{"interval_s", ji},
                         {"zone_xy_m", zone_json},
@@ -247,7 +256,7 @@ int summarise_run(const std::string& dir, bool force, const SummaryWindow& w) {
   const fs::path out(dir);
   const bool windowed = w.from.has_value() || w.to.has_value();
   // A windowed summary never replaces the run's own summary.json.
-  const fs::path target = !windowed ? out / "summary.json"
+  const fs::path target = !windowed           ? out / "summary.json"
                           : !w.output.empty() ? fs::path(w.output)
                                               : out / ("summary-" + window_name(w) + ".json");
   for (const char* f : {"resolved.toml", "loads.csv"})
@@ -281,8 +290,8 @@ int summarise_run(const std::string& dir, bool force, const SummaryWindow& w) {
       return 2;
     }
     if (to > record_end + tol) {
-      std::cerr << "icedem summary: --to " << to << " s is past the end of " << (out / "loads.csv").string()
-                << " (" << record_end << " s)\n";
+      std::cerr << "icedem summary: --to " << to << " s is past the end of " << (out / "loads.csv").string() << " ("
+                << record_end << " s)\n";
       return 2;
     }
     std::erase_if(loads, [&](const LoadSample& s) { return s.time < from || s.time > to; });
@@ -292,19 +301,19 @@ int summarise_run(const std::string& dir, bool force, const SummaryWindow& w) {
     }
   }
   const double sample_dt = (loads.back().time - loads.front().time) / static_cast<double>(loads.size() - 1);
-  json summary = {{"icedem", ICEDEM_VERSION},
-                  {"commit", ICEDEM_COMMIT},
-                  {"scene", io::marker_scene(out, io::FolderKind::kRun).empty()
-                                ? (out / "resolved.toml").string()
-                                : io::marker_scene(out, io::FolderKind::kRun)},
-                  {"name", d.name},
-                  {"recomputed_from", "loads.csv and jam.csv (icedem summary)"},
-                  {"particles", sim.state.size()},
-                  {"bonds", sim.state.bonds.size()},
-                  {"dt_s", sim.params.step.dt},
-                  {"simulated_s", loads.back().time},
-                  {"load_samples", loads.size()},
-                  {"load_interval_s", sample_dt}};
+  json summary = {
+      {"icedem", ICEDEM_VERSION},
+      {"commit", ICEDEM_COMMIT},
+      {"scene", io::marker_scene(out, io::FolderKind::kRun).empty() ? (out / "resolved.toml").string()
+                                                                    : io::marker_scene(out, io::FolderKind::kRun)},
+      {"name", d.name},
+      {"recomputed_from", "loads.csv and jam.csv (icedem summary)"},
+      {"particles", sim.state.size()},
+      {"bonds", sim.state.bonds.size()},
+      {"dt_s", sim.params.step.dt},
+      {"simulated_s", loads.back().time},
+      {"load_samples", loads.size()},
+      {"load_interval_s", sample_dt}};
   if (d.time.lead > 0) summary["lead_s"] = d.time.lead;
   if (windowed) summary["window_s"] = {from, to};
   const double ji = d.structure.legs.size() >= 2 ? d.output.jam_interval : 0.0;
@@ -357,9 +366,10 @@ std::string load_checkpointed_run(const std::string& dir, CheckpointedRun& r) {
   if (!fs::is_directory(dir)) return dir + " is not a run folder";
   if (!fs::exists(rt)) return dir + " holds no run (no resolved.toml)";
   if (!fs::exists(ck))
-    return dir + " has no checkpoint.bin: the run stopped before its first checkpoint. Checkpoints are written every "
-                 "output.checkpoint_wall_interval s of wall time (default 600), every output.checkpoint_interval s "
-                 "of simulated time (default none), at SIGINT or SIGTERM and at the end of the run";
+    return dir +
+           " has no checkpoint.bin: the run stopped before its first checkpoint. Checkpoints are written every "
+           "output.checkpoint_wall_interval s of wall time (default 600), every output.checkpoint_interval s "
+           "of simulated time (default none), at SIGINT or SIGTERM and at the end of the run";
   r.scene = scene::load_scene(rt.string());
   std::ifstream f(rt);
   std::stringstream ss;
@@ -414,7 +424,8 @@ std::string scene_of_new_run(const RunOptions& o, scene::SceneDesc& d) {
     add_leg(alone, l);
   }
   if (alone.legs.empty())
-    return "--only-leg " + o.only_leg + ": " + o.scene + " has no such leg (legs: " + (names.empty() ? "none" : names) + ")";
+    return "--only-leg " + o.only_leg + ": " + o.scene + " has no such leg (legs: " + (names.empty() ? "none" : names) +
+           ")";
   d.structure = alone;
   d.name += "-" + o.only_leg + "-alone";
   if (o.lead > 0) {
@@ -534,7 +545,8 @@ int run_scene(const RunOptions& o) {
   long long done = stepper->counters().steps;
   // The first index k >= 0 of a series k * interval whose step is at least `from`.
   auto first_due = [&](double interval, long long from) {
-    long long k = std::max<long long>(0, static_cast<long long>(std::floor(static_cast<double>(from) * dt / interval)) - 1);
+    long long k =
+        std::max<long long>(0, static_cast<long long>(std::floor(static_cast<double>(from) * dt / interval)) - 1);
     while (step_at(static_cast<double>(k) * interval) < from) ++k;
     return k;
   };
@@ -617,8 +629,8 @@ int run_scene(const RunOptions& o) {
     first_frame = next_frame;
     video = std::make_unique<VideoRecorder>(d, sim.state, *stepper, out.string(), true, part);
     if (resuming) video->add_history(loads.all());  // the chart covers the whole run
-    log.line("rendering ", d.render.width, "x", d.render.height, " at ", d.render.fps, " frames per simulated second on ",
-             video->context_description(), " into ", video->output());
+    log.line("rendering ", d.render.width, "x", d.render.height, " at ", d.render.fps,
+             " frames per simulated second on ", video->context_description(), " into ", video->output());
     if (!resuming) {
       auto s0 = stepper->take_load_samples();
       loads.write(s0);
@@ -670,7 +682,8 @@ int run_scene(const RunOptions& o) {
       if (ck > 0 && done >= step_at(static_cast<double>(next_ckpt) * ck)) {
         checkpoint();
         next_ckpt = first_due(ck, done + 1);
-      } else if (ck_wall > 0 && std::chrono::duration<double>(now - last_ckpt_wall).count() >= ck_wall && done < total) {
+      } else if (ck_wall > 0 && std::chrono::duration<double>(now - last_ckpt_wall).count() >= ck_wall &&
+                 done < total) {
         checkpoint();
       }
       if (g_stop) {
@@ -739,7 +752,8 @@ int run_scene(const RunOptions& o) {
   summary["list_builds"] = ls_list.rebuilds;
   summary["list_pairs_last_build"] = ls_list.list_slots;
   const io::LoadSummary ls = io::summarise(loads.all(), d.structure.legs, sample_dt);
-  const std::string jam_line = add_load_summary(summary, d, ls, jams ? &jams->all() : nullptr, ji, zone, p.particle.mass);
+  const std::string jam_line =
+      add_load_summary(summary, d, ls, jams ? &jams->all() : nullptr, ji, zone, p.particle.mass);
   if (!jam_line.empty()) log.line(jam_line);
   {
     // The floes of the final state: their extent along the drift is the breaking length.
@@ -749,13 +763,13 @@ int run_scene(const RunOptions& o) {
     const double speed = std::hypot(drift.x, drift.y);
     const double D = d.sheet.spec.diameter, h = d.sheet.spec.thickness;
     long long parent = 0;
-    const auto floes = io::measure_floes(stepper->floe_labels(), final_state, p.particle.mass, D, sim.layout.layers,
-                                         drift, &parent);
-    const io::FloeSummary fs_ =
-        io::summarise_floes(floes, io::floe_min_particles(D, h, sim.layout.layers), parent);
+    const auto floes =
+        io::measure_floes(stepper->floe_labels(), final_state, p.particle.mass, D, sim.layout.layers, drift, &parent);
+    const io::FloeSummary fs_ = io::summarise_floes(floes, io::floe_min_particles(D, h, sim.layout.layers), parent);
     json fj = {{"at_s", stepper->time()},
-               {"rule", "connected pieces of unbroken bonds, less the parent sheet (driven, fixed or edge-spring "
-                        "particles); pieces of plan area below h^2 are rubble"},
+               {"rule",
+                "connected pieces of unbroken bonds, less the parent sheet (driven, fixed or edge-spring "
+                "particles); pieces of plan area below h^2 are rubble"},
                {"min_particles", fs_.min_particles},
                {"floes", fs_.floes},
                {"rubble_pieces", fs_.rubble_pieces},
@@ -785,8 +799,7 @@ int run_scene(const RunOptions& o) {
   const std::string plot = io::plot_loads((out / "loads.csv").string(), (out / "loads.png").string(), d.structure.legs);
   if (!plot.empty()) log.line("warning: loads.png not drawn: ", plot);
   log.line("done: ", done - done0, " steps in ", wall, " s wall, ", n * (done - done0) / wall,
-           " particle-steps/s; results in ",
-           out.string());
+           " particle-steps/s; results in ", out.string());
   for (const auto& l : ls.legs)
     log.line(l.name, ": Fx max ", l.fx.max / 1e3, " kN, mean ", l.fx.mean / 1e3, " kN, std ", l.fx.std / 1e3,
              " kN, period ", period_text(l.fx.period_events), " (breaking events), ", period_text(l.fx.period_peaks),

@@ -19,9 +19,9 @@ struct RunOptions {
   std::vector<std::string> sets;
   double duration = 0;  // 0: the scene's
   bool force = false;
-  std::string resume;   // run folder to continue from its checkpoint
-  std::string only_leg; // keep only this leg (the one-leg reference of a shielding study)
-  double lead = 0;      // with only_leg: move it lead x drive speed upstream (scene time.lead)
+  std::string resume;    // run folder to continue from its checkpoint
+  std::string only_leg;  // keep only this leg (the one-leg reference of a shielding study)
+  double lead = 0;       // with only_leg: move it lead x drive speed upstream (scene time.lead)
 };
 
 int run_scene(const RunOptions& o);

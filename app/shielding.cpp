@@ -53,7 +53,8 @@ double mean_load(const std::vector<LoadSample>& s, int k, double t0, double t1, 
 int shielding(const std::string& rig_dir, const std::vector<std::string>& refs, double window, double from) {
   const Run rig = read_run(rig_dir);
   std::map<std::string, int> index;
-  for (std::size_t k = 0; k < rig.d.structure.legs.size(); ++k) index[rig.d.structure.legs[k].name] = static_cast<int>(k);
+  for (std::size_t k = 0; k < rig.d.structure.legs.size(); ++k)
+    index[rig.d.structure.legs[k].name] = static_cast<int>(k);
   json legs = json::array();
   std::vector<std::pair<std::string, Run>> pairs;
   for (const auto& dir : refs) {

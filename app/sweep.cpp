@@ -145,7 +145,8 @@ int run_sweep(const SweepOptions& o) {
     const std::string ascene = fs::absolute(o.scene).lexically_normal().string();
     std::ostringstream cases_txt;
     for (const auto& sets : cases) {
-      for (std::size_t k = o.sets.size(); k < sets.size(); ++k) cases_txt << (k > o.sets.size() ? " " : "") << "--set " << sh(sets[k]);
+      for (std::size_t k = o.sets.size(); k < sets.size(); ++k)
+        cases_txt << (k > o.sets.size() ? " " : "") << "--set " << sh(sets[k]);
       cases_txt << "\n";
     }
     io::write_file_atomic(out / "cases.txt", cases_txt.str());
@@ -178,7 +179,8 @@ int run_sweep(const SweepOptions& o) {
     }
     s << "  *) echo \"sweep.slurm: no case $task (0-" << total - 1 << ")\" >&2; exit 2 ;;\nesac\n"
       << "if [ -s \"$dir/summary.json\" ]; then echo \"case $task already finished in $dir\"; exit 0; fi\n"
-      << "if [ -s \"$dir/checkpoint.bin\" ]; then exec \"$icedem\" run --resume \"$dir\" --backend " << o.backend << "; fi\n"
+      << "if [ -s \"$dir/checkpoint.bin\" ]; then exec \"$icedem\" run --resume \"$dir\" --backend " << o.backend
+      << "; fi\n"
       << "# --force replaces only icedem's own files in this case folder (never the Slurm log).\n"
       << "exec \"$icedem\" run \"$scene\" \"$@\"";
     if (o.duration > 0) s << " --duration " << o.duration;
@@ -220,8 +222,8 @@ int run_sweep(const SweepOptions& o) {
   csv << ",status,particles,broken_bonds,wall_s,particle_steps_per_s,base_shear_max_N,base_shear_mean_N,"
          "overturning_max_Nm";
   for (const auto& l : base.structure.legs)
-    csv << "," << l.name << "_Fx_max_N," << l.name << "_Fx_mean_N," << l.name << "_Fx_std_N," << l.name
-        << "_Fy_max_N," << l.name << "_Fx_period_s";
+    csv << "," << l.name << "_Fx_max_N," << l.name << "_Fx_mean_N," << l.name << "_Fx_std_N," << l.name << "_Fy_max_N,"
+        << l.name << "_Fx_period_s";
   csv << "\n";
   std::vector<std::string> not_ok;
   for (std::size_t i = 0; i < total; ++i) {

@@ -10,7 +10,8 @@ namespace icedem::render {
 
 namespace {
 void check(cudaError_t e, const char* what) {
-  if (e != cudaSuccess) throw std::runtime_error(std::string("CUDA-GL interop: ") + what + ": " + cudaGetErrorString(e));
+  if (e != cudaSuccess)
+    throw std::runtime_error(std::string("CUDA-GL interop: ") + what + ": " + cudaGetErrorString(e));
 }
 }  // namespace
 
@@ -37,9 +38,11 @@ MappedBuffers CudaGlInterop::map() {
   impl_->mapped = true;
   MappedBuffers m{};
   std::size_t bytes = 0;
-  check(cudaGraphicsResourceGetMappedPointer(reinterpret_cast<void**>(&m.pos_radius), &bytes, impl_->res[0]), "pointer");
+  check(cudaGraphicsResourceGetMappedPointer(reinterpret_cast<void**>(&m.pos_radius), &bytes, impl_->res[0]),
+        "pointer");
   check(cudaGraphicsResourceGetMappedPointer(reinterpret_cast<void**>(&m.key), &bytes, impl_->res[1]), "pointer");
-  check(cudaGraphicsResourceGetMappedPointer(reinterpret_cast<void**>(&m.bond_state), &bytes, impl_->res[2]), "pointer");
+  check(cudaGraphicsResourceGetMappedPointer(reinterpret_cast<void**>(&m.bond_state), &bytes, impl_->res[2]),
+        "pointer");
   return m;
 }
 

@@ -28,8 +28,7 @@ class PngSink final : public FrameSink {
     char name[64];
     std::snprintf(name, sizeof name, "/frame_%06d.png", n_++);
     const std::string path = dir_ + name;
-    if (!stbi_write_png(path.c_str(), w_, h_, 3, rgb.data(), w_ * 3))
-      throw std::runtime_error("cannot write " + path);
+    if (!stbi_write_png(path.c_str(), w_, h_, 3, rgb.data(), w_ * 3)) throw std::runtime_error("cannot write " + path);
   }
   void finish() override {}
 

@@ -77,7 +77,8 @@ float dt3(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 
 void look_at(float m[16], V3 eye, V3 at, V3 up) {
   const V3 f = nrm(sub(at, eye)), s = nrm(crs(f, up)), u = crs(s, f);
-  const float r[16] = {s.x, u.x, -f.x, 0, s.y, u.y, -f.y, 0, s.z, u.z, -f.z, 0, -dt3(s, eye), -dt3(u, eye), dt3(f, eye), 1};
+  const float r[16] = {s.x, u.x, -f.x, 0, s.y,          u.y,          -f.y,        0,
+                       s.z, u.z, -f.z, 0, -dt3(s, eye), -dt3(u, eye), dt3(f, eye), 1};
   std::memcpy(m, r, sizeof r);
 }
 void perspective(float m[16], float fovy, float aspect, float znear, float zfar) {
@@ -272,7 +273,9 @@ void Renderer::camera(float view[16], float proj[16], Vec3f follow) const {
       const CameraKey& a = k[i];
       const CameraKey& b = k[std::min(i + 1, k.size() - 1)];
       const float u = b.time > a.time ? float(std::clamp((time_ - a.time) / (b.time - a.time), 0.0, 1.0)) : 0.f;
-      auto lerp = [u](Vec3f p, Vec3f q) { return V3{p.x + u * (q.x - p.x), p.y + u * (q.y - p.y), p.z + u * (q.z - p.z)}; };
+      auto lerp = [u](Vec3f p, Vec3f q) {
+        return V3{p.x + u * (q.x - p.x), p.y + u * (q.y - p.y), p.z + u * (q.z - p.z)};
+      };
       eye = lerp(a.eye, b.eye);
       c = lerp(a.target, b.target);
       break;
@@ -295,8 +298,9 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
   camera(view, proj, follow);
   // Light from above-left, in view space.
   const V3 lw = nrm(V3{-0.4f, -0.3f, 1.f});
-  const V3 lv = nrm(V3{view[0] * lw.x + view[4] * lw.y + view[8] * lw.z, view[1] * lw.x + view[5] * lw.y + view[9] * lw.z,
-                       view[2] * lw.x + view[6] * lw.y + view[10] * lw.z});
+  const V3 lv =
+      nrm(V3{view[0] * lw.x + view[4] * lw.y + view[8] * lw.z, view[1] * lw.x + view[5] * lw.y + view[9] * lw.z,
+             view[2] * lw.x + view[6] * lw.y + view[10] * lw.z});
   auto common = [&](GLuint p) {
     glUseProgram(p);
     glUniformMatrix4fv(glGetUniformLocation(p, "view"), 1, GL_FALSE, view);
@@ -375,16 +379,16 @@ void Renderer::draw_overlay(double time) {
   for (int k = 0; k < 20; ++k) {
     const float t = k / 19.f;
     std::array<float, 4> c = t < 0.5f ? std::array<float, 4>{0.86f + (0.98f - 0.86f) * 2 * t, 0.92f - 0.12f * 2 * t,
-                                                              0.97f - 0.72f * 2 * t, 1}
+                                                             0.97f - 0.72f * 2 * t, 1}
                                       : std::array<float, 4>{0.98f - 0.13f * (2 * t - 1), 0.80f - 0.68f * (2 * t - 1),
-                                                              0.25f - 0.15f * (2 * t - 1), 1};
+                                                             0.25f - 0.15f * (2 * t - 1), 1};
     quad(lx + 4 + k * 8 * sc, ly + 10 * sc, lx + 4 + (k + 1) * 8 * sc, ly + 18 * sc, c);
   }
   // Status line (jamming) above the legend, clear of the strip chart.
   if (!status_.empty()) {
     const float w = 6.0f * sc * static_cast<float>(status_.size()) * 0.8f + 10, y = ly - 18 * sc;
-    quad(lx, y, lx + w, y + 12 * sc, status_alert_ ? std::array<float, 4>{0.75f, 0.05f, 0.05f, 0.8f}
-                                                  : std::array<float, 4>{0, 0, 0, 0.45f});
+    quad(lx, y, lx + w, y + 12 * sc,
+         status_alert_ ? std::array<float, 4>{0.75f, 0.05f, 0.05f, 0.8f} : std::array<float, 4>{0, 0, 0, 0.45f});
     text(lx + 4, y + 2, status_, sc * 0.8f, {1, 1, 1, 1});
   }
   // Strip chart of each leg's Fx over the last 10 s (0 .. running maximum).
@@ -395,8 +399,8 @@ void Renderer::draw_overlay(double time) {
     for (const auto& f : chart_fx_)
       for (double x : f) fmax = std::max(fmax, x);
     const double t1 = chart_t_.back(), t0 = std::max(0.0, t1 - 10.0);
-    const std::array<std::array<float, 4>, 4> cols{{{1, 0.3f, 0.3f, 1}, {0.3f, 1, 0.3f, 1}, {0.4f, 0.6f, 1, 1},
-                                                    {1, 1, 0.3f, 1}}};
+    const std::array<std::array<float, 4>, 4> cols{
+        {{1, 0.3f, 0.3f, 1}, {0.3f, 1, 0.3f, 1}, {0.4f, 0.6f, 1, 1}, {1, 1, 0.3f, 1}}};
     for (std::size_t l = 0; l < chart_fx_.size(); ++l)
       for (std::size_t k = 1; k < chart_t_.size(); ++k) {
         if (chart_t_[k] < t0) continue;

@@ -33,10 +33,10 @@ ColorMode parse_color(const std::string& s);
 CameraPreset parse_camera(const std::string& s);
 
 struct SceneFrame {
-  Vec3f lo, hi;        // bounds of the ice sheet (initial), relative to the origin
-  Vec3f focus;         // the first leg's axis at the waterline (close-up camera)
-  float water_level;   // relative z
-  float seabed;        // relative z
+  Vec3f lo, hi;                   // bounds of the ice sheet (initial), relative to the origin
+  Vec3f focus;                    // the first leg's axis at the waterline (close-up camera)
+  float water_level;              // relative z
+  float seabed;                   // relative z
   std::vector<std::string> legs;  // names, for the chart
 };
 

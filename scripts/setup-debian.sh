@@ -8,7 +8,7 @@ pkgs=(
   libeigen3-dev libtomlplusplus-dev libcli11-dev libstb-dev
   libegl-dev libgl-dev libepoxy-dev libegl-mesa0 libgl1-mesa-dri
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
-  nlohmann-json3-dev zlib1g-dev libxml2-utils libtinyxml2-dev gnuplot-nox ffmpeg
+  nlohmann-json3-dev zlib1g-dev libxml2-utils libtinyxml2-dev gnuplot-nox ffmpeg clang-format
 )
 missing=()
 for p in "${pkgs[@]}"; do

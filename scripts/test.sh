@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup-debian.sh
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DICEDEM_WERROR=ON
 cmake --build build -j "$(nproc)"
 cd build
 # ctest runs as many tests at once as there are cores; one OpenMP thread each keeps the cores

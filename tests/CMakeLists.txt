@@ -56,6 +56,8 @@ add_test(NAME cli.jam_shielding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/jam_shie
          ${CMAKE_CURRENT_SOURCE_DIR}/data/two_legs.toml)
 add_test(NAME cli.behaviour_unchanged COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/behaviour_unchanged.sh ${ICEDEM_BIN}
          ${PROJECT_SOURCE_DIR}/scenes/quickstart.toml ${CMAKE_CURRENT_SOURCE_DIR}/golden/quickstart_1s_loads.csv)
+add_test(NAME format.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format.sh)
+set_tests_properties(format.clang_format PROPERTIES LABELS format)
 add_test(NAME cli.rerender_matches_live COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/rerender_matches_live.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 set_tests_properties(cli.rerender_matches_live PROPERTIES LABELS "cli;gl")

@@ -8,17 +8,28 @@ namespace {
 
 double count_of(fields::Per per, const DeviceSizes& z) {
   switch (per) {
-    case fields::kPerParticle: return double(z.particles);
-    case fields::kPerBond: return double(z.bonds);
-    case fields::kPerSlot: return double(z.slots);
-    case fields::kPerCell: return double(z.cells);
-    case fields::kPerLeg: return double(z.legs);
-    case fields::kPerLegParticle: return double(z.legs) * double(z.particles);
-    case fields::kPerMember: return double(z.members);
-    case fields::kPerBucket: return double(z.buckets);
-    case fields::kPerBucketEntry: return double(z.bucket_entries);
-    case fields::kPerSampleSlot: return double(fields::kSampleSlots) * double(z.legs);
-    case fields::kOnce: return 1;
+    case fields::kPerParticle:
+      return double(z.particles);
+    case fields::kPerBond:
+      return double(z.bonds);
+    case fields::kPerSlot:
+      return double(z.slots);
+    case fields::kPerCell:
+      return double(z.cells);
+    case fields::kPerLeg:
+      return double(z.legs);
+    case fields::kPerLegParticle:
+      return double(z.legs) * double(z.particles);
+    case fields::kPerMember:
+      return double(z.members);
+    case fields::kPerBucket:
+      return double(z.buckets);
+    case fields::kPerBucketEntry:
+      return double(z.bucket_entries);
+    case fields::kPerSampleSlot:
+      return double(fields::kSampleSlots) * double(z.legs);
+    case fields::kOnce:
+      return 1;
   }
   return 0;
 }
@@ -37,8 +48,7 @@ std::size_t estimate_device_bytes(const DeviceSizes& z) {
   return static_cast<std::size_t>(b);
 }
 
-DeviceSizes expected_sizes(std::size_t particles, std::size_t bonds, const physics::SimParams& p,
-                           const Structure& st) {
+DeviceSizes expected_sizes(std::size_t particles, std::size_t bonds, const physics::SimParams& p, const Structure& st) {
   DeviceSizes z;
   z.particles = particles;
   z.bonds = bonds;

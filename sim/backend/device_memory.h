@@ -17,8 +17,7 @@ std::size_t estimate_device_bytes(const DeviceSizes& z);
 
 // The sizes a run of this state starts with, its list at two slots a particle (room for the
 // contacts of broken ice; the list grows beyond it as needed). The member buckets are left out.
-DeviceSizes expected_sizes(std::size_t particles, std::size_t bonds, const physics::SimParams& p,
-                           const Structure& st);
+DeviceSizes expected_sizes(std::size_t particles, std::size_t bonds, const physics::SimParams& p, const Structure& st);
 
 // Unique bytes moved per particle-step (the rows' rw counts): the particle arrays (the kick,
 // drift, force pass, gather and every 10th step's check), the bonds and the list slots.

@@ -19,11 +19,12 @@ ParticlePacket pack(const StepperSnapshot& s, const std::vector<BondPair>& bonds
   p.particles.resize(ids.size());
   for (std::size_t k = 0; k < ids.size(); ++k) {
     const int i = ids[k];
-    if (i < 0 || static_cast<std::size_t>(i) >= n) throw std::invalid_argument("pack: particle " + std::to_string(i) + " out of range");
+    if (i < 0 || static_cast<std::size_t>(i) >= n)
+      throw std::invalid_argument("pack: particle " + std::to_string(i) + " out of range");
     if (in[i]) throw std::invalid_argument("pack: particle " + std::to_string(i) + " given twice");
     in[i] = 1;
 #define ICEDEM_PACK(name, T, init, use, rw, doc) \
-  if constexpr (((use) & fields::kMigrate) != 0) p.particles.name[k] = s.state.name[i];
+  if constexpr (((use)&fields::kMigrate) != 0) p.particles.name[k] = s.state.name[i];
     ICEDEM_PARTICLE_FIELDS(ICEDEM_PACK)
 #undef ICEDEM_PACK
     p.x_ref.push_back(s.x_ref.at(i));
@@ -54,7 +55,7 @@ Unpacked unpack(std::span<const ParticlePacket> packets) {
       if (!index.emplace(p.ids[k], next).second)
         throw std::invalid_argument("unpack: particle " + std::to_string(p.ids[k]) + " arrived twice");
 #define ICEDEM_UNPACK(name, T, init, use, rw, doc) \
-  if constexpr (((use) & fields::kMigrate) != 0) u.state.name[next] = p.particles.name[k];
+  if constexpr (((use)&fields::kMigrate) != 0) u.state.name[next] = p.particles.name[k];
       ICEDEM_PARTICLE_FIELDS(ICEDEM_UNPACK)
 #undef ICEDEM_UNPACK
       u.x_ref[next] = p.x_ref[k];
@@ -98,16 +99,19 @@ Unpacked unpack(std::span<const ParticlePacket> packets) {
       contacts.push_back({{i, j}, h});
     }
   }
-  std::stable_sort(bonds.begin(), bonds.end(), [](const Bond& a, const Bond& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
-  bonds.erase(std::unique(bonds.begin(), bonds.end(), [](const Bond& a, const Bond& b) { return a.i == b.i && a.j == b.j; }),
-              bonds.end());
+  std::stable_sort(bonds.begin(), bonds.end(),
+                   [](const Bond& a, const Bond& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+  bonds.erase(
+      std::unique(bonds.begin(), bonds.end(), [](const Bond& a, const Bond& b) { return a.i == b.i && a.j == b.j; }),
+      bonds.end());
   for (const Bond& b : bonds) {
     u.state.bonds.push_back({b.i, b.j, b.rest});
     u.state.bond_state.push_back(b.state);
   }
   std::stable_sort(contacts.begin(), contacts.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  contacts.erase(std::unique(contacts.begin(), contacts.end(), [](const auto& a, const auto& b) { return a.first == b.first; }),
-                 contacts.end());
+  contacts.erase(
+      std::unique(contacts.begin(), contacts.end(), [](const auto& a, const auto& b) { return a.first == b.first; }),
+      contacts.end());
   for (const auto& c : contacts) {
     u.contacts.push_back(c.first);
     u.springs.push_back(c.second);

@@ -12,10 +12,10 @@
 namespace icedem {
 
 struct ParticlePacket {
-  std::vector<int> ids;                // the particles' indices in the source
-  HostState particles;                 // their particle arrays (no bonds)
-  std::vector<physics::Vec3f> x_ref;   // position at the last list build
-  std::vector<BondPair> bonds;         // bonds with an end among them, source indices
+  std::vector<int> ids;               // the particles' indices in the source
+  HostState particles;                // their particle arrays (no bonds)
+  std::vector<physics::Vec3f> x_ref;  // position at the last list build
+  std::vector<BondPair> bonds;        // bonds with an end among them, source indices
   std::vector<physics::BondState> bond_state;
   std::vector<std::pair<int, int>> contacts;  // list slots (L_p, L_n) with an end among them, source indices
   std::vector<physics::Vec3f> springs;        // their tangential histories

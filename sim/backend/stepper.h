@@ -71,8 +71,8 @@ struct ListStats {
 // water_kick_ms is the step with bonds, contacts and legs all off (water, edge springs,
 // gravity, damping, second half kick).
 struct PhaseTimes {
-  double kick_drift_ms = 0, particle_step_ms = 0, bonds_ms = 0, contacts_ms = 0, structure_ms = 0,
-         water_kick_ms = 0, check_ms = 0, neighbor_build_ms = 0, render_pack_ms = 0;
+  double kick_drift_ms = 0, particle_step_ms = 0, bonds_ms = 0, contacts_ms = 0, structure_ms = 0, water_kick_ms = 0,
+         check_ms = 0, neighbor_build_ms = 0, render_pack_ms = 0;
 };
 
 // Jamming between legs at one instant, counted on the device: floes (connected components of
@@ -84,7 +84,7 @@ struct JamStats {
   long long jam_particles = 0;  // particles of those floes
   long long largest_jam = 0;    // particles of the largest of them
   long long zone_particles = 0;
-  long long zone_broken = 0;    // zone particles with at least one broken bond
+  long long zone_broken = 0;  // zone particles with at least one broken bond
 };
 
 // Render data written by Stepper::pack_render into buffers on the stepper's device (host memory
@@ -102,14 +102,13 @@ struct RenderPack {
 // How many elements of each kind a stepper holds (sim/core/fields.h's `Per`), for the byte
 // estimates of sim/backend/device_memory.h.
 struct DeviceSizes {
-  std::size_t particles = 0, bonds = 0, slots = 0, cells = 0, legs = 0, members = 0, buckets = 0,
-              bucket_entries = 0;
+  std::size_t particles = 0, bonds = 0, slots = 0, cells = 0, legs = 0, members = 0, buckets = 0, bucket_entries = 0;
   std::size_t scratch_bytes = 0;  // the backend's own sort and scan scratch (no row of the table)
 };
 
 struct StepperOptions {
-  Structure structure;   // legs; none by default
-  int sample_every = 0;  // steps between load samples (0: no sampling)
+  Structure structure;                      // legs; none by default
+  int sample_every = 0;                     // steps between load samples (0: no sampling)
   const StepperSnapshot* resume = nullptr;  // continue from this state instead of the HostState
 };
 
@@ -137,8 +136,8 @@ class Stepper {
   virtual std::vector<int> floe_labels() = 0;
   // The same, into host arrays (the upload path): pos_radius 4 n, key n, bond_state nbonds;
   // bond_state keeps its values between calls (it remembers when bonds broke).
-  virtual void pack_render_host(std::vector<float>& pos_radius, std::vector<float>& key,
-                                std::vector<float>& bond_state, physics::Vec3 origin, render_contract::ColorMode mode, float frame) = 0;
+  virtual void pack_render_host(std::vector<float>& pos_radius, std::vector<float>& key, std::vector<float>& bond_state,
+                                physics::Vec3 origin, render_contract::ColorMode mode, float frame) = 0;
   // Load samples taken since the last call (oldest first).
   virtual std::vector<LoadSample> take_load_samples() = 0;
   virtual void set_drive_velocity(physics::Vec3 v) = 0;
@@ -157,7 +156,7 @@ class Stepper {
   virtual PhaseTimes profile(int steps) = 0;
 };
 
-bool cuda_available();          // built with CUDA and a device present
+bool cuda_available();  // built with CUDA and a device present
 // Measured copy bandwidth of the backend's memory (read + write bytes per second of a
 // large device-to-device or host memcpy).
 double copy_bandwidth(Backend b);

@@ -107,8 +107,8 @@ class StepperCore final : public Stepper {
   }
 
   void pack_render(const RenderPack& r) override {
-    const int* floe = r.mode == render_contract::ColorMode::kFloe ? analysis_.label_floes(particles_.bond_view())
-                                                                  : analysis_.floes();
+    const int* floe =
+        r.mode == render_contract::ColorMode::kFloe ? analysis_.label_floes(particles_.bond_view()) : analysis_.floes();
     render_.pack(r, particles_.view(), particles_.bond_view(), floe, p_);
   }
   void pack_render_host(std::vector<float>& pos, std::vector<float>& key, std::vector<float>& bonds,
@@ -119,8 +119,8 @@ class StepperCore final : public Stepper {
   }
   std::vector<int> floe_labels() override { return analysis_.floe_labels(particles_.bond_view()); }
   JamStats jam_stats(const std::vector<std::pair<double, double>>& zone, double reach) override {
-    JamStats js = analysis_.jam_stats(zone, reach, particles_.view(), particles_.bond_view(),
-                                      structures_.view(false), p_.particle.radius);
+    JamStats js = analysis_.jam_stats(zone, reach, particles_.view(), particles_.bond_view(), structures_.view(false),
+                                      p_.particle.radius);
     js.time = time();
     return js;
   }
@@ -158,8 +158,8 @@ class StepperCore final : public Stepper {
     auto per_step = [&](auto&& body) {
       body();  // warm
       return exec_.time_ms([&] {
-               for (int s = 0; s < steps; ++s) body();
-             }) / steps;
+        for (int s = 0; s < steps; ++s) body();
+      }) / steps;
     };
     pt.kick_drift_ms = per_step([&] { kick_drift(); });
     auto part = [&](int parts) { return per_step([&] { particle_step(p_.step.dt, false, parts); }); };
@@ -231,11 +231,11 @@ class StepperCore final : public Stepper {
   void particle_step(double dt, bool record, int parts) {
     const kernels::ParticleView pv = particles_.view();
     const kernels::BondView bv = particles_.bond_view();
-    exec_.for_each(pv.n, kernels::ParticleStep{pv, bv, list_.view(), structures_.view(record), p_.bond, p_.contact,
-                                               p_.structure, p_.water, p_.step.gravity, p_.particle.mass,
-                                               p_.particle.inertia, p_.particle.radius, p_.step.damp_lin,
-                                               p_.step.damp_rot, p_.step.edge_stiffness, p_.step.edge_damping, dt,
-                                               parts});
+    exec_.for_each(
+        pv.n, kernels::ParticleStep{pv, bv, list_.view(), structures_.view(record), p_.bond, p_.contact, p_.structure,
+                                    p_.water, p_.step.gravity, p_.particle.mass, p_.particle.inertia,
+                                    p_.particle.radius, p_.step.damp_lin, p_.step.damp_rot, p_.step.edge_stiffness,
+                                    p_.step.edge_damping, dt, parts});
     if ((parts & kernels::kPartBonds) && bv.n) exec_.for_each(pv.n, kernels::BondGather{pv, bv});
     list_.swap_springs();
     kick_pending_ = dt > 0;
@@ -294,8 +294,8 @@ class StepperCore final : public Stepper {
         break;
       case kernels::kErrorNeighbors:
         particle();
-        m << " has " << st.max_count << " neighbours within the cut-off, more than max_neighbors = "
-          << p_.max_neighbors << "; raise numerics.max_neighbors";
+        m << " has " << st.max_count << " neighbours within the cut-off, more than max_neighbors = " << p_.max_neighbors
+          << "; raise numerics.max_neighbors";
         break;
       case kernels::kErrorListSlots:
         m << "the neighbour list build needed " << st.list_total << " slots, more than the " << list_.capacity()

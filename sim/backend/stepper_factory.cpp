@@ -13,9 +13,12 @@ Backend parse_backend(const std::string& name) {
 
 std::string backend_name(Backend b) {
   switch (b) {
-    case Backend::kAuto: return "auto";
-    case Backend::kCpu: return "cpu";
-    case Backend::kCuda: return "cuda";
+    case Backend::kAuto:
+      return "auto";
+    case Backend::kCpu:
+      return "cpu";
+    case Backend::kCuda:
+      return "cuda";
   }
   return "?";
 }
@@ -52,11 +55,13 @@ std::unique_ptr<Stepper> make_stepper(Backend b, const HostState& s, const physi
   if (b == Backend::kCpu) return cpu::make_stepper(s, p, o);
 #ifdef ICEDEM_HAVE_CUDA
   if (!cuda_available())
-    throw std::runtime_error("backend cuda: " + cuda_unavailable_reason() + "; run with --backend cpu (or auto, which "
+    throw std::runtime_error("backend cuda: " + cuda_unavailable_reason() +
+                             "; run with --backend cpu (or auto, which "
                              "takes the GPU when there is one)");
   return cuda::make_stepper(s, p, o);
 #else
-  throw std::runtime_error("backend cuda: " + cuda_unavailable_reason() + "; run with --backend cpu (or auto, which "
+  throw std::runtime_error("backend cuda: " + cuda_unavailable_reason() +
+                           "; run with --backend cpu (or auto, which "
                            "takes the GPU when there is one)");
 #endif
 }

@@ -40,7 +40,7 @@ struct CalibrationResult {
 // Scales tensile_factor until the macro flexural strength hits m.flexural_strength, and
 // shear_factor and compressive_factor together until the macro compressive strength hits
 // m.compressive_strength, both within `tolerance`, by steps factor <- factor target/measured.
-CalibrationResult calibrate(const IceMaterial& m, double diameter, double thickness, Backend b,
-                            double tolerance = 0.05, int max_iterations = 12);
+CalibrationResult calibrate(const IceMaterial& m, double diameter, double thickness, Backend b, double tolerance = 0.05,
+                            int max_iterations = 12);
 
 }  // namespace icedem

@@ -22,26 +22,26 @@ namespace icedem::fields {
 
 // What a field takes part in.
 enum Use : unsigned {
-  kHost = 1,       // a HostState array: uploaded at set-up, filled by download
-  kSnapshot = 2,   // in StepperSnapshot, and so in checkpoints
-  kVtk = 4,        // written to VTK snapshots
-  kRender = 8,     // read by render packing
-  kMigrate = 16,   // travels with its particle (pack/unpack)
-  kScratch = 32,   // rebuilt by the stepper, never saved
+  kHost = 1,      // a HostState array: uploaded at set-up, filled by download
+  kSnapshot = 2,  // in StepperSnapshot, and so in checkpoints
+  kVtk = 4,       // written to VTK snapshots
+  kRender = 8,    // read by render packing
+  kMigrate = 16,  // travels with its particle (pack/unpack)
+  kScratch = 32,  // rebuilt by the stepper, never saved
 };
 
 // What a field has one element of.
 enum Per : int {
   kPerParticle,
   kPerBond,
-  kPerSlot,          // neighbour-list slot (an unbonded contact)
-  kPerCell,          // search-grid cell
+  kPerSlot,  // neighbour-list slot (an unbonded contact)
+  kPerCell,  // search-grid cell
   kPerLeg,
-  kPerLegParticle,   // one per leg and particle
+  kPerLegParticle,  // one per leg and particle
   kPerMember,
-  kPerBucket,        // leg-member bucket cell
-  kPerBucketEntry,   // member reference in a bucket
-  kPerSampleSlot,    // load sample held on the device, per leg
+  kPerBucket,       // leg-member bucket cell
+  kPerBucketEntry,  // member reference in a bucket
+  kPerSampleSlot,   // load sample held on the device, per leg
   kOnce,
 };
 
@@ -53,29 +53,37 @@ struct Row {
   int copies;         // buffers held on the device (double-buffered: 2)
   int extra;          // elements beyond width x count in each buffer (the closing entry of a CSR row start)
   unsigned use;
-  double rw;          // reads + writes of each element of one buffer per step (every 10th step: 0.1)
+  double rw;  // reads + writes of each element of one buffer per step (every 10th step: 0.1)
   const char* doc;
 };
 
 // The HostState particle arrays: name, element type, default of a new particle, use, rw.
 // Order is the checkpoint's order.
-#define ICEDEM_PARTICLE_FIELDS(X)                                                                        \
-  X(x, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kVtk | fields::kRender | fields::kMigrate, 3.1,       \
-    "position, m")                                                                                        \
-  X(v, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kVtk | fields::kRender | fields::kMigrate, 3.1,       \
-    "velocity, m/s")                                                                                      \
-  X(w, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 3.1, "angular velocity, 1/s") \
-  X(q, physics::Quat, (physics::Quat{1, 0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 2, "orientation")        \
-  X(f_ext, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 1, "external force, N") \
-  X(flags, std::uint8_t, (physics::kParticleFree), fields::kHost | fields::kSnapshot | fields::kMigrate, 1, "ParticleFlag bits")  \
-  X(slab_lo, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1, "plate buoyancy slab below the centre, m")   \
-  X(slab_hi, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1, "plate buoyancy slab above the centre, m")   \
-  X(anchor, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                     \
-    "far-field edge spring anchor, m")                                                                    \
-  X(edge_normal, physics::Vec3f, (physics::Vec3f{0.f, 0.f, 0.f}), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,        \
-    "edge spring direction, zero when none")                                                              \
-  X(force, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 4, "total force, N")    \
-  X(torque, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 4, "total torque, N m")
+#define ICEDEM_PARTICLE_FIELDS(X)                                                                                \
+  X(x, physics::Vec3, (physics::Vec3{0, 0, 0}),                                                                  \
+    fields::kHost | fields::kSnapshot | fields::kVtk | fields::kRender | fields::kMigrate, 3.1, "position, m")   \
+  X(v, physics::Vec3, (physics::Vec3{0, 0, 0}),                                                                  \
+    fields::kHost | fields::kSnapshot | fields::kVtk | fields::kRender | fields::kMigrate, 3.1, "velocity, m/s") \
+  X(w, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 3.1,       \
+    "angular velocity, 1/s")                                                                                     \
+  X(q, physics::Quat, (physics::Quat{1, 0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 2,      \
+    "orientation")                                                                                               \
+  X(f_ext, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,     \
+    "external force, N")                                                                                         \
+  X(flags, std::uint8_t, (physics::kParticleFree), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,      \
+    "ParticleFlag bits")                                                                                         \
+  X(slab_lo, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                              \
+    "plate buoyancy slab below the centre, m")                                                                   \
+  X(slab_hi, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                              \
+    "plate buoyancy slab above the centre, m")                                                                   \
+  X(anchor, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,    \
+    "far-field edge spring anchor, m")                                                                           \
+  X(edge_normal, physics::Vec3f, (physics::Vec3f{0.f, 0.f, 0.f}),                                                \
+    fields::kHost | fields::kSnapshot | fields::kMigrate, 1, "edge spring direction, zero when none")            \
+  X(force, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 4,     \
+    "total force, N")                                                                                            \
+  X(torque, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 4,    \
+    "total torque, N m")
 
 // The bond state's single-precision fields as the device holds them, one array each
 // (BondView::load/store); their order is the device layout.
@@ -84,8 +92,8 @@ struct Row {
 
 #define ICEDEM_COUNT_ONE(...) +1
 inline constexpr int kBondStateFloats = 0 ICEDEM_BOND_STATE_FLOATS(ICEDEM_COUNT_ONE);
-inline constexpr int kPartnerFloats = 6;  // force (3) and torque (3) on a bond's other particle
-inline constexpr int kSampleSlots = 4096; // load samples held on the device before the host takes them
+inline constexpr int kPartnerFloats = 6;     // force (3) and torque (3) on a bond's other particle
+inline constexpr int kSampleSlots = 4096;    // load samples held on the device before the host takes them
 inline constexpr int kLegSampleDoubles = 9;  // force, moment, offset
 
 #define ICEDEM_FIELD_ROW(name, T, init, use, rw, doc) Row{#name, kPerParticle, sizeof(T), 1, 1, 0, use, rw, doc},
@@ -95,7 +103,8 @@ inline constexpr int kLegSampleDoubles = 9;  // force, moment, offset
 inline constexpr Row kRows[] = {
     ICEDEM_PARTICLE_FIELDS(ICEDEM_FIELD_ROW)
     // particles, device only
-    Row{"x_ref", kPerParticle, sizeof(physics::Vec3f), 1, 1, 0, kSnapshot | kMigrate, 0.1, "position at the last list build"},
+    Row{"x_ref", kPerParticle, sizeof(physics::Vec3f), 1, 1, 0, kSnapshot | kMigrate, 0.1,
+        "position at the last list build"},
     Row{"own_start", kPerParticle, sizeof(int), 1, 1, 1, kScratch, 1, "start of the bonds a particle owns"},
     Row{"in_start", kPerParticle, sizeof(int), 1, 1, 1, kScratch, 1, "start of its incoming-bond row"},
     Row{"cell_key", kPerParticle, sizeof(unsigned), 1, 2, 0, kScratch, 0, "cell index, unsorted and sorted"},

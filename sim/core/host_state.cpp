@@ -43,8 +43,8 @@ void HostState::finalize_bonds() {
 }
 
 std::size_t HostState::count_bonds(physics::BondStatus s) const {
-  return static_cast<std::size_t>(std::count_if(bond_state.begin(), bond_state.end(),
-                                                [s](const physics::BondState& b) { return b.status == s; }));
+  return static_cast<std::size_t>(
+      std::count_if(bond_state.begin(), bond_state.end(), [s](const physics::BondState& b) { return b.status == s; }));
 }
 
 }  // namespace icedem

@@ -27,7 +27,7 @@ struct HostState {
 #define ICEDEM_HOST_ARRAY(name, T, init, use, rw, doc) std::vector<T> name;
   ICEDEM_PARTICLE_FIELDS(ICEDEM_HOST_ARRAY)
 #undef ICEDEM_HOST_ARRAY
-  std::vector<BondPair> bonds;               // sorted by (i, j)
+  std::vector<BondPair> bonds;  // sorted by (i, j)
   std::vector<physics::BondState> bond_state;
 
   std::size_t size() const { return x.size(); }

@@ -39,7 +39,8 @@ CroasdaleTerms croasdale(const SlopingInput& in) {
 
 double ralston(const SlopingInput& in, double dt) {
   const double a = rad(in.slope_deg), mu = in.friction, d = in.width, h = in.thickness, sf = in.flexural_strength;
-  const double gr = (std::sin(a) + a / std::cos(a)) / (2.0 * mu * a * std::cos(a) + 0.5 * M_PI * std::sin(a) * std::sin(a));
+  const double gr =
+      (std::sin(a) + a / std::cos(a)) / (2.0 * mu * a * std::cos(a) + 0.5 * M_PI * std::sin(a) * std::sin(a));
   const double g = in.ice_density * kG * d * d / (4.0 * sf * h);
   const double y = 2.711;  // Tresca
   const double x = 1.0 + 1.0 / std::sqrt(3.0 * g + y / 2.0);

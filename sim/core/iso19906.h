@@ -9,21 +9,21 @@ namespace icedem::iso {
 double crushing(double width, double thickness, double c_r);
 
 struct SlopingInput {
-  double width;             // waterline diameter w, m
-  double thickness;         // h, m
-  double slope_deg;         // a, from the horizontal
-  double friction;          // ice-structure mu
-  double flexural_strength; // sigma_f, Pa
-  double youngs_modulus;    // E, Pa
-  double poisson;           // nu
-  double water_density;     // rho_w
-  double ice_density;       // rho_i
-  double rubble_height;     // h_r, m (0: no ride-up rubble)
-  double porosity;          // e of the rubble
-  double rubble_angle_deg;  // theta
+  double width;                // waterline diameter w, m
+  double thickness;            // h, m
+  double slope_deg;            // a, from the horizontal
+  double friction;             // ice-structure mu
+  double flexural_strength;    // sigma_f, Pa
+  double youngs_modulus;       // E, Pa
+  double poisson;              // nu
+  double water_density;        // rho_w
+  double ice_density;          // rho_i
+  double rubble_height;        // h_r, m (0: no ride-up rubble)
+  double porosity;             // e of the rubble
+  double rubble_angle_deg;     // theta
   double rubble_friction_deg;  // phi
-  double ice_ice_friction;  // mu_ii
-  double cohesion;          // c, Pa
+  double ice_ice_friction;     // mu_ii
+  double cohesion;             // c, Pa
 };
 
 struct CroasdaleTerms {

@@ -52,7 +52,8 @@ double fit_grid(physics::GridParams& g, const HostState& s, double cell, double 
   if (base > 4.0e8)
     throw std::invalid_argument("search grid has " + std::to_string(base) +
                                 " cells; reduce the domain margin or enlarge the cells");
-  const double budget = std::min(4.0e8, std::max(kSweptGridGrowth * base, kSweptCellsPerParticle * static_cast<double>(s.x.size())));
+  const double budget =
+      std::min(4.0e8, std::max(kSweptGridGrowth * base, kSweptCellsPerParticle * static_cast<double>(s.x.size())));
   if (travel.empty() || fit(1.0) <= budget) return 1.0;
   // The cell count grows monotonically with the fraction: bisect for the largest that fits.
   double ok = 0.0, too_far = 1.0;
@@ -79,8 +80,7 @@ void apply_water(physics::SimParams& p, const WaterSettings& w) {
   p.water.g = physics::norm(p.step.gravity);
 }
 
-void apply_plate_model(physics::SimParams& p, const IceMaterial& m, double diameter, double thickness,
-                       int layers) {
+void apply_plate_model(physics::SimParams& p, const IceMaterial& m, double diameter, double thickness, int layers) {
   if (layers < 1 || !(thickness >= diameter)) throw std::invalid_argument("plate model: bad layers or thickness");
   const double column = std::sqrt(3.0) / 2.0 * diameter * diameter;
   p.particle.mass = m.density * column * thickness / layers;
@@ -94,13 +94,12 @@ void apply_plate_model(physics::SimParams& p, const IceMaterial& m, double diame
   p.contact.damp_t = 2.0 * zeta * std::sqrt(p.contact.kt * m_eff);
 }
 
-physics::SimParams make_params(const IceMaterial& m, double diameter, const NumericsSettings& n,
-                               const HostState& s, const WaterSettings& water, const PlateInfo* plate) {
+physics::SimParams make_params(const IceMaterial& m, double diameter, const NumericsSettings& n, const HostState& s,
+                               const WaterSettings& water, const PlateInfo* plate) {
   if (!(diameter > 0)) throw std::invalid_argument("particle diameter must be positive");
   if (!(m.youngs_modulus > 0) || !(m.density > 0))
     throw std::invalid_argument("ice density and Young's modulus must be positive");
-  if (!(m.restitution > 0 && m.restitution <= 1))
-    throw std::invalid_argument("restitution must lie in (0, 1]");
+  if (!(m.restitution > 0 && m.restitution <= 1)) throw std::invalid_argument("restitution must lie in (0, 1]");
   physics::SimParams p{};
   const double r = 0.5 * diameter;
   p.particle.radius = r;
@@ -166,7 +165,10 @@ double sphere_sheet_draft(const HostState& s, double r, double rho_ratio) {
     const double level = 0.5 * (lo + hi);
     double sub = 0;
     for (const auto& x : s.x) sub += physics::sphere_cap_volume(r, level - (x.z - r));
-    if (sub / (s.size() * vol) > rho_ratio) hi = level; else lo = level;
+    if (sub / (s.size() * vol) > rho_ratio)
+      hi = level;
+    else
+      lo = level;
   }
   return 0.5 * (lo + hi) - zmin;
 }

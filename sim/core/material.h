@@ -8,15 +8,15 @@
 namespace icedem {
 
 struct IceMaterial {
-  double density = 920.0;             // kg/m^3
-  double youngs_modulus = 1.0e9;      // Pa, bond modulus E_b
+  double density = 920.0;         // kg/m^3
+  double youngs_modulus = 1.0e9;  // Pa, bond modulus E_b
   double poisson = 0.33;
-  double flexural_strength = 0.85e6;  // Pa
+  double flexural_strength = 0.85e6;    // Pa
   double compressive_strength = 2.0e6;  // Pa
-  double bond_radius_ratio = 1.0;     // R_b / R
-  double softening_ratio = 1.5;       // delta_f / delta_crit (paper)
-  double restitution = 0.5;           // particle-particle, for contact damping
-  double friction = 0.3;              // ice-ice Coulomb coefficient
+  double bond_radius_ratio = 1.0;       // R_b / R
+  double softening_ratio = 1.5;         // delta_f / delta_crit (paper)
+  double restitution = 0.5;             // particle-particle, for contact damping
+  double friction = 0.3;                // ice-ice Coulomb coefficient
   // Bond strengths from the macro strengths (docs/model.md, "Bond strengths"):
   // sigma_t = tensile_factor sigma_f, tau = shear_factor sigma_c,
   // sigma_c,bond = compressive_factor sigma_c (icedem calibrate solves for the factors).
@@ -41,9 +41,9 @@ struct NumericsSettings {
 struct WaterSettings {
   bool enabled = false;
   physics::BuoyancyModel model = physics::kBuoyancyPlate;
-  double level = 0.0;          // still-water level, m
-  double density = 1025.0;     // kg/m^3
-  double drag_cd = 0.005;      // ice-water drag coefficient (plan area)
+  double level = 0.0;       // still-water level, m
+  double density = 1025.0;  // kg/m^3
+  double drag_cd = 0.005;   // ice-water drag coefficient (plan area)
   physics::Vec3 current{0, 0, 0};
   double heave_damping = 3.0;  // 1/s
   double roll_damping = 3.0;   // 1/s
@@ -53,8 +53,7 @@ struct WaterSettings {
 // h): mass rho_i A_c h / layers with A_c = sqrt(3)/2 D^2 the plan area of one column, and it
 // floats its slab of the plate (sheet builder). Sets mass, inertia, water column area and the
 // drag normalisation so that a floating column feels 1/2 rho_w C_D A_c |u| u.
-void apply_plate_model(physics::SimParams& p, const IceMaterial& m, double diameter, double thickness,
-                       int layers);
+void apply_plate_model(physics::SimParams& p, const IceMaterial& m, double diameter, double thickness, int layers);
 
 void apply_water(physics::SimParams& p, const WaterSettings& w);
 
@@ -67,11 +66,10 @@ struct PlateInfo {
 };
 
 // Builds kernel parameters for equal spheres of diameter d. The search grid covers the
-// particles' bounding box plus `grid_margin` (`grid_margin_z` vertically). With `plate`, particles carry the plate model's
-// mass (see apply_plate_model); the time step follows from the final mass.
-physics::SimParams make_params(const IceMaterial& m, double diameter, const NumericsSettings& n,
-                               const HostState& s, const WaterSettings& water = {},
-                               const PlateInfo* plate = nullptr);
+// particles' bounding box plus `grid_margin` (`grid_margin_z` vertically). With `plate`, particles carry the plate
+// model's mass (see apply_plate_model); the time step follows from the final mass.
+physics::SimParams make_params(const IceMaterial& m, double diameter, const NumericsSettings& n, const HostState& s,
+                               const WaterSettings& water = {}, const PlateInfo* plate = nullptr);
 
 // Ice on rigid steel (physics::steel_contact): the normal stiffness of two ice spheres in
 // contact, and the damping that gives the ice-ice restitution with the sphere's own mass.

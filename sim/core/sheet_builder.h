@@ -5,10 +5,10 @@
 namespace icedem {
 
 struct SheetSpec {
-  double length = 10.0;     // along x, m
-  double width = 10.0;      // along y, m
-  double thickness = 0.5;   // m
-  double diameter = 0.25;   // m
+  double length = 10.0;           // along x, m
+  double width = 10.0;            // along y, m
+  double thickness = 0.5;         // m
+  double diameter = 0.25;         // m
   physics::Vec3 origin{0, 0, 0};  // corner at the plate's bottom face (min x, min y, min z)
 };
 

@@ -11,9 +11,7 @@ using physics::Member;
 using physics::Vec3;
 
 namespace {
-Member cyl(Vec3 a, Vec3 b, double d, int leg) {
-  return Member{a, b, 0.5 * d, 0.5 * d, physics::kMemberCylinder, leg};
-}
+Member cyl(Vec3 a, Vec3 b, double d, int leg) { return Member{a, b, 0.5 * d, 0.5 * d, physics::kMemberCylinder, leg}; }
 void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument(what);
 }
@@ -72,8 +70,12 @@ std::vector<Member> leg_members(const LegSpec& s, int leg) {
               "cone leg: the column must extend below the cone's foot and above its top");
       std::vector<Member> m;
       m.push_back(cyl({s.x, s.y, c.z_bottom}, {s.x, s.y, z_cone_bot}, c.bottom_diameter, leg));
-      m.push_back(Member{{s.x, s.y, z_cone_bot}, {s.x, s.y, z_cone_top}, 0.5 * c.bottom_diameter,
-                         0.5 * c.top_diameter, physics::kMemberFrustum, leg});
+      m.push_back(Member{{s.x, s.y, z_cone_bot},
+                         {s.x, s.y, z_cone_top},
+                         0.5 * c.bottom_diameter,
+                         0.5 * c.top_diameter,
+                         physics::kMemberFrustum,
+                         leg});
       m.push_back(cyl({s.x, s.y, z_cone_top}, {s.x, s.y, c.z_top}, c.top_diameter, leg));
       return m;
     }

@@ -14,12 +14,12 @@ namespace icedem {
 // `chord_spacing` (centreline to centreline), horizontal braces at every bay level, one
 // diagonal brace per face and bay (alternating direction between bays).
 struct TrussSpec {
-  double chord_spacing = 12.0;   // m
-  double chord_diameter = 0.9;   // m
-  double brace_diameter = 0.4;   // m
-  double bay_height = 4.0;       // m
-  double z_bottom = -12.0;       // m
-  double z_top = 8.0;            // m
+  double chord_spacing = 12.0;  // m
+  double chord_diameter = 0.9;  // m
+  double brace_diameter = 0.4;  // m
+  double bay_height = 4.0;      // m
+  double z_bottom = -12.0;      // m
+  double z_top = 8.0;           // m
 };
 
 struct CylinderSpec {
@@ -50,8 +50,8 @@ struct CompliantSpec {
 struct LegSpec {
   enum class Type { kCylinder, kCone, kTruss } type = Type::kCylinder;
   std::string name = "leg";
-  double x = 0, y = 0;          // position of the leg axis, m
-  double orientation_deg = 0;   // rotation about z (truss: first chord direction)
+  double x = 0, y = 0;         // position of the leg axis, m
+  double orientation_deg = 0;  // rotation about z (truss: first chord direction)
   CylinderSpec cylinder;
   ConeSpec cone;
   TrussSpec truss;
@@ -67,8 +67,7 @@ struct Structure {
 };
 
 // Members of one truss leg centred at (x, y), chords rotated by `orientation_deg`.
-std::vector<physics::Member> truss_members(const TrussSpec& t, double x, double y, double orientation_deg,
-                                           int leg);
+std::vector<physics::Member> truss_members(const TrussSpec& t, double x, double y, double orientation_deg, int leg);
 std::vector<physics::Member> leg_members(const LegSpec& s, int leg);
 
 // Adds a leg and its members; returns the leg index.

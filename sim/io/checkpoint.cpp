@@ -103,8 +103,8 @@ void write_checkpoint(const std::string& path, const StepperSnapshot& s, std::ui
   fields(w, mut);
   w.pod(static_cast<std::uint64_t>(record.size()));
   w.buf.insert(w.buf.end(), record.begin(), record.end());
-  const std::uint32_t crc =
-      static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(w.buf.data()), static_cast<uInt>(w.buf.size())));
+  const std::uint32_t crc = static_cast<std::uint32_t>(
+      crc32(0L, reinterpret_cast<const Bytef*>(w.buf.data()), static_cast<uInt>(w.buf.size())));
   std::string file;
   const std::uint64_t size = w.buf.size();
   file.reserve(28 + w.buf.size());

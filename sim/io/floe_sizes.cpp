@@ -101,8 +101,8 @@ std::string write_floes_csv(const std::string& path, const std::vector<FloeSize>
   std::ofstream f(path);
   f << "label,particles,mass_kg,area_m2,along_m,across_m,x_m,y_m\n";
   for (const auto& e : floes)
-    f << e.label << ',' << e.particles << ',' << e.mass_kg << ',' << e.area_m2 << ',' << e.along_m << ','
-      << e.across_m << ',' << e.x << ',' << e.y << '\n';
+    f << e.label << ',' << e.particles << ',' << e.mass_kg << ',' << e.area_m2 << ',' << e.along_m << ',' << e.across_m
+      << ',' << e.x << ',' << e.y << '\n';
   f.flush();
   return f ? "" : "cannot write " + path;
 }

@@ -10,17 +10,17 @@
 namespace icedem::io {
 
 struct FloeSize {
-  int label = 0;          // smallest particle index of the floe
+  int label = 0;  // smallest particle index of the floe
   int particles = 0;
   double mass_kg = 0;
-  double area_m2 = 0;     // plan area: particles x (sqrt(3)/2 D^2) / layers
-  double along_m = 0;     // extent along the drift: max - min of the centres, plus D
-  double across_m = 0;    // the same across the drift
-  double x = 0, y = 0;    // centre of mass in plan, m
+  double area_m2 = 0;   // plan area: particles x (sqrt(3)/2 D^2) / layers
+  double along_m = 0;   // extent along the drift: max - min of the centres, plus D
+  double across_m = 0;  // the same across the drift
+  double x = 0, y = 0;  // centre of mass in plan, m
 };
 
 struct FloeSummary {
-  int min_particles = 0;      // smaller pieces count as rubble, not floes
+  int min_particles = 0;  // smaller pieces count as rubble, not floes
   int floes = 0;
   int rubble_pieces = 0;
   long long rubble_particles = 0;

@@ -26,8 +26,10 @@ std::vector<std::pair<double, double>> jam_zone(const Structure& s) {
     const double len = std::hypot(dx, dy);
     if (!(len > 0)) return {};
     const double nx = -dy / len * half, ny = dx / len * half;
-    return {{pts[0].first - nx, pts[0].second - ny}, {pts[1].first - nx, pts[1].second - ny},
-            {pts[1].first + nx, pts[1].second + ny}, {pts[0].first + nx, pts[0].second + ny}};
+    return {{pts[0].first - nx, pts[0].second - ny},
+            {pts[1].first - nx, pts[1].second - ny},
+            {pts[1].first + nx, pts[1].second + ny},
+            {pts[0].first + nx, pts[0].second + ny}};
   }
   // Andrew's monotone chain: lower then upper hull, counter-clockwise.
   std::sort(pts.begin(), pts.end());

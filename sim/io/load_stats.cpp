@@ -19,9 +19,9 @@ SeriesStats series_stats(const std::vector<double>& v, double dt) {
   for (double x : v) var += (x - s.mean) * (x - s.mean);
   s.std = std::sqrt(var / n);
   const double quiet_below = 0.01 * std::max(std::abs(s.max), std::abs(s.min));
-  s.quiet_share = static_cast<double>(std::count_if(v.begin(), v.end(), [&](double x) {
-                    return std::abs(x) <= quiet_below;
-                  })) / static_cast<double>(n);
+  s.quiet_share =
+      static_cast<double>(std::count_if(v.begin(), v.end(), [&](double x) { return std::abs(x) <= quiet_below; })) /
+      static_cast<double>(n);
   if (n < 8 || s.std == 0.0) return s;
 
   // Spectral peak of the mean-removed series (Eigen's FFT, kissfft back end).

@@ -13,7 +13,7 @@ struct SeriesStats {
   int peaks = 0;               // number of such peaks
   // Breaking events: the same peaks found in the 0.1 s moving average, where the rapid
   // spikes of one breaking event (particle impacts) merge into one peak.
-  double period_events = 0;    // s, mean interval between events (0: fewer than 2)
+  double period_events = 0;  // s, mean interval between events (0: fewer than 2)
   int events = 0;
   // Share of the samples whose magnitude is at most 1% of the largest: the time the structure
   // is (nearly) free of ice. Near 0 when broken ice keeps the face loaded between failures.

@@ -19,13 +19,12 @@ namespace {
 
 // The files icedem writes at the top of a run folder, and its folders with their files.
 const std::vector<const char*> kRunFiles = {
-    ".icedem-run", "resolved.toml", "loads.csv",   "loads.png",      "loads.png.gp",   "loads.png.err",
-    "summary.json", "summary-*.json", "log.txt",   "floes.csv",      "jam.csv",        "checkpoint.bin",
-    "*.tmp",        "video.mp4",     "video_from_*.mp4", "render_*.mp4", "shielding.csv", "shielding.json"};
+    ".icedem-run",  "resolved.toml",  "loads.csv",        "loads.png",    "loads.png.gp",  "loads.png.err",
+    "summary.json", "summary-*.json", "log.txt",          "floes.csv",    "jam.csv",       "checkpoint.bin",
+    "*.tmp",        "video.mp4",      "video_from_*.mp4", "render_*.mp4", "shielding.csv", "shielding.json"};
 // (A scheduler's log, slurm-*.out, is not icedem's: it stays.)
 const std::vector<const char*> kRunDirs = {"vtk", "frames", "video_from_*", "render_*_frames"};
-const std::vector<const char*> kRunDirFiles = {"ice_*.vtp", "ice_*.vtm", "legs.vtp", "ice.pvd", "*.tmp",
-                                               "frame_*.png"};
+const std::vector<const char*> kRunDirFiles = {"ice_*.vtp", "ice_*.vtm", "legs.vtp", "ice.pvd", "*.tmp", "frame_*.png"};
 const std::vector<const char*> kSweepFiles = {".icedem-sweep", "sweep.csv", "cases.txt", "sweep.slurm", "*.tmp"};
 
 bool matches(const std::string& name, const std::vector<const char*>& patterns) {

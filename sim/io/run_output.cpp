@@ -44,7 +44,8 @@ std::vector<LoadSample> read_rows(const std::string& path, const std::vector<Leg
       if (col + 6 > v.size()) throw std::runtime_error(path + ": row with too few columns");
       s.legs.push_back({{v[col], v[col + 1], v[col + 2]}, {v[col + 3], v[col + 4], v[col + 5]}, {0, 0, 0}});
       col += 6;
-      if (l.compliant.enabled) s.legs.back().offset = physics::norm(l.compliant.direction) > 0
+      if (l.compliant.enabled)
+        s.legs.back().offset = physics::norm(l.compliant.direction) > 0
                                    ? (v[col++] / physics::norm(l.compliant.direction)) * l.compliant.direction
                                    : physics::Vec3{0, 0, 0};
     }
@@ -153,13 +154,15 @@ std::string plot_loads(const std::string& csv, const std::string& png, const std
     int col = 2;
     for (const auto& l : legs) {
       g << "set title '" << l.name << "'\nset ylabel 'force (kN)'\nset xlabel 'time (s)'\n"
-        << "plot '" << csv << "' every ::1 using 1:($" << col << "/1000) with lines lw 1 title 'Fx', '' every ::1 using 1:($"
-        << col + 1 << "/1000) with lines lw 1 title 'Fy'\n";
+        << "plot '" << csv << "' every ::1 using 1:($" << col
+        << "/1000) with lines lw 1 title 'Fx', '' every ::1 using 1:($" << col + 1
+        << "/1000) with lines lw 1 title 'Fy'\n";
       col += 6 + (l.compliant.enabled ? 1 : 0);
     }
     g << "set title 'whole rig'\nset ylabel 'base shear (kN)'\nset y2label 'overturning moment (MN m)'\nset y2tics\n"
-      << "plot '" << csv << "' every ::1 using 1:($" << col + 2 << "/1000) with lines title 'base shear', '' every ::1 using 1:($"
-      << col + 5 << "/1e6) axes x1y2 with lines title 'overturning moment'\nunset multiplot\n";
+      << "plot '" << csv << "' every ::1 using 1:($" << col + 2
+      << "/1000) with lines title 'base shear', '' every ::1 using 1:($" << col + 5
+      << "/1e6) axes x1y2 with lines title 'overturning moment'\nunset multiplot\n";
   }
   const int rc = std::system(("gnuplot '" + script + "' 2>'" + png + ".err'").c_str());
   if (rc != 0) {

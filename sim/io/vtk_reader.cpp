@@ -33,15 +33,24 @@ void append_as_double(const char* p, std::size_t bytes, std::vector<double>& out
 void convert(const std::string& type, const std::string& raw, std::vector<double>& out, const std::string& file) {
   const char* p = raw.data();
   const std::size_t b = raw.size();
-  if (type == "Float64") append_as_double<double>(p, b, out);
-  else if (type == "Float32") append_as_double<float>(p, b, out);
-  else if (type == "Int64") append_as_double<std::int64_t>(p, b, out);
-  else if (type == "UInt64") append_as_double<std::uint64_t>(p, b, out);
-  else if (type == "Int32") append_as_double<std::int32_t>(p, b, out);
-  else if (type == "UInt32") append_as_double<std::uint32_t>(p, b, out);
-  else if (type == "Int8") append_as_double<std::int8_t>(p, b, out);
-  else if (type == "UInt8") append_as_double<std::uint8_t>(p, b, out);
-  else throw std::runtime_error(file + ": unsupported DataArray type " + type);
+  if (type == "Float64")
+    append_as_double<double>(p, b, out);
+  else if (type == "Float32")
+    append_as_double<float>(p, b, out);
+  else if (type == "Int64")
+    append_as_double<std::int64_t>(p, b, out);
+  else if (type == "UInt64")
+    append_as_double<std::uint64_t>(p, b, out);
+  else if (type == "Int32")
+    append_as_double<std::int32_t>(p, b, out);
+  else if (type == "UInt32")
+    append_as_double<std::uint32_t>(p, b, out);
+  else if (type == "Int8")
+    append_as_double<std::int8_t>(p, b, out);
+  else if (type == "UInt8")
+    append_as_double<std::uint8_t>(p, b, out);
+  else
+    throw std::runtime_error(file + ": unsupported DataArray type " + type);
 }
 
 // One array's bytes from the appended block: the UInt64 block header, then zlib blocks.
@@ -64,11 +73,13 @@ std::string appended_bytes(const Source& s, std::size_t offset) {
   for (std::uint64_t k = 0; k < blocks; ++k) {
     const std::uint64_t csize = u64(offset + 24 + 8 * k);
     const std::uint64_t usize = (k + 1 == blocks && last != 0) ? last : block;
-    if (at + csize > s.blob.size() || usize > (1ull << 34)) throw std::runtime_error(s.path + ": corrupt compressed array");
+    if (at + csize > s.blob.size() || usize > (1ull << 34))
+      throw std::runtime_error(s.path + ": corrupt compressed array");
     std::string u(usize, '\0');
     uLongf got = static_cast<uLongf>(usize);
     if (uncompress(reinterpret_cast<Bytef*>(u.data()), &got, reinterpret_cast<const Bytef*>(s.blob.data() + at),
-                   static_cast<uLong>(csize)) != Z_OK || got != usize)
+                   static_cast<uLong>(csize)) != Z_OK ||
+        got != usize)
       throw std::runtime_error(s.path + ": a compressed array does not inflate (corrupt file)");
     out += u;
     at += csize;
@@ -142,7 +153,8 @@ VtpData read_vtp(const std::string& path) {
   arrays(poly->FirstChildElement("FieldData"), s, d.field, nullptr);
   if (const XMLElement* pts = piece->FirstChildElement("Points"); pts && pts->FirstChildElement("DataArray"))
     d.coords = values(pts->FirstChildElement("DataArray"), s);
-  if (d.coords.size() != 3 * d.points) throw std::runtime_error(path + ": point coordinates do not match NumberOfPoints");
+  if (d.coords.size() != 3 * d.points)
+    throw std::runtime_error(path + ": point coordinates do not match NumberOfPoints");
   arrays(piece->FirstChildElement("PointData"), s, d.point, &d.components);
   arrays(piece->FirstChildElement("CellData"), s, d.cell, &d.components);
   if (const XMLElement* lines = piece->FirstChildElement("Lines")) {

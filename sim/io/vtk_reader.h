@@ -11,9 +11,9 @@ namespace icedem::io {
 
 struct VtpData {
   std::size_t points = 0, verts = 0, lines = 0, polys = 0;
-  std::vector<double> coords;                              // 3 per point
+  std::vector<double> coords;                                     // 3 per point
   std::map<std::string, std::vector<double>> field, point, cell;  // by array name
-  std::map<std::string, int> components;                   // of the point and cell arrays
+  std::map<std::string, int> components;                          // of the point and cell arrays
   std::vector<double> line_connectivity;
 };
 

@@ -148,11 +148,10 @@ void write_ice_vtp(const std::string& path, const HostState& s, const physics::B
       << "<Piece NumberOfPoints=\"" << n << "\" NumberOfLines=\"" << nb << "\">\n"
       << "<Points>" << a.array("Float32", nullptr, 3, x) << "</Points>\n"
       << "<PointData Scalars=\"damage\" Vectors=\"velocity\">\n"
-      << a.array("Float32", "velocity", 3, v)
-      << a.array("UInt8", "intact_bonds", 1, intact) << a.array("Float32", "damage", 1, damage)
-      << a.array("Int32", "floe", 1, floe) << "</PointData>\n<CellData Scalars=\"bond_state\">\n"
-      << a.array("Int8", "bond_state", 1, state) << a.array("Float32", "bond_damage", 1, bond_damage)
-      << "</CellData>\n"
+      << a.array("Float32", "velocity", 3, v) << a.array("UInt8", "intact_bonds", 1, intact)
+      << a.array("Float32", "damage", 1, damage) << a.array("Int32", "floe", 1, floe)
+      << "</PointData>\n<CellData Scalars=\"bond_state\">\n"
+      << a.array("Int8", "bond_state", 1, state) << a.array("Float32", "bond_damage", 1, bond_damage) << "</CellData>\n"
       << "<Lines>" << a.array("Int32", "connectivity", 1, lconn) << a.array("Int32", "offsets", 1, loff) << "</Lines>\n"
       << "</Piece>\n";
   write_appended(path, xml.str(), a);

@@ -9,11 +9,11 @@ enum BondStatus : unsigned char { kBondIntact = 0, kBondSoftening = 1, kBondBrok
 
 // History carried by a bond between steps.
 struct BondState {
-  Vec3f shear;      // accumulated tangential displacement of j relative to i, m
-  Vec3f bend;       // accumulated bending rotation of j relative to i, rad
-  float twist;      // accumulated twist rotation, rad
-  float rn_max;     // peak normal-mode ratio delta/delta_crit reached so far
-  float rs_max;     // peak shear-mode ratio reached so far
+  Vec3f shear;   // accumulated tangential displacement of j relative to i, m
+  Vec3f bend;    // accumulated bending rotation of j relative to i, rad
+  float twist;   // accumulated twist rotation, rad
+  float rn_max;  // peak normal-mode ratio delta/delta_crit reached so far
+  float rs_max;  // peak shear-mode ratio reached so far
   unsigned char status;
 };
 
@@ -53,8 +53,8 @@ ICEDEM_HD ICEDEM_INLINE double softening_envelope(double r, double soft_ratio) {
 // every step. The differences of positions and velocities are taken in double; the rest of
 // the bond's arithmetic (directions, increments, forces) is single precision, which is also
 // the precision of the stored history and of the returned forces.
-ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, BondState& s,
-                                              const Kin& a, const Kin& b, double dt) {
+ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, BondState& s, const Kin& a,
+                                              const Kin& b, double dt) {
   BondForce out{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}};
   if (s.status == kBondBroken) return out;
   const Vec3 dd = b.x - a.x;
@@ -116,8 +116,7 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, 
 }
 
 // Elastic energy held by a bond (J): normal, shear, bending and twist springs.
-ICEDEM_HD ICEDEM_INLINE double bond_energy(const BondParams& p, double rest, const BondState& s,
-                                           Vec3 xi, Vec3 xj) {
+ICEDEM_HD ICEDEM_INLINE double bond_energy(const BondParams& p, double rest, const BondState& s, Vec3 xi, Vec3 xj) {
   if (s.status == kBondBroken) return 0.0;
   const double dn = norm(xj - xi) - rest;
   const double fn = softening_factor(s.rn_max, p.soft_ratio);

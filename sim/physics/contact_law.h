@@ -19,9 +19,8 @@ inline double damping_ratio_from_restitution(double e) {
 
 // Contact force on i from j, given equal radii R. `spring` is the stored tangential spring
 // (m); it is zeroed when the spheres separate. Returns force on i, torques on i and j.
-ICEDEM_HD ICEDEM_INLINE BondForce contact_update(const ContactParams& p, double radius,
-                                                 Vec3f& spring, const Kin& a, const Kin& b,
-                                                 double dt) {
+ICEDEM_HD ICEDEM_INLINE BondForce contact_update(const ContactParams& p, double radius, Vec3f& spring, const Kin& a,
+                                                 const Kin& b, double dt) {
   BondForce out{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}};
   const Vec3 d = b.x - a.x;
   const double dist2 = norm2(d);

@@ -33,7 +33,7 @@ struct ContactParams {
 // neighbour cut-off; positions outside are clamped to the border cells.
 struct GridParams {
   Vec3 origin;
-  double cell;   // edge length, m
+  double cell;  // edge length, m
   int nx, ny, nz;
 };
 
@@ -46,12 +46,12 @@ struct ParticleParams {
 struct StepParams {
   double dt;
   Vec3 gravity;
-  double damp_lin;  // mass-proportional translational damping, 1/s (quasi-static runs)
-  double damp_rot;  // rotational damping, 1/s
-  double skin;      // Verlet skin, m: cut-off = 2R + skin
-  double vmax_abort;  // a speed above this is a blow-up, m/s
-  Vec3 drive_velocity;  // horizontal velocity imposed on driven particles, m/s
-  double drive_ramp;    // s: the drive speed rises linearly from zero over this time
+  double damp_lin;        // mass-proportional translational damping, 1/s (quasi-static runs)
+  double damp_rot;        // rotational damping, 1/s
+  double skin;            // Verlet skin, m: cut-off = 2R + skin
+  double vmax_abort;      // a speed above this is a blow-up, m/s
+  Vec3 drive_velocity;    // horizontal velocity imposed on driven particles, m/s
+  double drive_ramp;      // s: the drive speed rises linearly from zero over this time
   double edge_stiffness;  // far-field ice springs on the sheet's lateral edges, N/m a particle
   double edge_damping;    // N s/m a particle
 };

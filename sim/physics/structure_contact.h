@@ -75,8 +75,8 @@ ICEDEM_HD ICEDEM_INLINE MemberHit cylinder_contact(Vec3 A, Vec3 B, double rc, Ve
 }
 
 // Closest point of segment (p0, p1) in the meridional (rho, t) plane to (q_r, q_t).
-ICEDEM_HD ICEDEM_INLINE double seg_closest(double p0r, double p0t, double p1r, double p1t,
-                                           double qr, double qt, double& cr, double& ct) {
+ICEDEM_HD ICEDEM_INLINE double seg_closest(double p0r, double p0t, double p1r, double p1t, double qr, double qt,
+                                           double& cr, double& ct) {
   const double dr = p1r - p0r, dtt = p1t - p0t;
   const double l2 = dr * dr + dtt * dtt;
   double s = l2 > 0.0 ? ((qr - p0r) * dr + (qt - p0t) * dtt) / l2 : 0.0;
@@ -88,8 +88,7 @@ ICEDEM_HD ICEDEM_INLINE double seg_closest(double p0r, double p0t, double p1r, d
 
 // Frustum of a cone (solid, with flat ends) from A (radius r0) to B (radius r1): exact
 // closest point in the meridional half-plane through P, where the solid is a trapezoid.
-ICEDEM_HD ICEDEM_INLINE MemberHit frustum_contact(Vec3 A, Vec3 B, double r0, double r1, Vec3 P,
-                                                  double rb) {
+ICEDEM_HD ICEDEM_INLINE MemberHit frustum_contact(Vec3 A, Vec3 B, double r0, double r1, Vec3 P, double rb) {
   MemberHit h{kNoContact, 0.0, {0, 0, 0}, {0, 0, 0}};
   const Vec3 AB = B - A;
   const double L = norm(AB);

@@ -12,16 +12,16 @@ enum BuoyancyModel : int {
 
 struct WaterParams {
   int enabled;
-  int model;             // BuoyancyModel
-  double level;          // still-water level z, m
-  double density;        // rho_w, kg/m^3
-  double drag_cd;        // Morison drag coefficient C_D
-  Vec3 current;          // current velocity, m/s (horizontal)
-  double heave_damping;  // 1/s, on the vertical velocity of the submerged fraction
-  double roll_damping;   // 1/s, on the angular velocity of the submerged fraction
-  double column_area;    // plate model: plan area one particle stands for, m^2
-  double drag_per_depth; // plate model: drag area per metre of submerged slab, m (A_c rho_w/(rho_i h))
-  double g;              // gravity magnitude, m/s^2
+  int model;              // BuoyancyModel
+  double level;           // still-water level z, m
+  double density;         // rho_w, kg/m^3
+  double drag_cd;         // Morison drag coefficient C_D
+  Vec3 current;           // current velocity, m/s (horizontal)
+  double heave_damping;   // 1/s, on the vertical velocity of the submerged fraction
+  double roll_damping;    // 1/s, on the angular velocity of the submerged fraction
+  double column_area;     // plate model: plan area one particle stands for, m^2
+  double drag_per_depth;  // plate model: drag area per metre of submerged slab, m (A_c rho_w/(rho_i h))
+  double g;               // gravity magnitude, m/s^2
 };
 
 // Volume of a sphere of radius r immersed to depth `depth` (0..2r): pi z^2 (3r - z) / 3.
@@ -37,9 +37,8 @@ struct WaterForce {
 
 // slab_lo, slab_hi: extent of the particle's plate slab below and above its centre (plate
 // model); r: sphere radius; mass, inertia of the particle.
-ICEDEM_HD ICEDEM_INLINE WaterForce water_force(const WaterParams& w, double r, double mass,
-                                               double inertia, Vec3 x, Vec3 v, Vec3 om,
-                                               float slab_lo, float slab_hi) {
+ICEDEM_HD ICEDEM_INLINE WaterForce water_force(const WaterParams& w, double r, double mass, double inertia, Vec3 x,
+                                               Vec3 v, Vec3 om, float slab_lo, float slab_hi) {
   WaterForce out{{0, 0, 0}, {0, 0, 0}, 0.0};
   if (!w.enabled) return out;
   double vol, frac, area;

@@ -11,7 +11,7 @@
 namespace icedem::scene {
 
 struct SheetDesc {
-  SheetSpec spec;                  // origin.z is placed at the floating draft
+  SheetSpec spec;  // origin.z is placed at the floating draft
   physics::Vec3 initial_velocity{0, 0, 0};
 };
 
@@ -45,14 +45,14 @@ struct TimeDesc {
 };
 
 struct OutputDesc {
-  double load_interval = 0.01;      // s between load samples
-  double snapshot_interval = 0.0;   // s between VTK snapshots (0: none)
-  double checkpoint_interval = 0.0; // s of simulated time between checkpoints (0: none)
+  double load_interval = 0.01;       // s between load samples
+  double snapshot_interval = 0.0;    // s between VTK snapshots (0: none)
+  double checkpoint_interval = 0.0;  // s of simulated time between checkpoints (0: none)
   // s of wall time between checkpoints (0: none); a checkpoint is also written at SIGINT or
   // SIGTERM and at the end of every run, so a SIGKILL loses at most this much work.
   double checkpoint_wall_interval = 600.0;
-  double progress_interval = 2.0;   // s of wall time between progress lines
-  double jam_interval = 0.1;        // s between jamming counts (rigs of two legs or more; 0: none)
+  double progress_interval = 2.0;  // s of wall time between progress lines
+  double jam_interval = 0.1;       // s between jamming counts (rigs of two legs or more; 0: none)
 };
 
 // A camera keyframe: the camera path passes through `eye` looking at `target` at `time`.
@@ -65,7 +65,7 @@ struct RenderDesc {
   bool enabled = false;
   int width = 1280, height = 720;
   double fps = 30.0;
-  std::string camera = "oblique";   // a preset, or "path" for the keyframes
+  std::string camera = "oblique";    // a preset, or "path" for the keyframes
   std::vector<CameraKey> keyframes;  // linear interpolation in time, held before and after
   std::string color = "bond_state";
   std::string format = "mp4";  // mp4 | png

@@ -128,7 +128,9 @@ class Section {
       c[i] = *f;
       if (!std::isfinite(c[i])) fail(n, k, "entry " + std::to_string(i) + " must be finite (is " + fmt(c[i]) + ")");
       if (std::abs(c[i]) > bound)
-        fail(n, k, "entry " + std::to_string(i) + " must lie within +-" + fmt(bound) + " " + unit + " (is " + fmt(c[i]) + ")");
+        fail(
+            n, k,
+            "entry " + std::to_string(i) + " must lie within +-" + fmt(bound) + " " + unit + " (is " + fmt(c[i]) + ")");
     }
     return {c[0], c[1], c[2]};
   }
@@ -156,13 +158,20 @@ class Section {
   }
   static const char* type_name(const toml::node& n) {
     switch (n.type()) {
-      case toml::node_type::string: return "a string";
-      case toml::node_type::integer: return "an integer";
-      case toml::node_type::floating_point: return "a number";
-      case toml::node_type::boolean: return "a boolean";
-      case toml::node_type::array: return "an array";
-      case toml::node_type::table: return "a table";
-      default: return "a date or time";
+      case toml::node_type::string:
+        return "a string";
+      case toml::node_type::integer:
+        return "an integer";
+      case toml::node_type::floating_point:
+        return "a number";
+      case toml::node_type::boolean:
+        return "a boolean";
+      case toml::node_type::array:
+        return "an array";
+      case toml::node_type::table:
+        return "a table";
+      default:
+        return "a date or time";
     }
   }
   const toml::table* t_;
@@ -171,10 +180,10 @@ class Section {
 };
 
 const auto positive = [](double v) { return v > 0; };
-const auto coord = [](double v) { return std::abs(v) <= 1e6; };   // plan coordinates, m
-const auto zr = [](double v) { return std::abs(v) <= 1e4; };      // heights, m
-const auto speed = [](double v) { return v >= 0 && v <= 50; };    // m/s
-const auto angle = [](double v) { return std::abs(v) <= 360; };   // degrees
+const auto coord = [](double v) { return std::abs(v) <= 1e6; };  // plan coordinates, m
+const auto zr = [](double v) { return std::abs(v) <= 1e4; };     // heights, m
+const auto speed = [](double v) { return v >= 0 && v <= 50; };   // m/s
+const auto angle = [](double v) { return std::abs(v) <= 360; };  // degrees
 const auto nonneg = [](double v) { return v >= 0; };
 
 toml::table parse_file(const fs::path& p, int depth) {
@@ -225,7 +234,8 @@ void apply_override(toml::table& t, const std::string& kv) {
     throw SceneError("--set " + kv + ": expected key=value, e.g. --set sheet.thickness=0.4");
   const std::string key = kv.substr(0, eq), val = kv.substr(eq + 1);
   if (key == "extends")
-    throw SceneError("--set " + kv + ": 'extends' cannot be set from the command line (it is read with the file); "
+    throw SceneError("--set " + kv +
+                     ": 'extends' cannot be set from the command line (it is read with the file); "
                      "name the base scene in the file, or run the base scene with --set");
   toml::table parsed;
   try {
@@ -248,16 +258,19 @@ void apply_override(toml::table& t, const std::string& kv) {
       if (parts[i].empty() || *end || idx < 0 || static_cast<std::size_t>(idx) >= ar->size())
         throw SceneError("--set " + kv + ": '" + parts[i] + "' is not an index of " + parts[i - 1] +
                          (ar->empty() ? std::string(" (it has no entries)")
-                                      : " (" + (ar->size() == 1 ? std::string("0, its only entry")
-                                                                : "0.." + std::to_string(ar->size() - 1)) + ")"));
+                                      : " (" +
+                                            (ar->size() == 1 ? std::string("0, its only entry")
+                                                             : "0.." + std::to_string(ar->size() - 1)) +
+                                            ")"));
       cur = &(*ar)[static_cast<std::size_t>(idx)];
     } else {
       throw SceneError("--set " + kv + ": '" + parts[i] + "' is not a table");
     }
   }
   toml::table* tb = cur->as_table();
-  if (!tb) throw SceneError("--set " + kv + ": '" + (parts.size() > 1 ? parts[parts.size() - 2] : key) +
-                            "' is an array; name an entry, e.g. legs.0.x");
+  if (!tb)
+    throw SceneError("--set " + kv + ": '" + (parts.size() > 1 ? parts[parts.size() - 2] : key) +
+                     "' is an array; name an entry, e.g. legs.0.x");
   tb->insert_or_assign(parts.back(), *parsed.get("v"));
 }
 
@@ -266,39 +279,52 @@ LegSpec read_leg(const toml::table* lt, const std::string& path, const std::stri
   LegSpec leg;
   leg.name = s.text("name", "leg" + std::to_string(index + 1));
   if (const std::string why = io::check_folder_name(leg.name); !why.empty())
-    s.fail(s.node("name"), "name", "a leg's name names its loads.csv columns and a run folder: " + why.substr(0, why.find(" (")));
+    s.fail(s.node("name"), "name",
+           "a leg's name names its loads.csv columns and a run folder: " + why.substr(0, why.find(" (")));
   const std::string type = s.text("type", "cylinder", {"cylinder", "cone", "truss"});
   leg.x = s.num("x", 0.0, coord, "within +-1e6 m");
   leg.y = s.num("y", 0.0, coord, "within +-1e6 m");
-  leg.orientation_deg = s.num("orientation_deg", 0.0, [](double v) { return std::abs(v) <= 360; }, "within +-360 degrees");
+  leg.orientation_deg = s.num(
+      "orientation_deg", 0.0, [](double v) { return std::abs(v) <= 360; }, "within +-360 degrees");
   if (type == "cylinder") {
     leg.type = LegSpec::Type::kCylinder;
-    leg.cylinder.diameter = s.num("diameter", 4.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
+    leg.cylinder.diameter = s.num(
+        "diameter", 4.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
     leg.cylinder.z_bottom = s.num("z_bottom", -12.0, zr, "within +-1e4 m");
-    leg.cylinder.z_top = s.num("z_top", 8.0, [&](double v) { return v > leg.cylinder.z_bottom && v <= 1e4; },
-                               "above z_bottom and at most 1e4 m");
+    leg.cylinder.z_top = s.num(
+        "z_top", 8.0, [&](double v) { return v > leg.cylinder.z_bottom && v <= 1e4; },
+        "above z_bottom and at most 1e4 m");
   } else if (type == "cone") {
     leg.type = LegSpec::Type::kCone;
     auto& c = leg.cone;
-    c.waterline_diameter = s.num("waterline_diameter", 2.85, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
-    c.slope_deg = s.num("slope_deg", 65.0, [](double v) { return v > 0 && v < 90; }, "between 0 and 90 degrees");
-    c.top_diameter = s.num("top_diameter", 1.6, [&](double v) { return v > 0 && v < c.waterline_diameter; },
-                           "positive and below waterline_diameter");
-    c.bottom_diameter = s.num("bottom_diameter", 4.0, [&](double v) { return v > c.waterline_diameter && v <= 1e3; },
-                              "above waterline_diameter (an upward-breaking cone widens downwards) and at most 1000 m");
+    c.waterline_diameter = s.num(
+        "waterline_diameter", 2.85, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
+    c.slope_deg = s.num(
+        "slope_deg", 65.0, [](double v) { return v > 0 && v < 90; }, "between 0 and 90 degrees");
+    c.top_diameter = s.num(
+        "top_diameter", 1.6, [&](double v) { return v > 0 && v < c.waterline_diameter; },
+        "positive and below waterline_diameter");
+    c.bottom_diameter = s.num(
+        "bottom_diameter", 4.0, [&](double v) { return v > c.waterline_diameter && v <= 1e3; },
+        "above waterline_diameter (an upward-breaking cone widens downwards) and at most 1000 m");
     c.z_waterline = s.num("z_waterline", 0.0, zr, "within +-1e4 m");
     c.z_bottom = s.num("z_bottom", -8.0, zr, "within +-1e4 m");
     c.z_top = s.num("z_top", 8.0, zr, "within +-1e4 m");
   } else {
     leg.type = LegSpec::Type::kTruss;
     auto& t = leg.truss;
-    t.chord_spacing = s.num("chord_spacing", 12.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
-    t.chord_diameter = s.num("chord_diameter", 0.9, [&](double v) { return v > 0 && v < t.chord_spacing; },
-                             "positive and below chord_spacing");
-    t.brace_diameter = s.num("brace_diameter", 0.4, [](double v) { return v > 0 && v <= 100; }, "in (0, 100] m");
-    t.bay_height = s.num("bay_height", 4.0, [](double v) { return v >= 0.01 && v <= 1e3; }, "in [0.01, 1000] m");
+    t.chord_spacing = s.num(
+        "chord_spacing", 12.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
+    t.chord_diameter = s.num(
+        "chord_diameter", 0.9, [&](double v) { return v > 0 && v < t.chord_spacing; },
+        "positive and below chord_spacing");
+    t.brace_diameter = s.num(
+        "brace_diameter", 0.4, [](double v) { return v > 0 && v <= 100; }, "in (0, 100] m");
+    t.bay_height = s.num(
+        "bay_height", 4.0, [](double v) { return v >= 0.01 && v <= 1e3; }, "in [0.01, 1000] m");
     t.z_bottom = s.num("z_bottom", -12.0, zr, "within +-1e4 m");
-    t.z_top = s.num("z_top", 8.0, [&](double v) { return v > t.z_bottom && v <= 1e4; }, "above z_bottom and at most 1e4 m");
+    t.z_top = s.num(
+        "z_top", 8.0, [&](double v) { return v > t.z_bottom && v <= 1e4; }, "above z_bottom and at most 1e4 m");
     // The generator makes members bay by bay: at most 10,000 bays a leg.
     if ((t.z_top - t.z_bottom) / t.bay_height > 1e4)
       s.fail(s.node("bay_height"), "bay_height", "gives more than 10,000 bays between z_bottom and z_top");
@@ -341,14 +367,19 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
   {
     Section s(top.sub("ice"), "ice", file);
     auto& m = d.ice;
-    m.density = s.num("density", 920.0, [](double v) { return v > 100 && v < 2000; }, "between 100 and 2000 kg/m^3");
+    m.density = s.num(
+        "density", 920.0, [](double v) { return v > 100 && v < 2000; }, "between 100 and 2000 kg/m^3");
     m.youngs_modulus = s.num("youngs_modulus", 1.0e9, positive, "positive (Pa)");
-    m.poisson = s.num("poisson", 0.33, [](double v) { return v >= 0 && v < 0.5; }, "in [0, 0.5)");
+    m.poisson = s.num(
+        "poisson", 0.33, [](double v) { return v >= 0 && v < 0.5; }, "in [0, 0.5)");
     m.flexural_strength = s.num("flexural_strength", 0.85e6, positive, "positive (Pa)");
     m.compressive_strength = s.num("compressive_strength", 2.0e6, positive, "positive (Pa)");
-    m.bond_radius_ratio = s.num("bond_radius_ratio", 1.0, [](double v) { return v > 0 && v <= 1; }, "in (0, 1]");
-    m.softening_ratio = s.num("softening_ratio", 1.5, [](double v) { return v > 1; }, "above 1");
-    m.restitution = s.num("restitution", 0.5, [](double v) { return v > 0 && v <= 1; }, "in (0, 1]");
+    m.bond_radius_ratio = s.num(
+        "bond_radius_ratio", 1.0, [](double v) { return v > 0 && v <= 1; }, "in (0, 1]");
+    m.softening_ratio = s.num(
+        "softening_ratio", 1.5, [](double v) { return v > 1; }, "above 1");
+    m.restitution = s.num(
+        "restitution", 0.5, [](double v) { return v > 0 && v <= 1; }, "in (0, 1]");
     m.friction = s.num("friction", 0.3, nonneg, "non-negative");
     m.tensile_factor = s.num("tensile_factor", 1.0, positive, "positive");
     m.shear_factor = s.num("shear_factor", 0.5, positive, "positive");
@@ -361,8 +392,9 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     sp.length = s.num("length", 20.0, positive, "positive (m)");
     sp.width = s.num("width", 15.0, positive, "positive (m)");
     sp.thickness = s.num("thickness", 0.5, positive, "positive (m)");
-    sp.diameter = s.num("particle_diameter", 0.25, [&](double v) { return v > 0 && v <= sp.thickness; },
-                        "positive and not larger than the ice thickness");
+    sp.diameter = s.num(
+        "particle_diameter", 0.25, [&](double v) { return v > 0 && v <= sp.thickness; },
+        "positive and not larger than the ice thickness");
     if (sp.length < 2 * sp.diameter || sp.width < 2 * sp.diameter)
       s.fail(s.node("length"), "length", "the sheet must be at least two particles long and wide");
     sp.origin.x = s.num("x", 0.0, coord, "within +-1e6 m");
@@ -375,13 +407,14 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     auto& w = d.water;
     w.enabled = s.boolean("enabled", true);
     w.level = s.num("level", 0.0, zr, "within +-1e4 m");
-    w.density = s.num("density", 1025.0, [](double v) { return v > 500 && v < 2000; }, "between 500 and 2000 kg/m^3");
+    w.density = s.num(
+        "density", 1025.0, [](double v) { return v > 500 && v < 2000; }, "between 500 and 2000 kg/m^3");
     if (w.enabled && d.ice.density >= w.density)
       s.fail(s.node("density"), "density", "must exceed the ice density, or the ice sinks");
     w.drag_cd = s.num("drag_coefficient", 0.005, nonneg, "non-negative");
     w.current = s.vec("current", {0, 0, 0}, true, 20.0, "m/s");
     w.model = s.text("buoyancy", "plate", {"plate", "sphere"}) == "plate" ? physics::kBuoyancyPlate
-                                                                            : physics::kBuoyancySphere;
+                                                                          : physics::kBuoyancySphere;
     w.heave_damping = s.num("heave_damping", 3.0, nonneg, "non-negative (1/s)");
     w.roll_damping = s.num("roll_damping", 3.0, nonneg, "non-negative (1/s)");
     s.finish();
@@ -390,15 +423,17 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     Section s(top.sub("drive"), "drive", file);
     d.drive.speed = s.num("speed", 0.0, speed, "in [0, 50] m/s");
     d.drive.direction_deg = s.num("direction_deg", 0.0, angle, "within +-360 degrees");
-    d.drive.band = s.num("band", 0.0, [&](double v) { return v >= 0 && v < d.sheet.spec.length; },
-                         "non-negative and shorter than the sheet");
+    d.drive.band = s.num(
+        "band", 0.0, [&](double v) { return v >= 0 && v < d.sheet.spec.length; },
+        "non-negative and shorter than the sheet");
     d.drive.ramp = s.num("ramp", 1.0, nonneg, "non-negative (s)");
     s.finish();
   }
   {
     Section s(top.sub("boundaries"), "boundaries", file);
-    d.boundaries.edge_band = s.num("edge_band", 0.0, [&](double v) { return v >= 0 && 2 * v < d.sheet.spec.width; },
-                                   "non-negative and below half the sheet width");
+    d.boundaries.edge_band = s.num(
+        "edge_band", 0.0, [&](double v) { return v >= 0 && 2 * v < d.sheet.spec.width; },
+        "non-negative and below half the sheet width");
     d.boundaries.edge_stiffness = s.num("edge_stiffness", 0.0, nonneg, "non-negative (N/m)");
     d.boundaries.edge_damping_ratio = s.num("edge_damping_ratio", 1.0, nonneg, "non-negative");
     s.finish();
@@ -407,7 +442,8 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     Section s(top.sub("structure"), "structure", file);
     d.structure.reference = s.vec("reference", {0, 0, -30}, false);
     d.structure.friction = s.num("friction", 0.1, nonneg, "non-negative");
-    d.structure.search_margin = s.num("search_margin", 0.5, [](double v) { return v >= 0 && v <= 100; }, "in [0, 100] m");
+    d.structure.search_margin = s.num(
+        "search_margin", 0.5, [](double v) { return v >= 0 && v <= 100; }, "in [0, 100] m");
     s.finish();
   }
   if (const toml::node* legs = top.node("legs")) {
@@ -423,8 +459,8 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
         throw SceneError(where(lt, file) + ": legs[" + std::to_string(i) + "] (" + leg.name + ") at (" +
                          std::to_string(leg.x) + ", " + std::to_string(leg.y) +
                          ") lies outside the ice's path (sheet spans y " + std::to_string(sp.origin.y) + " .. " +
-                         std::to_string(sp.origin.y + sp.width) + ", drifting in +x from x = " +
-                         std::to_string(sp.origin.x) + ")");
+                         std::to_string(sp.origin.y + sp.width) +
+                         ", drifting in +x from x = " + std::to_string(sp.origin.x) + ")");
       for (const auto& other : d.structure.legs)
         if (other.name == leg.name)
           throw SceneError(where(lt, file) + ": key 'legs[" + std::to_string(i) + "].name': '" + leg.name +
@@ -444,7 +480,8 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
       Section s((*a)[i].as_table(), "timeline[" + std::to_string(i) + "]", file);
       if (!(*a)[i].is_table()) top.fail(&(*a)[i], "timeline", "every entry must be a table");
       TimelineEvent e;
-      e.time = s.num("time", 0.0, [&](double v) { return v >= 0 && v >= last; }, "non-negative and in order");
+      e.time = s.num(
+          "time", 0.0, [&](double v) { return v >= 0 && v >= last; }, "non-negative and in order");
       last = e.time;
       e.set_drive = s.node("drive_speed") != nullptr || s.node("drive_direction_deg") != nullptr;
       e.drive_speed = s.num("drive_speed", d.drive.speed, speed, "in [0, 50] m/s");
@@ -457,20 +494,26 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
   }
   {
     Section s(top.sub("time"), "time", file);
-    d.time.duration = s.num("duration", 10.0, [](double v) { return v > 0 && v <= 1e7; }, "> 0 and at most 1e7 s");
+    d.time.duration = s.num(
+        "duration", 10.0, [](double v) { return v > 0 && v <= 1e7; }, "> 0 and at most 1e7 s");
     d.time.dt = s.num("dt", 0.0, nonneg, "non-negative (s; 0 for the stable step)");
-    d.numerics.dt_safety = s.num("dt_safety", 0.2, [](double v) { return v > 0 && v <= 0.5; }, "in (0, 0.5]");
+    d.numerics.dt_safety = s.num(
+        "dt_safety", 0.2, [](double v) { return v > 0 && v <= 0.5; }, "in (0, 0.5]");
     d.numerics.dt = d.time.dt;
-    d.time.lead = s.num("lead", 0.0, [](double v) { return v >= 0 && v <= 1e7; }, "in [0, 1e7] s");
+    d.time.lead = s.num(
+        "lead", 0.0, [](double v) { return v >= 0 && v <= 1e7; }, "in [0, 1e7] s");
     s.finish();
   }
   {
     Section s(top.sub("numerics"), "numerics", file);
-    d.numerics.skin_fraction = s.num("skin_fraction", 0.1, [](double v) { return v > 0 && v <= 1; }, "in (0, 1]");
+    d.numerics.skin_fraction = s.num(
+        "skin_fraction", 0.1, [](double v) { return v > 0 && v <= 1; }, "in (0, 1]");
     d.numerics.max_neighbors = s.integer("max_neighbors", 16, 12, 64);
     d.numerics.gravity = s.vec("gravity", {0, 0, -9.81}, false, 100.0, "m/s^2");
-    d.numerics.grid_margin = s.num("grid_margin", 5.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
-    d.numerics.grid_margin_z = s.num("grid_margin_z", 2.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
+    d.numerics.grid_margin = s.num(
+        "grid_margin", 5.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
+    d.numerics.grid_margin_z = s.num(
+        "grid_margin_z", 2.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
     d.numerics.damp_lin = s.num("linear_damping", 0.0, nonneg, "non-negative (1/s)");
     d.numerics.damp_rot = s.num("rotational_damping", 0.0, nonneg, "non-negative (1/s)");
     d.numerics.drive_ramp = d.drive.ramp;
@@ -494,7 +537,8 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     r.width = s.integer("width", 1280, 16, 7680);
     r.height = s.integer("height", 720, 16, 4320);
     if (r.width % 2 || r.height % 2) s.fail(s.node("width"), "width", "width and height must be even (H.264, yuv420p)");
-    r.fps = s.num("fps", 30.0, [](double v) { return v > 0 && v <= 240; }, "in (0, 240]");
+    r.fps = s.num(
+        "fps", 30.0, [](double v) { return v > 0 && v <= 240; }, "in (0, 240]");
     r.camera = s.text("camera", "oblique", {"top", "oblique", "side", "leg", "follow", "path"});
     if (const toml::node* kn = s.node("keyframes")) {
       const toml::array* a = kn->as_array();
@@ -504,7 +548,8 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
         if (!(*a)[i].is_table()) s.fail(&(*a)[i], "keyframes", "every entry must be a table");
         Section k((*a)[i].as_table(), "render.keyframes[" + std::to_string(i) + "]", file);
         CameraKey c;
-        c.time = k.num("time", 0.0, [&](double v) { return v >= 0 && v >= last; }, "non-negative and in order");
+        c.time = k.num(
+            "time", 0.0, [&](double v) { return v >= 0 && v >= last; }, "non-negative and in order");
         last = c.time;
         c.eye = k.vec("eye", {0, 0, 0}, false);
         c.target = k.vec("target", {0, 0, 0}, false);
@@ -619,8 +664,10 @@ std::string scene_to_toml(const SceneDesc& d) {
     tl.push_back(std::move(et));
   }
   if (!tl.empty()) t.insert("timeline", std::move(tl));
-  t.insert("time", toml::table{{"duration", d.time.duration}, {"dt", d.time.dt}, {"dt_safety", d.numerics.dt_safety},
-                                {"lead", d.time.lead}});
+  t.insert("time", toml::table{{"duration", d.time.duration},
+                               {"dt", d.time.dt},
+                               {"dt_safety", d.numerics.dt_safety},
+                               {"lead", d.time.lead}});
   t.insert("numerics", toml::table{{"skin_fraction", d.numerics.skin_fraction},
                                    {"max_neighbors", d.numerics.max_neighbors},
                                    {"gravity", vec3(d.numerics.gravity)},
@@ -636,7 +683,8 @@ std::string scene_to_toml(const SceneDesc& d) {
                                  {"jam_interval", d.output.jam_interval}});
   const auto& r = d.render;
   toml::array keys;
-  for (const auto& k : r.keyframes) keys.push_back(toml::table{{"time", k.time}, {"eye", vec3(k.eye)}, {"target", vec3(k.target)}});
+  for (const auto& k : r.keyframes)
+    keys.push_back(toml::table{{"time", k.time}, {"eye", vec3(k.eye)}, {"target", vec3(k.target)}});
   t.insert("render", toml::table{{"enabled", r.enabled},
                                  {"width", r.width},
                                  {"height", r.height},

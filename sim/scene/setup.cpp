@@ -18,7 +18,6 @@ physics::Vec3 drive_vector(double speed, double direction_deg) {
   return {speed * std::cos(a), speed * std::sin(a), 0.0};
 }
 
-
 Simulation build_simulation_checked(const SceneDesc& d);
 
 // Errors found while building (impossible combinations) name the scene file.
@@ -76,7 +75,8 @@ static std::string unreachable_leg(const SceneDesc& d, const LegSpec& leg, const
   const double ice_hi = d.water.level - draft + 1.5 * d.sheet.spec.thickness;
   char b[320];
   if (zhi < ice_lo || zlo > ice_hi) {
-    std::snprintf(b, sizeof b, "leg '%s' spans z %.3g .. %.3g m, clear of the ice (%.3g .. %.3g m): no load will act on it",
+    std::snprintf(b, sizeof b,
+                  "leg '%s' spans z %.3g .. %.3g m, clear of the ice (%.3g .. %.3g m): no load will act on it",
                   leg.name.c_str(), zlo, zhi, ice_lo, ice_hi);
     return b;
   }
@@ -122,8 +122,8 @@ Simulation build_simulation_checked(const SceneDesc& d) {
   {
     const double steps = d.time.duration / sim.params.step.dt;
     if (!(steps <= 1e12))
-      throw std::invalid_argument("keys 'time.duration' and 'time.dt': " + std::to_string(d.time.duration) + " s at dt = " +
-                                  std::to_string(sim.params.step.dt) + " s is more than 1e12 steps");
+      throw std::invalid_argument("keys 'time.duration' and 'time.dt': " + std::to_string(d.time.duration) +
+                                  " s at dt = " + std::to_string(sim.params.step.dt) + " s is more than 1e12 steps");
   }
   if (d.time.dt > 0) {
     const double limit = 0.5 * critical_time_step(sim.params);

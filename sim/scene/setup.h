@@ -10,9 +10,9 @@ struct Simulation {
   physics::SimParams params;
   StepperOptions options;
   SheetLayout layout;
-  double draft = 0;  // m, the sheet's initial floating draft
-  double grid_travel_m = 0;        // the longest drift of the ice over the run (drive, current)
-  double grid_travel_covered = 1;  // the fraction of it the search grid covers (fit_grid)
+  double draft = 0;                   // m, the sheet's initial floating draft
+  double grid_travel_m = 0;           // the longest drift of the ice over the run (drive, current)
+  double grid_travel_covered = 1;     // the fraction of it the search grid covers (fit_grid)
   std::vector<std::string> warnings;  // what the log and the summary should say (a leg the ice never reaches)
 };
 

@@ -186,8 +186,7 @@ Totals totals(const HostState& s, const physics::SimParams& p) {
     t.scale_l += m * physics::norm(physics::cross(s.x[i], s.v[i])) + I * physics::norm(s.w[i]);
   }
   for (std::size_t k = 0; k < s.bonds.size(); ++k)
-    t.energy += physics::bond_energy(p.bond, s.bonds[k].rest, s.bond_state[k], s.x[s.bonds[k].i],
-                                     s.x[s.bonds[k].j]);
+    t.energy += physics::bond_energy(p.bond, s.bonds[k].rest, s.bond_state[k], s.x[s.bonds[k].i], s.x[s.bonds[k].j]);
   return t;
 }
 }  // namespace
@@ -423,8 +422,8 @@ TEST_P(BackendTest, CantileverDeflectsAsEulerBernoulli) {
   const double eb = load * L * L * L / (3.0 * ei);
   EXPECT_NEAR(u_bd2 / eb, 1.0, 0.10) << "tip deflection " << u_bd2 << " m, Euler-Bernoulli " << eb
                                      << " m, E_eff A = " << ea << " N, steps " << steps;
-  std::printf("cantilever: deflection %.4e m, Euler-Bernoulli %.4e m (ratio %.3f), E_eff A %.4e N\n",
-              u_bd2, eb, u_bd2 / eb, ea);
+  std::printf("cantilever: deflection %.4e m, Euler-Bernoulli %.4e m (ratio %.3f), E_eff A %.4e N\n", u_bd2, eb,
+              u_bd2 / eb, ea);
 }
 
 // CPU-vs-CUDA: the same 10,000-particle torn sheet stepped 1000 steps on both backends
@@ -453,8 +452,8 @@ TEST(CpuVsCuda, TornSheetAgreesAfter1000Steps) {
   }
   EXPECT_EQ(differ, 0u) << "bonds broken on one backend only";
   EXPECT_GT(broken, 0u) << "the comparison should exercise fracture";
-  std::printf("cpu vs cuda: %zu particles, max |dx| %.3e m (largest displacement %.3e m), %zu broken bonds\n",
-              a.size(), worst, moved, broken);
+  std::printf("cpu vs cuda: %zu particles, max |dx| %.3e m (largest displacement %.3e m), %zu broken bonds\n", a.size(),
+              worst, moved, broken);
 }
 
 // The tangential spring of a contact is carried across neighbour-list rebuilds: two pressed

@@ -239,8 +239,8 @@ TEST_P(LegTest, LegImpulseEqualsIceMomentumChange) {
   const Vec3 dp = p1 - p0;
   EXPECT_GT(physics::norm(dp), 0.05 * physics::norm(p0)) << "the leg should change the ice's momentum";
   EXPECT_LT(physics::norm(impulse + dp), 0.01 * physics::norm(dp))
-      << "impulse (" << impulse.x << ", " << impulse.y << ", " << impulse.z << ") vs -dp (" << -dp.x << ", "
-      << -dp.y << ", " << -dp.z << ")";
+      << "impulse (" << impulse.x << ", " << impulse.y << ", " << impulse.z << ") vs -dp (" << -dp.x << ", " << -dp.y
+      << ", " << -dp.z << ")";
 }
 
 // A compliant leg is a mass-spring-damper: under the ice's push it moves along its degree of
@@ -316,7 +316,8 @@ TEST_P(LegTest, JamCountsFloesOnTwoLegsAndIceBetweenThem) {
   const auto zone = io::jam_zone(o.structure);
   ASSERT_EQ(zone.size(), 4u) << "two legs: the rectangle between their axes";
   std::size_t inside = 0;
-  for (const auto& x : s.x) inside += std::abs(x.y) <= 0.5 && x.x > o.structure.legs[0].x && x.x < o.structure.legs[1].x;
+  for (const auto& x : s.x)
+    inside += std::abs(x.y) <= 0.5 && x.x > o.structure.legs[0].x && x.x < o.structure.legs[1].x;
   {
     auto st = make_stepper(backend_, s, p, o);
     const JamStats j = st->jam_stats(zone, 0.25 * p.particle.radius);

@@ -39,14 +39,37 @@ extern "C" void on_alarm(int) {
   _exit(3);
 }
 
-const char* kExtremes[] = {"nan", "inf", "-inf", "-1", "0", "1e308", "-1e308", "1e-308", "2147483648",
-                           "9223372036854775807", "-0.0", "1e12", "3", "\"x\"", "[]", "[1,2,3,4]", "true", "{}"};
-const char* kLines[] = {"[scene]", "name = \"../x\"", "[[legs]]", "type = \"truss\"", "type = \"cone\"", "[sheet]",
-                        "length = 1e9", "particle_diameter = 1e-6", "[time]", "dt = 1e-40", "duration = 1e30",
-                        "[water]", "current = [nan, 1]", "[render]", "camera = \"path\"", "[[render.keyframes]]",
-                        "[[timeline]]", "time = -1", "extends = \"quickstart.toml\"", "extends = \".\"",
-                        "[legs.compliant]", "direction = [0, 0]", "[numerics]", "max_neighbors = 100000",
-                        "x = 1e7", "chord_spacing = 0.0001", "[output]", "snapshot_interval = 1e-12"};
+const char* kExtremes[] = {
+    "nan",  "inf",  "-inf", "-1",    "0",  "1e308",     "-1e308", "1e-308", "2147483648", "9223372036854775807",
+    "-0.0", "1e12", "3",    "\"x\"", "[]", "[1,2,3,4]", "true",   "{}"};
+const char* kLines[] = {"[scene]",
+                        "name = \"../x\"",
+                        "[[legs]]",
+                        "type = \"truss\"",
+                        "type = \"cone\"",
+                        "[sheet]",
+                        "length = 1e9",
+                        "particle_diameter = 1e-6",
+                        "[time]",
+                        "dt = 1e-40",
+                        "duration = 1e30",
+                        "[water]",
+                        "current = [nan, 1]",
+                        "[render]",
+                        "camera = \"path\"",
+                        "[[render.keyframes]]",
+                        "[[timeline]]",
+                        "time = -1",
+                        "extends = \"quickstart.toml\"",
+                        "extends = \".\"",
+                        "[legs.compliant]",
+                        "direction = [0, 0]",
+                        "[numerics]",
+                        "max_neighbors = 100000",
+                        "x = 1e7",
+                        "chord_spacing = 0.0001",
+                        "[output]",
+                        "snapshot_interval = 1e-12"};
 
 std::string mutate(std::string s, std::mt19937_64& rng) {
   auto pick = [&](std::size_t n) { return n ? static_cast<std::size_t>(rng() % n) : 0; };
@@ -74,13 +97,22 @@ std::string mutate(std::string s, std::mt19937_64& rng) {
         if (lines.empty()) lines.push_back("");
         const std::size_t i = pick(lines.size());
         switch (rng() % 5) {
-          case 0: lines.insert(lines.begin() + static_cast<long>(i), lines[pick(lines.size())]); break;
-          case 1: std::swap(lines[i], lines[pick(lines.size())]); break;
-          case 2: lines.erase(lines.begin() + static_cast<long>(i)); break;
-          case 3: lines.insert(lines.begin() + static_cast<long>(i), kLines[pick(std::size(kLines))]); break;
+          case 0:
+            lines.insert(lines.begin() + static_cast<long>(i), lines[pick(lines.size())]);
+            break;
+          case 1:
+            std::swap(lines[i], lines[pick(lines.size())]);
+            break;
+          case 2:
+            lines.erase(lines.begin() + static_cast<long>(i));
+            break;
+          case 3:
+            lines.insert(lines.begin() + static_cast<long>(i), kLines[pick(std::size(kLines))]);
+            break;
           default: {  // replace the value of a key = value line by an extreme
             const auto eq = lines[i].find('=');
-            if (eq != std::string::npos) lines[i] = lines[i].substr(0, eq + 1) + " " + kExtremes[pick(std::size(kExtremes))];
+            if (eq != std::string::npos)
+              lines[i] = lines[i].substr(0, eq + 1) + " " + kExtremes[pick(std::size(kExtremes))];
           }
         }
         s.clear();
@@ -99,10 +131,14 @@ int main(int argc, char** argv) {
   unsigned long long seed = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--inputs" && i + 1 < argc) inputs = std::atoll(argv[++i]);
-    else if (a == "--seed" && i + 1 < argc) seed = std::strtoull(argv[++i], nullptr, 10);
-    else if (a == "--keep-failure" && i + 1 < argc) g_keep = argv[++i];
-    else dirs.emplace_back(a);
+    if (a == "--inputs" && i + 1 < argc)
+      inputs = std::atoll(argv[++i]);
+    else if (a == "--seed" && i + 1 < argc)
+      seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--keep-failure" && i + 1 < argc)
+      g_keep = argv[++i];
+    else
+      dirs.emplace_back(a);
   }
   std::vector<std::string> seeds;
   for (const auto& d : dirs)
@@ -122,7 +158,8 @@ int main(int argc, char** argv) {
   fs::create_directories(work);
   for (const auto& d : dirs)
     for (const auto& e : fs::directory_iterator(d))
-      if (e.path().extension() == ".toml") fs::copy_file(e.path(), work / e.path().filename(), fs::copy_options::overwrite_existing);
+      if (e.path().extension() == ".toml")
+        fs::copy_file(e.path(), work / e.path().filename(), fs::copy_options::overwrite_existing);
   signal(SIGALRM, on_alarm);
   std::mt19937_64 rng(seed);
   long long accepted = 0, refused = 0, built = 0;
@@ -137,10 +174,12 @@ int main(int argc, char** argv) {
       ++accepted;
       const std::string resolved = icedem::scene::scene_to_toml(d);
       std::ofstream(work / "resolved.toml", std::ios::trunc) << resolved;
-      const std::string again = icedem::scene::scene_to_toml(icedem::scene::load_scene((work / "resolved.toml").string()));
+      const std::string again =
+          icedem::scene::scene_to_toml(icedem::scene::load_scene((work / "resolved.toml").string()));
       if (again != resolved) {
         std::ofstream(g_keep) << g_current;
-        std::cerr << "scene_fuzz: input " << k << ": the resolved scene does not load to the same text; saved " << g_keep << "\n";
+        std::cerr << "scene_fuzz: input " << k << ": the resolved scene does not load to the same text; saved "
+                  << g_keep << "\n";
         return 1;
       }
       const double cells = d.sheet.spec.length * d.sheet.spec.width / (d.sheet.spec.diameter * d.sheet.spec.diameter);
@@ -155,15 +194,17 @@ int main(int argc, char** argv) {
       ++refused;
     } catch (const std::exception& e) {
       std::ofstream(g_keep) << g_current;
-      std::cerr << "scene_fuzz: input " << k << " threw " << typeid(e).name() << ": " << e.what() << "; saved " << g_keep << "\n";
+      std::cerr << "scene_fuzz: input " << k << " threw " << typeid(e).name() << ": " << e.what() << "; saved "
+                << g_keep << "\n";
       return 1;
     }
     alarm(0);
   }
   fs::remove_all(work);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("scene_fuzz: %lld inputs (seed %llu) in %.1f s: %lld accepted (%lld built), %lld refused with a message; no "
-              "crash, hang, sanitizer report or stray exception\n",
-              inputs, seed, s, accepted, built, refused);
+  std::printf(
+      "scene_fuzz: %lld inputs (seed %llu) in %.1f s: %lld accepted (%lld built), %lld refused with a message; no "
+      "crash, hang, sanitizer report or stray exception\n",
+      inputs, seed, s, accepted, built, refused);
   return 0;
 }

@@ -36,6 +36,7 @@ TEST(VideoRecorder, BondsBrokenBeforeTheRecordingAreNotShownAsJustBroken) {
     // Control: a recording started from the intact sheet sees the same bonds break now.
     app::VideoRecorder fresh(t.scene, t.sim.state, *st, "", false);
     fresh.render_only(*st, rgb);
-    EXPECT_GT(test::magenta_pixels(rgb), 100u) << "the just-broken bonds were not drawn: the check above proves nothing";
+    EXPECT_GT(test::magenta_pixels(rgb), 100u)
+        << "the just-broken bonds were not drawn: the check above proves nothing";
   }
 }

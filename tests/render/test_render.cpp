@@ -217,7 +217,9 @@ TEST_F(RenderTest, KeyframedCameraPathPassesThroughKeys) {
   s.path = {{0.0, {-5.f, -6.f, 4.f}, {0.f, 0.f, 0.f}}, {2.0, {6.f, -6.f, 3.f}, {1.6f, 0.f, 0.f}}};
   Renderer r(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
   r.upload(p.pos.data(), p.key.data(), p.bond.data());
-  for (auto [t, target] : {std::pair{0.0, Vec3f{0.f, 0.f, 0.f}}, {1.0, Vec3f{0.8f, 0.f, 0.f}}, {2.0, Vec3f{1.6f, 0.f, 0.f}},
+  for (auto [t, target] : {std::pair{0.0, Vec3f{0.f, 0.f, 0.f}},
+                           {1.0, Vec3f{0.8f, 0.f, 0.f}},
+                           {2.0, Vec3f{1.6f, 0.f, 0.f}},
                            {5.0, Vec3f{1.6f, 0.f, 0.f}}}) {
     r.draw(t, 0.f, {0, 0, 0});
     const auto px = r.project(target);

@@ -12,8 +12,7 @@ TEST(BondLaw, SofteningFactorIsSecantOfEnvelope) {
   EXPECT_DOUBLE_EQ(softening_envelope(1.0, 1.5), 1.0);
   EXPECT_DOUBLE_EQ(softening_envelope(1.25, 1.5), 0.5);
   EXPECT_DOUBLE_EQ(softening_envelope(1.5, 1.5), 0.0);
-  for (double r : {1.0, 1.1, 1.25, 1.4})
-    EXPECT_NEAR(softening_factor(r, 1.5) * r, softening_envelope(r, 1.5), 1e-14);
+  for (double r : {1.0, 1.1, 1.25, 1.4}) EXPECT_NEAR(softening_factor(r, 1.5) * r, softening_envelope(r, 1.5), 1e-14);
   EXPECT_EQ(softening_factor(1.6, 1.5), 0.0);
 }
 

@@ -26,10 +26,10 @@ TEST(FloeSizes, ParentLeftOutExtentsAlongAndAcrossTheDrift) {
   const double D = 0.25;
   HostState s;
   std::vector<int> label;
-  row(s, label, 8, 0.0, 0.0, D, 0);     // parent: its first particle is driven
-  row(s, label, 4, 5.0, 0.0, D, 8);     // floe A: 4 along x, 1 across
-  row(s, label, 4, 5.0, D, D, 8);       // floe A, second row: 4 x 2
-  row(s, label, 1, 9.0, 0.0, D, 16);    // a single particle: rubble under a cut of 2
+  row(s, label, 8, 0.0, 0.0, D, 0);   // parent: its first particle is driven
+  row(s, label, 4, 5.0, 0.0, D, 8);   // floe A: 4 along x, 1 across
+  row(s, label, 4, 5.0, D, D, 8);     // floe A, second row: 4 x 2
+  row(s, label, 1, 9.0, 0.0, D, 16);  // a single particle: rubble under a cut of 2
   s.flags[0] = kParticleDriven;
   long long parent = 0;
   const auto floes = io::measure_floes(label, s, 10.0, D, 1, {1, 0, 0}, &parent);

@@ -6,9 +6,7 @@
 
 using namespace icedem::iso;
 
-TEST(Iso19906, CrushingRegression) {
-  EXPECT_NEAR(crushing(5.0, 1.0, 2.2e6) / 8.50271e6, 1.0, 1e-4);
-}
+TEST(Iso19906, CrushingRegression) { EXPECT_NEAR(crushing(5.0, 1.0, 2.2e6) / 8.50271e6, 1.0, 1e-4); }
 
 namespace {
 SlopingInput icefloe_cone() {

@@ -47,8 +47,7 @@ TEST(SheetBuilder, EveryTouchingPairBondedAtMostTwelve) {
   // Brute force: bonded pairs are exactly the pairs at distance D.
   std::size_t touching = 0;
   for (int i = 0; i < n; ++i)
-    for (int j = i + 1; j < n; ++j)
-      touching += physics::norm(s.x[j] - s.x[i]) < spec.diameter * (1 + 1e-6);
+    for (int j = i + 1; j < n; ++j) touching += physics::norm(s.x[j] - s.x[i]) < spec.diameter * (1 + 1e-6);
   EXPECT_EQ(touching, s.bonds.size());
   // No two spheres overlap and all lie inside the sheet's footprint.
   for (int i = 0; i < n; ++i) {

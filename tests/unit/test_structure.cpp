@@ -44,7 +44,10 @@ Closest brute_closest(Vec3 A, Vec3 B, double r0, double r1, Vec3 P) {
     const double g = (std::sqrt(5.0) - 1) / 2;
     for (int it = 0; it < 100; ++it) {
       const double c = b - g * (b - a), d = a + g * (b - a);
-      if (d2(c) < d2(d)) b = d; else a = c;
+      if (d2(c) < d2(d))
+        b = d;
+      else
+        a = c;
     }
     const double u = 0.5 * (a + b);
     if (d2(u) < best) {

@@ -79,7 +79,9 @@ struct Exec {
     }
   }
 
-  void post_copy(const void* src, std::size_t bytes) { staged_.assign(static_cast<const char*>(src), static_cast<const char*>(src) + bytes); }
+  void post_copy(const void* src, std::size_t bytes) {
+    staged_.assign(static_cast<const char*>(src), static_cast<const char*>(src) + bytes);
+  }
   void wait_copy(void* dst) { std::memcpy(dst, staged_.data(), staged_.size()); }
   void sync() {}
   // Wall time of `body`, ms.

@@ -41,8 +41,7 @@ double copy_bandwidth() {
   return 2.0 * bytes / best;
 }
 
-std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p,
-                                      const StepperOptions& o) {
+std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p, const StepperOptions& o) {
   return std::make_unique<StepperCore<Exec>>(s, p, o);
 }
 

@@ -59,14 +59,13 @@ struct Exec {
     ICEDEM_CUDA_CHECK(cudaGetLastError());
   }
 
-  void sort_pairs(const unsigned* keys_in, unsigned* keys_out, const int* vals_in, int* vals_out, int n,
-                  int key_bits) {
+  void sort_pairs(const unsigned* keys_in, unsigned* keys_out, const int* vals_in, int* vals_out, int n, int key_bits) {
     std::size_t need = 0;
-    ICEDEM_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, need, keys_in, keys_out, vals_in, vals_out, n, 0,
-                                                      key_bits));
+    ICEDEM_CUDA_CHECK(
+        cub::DeviceRadixSort::SortPairs(nullptr, need, keys_in, keys_out, vals_in, vals_out, n, 0, key_bits));
     reserve(need);
-    ICEDEM_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(temp_.data(), need, keys_in, keys_out, vals_in, vals_out,
-                                                      n, 0, key_bits));
+    ICEDEM_CUDA_CHECK(
+        cub::DeviceRadixSort::SortPairs(temp_.data(), need, keys_in, keys_out, vals_in, vals_out, n, 0, key_bits));
   }
 
   void inclusive_scan(const int* in, int* out, int n) {
@@ -86,11 +85,11 @@ struct Exec {
       seg_len_ = len;
     }
     std::size_t need = 0;
-    ICEDEM_CUDA_CHECK(cub::DeviceSegmentedReduce::Sum(nullptr, need, in, out, segments, offsets_.data(),
-                                                      offsets_.data() + 1));
+    ICEDEM_CUDA_CHECK(
+        cub::DeviceSegmentedReduce::Sum(nullptr, need, in, out, segments, offsets_.data(), offsets_.data() + 1));
     reserve(need);
-    ICEDEM_CUDA_CHECK(cub::DeviceSegmentedReduce::Sum(temp_.data(), need, in, out, segments, offsets_.data(),
-                                                      offsets_.data() + 1));
+    ICEDEM_CUDA_CHECK(
+        cub::DeviceSegmentedReduce::Sum(temp_.data(), need, in, out, segments, offsets_.data(), offsets_.data() + 1));
   }
 
   void post_copy(const void* src, std::size_t bytes) {
@@ -174,8 +173,7 @@ std::string device_name(int dev) {
   return prop.name;
 }
 
-std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p,
-                                      const StepperOptions& o) {
+std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p, const StepperOptions& o) {
   return std::make_unique<StepperCore<Exec>>(s, p, o);
 }
 

@@ -42,8 +42,8 @@ struct FloeJump {
 // polygon (counter-clockwise), and how close to a member counts as touching it.
 struct JamZone {
   double x[kMaxLegs], y[kMaxLegs];
-  int vertices;      // 0: no zone
-  double reach;      // a particle touches a member within this gap, m
+  int vertices;  // 0: no zone
+  double reach;  // a particle touches a member within this gap, m
 };
 
 ICEDEM_HD ICEDEM_INLINE bool in_zone(const JamZone& z, double px, double py) {

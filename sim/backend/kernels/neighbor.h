@@ -49,8 +49,7 @@ struct CellRanges {
 // order of the 27-cell search (paper step 2): cells z, y, x, then sorted position.
 template <class Visit>
 ICEDEM_HD ICEDEM_INLINE void for_each_candidate(const Vec3* x, const NeighborView& nb, const BondView& b,
-                                                const physics::GridParams& g, double cutoff2, int i,
-                                                Visit&& visit) {
+                                                const physics::GridParams& g, double cutoff2, int i, Visit&& visit) {
   int cx, cy, cz;
   physics::cell_coords(g, x[i], cx, cy, cz);
   for (int dz = -1; dz <= 1; ++dz) {

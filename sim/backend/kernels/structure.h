@@ -18,8 +18,8 @@ ICEDEM_HD ICEDEM_INLINE long long member_bucket(const StructureView& s, Vec3 x) 
 // Contacts of one particle with the members in its bucket (physics::steel_contact). On record
 // steps each leg's share goes straight into this particle's entries of `loads` (no other
 // thread touches them, zeroed first): the load on the leg is minus the force on the ice.
-ICEDEM_HD ICEDEM_INLINE void structure_force(const StructureView& s, const physics::StructureParams& sp,
-                                             double radius, int i, int n, const Kin& a, Vec3& ft, Vec3& tt) {
+ICEDEM_HD ICEDEM_INLINE void structure_force(const StructureView& s, const physics::StructureParams& sp, double radius,
+                                             int i, int n, const Kin& a, Vec3& ft, Vec3& tt) {
   if (s.record)
     for (int c = 0; c < 6 * s.n_legs; ++c) s.loads[static_cast<long long>(c) * n + i] = 0.f;
   const long long b = member_bucket(s, a.x);

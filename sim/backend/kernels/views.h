@@ -42,9 +42,9 @@ struct StructureView {
   const int* bucket_start;  // buckets + 1
   const int* bucket_members;
   physics::GridParams grid;
-  const Vec3* leg_offset;    // rigid displacement of each leg (compliant legs)
+  const Vec3* leg_offset;  // rigid displacement of each leg (compliant legs)
   const Vec3* leg_velocity;
-  float* loads;              // [leg * 6 + c][particle]: F (3) and M about `reference` (3) on legs
+  float* loads;  // [leg * 6 + c][particle]: F (3) and M about `reference` (3) on legs
   Vec3 reference;
   int n_members;
   int n_legs;
@@ -122,37 +122,37 @@ ICEDEM_HD ICEDEM_INLINE void for_each_bond(const BondView& b, int i, Visit&& vis
 // double-buffered; the reverse rows give each particle the slots where it is L_n, so that
 // it can compute those pairs itself.
 struct NeighborView {
-  unsigned* cell_key;    // per particle, then sorted
+  unsigned* cell_key;  // per particle, then sorted
   int* sorted_id;
-  int* cell_start;       // I_p^min per cell (Fig. 7b), -1 when empty
-  int* cell_end;         // I_p^max + 1 per cell
-  int* n_jgi;            // count of neighbours j > i
-  int* s_jgi;            // n + 1 entries: s_jgi[i + 1] = sum_{m <= i} n_jgi[m] (eq. 2)
-  int* l_p;              // L_p[I_list] = i
-  int* l_n;              // L_n[I_list] = j
-  const Vec3f* spring;   // tangential contact history per slot, read
-  Vec3f* spring_next;    // written by the slot's owner (L_p)
-  int* rev_count;        // per particle: slots where it is L_n
-  int* rev_start;        // n + 1
+  int* cell_start;      // I_p^min per cell (Fig. 7b), -1 when empty
+  int* cell_end;        // I_p^max + 1 per cell
+  int* n_jgi;           // count of neighbours j > i
+  int* s_jgi;           // n + 1 entries: s_jgi[i + 1] = sum_{m <= i} n_jgi[m] (eq. 2)
+  int* l_p;             // L_p[I_list] = i
+  int* l_n;             // L_n[I_list] = j
+  const Vec3f* spring;  // tangential contact history per slot, read
+  Vec3f* spring_next;   // written by the slot's owner (L_p)
+  int* rev_count;       // per particle: slots where it is L_n
+  int* rev_start;       // n + 1
   int* rev_slot;
   int max_nei;
-  int capacity;          // slots allocated
+  int capacity;  // slots allocated
 };
 
 // Host-visible run status, written by the check and build functors.
 enum StepError : int {
   kErrorNone = 0,
-  kErrorNonFinite = 1,     // a particle's position or velocity is not finite
-  kErrorTooFast = 2,       // a particle moves faster than the blow-up limit
-  kErrorNeighbors = 3,     // a particle has more neighbours than max_neighbors
-  kErrorListSlots = 4,     // the list build needs more slots than are allocated
+  kErrorNonFinite = 1,  // a particle's position or velocity is not finite
+  kErrorTooFast = 2,    // a particle moves faster than the blow-up limit
+  kErrorNeighbors = 3,  // a particle has more neighbours than max_neighbors
+  kErrorListSlots = 4,  // the list build needs more slots than are allocated
 };
 struct StepStatus {
-  int rebuild;          // 1: some particle may soon leave its skin
-  int error;            // StepError
-  int error_particle;   // first offending particle, -1 none
-  int max_count;        // largest per-particle neighbour count seen at the last build
-  int list_total;       // slots used by the last build
+  int rebuild;         // 1: some particle may soon leave its skin
+  int error;           // StepError
+  int error_particle;  // first offending particle, -1 none
+  int max_count;       // largest per-particle neighbour count seen at the last build
+  int list_total;      // slots used by the last build
 };
 static_assert(sizeof(StepStatus) == 20, "the fields table's status row is 20 bytes");
 

@@ -40,10 +40,21 @@ class NeighborList {
 
   // The view of the current list; `spring` is read, `spring_next` written by the force pass.
   kernels::NeighborView view() {
-    return {key_.data(),        id_.data(),          cell_start_.data(),         cell_end_.data(),
-            n_jgi_.data(),      s_jgi_[cur_].data(), l_p_.data(),                l_n_[cur_].data(),
-            spring_[sp_cur_].data(), spring_[sp_cur_ ^ 1].data(), rev_count_.data(), rev_start_.data(),
-            rev_slot_.data(),   p_.max_neighbors,    static_cast<int>(capacity_)};
+    return {key_.data(),
+            id_.data(),
+            cell_start_.data(),
+            cell_end_.data(),
+            n_jgi_.data(),
+            s_jgi_[cur_].data(),
+            l_p_.data(),
+            l_n_[cur_].data(),
+            spring_[sp_cur_].data(),
+            spring_[sp_cur_ ^ 1].data(),
+            rev_count_.data(),
+            rev_start_.data(),
+            rev_slot_.data(),
+            p_.max_neighbors,
+            static_cast<int>(capacity_)};
   }
   // After a force pass: the springs it wrote are current.
   void swap_springs() { sp_cur_ ^= 1; }
@@ -139,8 +150,8 @@ class NeighborList {
   std::size_t device_bytes() const {
     std::size_t b = 0;
     auto add = [&b](const auto&... bufs) { ((b += bufs.bytes()), ...); };
-    add(key_, key_sorted_, id_, id_sorted_, cell_start_, cell_end_, n_jgi_, l_p_, s_jgi_[0], s_jgi_[1], l_n_[0], l_n_[1],
-        spring_[0], spring_[1], rev_count_, rev_start_, rev_slot_, cursor_);
+    add(key_, key_sorted_, id_, id_sorted_, cell_start_, cell_end_, n_jgi_, l_p_, s_jgi_[0], s_jgi_[1], l_n_[0],
+        l_n_[1], spring_[0], spring_[1], rev_count_, rev_start_, rev_slot_, cursor_);
     return b;
   }
 

@@ -181,7 +181,7 @@ class Particles {
   Buf<physics::Vec3f> x_ref_;
   Buf<int> bi_, bj_, own_start_, in_start_, in_bond_;
   Buf<double> rest_;
-  Buf<float> bstate_;   // kBondStateFloats x bonds (BondView)
+  Buf<float> bstate_;  // kBondStateFloats x bonds (BondView)
   Buf<unsigned char> bstatus_;
   Buf<float> partner_;  // kPartnerFloats x bonds
 };

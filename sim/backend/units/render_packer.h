@@ -19,9 +19,16 @@ class RenderPacker {
 
   void pack(const RenderPack& r, kernels::ParticleView pv, const kernels::BondView& b, const int* floe,
             const physics::SimParams& p) {
-    exec_.for_each(std::max(pv.n, b.n),
-                   kernels::PackRender{pv, b, {r.pos_radius, r.key, r.bond_state}, floe, r.origin, p.particle.radius,
-                                       p.bond.soft_ratio, p.water.level, r.mode, r.frame});
+    exec_.for_each(std::max(pv.n, b.n), kernels::PackRender{pv,
+                                                            b,
+                                                            {r.pos_radius, r.key, r.bond_state},
+                                                            floe,
+                                                            r.origin,
+                                                            p.particle.radius,
+                                                            p.bond.soft_ratio,
+                                                            p.water.level,
+                                                            r.mode,
+                                                            r.frame});
   }
 
   // The same into host arrays; `bonds` keeps its codes between calls (the frame of breaking).

@@ -27,8 +27,9 @@ class Structures {
     if (n_members_ > 0 && !(p.structure.kn > 0))
       throw std::invalid_argument("SimParams.structure is unset: set it with structure_contact_params()");
     if (n_members_ > 0 && st.friction != p.structure.friction)
-      throw std::invalid_argument("Structure.friction differs from SimParams.structure.friction: set "
-                                  "SimParams.structure = structure_contact_params(params, structure.friction)");
+      throw std::invalid_argument(
+          "Structure.friction differs from SimParams.structure.friction: set "
+          "SimParams.structure = structure_contact_params(params, structure.friction)");
     bucket(st, p.particle.radius);
     legs(st);
   }
@@ -38,9 +39,10 @@ class Structures {
   bool compliant() const { return compliant_; }
 
   kernels::StructureView view(bool record) {
-    return {members_.data(), bucket_start_.data(), bucket_members_.data(), bucket_grid_,
-            leg_offset_.data(), leg_velocity_.data(), loads_.data(), reference_, n_members_,
-            n_legs_, record ? 1 : 0};
+    return {members_.data(), bucket_start_.data(), bucket_members_.data(),
+            bucket_grid_,    leg_offset_.data(),   leg_velocity_.data(),
+            loads_.data(),   reference_,           n_members_,
+            n_legs_,         record ? 1 : 0};
   }
 
   // After a record step's force pass: sum each leg's shares, advance compliant legs, and
