@@ -52,6 +52,8 @@ struct SummaryWindow {
 };
 std::string window_name(const SummaryWindow& w);  // "6-30s", "0-12s", "6s-end"
 int summarise_run(const std::string& dir, bool force, const SummaryWindow& w = {});
+// "673 x 364 x 17 cells of 0.275 m, covering 100% of the ice's 75 m drift" (icedem info, log).
+std::string grid_description(const scene::Simulation& sim);
 int info_scene(const std::string& scene, const std::vector<std::string>& sets);
 int validate_scene(const std::string& scene, const std::vector<std::string>& sets);
 
