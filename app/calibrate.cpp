@@ -2,7 +2,7 @@
 
 #include <cstdio>
 
-#include "sim/core/calibration.h"
+#include "sim/calibration/calibration.h"
 #include "sim/scene/scene_toml.h"
 
 namespace icedem::app {

@@ -31,9 +31,7 @@ struct Periodic {
   long long next = 0;
   bool on() const { return interval > 0; }
   // The step the next occurrence falls on (LLONG_MAX when off).
-  long long due(const StepClock& c) const {
-    return on() ? c.step_at(static_cast<double>(next) * interval) : LLONG_MAX;
-  }
+  long long due(const StepClock& c) const { return on() ? c.step_at(static_cast<double>(next) * interval) : LLONG_MAX; }
   bool is_due(const StepClock& c, long long done) const { return on() && done >= due(c); }
 };
 

@@ -148,8 +148,8 @@ std::string plan_new(const RunOptions& o, RunPlan& r) {
 std::string gpu_memory_refusal(const RunOptions& o, const RunPlan& r, const scene::Simulation& sim, Backend b) {
   if (!(b == Backend::kCuda || (b == Backend::kAuto && cuda_available()))) return "";
   std::size_t free_b = 0, total_b = 0;
-  const double need =
-      double(estimate_device_bytes(expected_sizes(sim.state.size(), sim.state.bonds.size(), sim.params, r.d.structure)));
+  const double need = double(
+      estimate_device_bytes(expected_sizes(sim.state.size(), sim.state.bonds.size(), sim.params, r.d.structure)));
   if (!cuda_memory(free_b, total_b) || need <= 0.95 * free_b) return "";
   std::ostringstream m;
   m << (r.resuming ? o.resume : o.scene) << ": the scene needs about " << need / 1e9 << " GB of GPU memory, "
@@ -207,16 +207,16 @@ class RunSession {
     }
     log_->line("backend ", backend_name(st_->backend()), " on ", st_->device_name());
     log_->line(sim_.state.size(), " particles, ", sim_.state.bonds.size(), " bonds, ", d_.structure.legs.size(),
-               d_.structure.legs.size() == 1 ? " leg" : " legs", ", dt ", p_.step.dt, " s, duration ",
-               d_.time.duration, " s");
+               d_.structure.legs.size() == 1 ? " leg" : " legs", ", dt ", p_.step.dt, " s, duration ", d_.time.duration,
+               " s");
     log_->line("search grid ", grid_description(sim_));
     for (const auto& w : sim_.warnings) log_->line("warning: ", w);
   }
 
   void open_outputs() {
-    loads_ = std::make_unique<io::LoadWriter>((out_ / "loads.csv").string(), d_.structure.legs,
-                                              r_.resuming ? st_->time() : -1.0,
-                                              r_.resuming ? &r_.cr.record.loads : nullptr);
+    loads_ =
+        std::make_unique<io::LoadWriter>((out_ / "loads.csv").string(), d_.structure.legs,
+                                         r_.resuming ? st_->time() : -1.0, r_.resuming ? &r_.cr.record.loads : nullptr);
     std::signal(SIGINT, on_stop_signal);
     std::signal(SIGTERM, on_stop_signal);
     last_ckpt_wall_ = std::chrono::steady_clock::now();
@@ -267,9 +267,9 @@ class RunSession {
     jams_.interval = d_.structure.legs.size() >= 2 ? d_.output.jam_interval : 0.0;
     zone_ = io::jam_zone(d_.structure);
     if (!jams_.on()) return;
-    jam_writer_ = std::make_unique<io::JamWriter>((out_ / "jam.csv").string(), p_.particle.mass,
-                                                  r_.resuming ? st_->time() : -1.0,
-                                                  r_.resuming ? &r_.cr.record.jams : nullptr);
+    jam_writer_ =
+        std::make_unique<io::JamWriter>((out_ / "jam.csv").string(), p_.particle.mass, r_.resuming ? st_->time() : -1.0,
+                                        r_.resuming ? &r_.cr.record.jams : nullptr);
     jams_.next = clock_.first_due(jams_.interval, done_);
   }
   void count_jams() {
@@ -297,15 +297,21 @@ class RunSession {
                " frames per simulated second on ", video_->context_description(), " into ", video_->output());
     if (!r_.resuming) frame();
   }
-  void frame() {
-    auto samples = st_->take_load_samples();
+  // Every load sample taken from the stepper goes to loads.csv and, when filming, to the
+  // film's chart, whoever takes it (a frame, a checkpoint, the progress line).
+  void take_samples() {
+    const auto samples = st_->take_load_samples();
     loads_->write(samples);
-    video_->frame(*st_, samples);
+    if (video_) video_->add_history(samples);
+  }
+  void frame() {
+    take_samples();
+    video_->frame(*st_, {});
     ++frames_.next;
   }
 
   void checkpoint() {
-    loads_->write(st_->take_load_samples());
+    take_samples();
     io::RunRecord rec{loads_->all(), jam_writer_ ? jam_writer_->all() : std::vector<JamStats>{}};
     io::write_checkpoint((out_ / "checkpoint.bin").string(), st_->snapshot(), crc_, io::encode_record(rec));
     log_->file() << "checkpoint at t = " << st_->time() << " s" << std::endl;
@@ -375,7 +381,7 @@ class RunSession {
   }
 
   void progress(std::chrono::steady_clock::time_point now) {
-    loads_->write(st_->take_load_samples());
+    take_samples();
     broken_ = st_->broken_bonds();
     const double wall = std::chrono::duration<double>(now - t0_).count();
     const double sps = (done_ - done0_) / wall;
@@ -403,8 +409,8 @@ class RunSession {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
     const double n = static_cast<double>(sim_.state.size());
     const double sample_dt = p_.step.dt * sim_.options.sample_every;
-    json summary = summary_head(d_, {r_.scene_path, sim_.state.size(), sim_.state.bonds.size(), p_.step.dt,
-                                     st_->time(), sample_dt, loads_->all().size()});
+    json summary = summary_head(d_, {r_.scene_path, sim_.state.size(), sim_.state.bonds.size(), p_.step.dt, st_->time(),
+                                     sample_dt, loads_->all().size()});
     summary["backend"] = backend_name(st_->backend());
     summary["device"] = st_->device_name();
     summary["broken_bonds"] = broken_;

@@ -62,7 +62,6 @@ json iso_json(const scene::SceneDesc& d, const LegSpec& l) {
 // peak) is null, never 0.
 json period(double s) { return s > 0 && std::isfinite(s) ? json(s) : json(nullptr); }
 
-
 json stats_json(const io::SeriesStats& s) {
   return {{"max", s.max},
           {"min", s.min},
@@ -150,7 +149,6 @@ std::string add_load_summary(json& summary, const scene::SceneDesc& d, const io:
     << " t)";
   return m.str();
 }
-
 
 std::string period_text(double s) {
   if (!(s > 0) || !std::isfinite(s)) return "undefined";

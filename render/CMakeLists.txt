@@ -17,7 +17,7 @@ endforeach()
 string(APPEND embedded "}\n")
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/render/shaders_embedded.h CONTENT "${embedded}")
 
-add_library(icedem_render STATIC egl_context.cpp renderer.cpp frame_sink.cpp)
+add_library(icedem_render STATIC egl_context.cpp gl_object.cpp renderer.cpp frame_sink.cpp)
 target_include_directories(icedem_render PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(icedem_render PUBLIC OpenGL::EGL OpenGL::OpenGL PkgConfig::EPOXY PkgConfig::FFMPEG stb Threads::Threads)
 if(ICEDEM_HAVE_CUDA)

@@ -32,28 +32,29 @@ CameraPreset parse_camera(const std::string& s) {
 
 namespace {
 
-unsigned compile(GLenum type, const char* src, const char* name) {
-  const GLuint s = glCreateShader(type);
-  glShaderSource(s, 1, &src, nullptr);
-  glCompileShader(s);
+GlObject compile(GLenum type, const char* src, const char* name) {
+  GlObject s(GlKind::kShader, glCreateShader(type));
+  const GLuint sh = s;
+  glShaderSource(sh, 1, &src, nullptr);
+  glCompileShader(sh);
   GLint ok = 0;
-  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  glGetShaderiv(sh, GL_COMPILE_STATUS, &ok);
   if (!ok) {
     char log[2048];
-    glGetShaderInfoLog(s, sizeof log, nullptr, log);
+    glGetShaderInfoLog(sh, sizeof log, nullptr, log);
     throw std::runtime_error(std::string("shader ") + name + ": " + log);
   }
   return s;
 }
 
-unsigned program(const char* vs, const char* fs, const char* name) {
-  const GLuint p = glCreateProgram();
-  const GLuint a = compile(GL_VERTEX_SHADER, vs, name), b = compile(GL_FRAGMENT_SHADER, fs, name);
-  glAttachShader(p, a);
-  glAttachShader(p, b);
-  glLinkProgram(p);
-  glDeleteShader(a);
-  glDeleteShader(b);
+GlObject program(const char* vs, const char* fs, const char* name) {
+  GlObject p = GlObject::make(GlKind::kProgram);
+  {
+    const GlObject a = compile(GL_VERTEX_SHADER, vs, name), b = compile(GL_FRAGMENT_SHADER, fs, name);
+    glAttachShader(p, a);
+    glAttachShader(p, b);
+    glLinkProgram(p);
+  }  // the shaders go once linked
   GLint ok = 0;
   glGetProgramiv(p, GL_LINK_STATUS, &ok);
   if (!ok) {
@@ -107,13 +108,13 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
     : s_(s), scene_(scene), n_(particles), nbonds_(bond_pairs.size() / 2), ntri_(legs.triangles.size() / 3) {
   if (s.width % 2 || s.height % 2) throw std::invalid_argument("frame width and height must be even");
   chart_fx_.resize(scene.legs.size());
-  glGenFramebuffers(1, &fbo_);
+  fbo_ = GlObject::make(GlKind::kFramebuffer);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
-  glGenRenderbuffers(1, &color_rb_);
+  color_rb_ = GlObject::make(GlKind::kRenderbuffer);
   glBindRenderbuffer(GL_RENDERBUFFER, color_rb_);
   glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, s.width, s.height);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color_rb_);
-  glGenRenderbuffers(1, &depth_rb_);
+  depth_rb_ = GlObject::make(GlKind::kRenderbuffer);
   glBindRenderbuffer(GL_RENDERBUFFER, depth_rb_);
   glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, s.width, s.height);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb_);
@@ -126,13 +127,13 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
   prog_overlay_ = program(shaders::overlay_vert, shaders::overlay_frag, "overlay");
 
   // Particles: one buffer of float4, one of float keys; spheres are instanced quads.
-  glGenBuffers(1, &vbo_pos_);
+  vbo_pos_ = GlObject::make(GlKind::kBuffer);
   glBindBuffer(GL_ARRAY_BUFFER, vbo_pos_);
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n_ * 16), nullptr, GL_DYNAMIC_DRAW);
-  glGenBuffers(1, &vbo_key_);
+  vbo_key_ = GlObject::make(GlKind::kBuffer);
   glBindBuffer(GL_ARRAY_BUFFER, vbo_key_);
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n_ * 4), nullptr, GL_DYNAMIC_DRAW);
-  glGenVertexArrays(1, &vao_sphere_);
+  vao_sphere_ = GlObject::make(GlKind::kVertexArray);
   glBindVertexArray(vao_sphere_);
   glBindBuffer(GL_ARRAY_BUFFER, vbo_pos_);
   glEnableVertexAttribArray(0);
@@ -144,33 +145,33 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
   glVertexAttribDivisor(1, 1);
 
   // Bonds: the same position buffer, per vertex, indexed by the bond pairs.
-  glGenVertexArrays(1, &vao_bond_);
+  vao_bond_ = GlObject::make(GlKind::kVertexArray);
   glBindVertexArray(vao_bond_);
   glBindBuffer(GL_ARRAY_BUFFER, vbo_pos_);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, 16, nullptr);
-  glGenBuffers(1, &ebo_bond_);
+  ebo_bond_ = GlObject::make(GlKind::kBuffer);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo_bond_);
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(bond_pairs.size() * 4), bond_pairs.data(),
                GL_STATIC_DRAW);
-  glGenBuffers(1, &tbo_buf_);
+  tbo_buf_ = GlObject::make(GlKind::kBuffer);
   glBindBuffer(GL_TEXTURE_BUFFER, tbo_buf_);
   const std::vector<float> zeros(std::max<std::size_t>(nbonds_, 1), 0.f);  // intact, undamaged
   glBufferData(GL_TEXTURE_BUFFER, static_cast<GLsizeiptr>(zeros.size() * 4), zeros.data(), GL_DYNAMIC_DRAW);
-  glGenTextures(1, &tbo_tex_);
+  tbo_tex_ = GlObject::make(GlKind::kTexture);
   glBindTexture(GL_TEXTURE_BUFFER, tbo_tex_);
   glTexBuffer(GL_TEXTURE_BUFFER, GL_R32F, tbo_buf_);
 
   // Legs.
-  glGenVertexArrays(1, &vao_mesh_);
+  vao_mesh_ = GlObject::make(GlKind::kVertexArray);
   glBindVertexArray(vao_mesh_);
-  glGenBuffers(1, &vbo_mesh_);
+  vbo_mesh_ = GlObject::make(GlKind::kBuffer);
   glBindBuffer(GL_ARRAY_BUFFER, vbo_mesh_);
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(legs.vertices.size() * 12), legs.vertices.data(),
                GL_STATIC_DRAW);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 12, nullptr);
-  glGenBuffers(1, &ebo_mesh_);
+  ebo_mesh_ = GlObject::make(GlKind::kBuffer);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo_mesh_);
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(legs.triangles.size() * 4), legs.triangles.data(),
                GL_STATIC_DRAW);
@@ -185,41 +186,29 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
       q.push_back(cy + y * m * 1.5f);
       q.push_back(z);
     }
-  glGenVertexArrays(1, &vao_quad_);
+  vao_quad_ = GlObject::make(GlKind::kVertexArray);
   glBindVertexArray(vao_quad_);
-  glGenBuffers(1, &vbo_quad_);
+  vbo_quad_ = GlObject::make(GlKind::kBuffer);
   glBindBuffer(GL_ARRAY_BUFFER, vbo_quad_);
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(q.size() * 4), q.data(), GL_STATIC_DRAW);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 12, nullptr);
 
-  glGenVertexArrays(1, &vao_overlay_);
+  vao_overlay_ = GlObject::make(GlKind::kVertexArray);
   glBindVertexArray(vao_overlay_);
-  glGenBuffers(1, &vbo_overlay_);
+  vbo_overlay_ = GlObject::make(GlKind::kBuffer);
   glBindBuffer(GL_ARRAY_BUFFER, vbo_overlay_);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 24, nullptr);
   glEnableVertexAttribArray(1);
   glVertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, 24, reinterpret_cast<void*>(8));
 
-  glGenBuffers(1, &pbo_);
+  pbo_ = GlObject::make(GlKind::kBuffer);
   glBindBuffer(GL_PIXEL_PACK_BUFFER, pbo_);
   glBufferData(GL_PIXEL_PACK_BUFFER, static_cast<GLsizeiptr>(s.width) * s.height * 4, nullptr, GL_STREAM_READ);
   glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
   glBindVertexArray(0);
   check_gl("renderer set-up");
-}
-
-Renderer::~Renderer() {
-  const GLuint bufs[] = {vbo_pos_, vbo_key_, ebo_bond_, tbo_buf_, vbo_mesh_, ebo_mesh_, vbo_quad_, vbo_overlay_, pbo_};
-  glDeleteBuffers(9, bufs);
-  const GLuint vaos[] = {vao_sphere_, vao_bond_, vao_mesh_, vao_quad_, vao_overlay_};
-  glDeleteVertexArrays(5, vaos);
-  glDeleteTextures(1, &tbo_tex_);
-  for (GLuint p : {prog_sphere_, prog_bond_, prog_mesh_, prog_overlay_}) glDeleteProgram(p);
-  glDeleteRenderbuffers(1, &color_rb_);
-  glDeleteRenderbuffers(1, &depth_rb_);
-  glDeleteFramebuffers(1, &fbo_);
 }
 
 void Renderer::upload(const float* pos, const float* keys, const float* bonds) {

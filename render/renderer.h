@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "render/gl_object.h"
 #include "sim/render_contract.h"
 
 namespace icedem::render {
@@ -53,7 +54,7 @@ class Renderer {
  public:
   Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshData& legs, std::size_t particles,
            const std::vector<std::uint32_t>& bond_pairs);
-  ~Renderer();
+  ~Renderer() = default;
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
@@ -89,11 +90,12 @@ class Renderer {
   RenderSettings s_;
   SceneFrame scene_;
   std::size_t n_, nbonds_, ntri_;
-  unsigned fbo_ = 0, color_rb_ = 0, depth_rb_ = 0;
-  unsigned vao_sphere_ = 0, vao_bond_ = 0, vao_mesh_ = 0, vao_quad_ = 0, vao_overlay_ = 0;
-  unsigned vbo_pos_ = 0, vbo_key_ = 0, ebo_bond_ = 0, tbo_buf_ = 0, tbo_tex_ = 0;
-  unsigned vbo_mesh_ = 0, ebo_mesh_ = 0, vbo_quad_ = 0, vbo_overlay_ = 0, pbo_ = 0;
-  unsigned prog_sphere_ = 0, prog_bond_ = 0, prog_mesh_ = 0, prog_overlay_ = 0;
+  // GL objects, deleted in reverse order when the renderer goes (or its constructor throws).
+  GlObject fbo_, color_rb_, depth_rb_;
+  GlObject prog_sphere_, prog_bond_, prog_mesh_, prog_overlay_;
+  GlObject vbo_pos_, vbo_key_, ebo_bond_, tbo_buf_, tbo_tex_;
+  GlObject vbo_mesh_, ebo_mesh_, vbo_quad_, vbo_overlay_, pbo_;
+  GlObject vao_sphere_, vao_bond_, vao_mesh_, vao_quad_, vao_overlay_;
   std::string status_;
   bool status_alert_ = false;
   std::vector<double> chart_t_;

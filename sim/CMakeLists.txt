@@ -5,7 +5,6 @@ add_library(icedem_sim STATIC
   core/bench_sheet.cpp
   core/structure.cpp
   core/iso19906.cpp
-  core/calibration.cpp
   io/load_stats.cpp
   scene/scene_toml.cpp
   scene/setup.cpp
@@ -32,3 +31,8 @@ if(ICEDEM_HAVE_CUDA)
   set_target_properties(icedem_sim PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
   target_compile_options(icedem_sim PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -Xcompiler=-fopenmp>)
 endif()
+
+# Virtual laboratory tests and the calibration of bond strengths: above the backend (they drive
+# steppers), below the app.
+add_library(icedem_calibration STATIC calibration/calibration.cpp)
+target_link_libraries(icedem_calibration PUBLIC icedem_sim)

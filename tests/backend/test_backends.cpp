@@ -2,6 +2,8 @@
 // skips where no CUDA device is present (and says why).
 #include <gtest/gtest.h>
 
+#include "tests/support/fixtures.h"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -22,16 +24,11 @@ using physics::Vec3;
 
 namespace {
 
-class BackendTest : public ::testing::TestWithParam<std::string> {
+class BackendTest : public test_support::BackendSuite {
  protected:
-  void SetUp() override {
-    backend_ = parse_backend(GetParam());
-    if (backend_ == Backend::kCuda && !cuda_available()) GTEST_SKIP() << cuda_unavailable_reason();
-  }
   std::unique_ptr<Stepper> make(const HostState& s, const physics::SimParams& p) {
     return make_stepper(backend_, s, p);
   }
-  Backend backend_{};
 };
 
 IceMaterial test_ice() {
@@ -44,11 +41,7 @@ IceMaterial test_ice() {
   return m;
 }
 
-NumericsSettings no_gravity() {
-  NumericsSettings n;
-  n.gravity = {0, 0, 0};
-  return n;
-}
+using test_support::no_gravity;
 
 HostState two_bonded(Vec3 a, Vec3 b) {
   HostState s;
@@ -197,12 +190,7 @@ Totals totals(const HostState& s, const physics::SimParams& p) {
 // near 0.15%; at the default 0.2 sqrt(m/k) it fluctuates by about 3% without drift.
 TEST_P(BackendTest, BondedClusterConservesEnergyAndMomentum) {
   SheetSpec spec;
-  spec.length = 2.0;
-  spec.width = 1.5;
-  spec.thickness = 0.5;
-  spec.diameter = 0.25;
-  HostState s;
-  build_sheet(spec, s);
+  HostState s = test_support::sheet(2.0, 1.5, 0.5, {0, 0, 0}, 0.25, &spec);
   std::mt19937 rng(7);
   std::normal_distribution<double> g(0.0, 1.0);
   for (std::size_t i = 0; i < s.size(); ++i) {
@@ -298,12 +286,7 @@ TEST_P(BackendTest, NeighborListEqualsBruteForceRandom) {
 // The same on a lattice sheet (22,000+ particles) jittered so pairs straddle the cut-off.
 TEST_P(BackendTest, NeighborListEqualsBruteForceLattice) {
   SheetSpec spec;
-  spec.length = 25;
-  spec.width = 15;
-  spec.thickness = 0.7;
-  spec.diameter = 0.25;
-  HostState s;
-  build_sheet(spec, s);
+  HostState s = test_support::sheet(25, 15, 0.7, {0, 0, 0}, 0.25, &spec);
   ASSERT_GE(s.size(), 20000u);
   std::mt19937 rng(5);
   std::normal_distribution<double> g(0.0, 0.01);

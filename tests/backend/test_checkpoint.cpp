@@ -2,6 +2,8 @@
 // a corrupt, truncated or foreign checkpoint is refused with a message.
 #include <gtest/gtest.h>
 
+#include "tests/support/fixtures.h"
+
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -13,16 +15,17 @@
 using namespace icedem;
 
 namespace {
-class CheckpointTest : public ::testing::TestWithParam<std::string> {
+class CheckpointTest : public test_support::BackendSuite {
  protected:
   void SetUp() override {
-    backend_ = parse_backend(GetParam());
-    if (backend_ == Backend::kCuda && !cuda_available()) GTEST_SKIP() << cuda_unavailable_reason();
+    test_support::BackendSuite::SetUp();
+    if (IsSkipped()) return;
     dir_ = std::filesystem::temp_directory_path() / ("icedem_ckpt_" + GetParam() + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
   }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-  Backend backend_{};
+  void TearDown() override {
+    if (!dir_.empty()) std::filesystem::remove_all(dir_);
+  }
   std::filesystem::path dir_;
 };
 
@@ -60,10 +63,9 @@ TEST_P(CheckpointTest, ResumedRunIsBitIdentical) {
 
   const StepperSnapshot snap = io::read_checkpoint(path, 1234u);
   HostState s = b.state;  // bonds from the scene, state from the checkpoint
-  s.x = snap.state.x;
-  s.v = snap.state.v;
-  s.w = snap.state.w;
-  s.q = snap.state.q;
+#define ICEDEM_TAKE(name, T, init, use, rw, doc) s.name = snap.state.name;
+  ICEDEM_PARTICLE_FIELDS(ICEDEM_TAKE)
+#undef ICEDEM_TAKE
   s.bond_state = snap.state.bond_state;
   StepperOptions o2 = o;
   o2.resume = &snap;

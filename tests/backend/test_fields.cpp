@@ -8,6 +8,8 @@
 //   leaving particles out drops exactly the bonds and contacts that touch them.
 #include <gtest/gtest.h>
 
+#include "tests/support/fixtures.h"
+
 #include <cstring>
 #include <map>
 #include <set>
@@ -21,14 +23,7 @@
 using namespace icedem;
 
 namespace {
-class FieldsTest : public ::testing::TestWithParam<std::string> {
- protected:
-  void SetUp() override {
-    backend_ = parse_backend(GetParam());
-    if (backend_ == Backend::kCuda && !cuda_available()) GTEST_SKIP() << cuda_unavailable_reason();
-  }
-  Backend backend_{};
-};
+class FieldsTest : public test_support::BackendSuite {};
 
 StepperOptions compliant_leg(const BenchSheet& b) {
   StepperOptions o;

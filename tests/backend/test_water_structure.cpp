@@ -1,6 +1,8 @@
 // Backend-parameterised claims about water, drive and legs.
 #include <gtest/gtest.h>
 
+#include "tests/support/fixtures.h"
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -16,14 +18,7 @@ using physics::Vec3;
 
 namespace {
 
-class WaterTest : public ::testing::TestWithParam<std::string> {
- protected:
-  void SetUp() override {
-    backend_ = parse_backend(GetParam());
-    if (backend_ == Backend::kCuda && !cuda_available()) GTEST_SKIP() << cuda_unavailable_reason();
-  }
-  Backend backend_{};
-};
+class WaterTest : public test_support::BackendSuite {};
 
 struct Floe {
   SheetSpec spec;
@@ -34,12 +29,7 @@ struct Floe {
 
 Floe make_floe(double length, double width, double thickness, const WaterSettings& w, double z_bottom) {
   Floe f;
-  f.spec.length = length;
-  f.spec.width = width;
-  f.spec.thickness = thickness;
-  f.spec.diameter = 0.25;
-  f.spec.origin = {0, 0, z_bottom};
-  build_sheet(f.spec, f.s);
+  f.s = test_support::sheet(length, width, thickness, {0, 0, z_bottom}, 0.25, &f.spec);
   f.layout = sheet_layout(f.spec);
   IceMaterial ice;
   ice.density = 930;
@@ -197,19 +187,12 @@ class LegTest : public WaterTest {};
 // summed over the steps) equals minus the ice's momentum change, within 1%.
 TEST_P(LegTest, LegImpulseEqualsIceMomentumChange) {
   SheetSpec spec;
-  spec.length = 2.0;
-  spec.width = 2.0;
-  spec.thickness = 0.5;
-  spec.diameter = 0.25;
-  spec.origin = {-3.0, -1.0, -0.25};
-  HostState s;
-  build_sheet(spec, s);
+  HostState s = test_support::sheet(2.0, 2.0, 0.5, {-3.0, -1.0, -0.25}, 0.25, &spec);
   for (auto& v : s.v) v = {2.0, 0.3, 0.0};
   IceMaterial ice;
   ice.density = 930;
   ice.flexural_strength = 0.3e6;  // weak, so that the block also breaks
-  NumericsSettings num;
-  num.gravity = {0, 0, 0};
+  NumericsSettings num = test_support::no_gravity();
   const auto p = make_params(ice, spec.diameter, num, s);
   StepperOptions o;
   LegSpec leg;
@@ -247,18 +230,11 @@ TEST_P(LegTest, LegImpulseEqualsIceMomentumChange) {
 // freedom only, and its displacement is recorded with the loads.
 TEST_P(LegTest, CompliantLegMovesAlongItsDirection) {
   SheetSpec spec;
-  spec.length = 2.0;
-  spec.width = 2.0;
-  spec.thickness = 0.5;
-  spec.diameter = 0.25;
-  spec.origin = {-2.6, -1.0, -0.25};
-  HostState s;
-  build_sheet(spec, s);
+  HostState s = test_support::sheet(2.0, 2.0, 0.5, {-2.6, -1.0, -0.25}, 0.25, &spec);
   for (auto& v : s.v) v = {1.0, 0.0, 0.0};
   IceMaterial ice;
   ice.density = 930;
-  NumericsSettings num;
-  num.gravity = {0, 0, 0};
+  NumericsSettings num = test_support::no_gravity();
   const auto p = make_params(ice, spec.diameter, num, s);
   StepperOptions o;
   LegSpec leg;
@@ -286,17 +262,10 @@ INSTANTIATE_TEST_SUITE_P(Backends, LegTest, ::testing::Values("cpu", "cuda"),
 // is counted. The zone between the legs holds exactly the particles whose centres lie in it.
 TEST_P(LegTest, JamCountsFloesOnTwoLegsAndIceBetweenThem) {
   SheetSpec spec;
-  spec.length = 2.0;
-  spec.width = 1.0;
-  spec.thickness = 0.5;
-  spec.diameter = 0.25;
-  spec.origin = {-1.0, -0.5, -0.25};
-  HostState s;
-  build_sheet(spec, s);
+  HostState s = test_support::sheet(2.0, 1.0, 0.5, {-1.0, -0.5, -0.25}, 0.25, &spec);
   IceMaterial ice;
   ice.density = 930;
-  NumericsSettings num;
-  num.gravity = {0, 0, 0};
+  NumericsSettings num = test_support::no_gravity();
   const auto p = make_params(ice, spec.diameter, num, s);
   double xmin = 1e9, xmax = -1e9;
   for (const auto& x : s.x) {

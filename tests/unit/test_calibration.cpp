@@ -3,7 +3,7 @@
 // reproduce the target strengths within 5% when the tests are run again.
 #include <gtest/gtest.h>
 
-#include "sim/core/calibration.h"
+#include "sim/calibration/calibration.h"
 
 using namespace icedem;
 

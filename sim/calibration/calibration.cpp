@@ -1,4 +1,4 @@
-#include "sim/core/calibration.h"
+#include "sim/calibration/calibration.h"
 
 #include <algorithm>
 #include <cmath>
