@@ -41,7 +41,7 @@ Measured measure(const std::string& label, Backend b, const HostState& state, co
   auto st = make_stepper(b, state, params, opt);
   st->step(o.warmup);
   st->finish();
-  const long long rebuilds0 = st->counters().rebuilds;
+  const long long rebuilds0 = st->list_stats().rebuilds;
   // Timed: the steps and a wait for the device, not the copy of the state back.
   const auto t0 = std::chrono::steady_clock::now();
   st->step(o.steps);

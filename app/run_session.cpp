@@ -170,7 +170,7 @@ class RunSession {
         clock_(p_.step.dt),
         out_(plan.out),
         total_(clock_.step_at(d_.time.duration)),
-        done_(st_->counters().steps) {}
+        done_(st_->list_stats().steps) {}
 
   int run() {
     open_folder();
@@ -196,7 +196,7 @@ class RunSession {
     io::write_file_atomic(out_ / "resolved.toml", r_.resolved);  // with the duration this run goes to
     log_ = std::make_unique<Log>(out_ / "log.txt", r_.resuming);
     if (r_.resuming)
-      log_->line("resumed at t = ", st_->time(), " s (step ", st_->counters().steps, ") from ",
+      log_->line("resumed at t = ", st_->time(), " s (step ", st_->list_stats().steps, ") from ",
                  (out_ / "checkpoint.bin").string(), ", running to ", d_.time.duration, " s");
     else
       log_->line("icedem ", ICEDEM_VERSION, " (", ICEDEM_COMMIT, ") run of ", r_.scene_path);

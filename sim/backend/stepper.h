@@ -26,6 +26,7 @@ class SimulationError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Steps and list builds so far (the stepper's own count; list_stats() reports them).
 struct StepperCounters {
   std::int64_t steps = 0;
   std::int64_t rebuilds = 0;
@@ -58,7 +59,8 @@ struct StepperSnapshot {
 };
 
 // Sizes of the pair data: bonds, neighbour-list slots used at the last build the host has
-// seen and allocated, list builds and steps so far.
+// seen and allocated, list builds and steps so far. (The list itself, the unbonded pairs
+// (L_p, L_n) of Table 1, is in snapshot().)
 struct ListStats {
   int bonds = 0;
   int list_slots = 0;
@@ -121,11 +123,7 @@ class Stepper {
   virtual void finish() = 0;
   // Copies particle state, forces and bond states back into `s` (sizes must match).
   virtual void download(HostState& s) = 0;
-  // The current half neighbour list (L_p, L_n) of the paper's Table 1: the unbonded pairs
-  // within the cut-off at the last build.
-  virtual std::vector<std::pair<int, int>> neighbor_pairs() = 0;
   virtual const physics::SimParams& params() const = 0;
-  virtual StepperCounters counters() const = 0;
   virtual std::string device_name() const = 0;
   virtual Backend backend() const = 0;
   // The complete state for a checkpoint (load samples must have been taken first).

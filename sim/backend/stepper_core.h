@@ -75,14 +75,12 @@ class StepperCore final : public Stepper {
       physics::half_kick(s.flags[i], s.v[i], s.w[i], s.force[i], s.torque[i], h_m(), h_i(), drive);
   }
 
-  std::vector<std::pair<int, int>> neighbor_pairs() override { return list_.pairs(); }
   std::vector<LoadSample> take_load_samples() override { return structures_.take_samples(); }
   void set_drive_velocity(physics::Vec3 v) override { p_.step.drive_velocity = v; }
   void set_current(physics::Vec3 u) override { p_.water.current = u; }
   double time() const override { return static_cast<double>(counters_.steps) * p_.step.dt; }
   std::size_t broken_bonds() override { return particles_.broken_bonds(); }
   const physics::SimParams& params() const override { return p_; }
-  StepperCounters counters() const override { return counters_; }
   std::string device_name() const override { return exec_.device_name(); }
   Backend backend() const override { return Exec::kBackend; }
   ListStats list_stats() const override {

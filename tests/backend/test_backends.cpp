@@ -257,7 +257,10 @@ std::set<std::pair<int, int>> brute_pairs(const HostState& s, double cut) {
 
 void expect_list_matches(Stepper& st, const HostState& s) {
   const auto& p = st.params();
-  const auto list = st.neighbor_pairs();
+  // The current half list (L_p, L_n) of Table 1, as a snapshot holds it.
+  const StepperSnapshot snap = st.snapshot();
+  std::vector<std::pair<int, int>> list;
+  for (std::size_t k = 0; k < snap.l_p.size(); ++k) list.emplace_back(snap.l_p[k], snap.l_n[k]);
   std::set<std::pair<int, int>> got(list.begin(), list.end());
   EXPECT_EQ(got.size(), list.size()) << "duplicate pairs in the list";
   for (const auto& [i, j] : list) EXPECT_LT(i, j);
@@ -458,7 +461,7 @@ TEST_P(BackendTest, ContactHistorySurvivesRebuilds) {
   auto st = make(s, p);
   st->step(300);
   st->download(s);
-  EXPECT_GE(st->counters().rebuilds, 5) << "the test needs rebuilds";
+  EXPECT_GE(st->list_stats().rebuilds, 5) << "the test needs rebuilds";
   const double ut = s.x[1].y - s.x[0].y;
   // Force on 0 along y: the tangential spring k_t u_t and dashpot c_t v_t, plus the normal
   // force's share -F_n n_y now that the line of centres has tilted by u_t / L.

@@ -70,7 +70,7 @@ TEST_P(CheckpointTest, ResumedRunIsBitIdentical) {
   StepperOptions o2 = o;
   o2.resume = &snap;
   auto second = make_stepper(backend_, s, b.params, o2);
-  EXPECT_EQ(second->counters().steps, 537);
+  EXPECT_EQ(second->list_stats().steps, 537);
   second->step(463);
   HostState c = b.state;
   second->download(c);

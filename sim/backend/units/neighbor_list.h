@@ -104,18 +104,6 @@ class NeighborList {
     if (2 * static_cast<std::size_t>(total) > capacity_) grow_to_ = 4 * static_cast<std::size_t>(total);
   }
 
-  std::vector<std::pair<int, int>> pairs() {
-    exec_.sync();
-    std::vector<int> s, lp, ln;
-    s_jgi_[cur_].download(s);
-    l_p_.download(lp);
-    l_n_[cur_].download(ln);
-    std::vector<std::pair<int, int>> out;
-    out.reserve(s[n_]);
-    for (int k = 0; k < s[n_]; ++k) out.emplace_back(lp[k], ln[k]);
-    return out;
-  }
-
   // The used slots of the current list, for a snapshot.
   void save(StepperSnapshot& c) {
     s_jgi_[cur_].download(c.s_jgi);
