@@ -10,7 +10,7 @@ namespace icedem::render_contract {
 // Colour of a particle: what its key (one float a particle) holds.
 enum class ColorMode : int {
   kBondState = 0,  // the largest damage of its bonds, [0, 1]
-  kFloe = 1,       // its floe label (smallest particle index of its floe)
+  kFloe = 1,       // its floe label: the smallest particle index of its floe (device and VTK alike)
   kSpeed = 2,      // |v|, m/s
   kDepth = 3,      // water level minus z, m
 };

@@ -26,13 +26,9 @@ std::vector<int> floe_ids(const HostState& s) {
     const int a = find(s.bonds[k].i), b = find(s.bonds[k].j);
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }
-  std::vector<int> id(n, -1), label(n, -1);
-  int next = 0;
-  for (int i = 0; i < n; ++i) {
-    const int r = find(i);
-    if (label[r] < 0) label[r] = next++;
-    id[i] = label[r];
-  }
+  // Roots are joined under the smaller index, so a root is its floe's smallest index.
+  std::vector<int> id(n);
+  for (int i = 0; i < n; ++i) id[i] = find(i);
   return id;
 }
 

@@ -11,8 +11,9 @@
 
 namespace icedem::io {
 
-// Floe of each particle: connected components over bonds that are not broken (union-find);
-// floes are numbered by their lowest particle index, in order.
+// Floe of each particle: connected components over bonds that are not broken (union-find),
+// labelled as the device labels them (Stepper::floe_labels, sim/render_contract.h): by the
+// smallest particle index of the floe.
 std::vector<int> floe_ids(const HostState& s);
 
 void write_ice_vtp(const std::string& path, const HostState& s, const physics::BondParams& bp, double time);

@@ -493,10 +493,9 @@ TEST_P(BackendTest, FloeLabelsAreConnectedComponents) {
   for (std::size_t i = 0; i < dev.size(); ++i) {
     EXPECT_LE(dev[i], static_cast<int>(i));
     EXPECT_EQ(dev[dev[i]], dev[i]) << "a label is its component's smallest index";
-    auto [a, new_a] = dev_of_host.emplace(host[i], dev[i]);
-    auto [c, new_c] = host_of_dev.emplace(dev[i], host[i]);
-    EXPECT_EQ(a->second, dev[i]);
-    EXPECT_EQ(c->second, host[i]);
+    EXPECT_EQ(dev[i], host[i]) << "the host's labels (VTK) are the device's (the film)";
+    dev_of_host.emplace(host[i], dev[i]);
+    host_of_dev.emplace(dev[i], host[i]);
   }
   EXPECT_EQ(dev_of_host.size(), 4u) << "four floes";
 }
