@@ -89,6 +89,32 @@ std::string window_name(const SummaryWindow& w) {
   return buf;
 }
 
+namespace {
+
+// Keeps the samples in [from, to]; "" or why the window is refused. A window may end up to one
+// sample interval past the last sample (a 30 s run's last sample falls just short of 30 s).
+std::string cut_to_window(std::vector<LoadSample>& loads, double from, double to, const std::string& csv) {
+  const double record_end = loads.back().time;
+  const double tol = (loads.back().time - loads.front().time) / static_cast<double>(loads.size() - 1);
+  std::ostringstream m;
+  if (!(from >= 0.0) || !(to > from)) {
+    m << "--from " << from << " --to " << to << ": the window must have 0 <= from < to";
+    return m.str();
+  }
+  if (to > record_end + tol) {
+    m << "--to " << to << " s is past the end of " << csv << " (" << record_end << " s)";
+    return m.str();
+  }
+  std::erase_if(loads, [&](const LoadSample& s) { return s.time < from || s.time > to; });
+  if (loads.size() < 2) {
+    m << "the window " << from << "-" << to << " s holds fewer than two load samples";
+    return m.str();
+  }
+  return "";
+}
+
+}  // namespace
+
 int summarise_run(const std::string& dir, bool force, const SummaryWindow& w) {
   const fs::path out(dir);
   const bool windowed = w.from.has_value() || w.to.has_value();
@@ -116,24 +142,11 @@ int summarise_run(const std::string& dir, bool force, const SummaryWindow& w) {
     std::cerr << "icedem summary: " << (out / "loads.csv").string() << " has fewer than two samples\n";
     return 2;
   }
-  const double record_end = loads.back().time;
-  const double from = w.from.value_or(0.0), to = w.to.value_or(record_end);
+  const double from = w.from.value_or(0.0), to = w.to.value_or(loads.back().time);
   if (windowed) {
-    // A window may end up to one sample interval past the last sample (a 30 s run's last
-    // sample falls just short of 30 s).
-    const double tol = (loads.back().time - loads.front().time) / static_cast<double>(loads.size() - 1);
-    if (!(from >= 0.0) || !(to > from)) {
-      std::cerr << "icedem summary: --from " << from << " --to " << to << ": the window must have 0 <= from < to\n";
-      return 2;
-    }
-    if (to > record_end + tol) {
-      std::cerr << "icedem summary: --to " << to << " s is past the end of " << (out / "loads.csv").string() << " ("
-                << record_end << " s)\n";
-      return 2;
-    }
-    std::erase_if(loads, [&](const LoadSample& s) { return s.time < from || s.time > to; });
-    if (loads.size() < 2) {
-      std::cerr << "icedem summary: the window " << from << "-" << to << " s holds fewer than two load samples\n";
+    const std::string why = cut_to_window(loads, from, to, (out / "loads.csv").string());
+    if (!why.empty()) {
+      std::cerr << "icedem summary: " << why << "\n";
       return 2;
     }
   }
