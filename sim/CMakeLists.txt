@@ -35,4 +35,4 @@ endif()
 # Virtual laboratory tests and the calibration of bond strengths: above the backend (they drive
 # steppers), below the app.
 add_library(icedem_calibration STATIC calibration/calibration.cpp)
-target_link_libraries(icedem_calibration PUBLIC icedem_sim)
+target_link_libraries(icedem_calibration PUBLIC icedem_sim PRIVATE nlohmann_json::nlohmann_json)

@@ -14,8 +14,11 @@ add_executable(icedem_tests
   backend/test_water_structure.cpp
   backend/test_checkpoint.cpp
   backend/test_fields.cpp
-  unit/test_physics_laws.cpp)
-target_link_libraries(icedem_tests PRIVATE icedem_sim icedem_calibration GTest::gtest GTest::gtest_main)
+  unit/test_physics_laws.cpp
+  unit/test_bond_mechanics.cpp)
+target_link_libraries(icedem_tests PRIVATE icedem_sim icedem_calibration nlohmann_json::nlohmann_json GTest::gtest
+                                           GTest::gtest_main)
+target_compile_definitions(icedem_tests PRIVATE ICEDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # CUDA instances of the backend suites are named */cuda and carry the label gpu; they skip
 # (and ctest reports them skipped) where no CUDA device is present.
 gtest_discover_tests(icedem_tests TEST_FILTER "-*/cuda:*Cuda*" PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -233,7 +233,7 @@ class StepperCore final : public Stepper {
         pv.n, kernels::ParticleStep{pv, bv, list_.view(), structures_.view(record), p_.bond, p_.contact, p_.structure,
                                     p_.water, p_.step.gravity, p_.particle.mass, p_.particle.inertia,
                                     p_.particle.radius, p_.step.damp_lin, p_.step.damp_rot, p_.step.edge_stiffness,
-                                    p_.step.edge_damping, dt, parts});
+                                    p_.step.edge_damping_ratio, dt, parts});
     if ((parts & kernels::kPartBonds) && bv.n) exec_.for_each(pv.n, kernels::BondGather{pv, bv});
     list_.swap_springs();
     kick_pending_ = dt > 0;

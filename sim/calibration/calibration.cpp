@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
 
 #include "sim/core/sheet_builder.h"
+#include "sim/core/structure.h"
 
 namespace icedem {
 
@@ -20,131 +23,260 @@ NumericsSettings lab_numerics() {
   return n;
 }
 
-struct Curve {
-  double peak = 0, stiffness = 0;
+constexpr double kGap = 1e-7;  // m between a roller or platen and the specimen at the start
+constexpr int kChunk = 10;     // steps between readings
+
+// A rigid, frictionless lab fixture: one cylinder member (radius r from a to b) as a leg of
+// its own, fixed or moved at `velocity`.
+void add_fixture(Structure& st, physics::Vec3 a, physics::Vec3 b, double r, physics::Vec3 velocity) {
+  LegSpec leg;
+  leg.name = "fixture" + std::to_string(st.legs.size());
+  leg.prescribed.enabled = physics::norm(velocity) > 0;
+  leg.prescribed.velocity = velocity;
+  const int id = static_cast<int>(st.legs.size());
+  st.legs.push_back(leg);
+  st.members.push_back(physics::Member{a, b, r, r, physics::kMemberCylinder, id});
+}
+
+// One reading of the specimen: the load on the driven fixture (N), the specimen's own
+// deformation (m) and, for compression, its lateral strain.
+struct Reading {
+  double travel, force, deformation, lateral;
 };
 
-// Loads at `speed` until the reaction has fallen below a third of its peak; the stiffness is
-// the least-squares slope of reaction against displacement while the reaction is below half
-// the peak, before the peak. The first `settle` of displacement (the impact of the moving
-// pins, a transient) counts for neither.
-template <class Reaction>
-Curve load(Stepper& st, HostState& s, double speed, double max_disp, double settle, Reaction reaction) {
+struct Curve {
+  double peak = 0, stiffness = 0, lateral_slope = 0;
+};
+
+// Loads until the force (each step's, averaged over ten) first falls to 80% of its peak, or
+// the fixture has travelled
+// `max_travel`; the stiffness is the least-squares slope of force against the specimen's
+// deformation, and the lateral slope that of lateral strain against deformation, while the
+// force is below half the peak, before the peak. The first `settle` of travel (the fixture
+// closing on the specimen, a transient) counts for neither.
+template <class Read>
+Curve load(Stepper& st, HostState& s, double speed, double max_travel, double settle, Read read) {
   const double dt = st.params().step.dt;
-  const int chunk = 10;
-  const long long max_steps = static_cast<long long>(max_disp / (speed * dt)) + 1;
-  std::vector<double> d, f;
+  const long long max_steps = static_cast<long long>(max_travel / (speed * dt)) + 1;
+  std::vector<Reading> r;
   Curve c;
   std::size_t at_peak = 0;
-  for (long long k = 0; k < max_steps; k += chunk) {
-    st.step(chunk);
+  for (long long k = 0; k < max_steps; k += kChunk) {
+    st.step(kChunk);
     st.download(s);
-    const double dk = speed * st.time();
-    if (dk < settle) continue;
-    d.push_back(dk);
-    f.push_back(reaction(s));
-    if (f.back() > c.peak) c.peak = f.back(), at_peak = f.size() - 1;
-    if (c.peak > 0 && f.back() < c.peak / 3.0 && f.size() > at_peak + 2 && dk > 3.0 * settle) break;
-  }
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  int n = 0;
-  for (std::size_t k = 0; k <= at_peak && k < f.size(); ++k)
-    if (f[k] < 0.5 * c.peak) {
-      sx += d[k], sy += f[k], sxx += d[k] * d[k], sxy += d[k] * f[k];
-      ++n;
+    const std::vector<LoadSample> samples = st.take_load_samples();
+    if (samples.size() != static_cast<std::size_t>(kChunk))
+      throw std::logic_error("virtual laboratory: no load sample");
+    const double travel = speed * st.time();
+    if (travel < settle) continue;
+    // The fixtures' forces averaged over the chunk's steps: a rigid roller on one particle per
+    // row rattles from step to step.
+    LoadSample mean = samples.back();
+    for (std::size_t l = 0; l < mean.legs.size(); ++l) {
+      physics::Vec3 f{0, 0, 0};
+      for (const LoadSample& q : samples) f = f + q.legs[l].force;
+      mean.legs[l].force = (1.0 / kChunk) * f;
     }
-  if (n >= 3) c.stiffness = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    r.push_back(read(s, mean, travel));
+    if (r.back().force > c.peak) c.peak = r.back().force, at_peak = r.size() - 1;
+    // Failed: the first fall to 80% of the peak once bonds have broken (a brittle specimen's first crack; what a
+    // broken specimen carries afterwards, jammed against the fixtures, does not count).
+    // The rattle of the first contacts falls as far, but breaks no bond.
+    if (c.peak > 0 && r.back().force < 0.8 * c.peak && st.broken_bonds() > 0) break;
+  }
+  auto slope = [&](auto x_of, auto y_of) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    int n = 0;
+    for (std::size_t k = 0; k <= at_peak && k < r.size(); ++k)
+      if (r[k].force < 0.5 * c.peak) {
+        const double x = x_of(r[k]), y = y_of(r[k]);
+        sx += x, sy += y, sxx += x * x, sxy += x * y;
+        ++n;
+      }
+    return n >= 3 ? (n * sxy - sx * sy) / (n * sxx - sx * sx) : 0.0;
+  };
+  c.stiffness = slope([](const Reading& q) { return q.deformation; }, [](const Reading& q) { return q.force; });
+  c.lateral_slope = slope([](const Reading& q) { return q.deformation; }, [](const Reading& q) { return q.lateral; });
   return c;
+}
+
+// Mean of `coord` over the particles that `pick` selects.
+template <class Pick, class Coord>
+double mean_of(const HostState& s, Pick pick, Coord coord) {
+  double sum = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (pick(i)) sum += coord(s.x[i]), ++n;
+  if (n == 0) throw std::logic_error("virtual laboratory: an empty probe");
+  return sum / n;
+}
+
+// The lattice section of `rows` rows and `layers` layers (docs/calibration.md).
+LatticeSection lattice_section(int rows, int layers, double D) {
+  LatticeSection sec;
+  sec.columns = rows * layers;
+  const double line = D * D / std::sqrt(2.0), layer = D * std::sqrt(2.0 / 3.0);
+  sec.area = sec.columns * line;
+  for (int k = 0; k < layers; ++k) {
+    const double z = (k - 0.5 * (layers - 1)) * layer;
+    sec.inertia += rows * line * z * z;
+  }
+  return sec;
+}
+
+physics::SimParams lab_params(const IceMaterial& m, double D, const HostState& s) {
+  physics::SimParams p = make_params(m, D, lab_numerics(), s);
+  p.structure = structure_contact_params(p, 0.0);  // frictionless fixtures
+  return p;
+}
+
+std::unique_ptr<Stepper> lab_stepper(Backend backend, const HostState& s, const physics::SimParams& p, Structure st) {
+  st.friction = 0.0;
+  st.search_margin = 0.25;
+  check_legs_clear_of_ice(st, s, p.particle.radius);
+  StepperOptions o;
+  o.structure = std::move(st);
+  o.sample_every = 1;
+  return make_stepper(backend, s, p, o);
 }
 
 }  // namespace
 
-SpecimenResult three_point_bending(const IceMaterial& m, double D, double h, Backend backend) {
+SpecimenResult three_point_bending(const IceMaterial& m, double D, double h, Backend backend,
+                                   const BendingSetup& setup) {
+  const double R = 0.5 * D;
   SheetSpec spec;
   spec.diameter = D;
   spec.thickness = h;
-  const double span = 8.0 * h;
-  spec.length = span + 2.0 * D;
-  spec.width = 3.0 * D * std::sqrt(3.0) / 2.0 + 1e-9;
+  // A span of an even number of diameters. Each roller lies a quarter diameter off a particle
+  // column: the rows of the hexagonal packing alternate between particles a quarter before and
+  // a quarter after it, so every row touches the roller at once, the same way; four rows, so
+  // that the rows' sideways pushes (alternating in x) cancel.
+  const int half = std::max(2, static_cast<int>(std::lround(0.5 * setup.span_over_thickness * h / D)));
+  const double span = 2.0 * half * D;
+  spec.length = span + 3.0 * D;
+  spec.width = 4.0 * D * std::sqrt(3.0) / 2.0 + 1e-9;
   HostState s;
   build_sheet(spec, s);
   double zmin = 1e9, zmax = -1e9;
   for (const auto& x : s.x) zmin = std::min(zmin, x.z), zmax = std::max(zmax, x.z);
-  const double x0 = 0.5 * D + 0.5 * D, x1 = x0 + span, xm = 0.5 * (x0 + x1);
-  const double speed = 0.01;
-  std::vector<int> pins;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    const auto& x = s.x[i];
-    if (x.z < zmin + 1e-6 && (std::abs(x.x - x0) < 0.75 * D || std::abs(x.x - x1) < 0.75 * D))
-      s.flags[i] = kParticleHeldZ;
-    if (x.z > zmax - 1e-6 && std::abs(x.x - xm) < 0.75 * D) {
-      s.flags[i] = kParticleHeldZ;
-      s.v[i] = {0, 0, -speed};
-      pins.push_back(static_cast<int>(i));
-    }
-  }
-  const auto p = make_params(m, D, lab_numerics(), s);
-  auto st = make_stepper(backend, s, p);
+  const double x0 = R + 1.25 * D, x1 = x0 + span, xm = 0.5 * (x0 + x1);
+  // A roller touches a particle a quarter diameter off its axis: its centre at
+  // sqrt(D^2 - D^2/16) from the particle's.
+  const double reach = std::sqrt(D * D - D * D / 16.0);
+  const double y0 = -D, y1 = spec.width + D;  // the rollers reach past both sides
+  Structure st;
+  add_fixture(st, {x0, y0, zmin - reach - kGap}, {x0, y1, zmin - reach - kGap}, R, {0, 0, 0});
+  add_fixture(st, {x1, y0, zmin - reach - kGap}, {x1, y1, zmin - reach - kGap}, R, {0, 0, 0});
+  add_fixture(st, {xm, y0, zmax + reach + kGap}, {xm, y1, zmax + reach + kGap}, R, {0, 0, -setup.speed});
+  const physics::SimParams p = lab_params(m, D, s);
+  auto stp = lab_stepper(backend, s, p, st);
   HostState out = s;
+  auto bottom = [&](double xc) {
+    return [&, xc](std::size_t i) { return s.x[i].z < zmin + 1e-6 && std::abs(s.x[i].x - xc) < 0.6 * D; };
+  };
+  auto z_of = [](const physics::Vec3& x) { return x.z; };
+  auto sag = [&](const HostState& hs) {
+    const double zs = 0.5 * (mean_of(hs, bottom(x0), z_of) + mean_of(hs, bottom(x1), z_of));
+    return zs - mean_of(hs, bottom(xm), z_of);
+  };
+  const double sag0 = sag(s);
   const double b = spec.width;
   // Far beyond the elastic deflection at failure, sigma L^2 / (6 E h).
   const double elastic = m.tensile_factor * m.flexural_strength * span * span / (6.0 * m.youngs_modulus * h);
-  const Curve c = load(*st, out, speed, 10.0 * elastic + 0.05, 0.1 * elastic, [&](const HostState& hs) {
-    double f = 0;
-    for (int i : pins) f += hs.force[i].z;  // the beam pushes the pins up
-    return f;
-  });
+  const bool elastic_test = setup.elastic_only > 0;
+  const double travel = elastic_test ? setup.elastic_only * elastic : 10.0 * elastic + 0.05;
+  const double settle = 0.1 * elastic;
+  const Curve c =
+      load(*stp, out, setup.speed, travel, settle, [&](const HostState& hs, const LoadSample& ls, double travel) {
+        return Reading{travel, ls.legs[2].force.z, sag(hs) - sag0, 0.0};
+      });
   SpecimenResult r;
   r.peak_force = c.peak;
   r.strength = 3.0 * c.peak * span / (2.0 * b * h * h);
+  r.stiffness = c.stiffness;
   r.modulus = c.stiffness * span * span * span / (48.0 * b * h * h * h / 12.0);
+  r.span = span;
+  const SheetLayout l = sheet_layout(spec);
+  r.section = lattice_section(l.ny, l.layers, D);
   r.particles = static_cast<int>(s.size());
-  r.layers = sheet_layout(spec).layers;
+  r.layers = l.layers;
   return r;
 }
 
-SpecimenResult uniaxial_compression(const IceMaterial& m, double D, double h, Backend backend) {
+SpecimenResult uniaxial_compression(const IceMaterial& m, double D, double h, Backend backend, int rows) {
+  const double R = 0.5 * D;
   SheetSpec spec;
   spec.diameter = D;
   spec.thickness = h;
   spec.length = 2.0 * h + D;
-  spec.width = std::max(h, 3.0 * D * std::sqrt(3.0) / 2.0) + 1e-9;
+  const double row = D * std::sqrt(3.0) / 2.0;
+  spec.width = (rows > 0 ? rows * row : std::max(h, 3.0 * row)) + 1e-9;
   HostState s;
   build_sheet(spec, s);
-  double xmin = 1e9, xmax = -1e9;
-  for (const auto& x : s.x) xmin = std::min(xmin, x.x), xmax = std::max(xmax, x.x);
-  const double speed = 0.02;
-  std::vector<int> platen;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s.x[i].x < xmin + 0.6 * D) s.flags[i] = kParticleFixed;
-    if (s.x[i].x > xmax - 0.6 * D) {
-      s.flags[i] = kParticleDriven;
-      platen.push_back(static_cast<int>(i));
-    }
+  physics::Vec3 lo{1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9};
+  for (const auto& x : s.x) {
+    lo = {std::min(lo.x, x.x), std::min(lo.y, x.y), std::min(lo.z, x.z)};
+    hi = {std::max(hi.x, x.x), std::max(hi.y, x.y), std::max(hi.z, x.z)};
   }
-  auto p = make_params(m, D, lab_numerics(), s);
-  p.step.drive_velocity = {-speed, 0, 0};
-  auto st = make_stepper(backend, s, p);
+  const double speed = 0.01;
+  // Platens: the flat end faces of two wide cylinders along x (base contact, normal +-x).
+  const double yc = 0.5 * (lo.y + hi.y), zc = 0.5 * (lo.z + hi.z);
+  const double pr = std::max(hi.y - lo.y, hi.z - lo.z) + 2 * D, depth = 4 * D;
+  Structure st;
+  add_fixture(st, {lo.x - R - kGap - depth, yc, zc}, {lo.x - R - kGap, yc, zc}, pr, {0, 0, 0});
+  add_fixture(st, {hi.x + R + kGap, yc, zc}, {hi.x + R + kGap + depth, yc, zc}, pr, {-speed, 0, 0});
+  const physics::SimParams p = lab_params(m, D, s);
+  auto stp = lab_stepper(backend, s, p, st);
   HostState out = s;
-  const double len = xmax - xmin;
+  const double len = hi.x - lo.x, xc = 0.5 * (lo.x + hi.x);
+  auto end = [&](bool high) {
+    return [&, high](std::size_t i) { return high ? s.x[i].x > hi.x - 0.6 * D : s.x[i].x < lo.x + 0.6 * D; };
+  };
+  auto x_of = [](const physics::Vec3& x) { return x.x; };
+  auto length = [&](const HostState& hs) { return mean_of(hs, end(true), x_of) - mean_of(hs, end(false), x_of); };
+  // Width and thickness at mid-length, from the particles on the lateral faces.
+  auto mid = [&](std::size_t i) { return std::abs(s.x[i].x - xc) < 0.5 * h; };
+  auto extent = [&](const HostState& hs, auto coord, double a, double b) {
+    return mean_of(
+               hs, [&](std::size_t i) { return mid(i) && coord(s.x[i]) > b - 0.6 * D; }, coord) -
+           mean_of(
+               hs, [&](std::size_t i) { return mid(i) && coord(s.x[i]) < a + 0.6 * D; }, coord);
+  };
+  auto y_of = [](const physics::Vec3& x) { return x.y; };
+  auto z_of = [](const physics::Vec3& x) { return x.z; };
+  const double len0 = length(s), w0 = extent(s, y_of, lo.y, hi.y), t0 = extent(s, z_of, lo.z, hi.z);
   const double elastic = m.compressive_strength * len / m.youngs_modulus;
-  const Curve c = load(*st, out, speed, 10.0 * elastic + 0.02, 0.02 * elastic, [&](const HostState& hs) {
-    double f = 0;
-    for (int i : platen) f += hs.force[i].x;  // the block pushes the platen back (+x)
-    return f;
-  });
+  const Curve c = load(*stp, out, speed, 10.0 * elastic + 0.02, 0.02 * elastic,
+                       [&](const HostState& hs, const LoadSample& ls, double travel) {
+                         const double lateral = 0.5 * ((extent(hs, y_of, lo.y, hi.y) - w0) / w0 +
+                                                       (t0 > 0.5 * D ? (extent(hs, z_of, lo.z, hi.z) - t0) / t0
+                                                                     : (extent(hs, y_of, lo.y, hi.y) - w0) / w0));
+                         return Reading{travel, ls.legs[1].force.x, len0 - length(hs), lateral};
+                       });
   SpecimenResult r;
   r.peak_force = c.peak;
   r.strength = c.peak / (spec.width * h);
-  r.modulus = c.stiffness * len / (spec.width * h);
+  r.stiffness = c.stiffness;
+  r.modulus = c.stiffness * len0 / (spec.width * h);
+  r.poisson = c.lateral_slope * len0;  // lateral strain per axial strain (deformation / len0)
+  r.span = len0;
+  const SheetLayout l = sheet_layout(spec);
+  r.section = lattice_section(l.ny, l.layers, D);
   r.particles = static_cast<int>(s.size());
-  r.layers = sheet_layout(spec).layers;
+  r.layers = l.layers;
   return r;
 }
 
 CalibrationResult calibrate(const IceMaterial& target, double D, double h, Backend b, double tol, int max_it) {
   CalibrationResult r;
   r.material = target;
+  // From the default factors, whatever the scene holds: the result depends on the targets and
+  // the resolution only.
+  const IceMaterial defaults;
+  r.material.tensile_factor = defaults.tensile_factor;
+  r.material.shear_factor = defaults.shear_factor;
+  r.material.compressive_factor = defaults.compressive_factor;
   for (int it = 0; it < max_it; ++it) {
     CalibrationStep stp{r.material.tensile_factor, r.material.shear_factor, r.material.compressive_factor,
                         three_point_bending(r.material, D, h, b), uniaxial_compression(r.material, D, h, b)};
@@ -165,6 +297,46 @@ CalibrationResult calibrate(const IceMaterial& target, double D, double h, Backe
     }
   }
   return r;
+}
+
+std::string calibration_json(const CalibrationResult& r, const std::string& scene, double D, double h, Backend b) {
+  using nlohmann::json;
+  auto specimen = [](const SpecimenResult& s) {
+    return json{{"strength_pa", s.strength},        {"modulus_pa", s.modulus}, {"peak_force_n", s.peak_force},
+                {"stiffness_n_per_m", s.stiffness}, {"poisson", s.poisson},    {"span_m", s.span},
+                {"particles", s.particles},         {"layers", s.layers}};
+  };
+  json steps = json::array();
+  for (const CalibrationStep& s : r.steps)
+    steps.push_back({{"tensile_factor", s.tensile_factor},
+                     {"shear_factor", s.shear_factor},
+                     {"compressive_factor", s.compressive_factor},
+                     {"three_point_bending", specimen(s.flexural)},
+                     {"unconfined_compression", specimen(s.compressive)}});
+  const IceMaterial& m = r.material;
+  json j{{"icedem_calibration", 1},
+         {"scene", scene},
+         {"backend", b == Backend::kCuda ? "cuda" : "cpu"},
+         {"particle_diameter_m", D},
+         {"thickness_m", h},
+         {"targets",
+          {{"flexural_strength_pa", m.flexural_strength},
+           {"compressive_strength_pa", m.compressive_strength},
+           {"youngs_modulus_pa", m.youngs_modulus},
+           {"poisson", m.poisson},
+           {"bond_radius_ratio", m.bond_radius_ratio},
+           {"softening_ratio", m.softening_ratio},
+           {"bond_damping_ratio", m.bond_damping_ratio},
+           {"restitution", m.restitution},
+           {"friction", m.friction},
+           {"density", m.density}}},
+         {"converged", r.converged},
+         {"iterations", steps}};
+  if (r.converged)
+    j["factors"] = {{"tensile_factor", m.tensile_factor},
+                    {"shear_factor", m.shear_factor},
+                    {"compressive_factor", m.compressive_factor}};
+  return j.dump(2) + "\n";
 }
 
 }  // namespace icedem

@@ -1,6 +1,7 @@
 #pragma once
 // Virtual laboratory tests on bonded specimens at a scene's resolution, and the calibration
 // of bond strengths against target macro strengths (docs/calibration.md).
+#include <string>
 #include <vector>
 
 #include "sim/backend/stepper.h"
@@ -8,23 +9,49 @@
 
 namespace icedem {
 
+// The lattice's own cross-section: `columns` particle lines along the specimen, each standing
+// for D^2/sqrt(2) of section (row spacing x layer spacing of the hexagonal packing), and the
+// second moment of those lines about the section's centroid (layers lumped at their heights).
+struct LatticeSection {
+  int columns = 0;
+  double area = 0;     // m^2
+  double inertia = 0;  // m^4, about the horizontal axis across the specimen
+};
+
 struct SpecimenResult {
-  double strength = 0;    // Pa: flexural (three-point bending) or compressive (uniaxial)
-  double modulus = 0;     // Pa: from the initial slope of the force-displacement curve
+  double strength = 0;    // Pa: flexural (three-point bending) or compressive (uniaxial), nominal section
+  double modulus = 0;     // Pa: from the initial stiffness, on the nominal section (b x h)
   double peak_force = 0;  // N
+  double stiffness = 0;   // N/m: initial slope of load over the specimen's own deformation
+  double poisson = 0;     // compression: lateral over axial strain in the elastic range
+  double span = 0;        // m: bending span, or compressed length
+  LatticeSection section;
   int particles = 0;
   int layers = 0;
 };
 
-// Three-point bending of a beam of thickness h: span 8 h, three rows wide, simply supported
-// on its bottom layer at both ends (vertical velocity held at zero, free to slide and turn),
-// loaded at mid-span on its top layer at 0.05 m/s; sigma_f = 3 P L / (2 b h^2) at the peak
-// load P, E = k L^3 / (48 I) from the initial stiffness k.
-SpecimenResult three_point_bending(const IceMaterial& m, double diameter, double thickness, Backend b);
+struct BendingSetup {
+  double span_over_thickness = 8.0;
+  double speed = 0.01;        // m/s, the loading roller
+  double elastic_only = 0.0;  // > 0: stop at this fraction (> 0.3) of the failure deflection (an elastic test)
+};
 
-// In-plane uniaxial compression of a block 2 h long and h wide (the full thickness) between
-// a fixed and a moving platen column at 0.02 m/s; sigma_c = P / (w h), E = k L / (w h).
-SpecimenResult uniaxial_compression(const IceMaterial& m, double diameter, double thickness, Backend b);
+// Three-point bending of a beam of thickness h and four rows' width on true simple supports:
+// two frictionless rigid rollers (cylinders of radius R across the beam) under its bottom
+// layer, one line contact each and free rotation, and a third rigid frictionless roller that
+// pushes mid-span down at `speed`. sigma_f = 3 P L / (2 b h^2) at the peak load P; the
+// stiffness is P over the beam's own mid-span deflection (bottom layer at mid-span against
+// the bottom layer over the supports), so the rollers' contact compliance does not count;
+// E = k L^3 / (48 I) on the nominal section b h^3 / 12.
+SpecimenResult three_point_bending(const IceMaterial& m, double diameter, double thickness, Backend b,
+                                   const BendingSetup& setup = {});
+
+// Unconfined uniaxial compression of a block 2 h long, h wide and h thick between two
+// frictionless rigid platens (one fixed, one moving at 0.01 m/s); its sides are free.
+// sigma_c = P / (w h); the stiffness is P over the block's own shortening (its end columns'
+// mean positions); E = k L / (w h); Poisson's ratio from the widening of its lateral faces.
+// `rows` > 0: a block that many particle rows wide instead (the bending beam's section).
+SpecimenResult uniaxial_compression(const IceMaterial& m, double diameter, double thickness, Backend b, int rows = 0);
 
 struct CalibrationStep {
   double tensile_factor, shear_factor, compressive_factor;
@@ -37,10 +64,17 @@ struct CalibrationResult {
   bool converged = false;
 };
 
-// Scales tensile_factor until the macro flexural strength hits m.flexural_strength, and
+// From the default factors (IceMaterial{}), scales tensile_factor until the macro flexural
+// strength hits m.flexural_strength, and
 // shear_factor and compressive_factor together until the macro compressive strength hits
 // m.compressive_strength, both within `tolerance`, by steps factor <- factor target/measured.
 CalibrationResult calibrate(const IceMaterial& m, double diameter, double thickness, Backend b, double tolerance = 0.05,
                             int max_iterations = 12);
+
+// The calibration as JSON (docs/calibration.md, "Stored calibrations"): resolution, targets,
+// every iteration's factors and measured strengths, moduli and Poisson's ratio, and the
+// result.
+std::string calibration_json(const CalibrationResult& r, const std::string& scene, double diameter, double thickness,
+                             Backend b);
 
 }  // namespace icedem

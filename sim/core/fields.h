@@ -79,7 +79,8 @@ struct Row {
   X(anchor, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,    \
     "far-field edge spring anchor, m")                                                                           \
   X(edge_normal, physics::Vec3f, (physics::Vec3f{0.f, 0.f, 0.f}),                                                \
-    fields::kHost | fields::kSnapshot | fields::kMigrate, 1, "edge spring direction, zero when none")            \
+    fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                                                     \
+    "outward edge normal scaled by the particle's share of its band's stiffness, zero when none")                \
   X(force, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 4,     \
     "total force, N")                                                                                            \
   X(torque, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 4,    \

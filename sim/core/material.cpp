@@ -1,9 +1,12 @@
 #include "sim/core/material.h"
 
 #include "sim/core/structure.h"
+#include "sim/physics/body_forces.h"
 #include "sim/physics/water.h"
 
 #include <algorithm>
+#include <array>
+#include <map>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -13,10 +16,17 @@
 
 namespace icedem {
 
+double rotational_damping_rate(const physics::SimParams& p) {
+  const double r = p.particle.radius;
+  return (8.0 * p.bond.damp_s * r * r + 8.0 * p.bond.damp_b + 4.0 * p.bond.damp_t) / p.particle.inertia;
+}
+
 double critical_time_step(const physics::SimParams& p) {
   const double k_bond = p.bond.kn * p.bond.area;
   const double k = std::max(k_bond, p.contact.kn);
-  return std::sqrt(p.particle.mass / k);
+  const double spring = std::sqrt(p.particle.mass / k);
+  const double rate = rotational_damping_rate(p);
+  return rate > 0 ? std::min(spring, 5.0 / rate) : spring;
 }
 
 double fit_grid(physics::GridParams& g, const HostState& s, double cell, double margin, double margin_z,
@@ -87,11 +97,23 @@ void apply_plate_model(physics::SimParams& p, const IceMaterial& m, double diame
   p.particle.inertia = 0.4 * p.particle.mass * p.particle.radius * p.particle.radius;
   p.water.column_area = column;
   p.water.drag_per_depth = column / thickness / (m.density / (p.water.density > 0 ? p.water.density : 1025.0));
-  // Contact damping and the stable step depend on the mass.
+  apply_damping(p, m);  // damping and the stable step depend on the mass
+}
+
+void apply_damping(physics::SimParams& p, const IceMaterial& m) {
   const double zeta = physics::damping_ratio_from_restitution(m.restitution);
-  const double m_eff = 0.5 * p.particle.mass;
+  const double m_eff = 0.5 * p.particle.mass, i_eff = 0.5 * p.particle.inertia;
   p.contact.damp_n = 2.0 * zeta * std::sqrt(p.contact.kn * m_eff);
   p.contact.damp_t = 2.0 * zeta * std::sqrt(p.contact.kt * m_eff);
+  // Bond: each spring's two-particle mode (a pair moving or turning against each other).
+  const double zb = m.bond_damping_ratio;
+  p.bond.damp_n = 2.0 * zb * std::sqrt(p.bond.kn * p.bond.area * m_eff);
+  p.bond.damp_s = 2.0 * zb * std::sqrt(p.bond.ks * p.bond.area * m_eff);
+  p.bond.damp_b = 2.0 * zb * std::sqrt(p.bond.kn * p.bond.inertia * i_eff);
+  p.bond.damp_t = 2.0 * zb * std::sqrt(p.bond.ks * p.bond.polar * i_eff);
+  p.bond.contact_kn = p.contact.kn;
+  p.bond.contact_damp_n = p.contact.damp_n;
+  p.bond.contact_reach = 2.0 * p.particle.radius;
 }
 
 physics::SimParams make_params(const IceMaterial& m, double diameter, const NumericsSettings& n, const HostState& s,
@@ -100,6 +122,8 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
   if (!(m.youngs_modulus > 0) || !(m.density > 0))
     throw std::invalid_argument("ice density and Young's modulus must be positive");
   if (!(m.restitution > 0 && m.restitution <= 1)) throw std::invalid_argument("restitution must lie in (0, 1]");
+  if (!(m.bond_damping_ratio >= 0 && m.bond_damping_ratio <= 1))
+    throw std::invalid_argument("bond damping ratio must lie in [0, 1]");
   physics::SimParams p{};
   const double r = 0.5 * diameter;
   p.particle.radius = r;
@@ -122,11 +146,8 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
   // Contact: normal stiffness equal to an intact bond's, Mindlin ratio for the tangential.
   p.contact.kn = m.youngs_modulus * M_PI * r / 2.0;
   p.contact.kt = p.contact.kn * 2.0 * (1.0 - m.poisson) / (2.0 - m.poisson);
-  const double zeta = physics::damping_ratio_from_restitution(m.restitution);
-  const double m_eff = 0.5 * p.particle.mass;
-  p.contact.damp_n = 2.0 * zeta * std::sqrt(p.contact.kn * m_eff);
-  p.contact.damp_t = 2.0 * zeta * std::sqrt(p.contact.kt * m_eff);
   p.contact.friction = m.friction;
+  apply_damping(p, m);
 
   p.step.gravity = n.gravity;
   p.step.damp_lin = n.damp_lin;
@@ -173,12 +194,15 @@ double sphere_sheet_draft(const HostState& s, double r, double rho_ratio) {
   return 0.5 * (lo + hi) - zmin;
 }
 
-EdgeSpring edge_spring(const IceMaterial& m, double thickness, double diameter, double width, double given_stiffness,
-                       double damping_ratio, double particle_mass) {
-  EdgeSpring e;
-  e.stiffness = given_stiffness > 0 ? given_stiffness : m.youngs_modulus * thickness * diameter / width;
-  e.damping = damping_ratio * 2.0 * std::sqrt(e.stiffness * particle_mass);
-  return e;
+double apply_edge_springs(HostState& s, const IceMaterial& m, double thickness, double length, double width,
+                          double given_stiffness) {
+  if (given_stiffness > 0) return given_stiffness;
+  std::map<std::array<float, 3>, int> edges;
+  for (const auto& n : s.edge_normal)
+    if (physics::has_edge_spring(physics::to_d(n))) ++edges[{n.x, n.y, n.z}];
+  for (auto& n : s.edge_normal)
+    if (physics::has_edge_spring(physics::to_d(n))) n = (1.0f / static_cast<float>(edges[{n.x, n.y, n.z}])) * n;
+  return m.youngs_modulus * thickness * length / width;
 }
 
 }  // namespace icedem

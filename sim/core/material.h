@@ -17,6 +17,8 @@ struct IceMaterial {
   double softening_ratio = 1.5;         // delta_f / delta_crit (paper)
   double restitution = 0.5;             // particle-particle, for contact damping
   double friction = 0.3;                // ice-ice Coulomb coefficient
+  // Damping ratio of each of the bond's springs (docs/model.md, "Bond damping").
+  double bond_damping_ratio = 0.05;
   // Bond strengths from the macro strengths (docs/model.md, "Bond strengths"):
   // sigma_t = tensile_factor sigma_f, tau = shear_factor sigma_c,
   // sigma_c,bond = compressive_factor sigma_c (icedem calibrate solves for the factors).
@@ -57,8 +59,20 @@ void apply_plate_model(physics::SimParams& p, const IceMaterial& m, double diame
 
 void apply_water(physics::SimParams& p, const WaterSettings& w);
 
-// The stable step sqrt(m / k_max) (undamped, no safety factor), s.
+// The dashpots that depend on the particle's mass: contact c_n, c_t (restitution), the
+// bond's c for the two-particle mode of each spring, and the contact law under a compressed
+// bond. Called again when the mass changes (apply_plate_model).
+void apply_damping(physics::SimParams& p, const IceMaterial& m);
+
+// The stable step (no safety factor), s: sqrt(m / k_max), or, where the bond dashpots are
+// stiffer, 5 I / C_rot (rotational_damping_rate), so that the default safety 0.2 keeps
+// C_rot dt / I at 1 or below (explicit damping is unstable above 2).
 double critical_time_step(const physics::SimParams& p);
+
+// C_rot / I (1/s): how fast the bond dashpots of a particle amid 12 intact bonds of the
+// hexagonal packing damp its spin: shear dashpots at lever R (8 of 12 bonds' worth for a spin
+// axis), bending (8) and twist (4).
+double rotational_damping_rate(const physics::SimParams& p);
 
 struct PlateInfo {
   double thickness;  // m
@@ -79,14 +93,13 @@ physics::StructureParams structure_contact_params(const physics::SimParams& p, d
 // sheet's top at which the submerged caps carry the weight, by bisection (m).
 double sphere_sheet_draft(const HostState& s, double radius, double density_ratio);
 
-// Far-field edge springs (docs/model.md "Boundaries"): the stiffness of a strip of ice as
-// wide as the sheet, E h D / W for each edge particle, unless one is given (> 0); damping
-// for the ratio `damping_ratio` with the particle's mass.
-struct EdgeSpring {
-  double stiffness, damping;
-};
-EdgeSpring edge_spring(const IceMaterial& m, double thickness, double diameter, double width, double given_stiffness,
-                       double damping_ratio, double particle_mass);
+// Far-field edge springs (docs/model.md "Boundaries"): each lateral band stands for a strip of
+// ice as long as the sheet and as wide as it, so its springs add up to E h L / W. Scales each
+// band particle's unit outward edge_normal to its share, 1/N for the N particles of its edge
+// (particles sharing a normal form an edge), and returns the band's stiffness (N/m). With a
+// given stiffness per particle (> 0), the shares stay 1 and that stiffness is returned.
+double apply_edge_springs(HostState& s, const IceMaterial& m, double thickness, double length, double width,
+                          double given_stiffness);
 
 // Refits the grid to the bounding box of `s` plus `margin` in x and y and `margin_z` in z
 // (host side; used at set-up). With

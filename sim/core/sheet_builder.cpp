@@ -154,7 +154,7 @@ void mark_boundaries(const SheetSpec& spec, const SheetBoundaries& b, int first,
     if (b.drive_band > 0 && x < b.drive_band) s.flags[i] |= kParticleDriven;
     if (b.edge_band > 0 && (y < b.edge_band || y > spec.width - b.edge_band)) {
       s.anchor[i] = s.x[i];
-      s.edge_normal[i] = {0.f, 1.f, 0.f};
+      s.edge_normal[i] = {0.f, y < b.edge_band ? -1.f : 1.f, 0.f};  // outward
     }
   }
 }

@@ -47,6 +47,13 @@ struct CompliantSpec {
   physics::Vec3 direction{1, 0, 0};  // the one degree of freedom
 };
 
+// A leg moved at a set velocity whatever the ice does (the virtual laboratory's loading
+// roller and platen; sim/calibration).
+struct PrescribedSpec {
+  bool enabled = false;
+  physics::Vec3 velocity{0, 0, 0};  // m/s
+};
+
 struct LegSpec {
   enum class Type { kCylinder, kCone, kTruss } type = Type::kCylinder;
   std::string name = "leg";
@@ -56,6 +63,7 @@ struct LegSpec {
   ConeSpec cone;
   TrussSpec truss;
   CompliantSpec compliant;
+  PrescribedSpec prescribed;
 };
 
 struct Structure {

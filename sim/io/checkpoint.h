@@ -16,7 +16,10 @@ class CheckpointError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-constexpr std::uint32_t kCheckpointVersion = 3;
+// 4: edge_normal carries the particle's share of its band's stiffness, and the bond and contact
+// laws changed (bond damping, compression by contact, clipped contacts): a version-3 state
+// would go on under other physics.
+constexpr std::uint32_t kCheckpointVersion = 4;
 
 std::uint32_t crc32_of(const std::string& text);
 

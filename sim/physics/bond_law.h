@@ -46,6 +46,29 @@ ICEDEM_HD ICEDEM_INLINE double softening_envelope(double r, double soft_ratio) {
   return (soft_ratio - r) / (soft_ratio - 1.0);
 }
 
+// The bond's damage factor: one secant factor for all its springs, from the larger of the
+// two mode ratios. Every force and moment of the bond then reaches zero together at the
+// moment it breaks, so that breaking changes no force (docs/model.md, "Damage").
+ICEDEM_HD ICEDEM_INLINE double bond_damage_factor(double rn_max, double rs_max, double soft_ratio) {
+  return softening_factor(rn_max > rs_max ? rn_max : rs_max, soft_ratio);
+}
+
+// Normal force of the contact law on a pair at distance `len` closing at -vn with the
+// dashpot c (N s/m): k_c overlap - c v_n, clipped at zero, as a tension along n (<= 0: a
+// push). A compressed bond pushes at least this much (docs/model.md, "Bonds in compression").
+ICEDEM_HD ICEDEM_INLINE float contact_floor(const BondParams& p, double len, float vn, float c) {
+  const double overlap = p.contact_reach - len;
+  if (overlap <= 0.0) return 0.f;
+  const float push = static_cast<float>(p.contact_kn * overlap) - c * vn;
+  return push > 0.f ? -push : 0.f;
+}
+
+// True when a compressed bond of normal stiffness k_bond (N/m, damage included) is softer
+// than the contact law, which then carries the compression.
+ICEDEM_HD ICEDEM_INLINE bool compression_by_contact(const BondParams& p, double k_bond) {
+  return k_bond < p.contact_kn * (1.0 - 1e-6);
+}
+
 // Advance bond history by one step and return the forces (units: N, N m).
 // rest: rest length L0 (m); a, b: particles i and j with half-step velocities; dt: s.
 // Normal displacement is total, |x_j - x_i| - L0 in double (it is a small difference of
@@ -53,6 +76,7 @@ ICEDEM_HD ICEDEM_INLINE double softening_envelope(double r, double soft_ratio) {
 // every step. The differences of positions and velocities are taken in double; the rest of
 // the bond's arithmetic (directions, increments, forces) is single precision, which is also
 // the precision of the stored history and of the returned forces.
+// Each spring has a dashpot in parallel (p.damp_*), scaled by the same damage factor.
 ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, BondState& s, const Kin& a,
                                               const Kin& b, double dt) {
   BondForce out{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}};
@@ -66,10 +90,14 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, 
   // velocity at it is (v_j - v_i) - (w_i + w_j) x d/2.
   const Vec3f ra = 0.5f * d;
   const Vec3f vrel = to_f(b.v - a.v) - cross(to_f(a.w + b.w), ra);
-  const Vec3f vt = vrel - dot(vrel, n) * n;
+  const float vn = dot(vrel, n);
+  const Vec3f vt = vrel - vn * n;
   const float h = static_cast<float>(dt);
-  const Vec3f dth = to_f(dt * (b.w - a.w));
-  const float dtwist = dot(dth, n);
+  const Vec3f wrel = to_f(b.w - a.w);
+  const float wtw = dot(wrel, n);
+  const Vec3f wbend = wrel - wtw * n;
+  const Vec3f dth = h * wrel;
+  const float dtwist = h * wtw;
 
   // Rotate stored vectors into the plane normal to the current n, keeping their length.
   Vec3f us = s.shear, tb = s.bend;
@@ -97,17 +125,27 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, 
   s.rn_max = rn_max;
   s.rs_max = rs_max;
   if (rn_max >= p.soft_ratio || rs_max >= p.soft_ratio) {
+    // The pair goes on as a contact from the next step; this step it already pushes as one.
     s.status = kBondBroken;
+    out.force_i = contact_floor(p, len, vn, static_cast<float>(p.contact_damp_n)) * n;
     return out;
   }
   s.status = (rn_max > 1.f || rs_max > 1.f) ? kBondSoftening : kBondIntact;
-  const float fn_scale = static_cast<float>(softening_factor(rn_max, p.soft_ratio));
-  const float fs_scale = static_cast<float>(softening_factor(rs_max, p.soft_ratio));
+  const float D = static_cast<float>(bond_damage_factor(rn_max, rs_max, p.soft_ratio));
 
-  const Vec3f f_n = (fn_scale * kn * static_cast<float>(p.area) * dn) * n;  // tension pulls i towards j
-  const Vec3f f_s = (fs_scale * ks * static_cast<float>(p.area)) * us;
-  const Vec3f m_b = (fn_scale * kn * static_cast<float>(p.inertia)) * tb;
-  const Vec3f m_t = (fs_scale * ks * static_cast<float>(p.polar) * tw) * n;
+  // Normal: tension pulls i towards j. In compression the pair follows the stiffer of the
+  // damaged bond's spring and the contact's (comparing stiffnesses, not forces, makes the
+  // switch happen once, as the damage grows); the compressive dashpot passes from the bond's
+  // to the contact's with the damage, so that neither the switch nor the break steps the force.
+  const float k_bond = D * kn * static_cast<float>(p.area);
+  const float c_bond = D * static_cast<float>(p.damp_n);
+  const float fn = dn < 0.f && compression_by_contact(p, k_bond)
+                       ? contact_floor(p, len, vn, c_bond + (1.f - D) * static_cast<float>(p.contact_damp_n))
+                       : k_bond * dn + c_bond * vn;
+  const Vec3f f_n = fn * n;
+  const Vec3f f_s = D * ((ks * static_cast<float>(p.area)) * us + static_cast<float>(p.damp_s) * vt);
+  const Vec3f m_b = D * ((kn * static_cast<float>(p.inertia)) * tb + static_cast<float>(p.damp_b) * wbend);
+  const Vec3f m_t = (D * (ks * static_cast<float>(p.polar) * tw + static_cast<float>(p.damp_t) * wtw)) * n;
   const Vec3f r_fs = cross(ra, f_s);  // r_j = -r_i, so r_j x (-f_s) = r_i x f_s
   out.force_i = f_n + f_s;
   out.torque_i = r_fs + m_b + m_t;
@@ -118,12 +156,15 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, 
 // Elastic energy held by a bond (J): normal, shear, bending and twist springs.
 ICEDEM_HD ICEDEM_INLINE double bond_energy(const BondParams& p, double rest, const BondState& s, Vec3 xi, Vec3 xj) {
   if (s.status == kBondBroken) return 0.0;
-  const double dn = norm(xj - xi) - rest;
-  const double fn = softening_factor(s.rn_max, p.soft_ratio);
-  const double fs = softening_factor(s.rs_max, p.soft_ratio);
+  const double len = norm(xj - xi), dn = len - rest;
+  const double D = bond_damage_factor(s.rn_max, s.rs_max, p.soft_ratio);
+  const double overlap = fmax(0.0, p.contact_reach - len);
+  // In compression the normal spring is the stiffer of the damaged bond and the contact.
+  const double normal = dn < 0 && compression_by_contact(p, D * p.kn * p.area) ? p.contact_kn * overlap * overlap
+                                                                               : D * p.kn * p.area * dn * dn;
   const Vec3 us = to_d(s.shear), tb = to_d(s.bend);
-  return 0.5 * fn * (p.kn * p.area * dn * dn + p.kn * p.inertia * norm2(tb)) +
-         0.5 * fs * (p.ks * p.area * norm2(us) + p.ks * p.polar * s.twist * s.twist);
+  return 0.5 *
+         (normal + D * (p.kn * p.inertia * norm2(tb) + p.ks * p.area * norm2(us) + p.ks * p.polar * s.twist * s.twist));
 }
 
 }  // namespace icedem::physics

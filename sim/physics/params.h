@@ -18,6 +18,17 @@ struct BondParams {
   double sigma_c;     // compressive strength of the bond, Pa
   double tau;         // shear strength of the bond, Pa
   double soft_ratio;  // delta_f / delta_crit (1.5 in the paper)
+  // Viscous part of each spring (docs/model.md, "Bond damping"): c = 2 zeta sqrt(k m_eff)
+  // for the two-particle mode of that spring.
+  double damp_n;  // normal, N s/m
+  double damp_s;  // shear, N s/m
+  double damp_b;  // bending, N m s/rad
+  double damp_t;  // twist, N m s/rad
+  // The contact law a compressed bond never pushes less than (docs/model.md, "Bonds in
+  // compression"): the same k_c and c_n as ContactParams, over the reach 2R.
+  double contact_kn;      // N/m
+  double contact_damp_n;  // N s/m
+  double contact_reach;   // 2R, m
 };
 
 // Linear spring-dashpot contact with Coulomb friction (Cundall & Strack 1979).
@@ -46,14 +57,15 @@ struct ParticleParams {
 struct StepParams {
   double dt;
   Vec3 gravity;
-  double damp_lin;        // mass-proportional translational damping, 1/s (quasi-static runs)
-  double damp_rot;        // rotational damping, 1/s
-  double skin;            // Verlet skin, m: cut-off = 2R + skin
-  double vmax_abort;      // a speed above this is a blow-up, m/s
-  Vec3 drive_velocity;    // horizontal velocity imposed on driven particles, m/s
-  double drive_ramp;      // s: the drive speed rises linearly from zero over this time
-  double edge_stiffness;  // far-field ice springs on the sheet's lateral edges, N/m a particle
-  double edge_damping;    // N s/m a particle
+  double damp_lin;            // mass-proportional translational damping, 1/s (quasi-static runs)
+  double damp_rot;            // rotational damping, 1/s
+  double skin;                // Verlet skin, m: cut-off = 2R + skin
+  double vmax_abort;          // a speed above this is a blow-up, m/s
+  Vec3 drive_velocity;        // horizontal velocity imposed on driven particles, m/s
+  double drive_ramp;          // s: the drive speed rises linearly from zero over this time
+  double edge_stiffness;      // far-field ice beyond the sheet's lateral edges: N/m per unit of a
+                              // particle's |edge_normal| (docs/model.md, "Boundaries")
+  double edge_damping_ratio;  // of 2 sqrt(k m) for each particle's share k
 };
 
 // Ice-steel contact of a sphere with a rigid leg member.

@@ -381,6 +381,8 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     m.restitution = s.num(
         "restitution", 0.5, [](double v) { return v > 0 && v <= 1; }, "in (0, 1]");
     m.friction = s.num("friction", 0.3, nonneg, "non-negative");
+    m.bond_damping_ratio = s.num(
+        "bond_damping_ratio", 0.05, [](double v) { return v >= 0 && v <= 1; }, "in [0, 1]");
     m.tensile_factor = s.num("tensile_factor", 1.0, positive, "positive");
     m.shear_factor = s.num("shear_factor", 0.5, positive, "positive");
     m.compressive_factor = s.num("compressive_factor", 1.0, positive, "positive");
@@ -584,6 +586,7 @@ std::string scene_to_toml(const SceneDesc& d) {
                               {"softening_ratio", m.softening_ratio},
                               {"restitution", m.restitution},
                               {"friction", m.friction},
+                              {"bond_damping_ratio", m.bond_damping_ratio},
                               {"tensile_factor", m.tensile_factor},
                               {"shear_factor", m.shear_factor},
                               {"compressive_factor", m.compressive_factor}});

@@ -151,10 +151,9 @@ Simulation build_simulation_checked(const SceneDesc& d) {
   sim.grid_travel_m = 0;
   for (const auto& t : travel) sim.grid_travel_m = std::max(sim.grid_travel_m, physics::norm(t));
   if (d.boundaries.edge_band > 0) {
-    const EdgeSpring e = edge_spring(d.ice, spec.thickness, spec.diameter, spec.width, d.boundaries.edge_stiffness,
-                                     d.boundaries.edge_damping_ratio, sim.params.particle.mass);
-    st.edge_stiffness = e.stiffness;
-    st.edge_damping = e.damping;
+    st.edge_stiffness =
+        apply_edge_springs(sim.state, d.ice, spec.thickness, spec.length, spec.width, d.boundaries.edge_stiffness);
+    st.edge_damping_ratio = d.boundaries.edge_damping_ratio;
   }
   sim.options.structure = d.structure;
   sim.params.structure = structure_contact_params(sim.params, d.structure.friction);

@@ -199,6 +199,7 @@ TEST_P(BackendTest, BondedClusterConservesEnergyAndMomentum) {
   }
   IceMaterial ice = test_ice();
   ice.flexural_strength = ice.compressive_strength = 1e12;  // unbreakable
+  ice.bond_damping_ratio = 0.0;                             // undamped
   NumericsSettings num = no_gravity();
   num.dt_safety = 0.05;
   const auto p = make_params(ice, spec.diameter, num, s);

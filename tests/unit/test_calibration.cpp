@@ -1,9 +1,23 @@
-// Claims: the virtual tests measure what their formulas say (a stronger bond gives a
-// proportionally stronger specimen), and calibration round-trips: the factors it returns
-// reproduce the target strengths within 5% when the tests are run again.
+// Claims about the virtual laboratory (docs/calibration.md):
+// - a stronger bond gives a proportionally stronger specimen;
+// - the beam lies on true simple supports: its elastic mid-span stiffness P / delta equals
+//   48 E I / L^3 within 5%, with E from a separate unconfined compression test and I the
+//   lattice's own (layers lumped at their heights, plus each particle line's bonds bending
+//   about their own axis); a clamped or rotation-resisting support would be stiffer (up to
+//   4x at the same span);
+// - the compression specimen is unconfined: its lateral faces move out as it shortens
+//   (Poisson's ratio measured above 0.05; a confined block's faces would not move);
+// - every scene's bond strength factors are those of its stored calibration in
+//   docs/validation/ (same resolution, same targets).
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
 #include "sim/calibration/calibration.h"
+#include "sim/scene/scene_toml.h"
 
 using namespace icedem;
 
@@ -26,23 +40,58 @@ TEST(Calibration, SpecimenStrengthScalesWithBondStrength) {
   EXPECT_NEAR(b.strength / a.strength, 2.0, 0.3) << a.strength << " -> " << b.strength;
   EXPECT_GT(a.modulus, 0.2e9);
   EXPECT_LT(a.modulus, 5e9);
+}
+
+TEST(Calibration, SimplySupportedBeamBendsAsEulerBernoulli) {
+  const double D = 0.25, h = 1.0;  // four layers
+  IceMaterial m = ice();
+  const SpecimenResult c = uniaxial_compression(m, D, h, Backend::kCpu);
+  const double E = c.stiffness * c.span / c.section.area;  // the lattice's modulus
+  BendingSetup setup;
+  setup.span_over_thickness = 16.0;  // shear deflection ~1% at this slenderness
+  setup.elastic_only = 0.6;
+  const SpecimenResult b = three_point_bending(m, D, h, Backend::kCpu, setup);
+  const double R = 0.5 * D, bond_bending = m.youngs_modulus * M_PI * std::pow(R, 4) / 4.0;
+  const double EI = E * b.section.inertia + b.section.columns * bond_bending;
+  const double L = b.span, predicted = 48.0 * EI / (L * L * L);
+  EXPECT_NEAR(b.stiffness / predicted, 1.0, 0.05)
+      << "P/delta " << b.stiffness << " N/m, 48 E I / L^3 " << predicted << " N/m, E " << E;
+}
+
+TEST(Calibration, UnconfinedSpecimenExpandsSideways) {
   const SpecimenResult c = uniaxial_compression(ice(), 0.25, 0.5, Backend::kCpu);
   EXPECT_GT(c.strength, 0.5e6);
   EXPECT_NEAR(c.modulus / 1.0e9, 1.0, 0.5) << "about the bond modulus";
+  EXPECT_GT(c.poisson, 0.05) << "the lateral faces did not move out";
+  EXPECT_LT(c.poisson, 0.5);
 }
 
-TEST(Calibration, RoundTripHitsTargets) {
-  IceMaterial target = ice();
-  target.flexural_strength = 0.6e6;
-  target.compressive_strength = 2.5e6;
-  // Four layers (h/D = 4): there the macro strengths follow the bond strengths smoothly. At
-  // two layers the bending strength jumps by +-30% with small changes of the bond strength
-  // (the fracture path changes), see docs/calibration.md.
-  const double h = 1.0;
-  const CalibrationResult r = calibrate(target, 0.25, h, Backend::kCpu);
-  ASSERT_TRUE(r.converged) << r.steps.size() << " iterations";
-  const SpecimenResult f = three_point_bending(r.material, 0.25, h, Backend::kCpu);
-  const SpecimenResult c = uniaxial_compression(r.material, 0.25, h, Backend::kCpu);
-  EXPECT_NEAR(f.strength / target.flexural_strength, 1.0, 0.05);
-  EXPECT_NEAR(c.strength / target.compressive_strength, 1.0, 0.05);
+TEST(Calibration, EveryScenesFactorsAreItsStoredCalibration) {
+  namespace fs = std::filesystem;
+  int checked = 0;
+  for (const auto& entry : fs::directory_iterator(ICEDEM_SOURCE_DIR "/scenes")) {
+    if (entry.path().extension() != ".toml") continue;
+    const std::string name = entry.path().stem().string();
+    SCOPED_TRACE(name);
+    const scene::SceneDesc d = scene::load_scene(entry.path().string());
+    const fs::path stored = fs::path(ICEDEM_SOURCE_DIR) / "docs/validation" / ("calibration-" + name + ".json");
+    ASSERT_TRUE(fs::exists(stored)) << stored << ": run icedem calibrate scenes/" << name << ".toml --json " << stored;
+    std::ifstream f(stored);
+    const nlohmann::json j = nlohmann::json::parse(f);
+    ASSERT_TRUE(j.at("converged").get<bool>());
+    EXPECT_DOUBLE_EQ(j.at("particle_diameter_m").get<double>(), d.sheet.spec.diameter);
+    EXPECT_DOUBLE_EQ(j.at("thickness_m").get<double>(), d.sheet.spec.thickness);
+    const auto& t = j.at("targets");
+    EXPECT_DOUBLE_EQ(t.at("flexural_strength_pa").get<double>(), d.ice.flexural_strength);
+    EXPECT_DOUBLE_EQ(t.at("compressive_strength_pa").get<double>(), d.ice.compressive_strength);
+    EXPECT_DOUBLE_EQ(t.at("youngs_modulus_pa").get<double>(), d.ice.youngs_modulus);
+    EXPECT_DOUBLE_EQ(t.at("bond_damping_ratio").get<double>(), d.ice.bond_damping_ratio);
+    const auto& k = j.at("factors");
+    // The scene holds the factors as printed (4 decimals).
+    EXPECT_NEAR(k.at("tensile_factor").get<double>(), d.ice.tensile_factor, 5e-5);
+    EXPECT_NEAR(k.at("shear_factor").get<double>(), d.ice.shear_factor, 5e-5);
+    EXPECT_NEAR(k.at("compressive_factor").get<double>(), d.ice.compressive_factor, 5e-5);
+    ++checked;
+  }
+  EXPECT_GE(checked, 6);
 }

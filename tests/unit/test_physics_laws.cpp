@@ -5,8 +5,7 @@
 // - the ice-steel contact (steel_contact) pushes along the normal with k_n overlap - c_n v_n,
 //   never pulls, caps friction at mu F_n against the sliding direction and is viscous below
 //   the cap; a sphere dropped on the wall with structure_contact_params bounces with the ice's
-//   restitution (the clip at zero force lets it leave slightly faster than the linear
-//   spring-dashpot's e);
+//   restitution within 2% (its damping is that of the clipped spring-dashpot);
 // - velocity Verlet (half_kick, drift) keeps a linear spring's energy within (w dt)^2 / 4 of
 //   its start over one period and closes the orbit to within (w dt)^2; fixed, driven and
 //   held-z particles obey their flags.
@@ -133,8 +132,7 @@ TEST(SteelContact, BounceHasTheIceRestitution) {
     f = c.force;
     physics::half_kick(0, v, w, f, t, 0.5 * dt / m, 0.5 * dt / p.particle.inertia, {});
   }
-  EXPECT_GT(v.z, 0.5);
-  EXPECT_LT(v.z, 0.6) << "rebound speed over impact speed";
+  EXPECT_NEAR(v.z, 0.5, 0.01) << "rebound speed over impact speed";
 }
 
 TEST(Integrator, SpringEnergyOverOnePeriod) {
@@ -174,13 +172,16 @@ TEST(Integrator, FlagsHoldFixedDrivenAndVerticalMotion) {
 }
 
 TEST(BodyForces, EdgeSpringAndCompliantLeg) {
-  const Vec3 n{0, 1, 0};
-  const Vec3 f = physics::edge_spring_force({0, 0.01, 0}, {0, 0.5, 0}, {0, 0, 0}, n, 1e6, 100);
-  EXPECT_DOUBLE_EQ(f.y, -(1e6 * 0.01 + 100 * 0.5));
+  // A quarter share of a band of 1e6 N/m: k = 2.5e5 N/m, c = 2 zeta sqrt(k m).
+  const Vec3 n{0, -0.25, 0};
+  const double zeta = 0.5, m = 10;
+  const Vec3 f = physics::edge_spring_force({0, -0.01, 0}, {0, -0.5, 0}, {0, 0, 0}, n, 1e6, zeta, m);
+  EXPECT_NEAR(f.y, 2.5e5 * 0.01 + 2 * zeta * std::sqrt(2.5e5 * m) * 0.5, 1e-9);
+  EXPECT_EQ(f.x, 0.0);
   EXPECT_FALSE(physics::has_edge_spring({0, 0, 0}));
   // A leg released from rest under a constant force settles at F/k (critically damped).
   const double k = 1e6, mass = 1e4;
-  const physics::LegDynamics d{mass, k, 2.0 * std::sqrt(k * mass), {1, 0, 0}, 1};
+  const physics::LegDynamics d{mass, k, 2.0 * std::sqrt(k * mass), {1, 0, 0}, physics::kLegCompliant, {0, 0, 0}};
   Vec3 u{0, 0, 0}, ud{0, 0, 0};
   const double F[3] = {1e4, 5e3, 0};
   for (int s = 0; s < 20000; ++s) physics::advance_leg(d, F, u, ud, 1e-4);

@@ -5,7 +5,9 @@
 #include <cmath>
 #include <vector>
 
+#include "sim/core/material.h"
 #include "sim/core/sheet_builder.h"
+#include "sim/physics/body_forces.h"
 
 using namespace icedem;
 
@@ -62,4 +64,35 @@ TEST(SheetBuilder, RejectsParticleThickerThanIce) {
   spec.thickness = 0.2;
   spec.diameter = 0.25;
   EXPECT_THROW(sheet_layout(spec), std::invalid_argument);
+}
+
+// The far-field edge springs follow the strip model at every resolution: moving one lateral
+// band out by u, its springs (as the force pass applies them) push back with E h L / W u
+// within 2%, at h/D = 2 and 4 (the band holds about 7 and 24 particles per diameter of edge).
+TEST(SheetBuilder, EdgeBandStiffnessIsTheStripsAtEveryResolution) {
+  for (double D : {0.25, 0.125}) {
+    SheetSpec spec;
+    spec.length = 12;
+    spec.width = 8;
+    spec.thickness = 0.5;
+    spec.diameter = D;
+    HostState s;
+    build_sheet(spec, s);
+    mark_boundaries(spec, {0.0, 0.3}, 0, s);
+    IceMaterial ice;
+    const double K = apply_edge_springs(s, ice, spec.thickness, spec.length, spec.width, 0.0);
+    const double u = 1e-3, mass = 10.0;
+    double f_low = 0, f_high = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const physics::Vec3 n = physics::to_d(s.edge_normal[i]);
+      if (!physics::has_edge_spring(n)) continue;
+      const physics::Vec3 out = (1.0 / physics::norm(n)) * n;
+      const physics::Vec3 f =
+          physics::edge_spring_force(s.anchor[i] + u * out, {0, 0, 0}, s.anchor[i], n, K, 0.5, mass);
+      (n.y < 0 ? f_low : f_high) += physics::dot(f, out);
+    }
+    const double strip = ice.youngs_modulus * spec.thickness * spec.length / spec.width;
+    EXPECT_NEAR(-f_low / u / strip, 1.0, 0.02) << "D = " << D;
+    EXPECT_NEAR(-f_high / u / strip, 1.0, 0.02) << "D = " << D;
+  }
 }

@@ -53,7 +53,7 @@ struct ParticleStep {
   physics::StructureParams sp;
   physics::WaterParams water;
   Vec3 gravity;
-  double mass, inertia, radius, damp_lin, damp_rot, edge_k, edge_c, dt;
+  double mass, inertia, radius, damp_lin, damp_rot, edge_k, edge_zeta, dt;
   int parts;
 
   ICEDEM_HD void bonds(int i, const Kin& self, Vec3& f, Vec3& t) const {
@@ -102,7 +102,8 @@ struct ParticleStep {
     f += wf.force;
     t += wf.torque;
     const Vec3 en = to_d(p.edge_normal[i]);
-    if (physics::has_edge_spring(en)) f += physics::edge_spring_force(self.x, self.v, p.anchor[i], en, edge_k, edge_c);
+    if (physics::has_edge_spring(en))
+      f += physics::edge_spring_force(self.x, self.v, p.anchor[i], en, edge_k, edge_zeta, mass);
     f += physics::body_force(mass, gravity, p.f_ext[i], damp_lin, self.v);
     t -= physics::rotational_damping(inertia, damp_rot, self.w);
     p.force[i] = f;

@@ -154,8 +154,13 @@ class Structures {
       if (c.enabled && !(dn > 0)) throw std::invalid_argument("compliant leg: direction must be non-zero");
       if (dn > 0) dir = (1.0 / dn) * dir;
       const double damping = 2.0 * c.damping_ratio * std::sqrt(c.stiffness * c.mass);
-      dyn.push_back({c.mass, c.stiffness, damping, dir, c.enabled ? 1 : 0});
-      compliant_ = compliant_ || c.enabled;
+      if (c.enabled && leg.prescribed.enabled)
+        throw std::invalid_argument("leg '" + leg.name + "' is both compliant and prescribed");
+      const int motion = leg.prescribed.enabled ? physics::kLegPrescribed
+                         : c.enabled            ? physics::kLegCompliant
+                                                : physics::kLegRigid;
+      dyn.push_back({c.mass, c.stiffness, damping, dir, motion, leg.prescribed.velocity});
+      compliant_ = compliant_ || motion != physics::kLegRigid;  // moves: advanced every step
     }
     leg_dyn_.upload(dyn);
     leg_offset_.resize(n_legs_);
