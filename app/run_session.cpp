@@ -437,8 +437,9 @@ class RunSession {
                " particle-steps/s; results in ", out_.string());
     for (const auto& l : ls.legs)
       log_->line(l.name, ": Fx max ", l.fx.max / 1e3, " kN, mean ", l.fx.mean / 1e3, " kN, std ", l.fx.std / 1e3,
-                 " kN, period ", period_text(l.fx.period_events), " (breaking events), ",
-                 period_text(l.fx.period_peaks), " (peaks), ", period_text(l.fx.period_spectral), " (spectrum)");
+                 " kN, breaking events ", l.fx.events, " every ", period_text(l.fx.period_events),
+                 " (median; quartiles ", period_text(l.fx.interval_q1), " - ", period_text(l.fx.interval_q3),
+                 "), spectral period ", period_text(l.fx.period_spectral));
   }
 
   // The floes of the final state (floes.csv, the summary's block): their extent along the

@@ -16,20 +16,24 @@ using nlohmann::json;
 
 namespace {
 
-// ISO 19906 reference loads for a leg, for comparison with the DEM (no ride-up rubble).
+// ISO 19906 reference loads for a leg, for comparison with the DEM ([iso19906]: the crushing
+// form's edition, the ride-up rubble height on sloping structures).
 json iso_json(const scene::SceneDesc& d, const LegSpec& l) {
   const double h = d.sheet.spec.thickness;
+  const iso::Edition ed = d.iso19906.edition;
+  const char* form =
+      ed == iso::Edition::k2019 ? "ISO 19906:2019 A.8.2.4.3.3 (with f_AR)" : "ISO 19906:2010 A.8.2.4.3.3";
   auto crush = [&](double w) {
-    return json{{"temperate_CR_1.8MPa_N", iso::crushing(w, h, 1.8e6)},
-                {"sub_arctic_CR_2.4MPa_N", iso::crushing(w, h, 2.4e6)},
-                {"arctic_CR_2.8MPa_N", iso::crushing(w, h, 2.8e6)}};
+    return json{{"temperate_CR_1.8MPa_N", iso::crushing(w, h, 1.8e6, ed)},
+                {"sub_arctic_CR_2.4MPa_N", iso::crushing(w, h, 2.4e6, ed)},
+                {"arctic_CR_2.8MPa_N", iso::crushing(w, h, 2.8e6, ed)}};
   };
   switch (l.type) {
     case LegSpec::Type::kCylinder:
-      return {{"method", "crushing, ISO 19906 A.8.2.4.3.3, w = leg diameter"},
+      return {{"method", std::string("crushing, ") + form + ", w = leg diameter"},
               {"crushing", crush(l.cylinder.diameter)}};
     case LegSpec::Type::kTruss:
-      return {{"method", "crushing on one chord, ISO 19906 A.8.2.4.3.3 (no shielding between chords)"},
+      return {{"method", std::string("crushing on one chord, ") + form + " (no shielding between chords)"},
               {"crushing_per_chord", crush(l.truss.chord_diameter)}};
     case LegSpec::Type::kCone: {
       iso::SlopingInput in{};
@@ -42,13 +46,14 @@ json iso_json(const scene::SceneDesc& d, const LegSpec& l) {
       in.poisson = d.ice.poisson;
       in.water_density = d.water.density;
       in.ice_density = d.ice.density;
-      in.rubble_height = 0.0;
+      in.rubble_height = d.iso19906.rubble_height;
       in.porosity = 0.3;
       in.rubble_angle_deg = 40.0;
       in.rubble_friction_deg = 45.0;
       in.ice_ice_friction = d.ice.friction;
       const iso::CroasdaleTerms c = iso::croasdale(in);
-      return {{"method", "Croasdale 2D+3D (ISO 19906 A.8.2.4.4) and Ralston, no ride-up rubble (h_r = 0)"},
+      return {{"method", "Croasdale 2D+3D (ISO 19906 A.8.2.4.4) and Ralston, ride-up rubble h_r = " +
+                             std::to_string(in.rubble_height) + " m ([iso19906] rubble_height)"},
               {"croasdale_N", c.total},
               {"croasdale_breaking_N", c.breaking},
               {"croasdale_turning_N", c.turning},
@@ -68,10 +73,10 @@ json stats_json(const io::SeriesStats& s) {
           {"mean", s.mean},
           {"std", s.std},
           {"period_spectral_s", period(s.period_spectral)},
-          {"period_peaks_s", period(s.period_peaks)},
           {"breaking_events", s.events},
           {"period_events_s", period(s.period_events)},
-          {"peaks", s.peaks},
+          {"event_interval_q1_s", period(s.interval_q1)},
+          {"event_interval_q3_s", period(s.interval_q3)},
           {"quiet_share", s.quiet_share}};
 }
 
@@ -86,6 +91,7 @@ std::string add_load_summary(json& summary, const scene::SceneDesc& d, const io:
   for (std::size_t k = 0; k < ls.legs.size(); ++k) {
     const auto& l = ls.legs[k];
     legs.push_back({{"name", l.name},
+                    {"first_load_s", l.first_load_s >= 0 ? json(l.first_load_s) : json(nullptr)},
                     {"iso19906", iso_json(d, d.structure.legs[k])},
                     {"Fx_N", stats_json(l.fx)},
                     {"Fy_N", stats_json(l.fy)},
@@ -98,14 +104,21 @@ std::string add_load_summary(json& summary, const scene::SceneDesc& d, const io:
   summary["legs"] = legs;
   if (ls.legs.size() >= 2) {
     // The paper's shielding measure within the rig: each leg's max and mean Fx over those of
-    // the front leg (the one furthest upstream along the drive direction).
-    const double a = d.drive.direction_deg * M_PI / 180.0;
-    std::size_t front = 0;
-    for (std::size_t k = 1; k < d.structure.legs.size(); ++k) {
-      const auto& l = d.structure.legs[k];
-      const auto& f = d.structure.legs[front];
-      if (l.x * std::cos(a) + l.y * std::sin(a) < f.x * std::cos(a) + f.y * std::sin(a)) front = k;
+    // the front leg, the one the ice reached first (first contact; legs first loaded in the
+    // same sample are reported as tied). Without any load, the one furthest upstream along
+    // the drive direction.
+    const io::FrontLeg fl = io::front_by_first_contact(ls.legs);
+    std::size_t front = fl.leg >= 0 ? static_cast<std::size_t>(fl.leg) : 0;
+    if (fl.leg < 0) {
+      const double a = d.drive.direction_deg * M_PI / 180.0;
+      for (std::size_t k = 1; k < d.structure.legs.size(); ++k) {
+        const auto& l = d.structure.legs[k];
+        const auto& f = d.structure.legs[front];
+        if (l.x * std::cos(a) + l.y * std::sin(a) < f.x * std::cos(a) + f.y * std::sin(a)) front = k;
+      }
     }
+    json tied = json::array();
+    for (int k : fl.tied) tied.push_back(ls.legs[k].name);
     json ratios = json::array();
     for (std::size_t k = 0; k < ls.legs.size(); ++k) {
       if (k == front) continue;
@@ -114,7 +127,12 @@ std::string add_load_summary(json& summary, const scene::SceneDesc& d, const io:
                         {"max_Fx_over_front", f.max != 0 ? json(ls.legs[k].fx.max / f.max) : json(nullptr)},
                         {"mean_Fx_over_front", f.mean != 0 ? json(ls.legs[k].fx.mean / f.mean) : json(nullptr)}});
     }
-    summary["rear_over_front"] = {{"front", ls.legs[front].name}, {"legs", ratios}};
+    summary["rear_over_front"] = {
+        {"front", ls.legs[front].name},
+        {"front_found_by", fl.leg >= 0 ? "first contact" : "upstream position (no leg was loaded)"},
+        {"front_first_load_s", fl.leg >= 0 ? json(ls.legs[front].first_load_s) : json(nullptr)},
+        {"front_tied_with", tied},
+        {"legs", ratios}};
   }
   summary["base_shear_N"] = stats_json(ls.shear);
   summary["overturning_moment_Nm"] = stats_json(ls.moment);

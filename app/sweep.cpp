@@ -256,7 +256,7 @@ int run_sweep(const SweepOptions& o) {
         << cell(j["base_shear_N"]["mean"]) << "," << cell(j["overturning_moment_Nm"]["max"]);
     for (const auto& l : j["legs"])
       csv << "," << cell(l["Fx_N"]["max"]) << "," << cell(l["Fx_N"]["mean"]) << "," << cell(l["Fx_N"]["std"]) << ","
-          << cell(l["Fy_N"]["max"]) << "," << cell(l["Fx_N"]["period_peaks_s"]);
+          << cell(l["Fy_N"]["max"]) << "," << cell(l["Fx_N"]["period_events_s"]);
     csv << "\n";
   }
   try {

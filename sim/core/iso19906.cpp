@@ -10,10 +10,13 @@ double rad(double deg) { return deg * M_PI / 180.0; }
 double cot(double x) { return 1.0 / std::tan(x); }
 }  // namespace
 
-double crushing(double w, double h, double c_r) {
+double aspect_ratio_term(double w, double h) { return std::exp(-w / (3.0 * h)) * std::sqrt(1.0 + 5.0 * h / w); }
+
+double crushing(double w, double h, double c_r, Edition edition) {
   const double m = -0.16;
   const double n = h < 1.0 ? -0.5 + h / 5.0 : -0.3;
-  return w * h * c_r * std::pow(h / 1.0, n) * std::pow(w / h, m);
+  const double f_ar = edition == Edition::k2019 ? aspect_ratio_term(w, h) : 0.0;
+  return w * h * c_r * (std::pow(h / 1.0, n) * std::pow(w / h, m) + f_ar);
 }
 
 CroasdaleTerms croasdale(const SlopingInput& in) {

@@ -1,12 +1,19 @@
 #pragma once
-// ISO 19906:2010 reference ice actions (as implemented in OpenFAST's IceFloe), for comparing
-// with the DEM loads. SI units; forces in N. g = 9.81 m/s^2 as IceFloe.
+// ISO 19906 reference ice actions (the 2010 forms as implemented in OpenFAST's IceFloe, and
+// the 2019 crushing form), for comparing with the DEM loads. SI units; forces in N.
+// g = 9.81 m/s^2 as IceFloe.
 
 namespace icedem::iso {
 
-// Crushing on a vertical structure (A.8.2.4.3.3): F = w h C_R (h/h1)^n (w/h)^m, h1 = 1 m,
-// m = -0.16, n = -0.5 + h/5 for h < 1 m, -0.3 for h >= 1 m.
-double crushing(double width, double thickness, double c_r);
+enum class Edition { k2010, k2019 };
+
+// The aspect-ratio term of ISO 19906:2019 (A.8.2.4.3.3): f_AR = exp(-w / 3h) sqrt(1 + 5 h / w).
+double aspect_ratio_term(double width, double thickness);
+
+// Crushing on a vertical structure (A.8.2.4.3.3): F = w h C_R [(h/h1)^n (w/h)^m + f_AR],
+// h1 = 1 m, m = -0.16, n = -0.5 + h/5 for h < 1 m, -0.3 for h >= 1 m; the 2010 edition has
+// no f_AR term.
+double crushing(double width, double thickness, double c_r, Edition edition = Edition::k2019);
 
 struct SlopingInput {
   double width;                // waterline diameter w, m

@@ -36,46 +36,42 @@ SeriesStats series_stats(const std::vector<double>& v, double dt) {
     const double pw = std::norm(spec[k]);
     if (pw > pbest) pbest = pw, best = k;
   }
-  if (best > 0) s.period_spectral = n * dt / static_cast<double>(best);
+  if (best >= static_cast<std::size_t>(kSpectralCycles)) s.period_spectral = n * dt / static_cast<double>(best);
 
-  // Peaks: the largest sample of each excursion above mean + std; an excursion ends when
-  // the load falls back below the mean (hysteresis against noise).
-  auto peaks = [](const std::vector<double>& y, double mean, double high) {
-    std::vector<std::size_t> at;
-    bool in = false;
-    std::size_t arg = 0;
-    for (std::size_t k = 0; k < y.size(); ++k) {
-      if (!in && y[k] > high) in = true, arg = k;
-      if (in) {
-        if (y[k] > y[arg]) arg = k;
-        if (y[k] < mean) {
-          at.push_back(arg);
-          in = false;
-        }
-      }
-    }
-    if (in) at.push_back(arg);
-    return at;
-  };
-  const std::vector<std::size_t> at = peaks(v, s.mean, s.mean + s.std);
-  s.peaks = static_cast<int>(at.size());
-  if (at.size() >= 2) s.period_peaks = (at.back() - at.front()) * dt / (at.size() - 1);
-
-  // Events: peaks of the centred 0.1 s moving average (same mean, its own std).
-  const std::size_t half = static_cast<std::size_t>(std::lround(0.05 / dt));
-  std::vector<double> avg(n);
-  std::vector<double> prefix(n + 1, 0.0);
-  for (std::size_t k = 0; k < n; ++k) prefix[k + 1] = prefix[k] + v[k];
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t lo = k > half ? k - half : 0, hi = std::min(n, k + half + 1);
-    avg[k] = (prefix[hi] - prefix[lo]) / static_cast<double>(hi - lo);
-  }
-  double avar = 0;
-  for (double y : avg) avar += (y - s.mean) * (y - s.mean);
-  const std::vector<std::size_t> ev = peaks(avg, s.mean, s.mean + std::sqrt(avar / n));
+  const std::vector<std::size_t> ev = breaking_events(v, s.mean);
   s.events = static_cast<int>(ev.size());
-  if (ev.size() >= 2) s.period_events = (ev.back() - ev.front()) * dt / (ev.size() - 1);
+  if (ev.size() >= 2) {
+    std::vector<double> gaps;
+    for (std::size_t k = 1; k < ev.size(); ++k) gaps.push_back((ev[k] - ev[k - 1]) * dt);
+    std::sort(gaps.begin(), gaps.end());
+    auto quantile = [&](double q) {  // linear between order statistics
+      const double at = q * (gaps.size() - 1);
+      const std::size_t lo = static_cast<std::size_t>(at);
+      const std::size_t hi = std::min(lo + 1, gaps.size() - 1);
+      return gaps[lo] + (at - lo) * (gaps[hi] - gaps[lo]);
+    };
+    s.interval_q1 = quantile(0.25);
+    s.period_events = quantile(0.5);
+    s.interval_q3 = quantile(0.75);
+  }
   return s;
+}
+
+std::vector<std::size_t> breaking_events(const std::vector<double>& v, double mean) {
+  // A candidate is the largest sample since the last event's fall; it becomes an event when
+  // the load falls to half of it (and it stands above the mean). A rise that never falls back
+  // to half before the record ends is not counted.
+  std::vector<std::size_t> at;
+  bool have = false;
+  std::size_t arg = 0;
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    if (!have || v[k] > v[arg]) arg = k, have = true;
+    if (v[arg] > mean && v[arg] > 0 && v[k] <= 0.5 * v[arg]) {
+      at.push_back(arg);
+      have = false;
+    }
+  }
+  return at;
 }
 
 }  // namespace icedem::io

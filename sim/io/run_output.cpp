@@ -134,11 +134,28 @@ LoadSummary summarise(const std::vector<LoadSample>& samples, const std::vector<
     ls.my = series([k](const LoadSample& s) { return s.legs[k].moment.y; });
     ls.mz = series([k](const LoadSample& s) { return s.legs[k].moment.z; });
     ls.horizontal = series([k](const LoadSample& s) { return std::hypot(s.legs[k].force.x, s.legs[k].force.y); });
+    for (const auto& s : samples)
+      if (s.legs[k].force.x != 0.0 || s.legs[k].force.y != 0.0) {
+        ls.first_load_s = s.time;
+        break;
+      }
     out.legs.push_back(ls);
   }
   out.shear = series([](const LoadSample& s) { return rig_totals(s).shear; });
   out.moment = series([](const LoadSample& s) { return rig_totals(s).moment; });
   return out;
+}
+
+FrontLeg front_by_first_contact(const std::vector<LegSummary>& legs) {
+  FrontLeg f;
+  for (std::size_t k = 0; k < legs.size(); ++k)
+    if (legs[k].first_load_s >= 0 && (f.leg < 0 || legs[k].first_load_s < legs[f.leg].first_load_s))
+      f.leg = static_cast<int>(k);
+  if (f.leg < 0) return f;
+  for (std::size_t k = 0; k < legs.size(); ++k)
+    if (static_cast<int>(k) != f.leg && legs[k].first_load_s == legs[f.leg].first_load_s)
+      f.tied.push_back(static_cast<int>(k));
+  return f;
 }
 
 std::string plot_loads(const std::string& csv, const std::string& png, const std::vector<LegSpec>& legs) {

@@ -43,7 +43,16 @@ std::string format_duration(double seconds);
 struct LegSummary {
   std::string name;
   SeriesStats fx, fy, fz, mx, my, mz, horizontal;
+  double first_load_s = -1;  // time of the first sample with a horizontal load (-1: never loaded)
 };
+
+// The front leg: the first to be loaded (first contact). `tied` lists the other legs first
+// loaded in the same sample; -1 when no leg was loaded.
+struct FrontLeg {
+  int leg = -1;
+  std::vector<int> tied;
+};
+FrontLeg front_by_first_contact(const std::vector<LegSummary>& legs);
 struct LoadSummary {
   std::vector<LegSummary> legs;
   SeriesStats shear, moment;

@@ -6,6 +6,7 @@
 
 #include "sim/core/material.h"
 #include "sim/core/sheet_builder.h"
+#include "sim/core/iso19906.h"
 #include "sim/core/structure.h"
 
 namespace icedem::scene {
@@ -29,6 +30,12 @@ struct BoundaryDesc {
 };
 
 // A timed change of drive or current (the scene's timeline).
+// The ISO 19906 reference loads a run's summary gives beside the DEM's (docs/model.md).
+struct Iso19906Desc {
+  iso::Edition edition = iso::Edition::k2019;  // crushing form: 2019 (with f_AR) or 2010
+  double rubble_height = 0.0;                  // m, ride-up rubble on sloping structures (Croasdale, Ralston)
+};
+
 struct TimelineEvent {
   double time = 0;
   bool set_drive = false, set_current = false;
@@ -81,6 +88,7 @@ struct SceneDesc {
   SheetDesc sheet;
   DriveDesc drive;
   BoundaryDesc boundaries;
+  Iso19906Desc iso19906;
   Structure structure;
   std::vector<TimelineEvent> timeline;
   TimeDesc time;

@@ -441,6 +441,14 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     s.finish();
   }
   {
+    Section s(top.sub("iso19906"), "iso19906", file);
+    d.iso19906.edition =
+        s.text("edition", "2019", {"2010", "2019"}) == "2010" ? iso::Edition::k2010 : iso::Edition::k2019;
+    d.iso19906.rubble_height = s.num(
+        "rubble_height", 0.0, [](double v) { return v >= 0 && v <= 50; }, "in [0, 50] m");
+    s.finish();
+  }
+  {
     Section s(top.sub("structure"), "structure", file);
     d.structure.reference = s.vec("reference", {0, 0, -30}, false);
     d.structure.friction = s.num("friction", 0.1, nonneg, "non-negative");
@@ -614,6 +622,8 @@ std::string scene_to_toml(const SceneDesc& d) {
   t.insert("boundaries", toml::table{{"edge_band", d.boundaries.edge_band},
                                      {"edge_stiffness", d.boundaries.edge_stiffness},
                                      {"edge_damping_ratio", d.boundaries.edge_damping_ratio}});
+  t.insert("iso19906", toml::table{{"edition", d.iso19906.edition == iso::Edition::k2010 ? "2010" : "2019"},
+                                   {"rubble_height", d.iso19906.rubble_height}});
   t.insert("structure", toml::table{{"reference", vec3(d.structure.reference)},
                                     {"friction", d.structure.friction},
                                     {"search_margin", d.structure.search_margin}});

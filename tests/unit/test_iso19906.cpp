@@ -1,12 +1,23 @@
 // Claims: the ISO 19906 reference formulas reproduce the regression values of OpenFAST's
-// IceFloe test log (../shared/reference/anchors.md) to 1e-4 relative.
+// IceFloe test log and of the 2019 crushing form (../shared/reference/anchors.md) to 1e-4
+// relative; Ralston's ride-up term is the rubble's.
 #include <gtest/gtest.h>
 
 #include "sim/core/iso19906.h"
 
 using namespace icedem::iso;
 
-TEST(Iso19906, CrushingRegression) { EXPECT_NEAR(crushing(5.0, 1.0, 2.2e6) / 8.50271e6, 1.0, 1e-4); }
+TEST(Iso19906, CrushingRegression) {
+  // 2010 form (IceFloe's log) and the 2019 form with the aspect-ratio term (anchors.md).
+  EXPECT_NEAR(crushing(5.0, 1.0, 2.2e6, Edition::k2010) / 8.50271e6, 1.0, 1e-4);
+  EXPECT_NEAR(crushing(5.0, 1.0, 2.2e6) / 11.4409e6, 1.0, 1e-4);
+  EXPECT_NEAR(crushing(4.0, 0.5, 2.4e6) / 4.96623e6, 1.0, 1e-4);
+  EXPECT_NEAR(crushing(0.9, 0.5, 2.4e6) / 2.44919e6, 1.0, 1e-4);
+  // In the rigs' 0.5 m ice the 2019 form is 9.4% above the 2010 one for the 4 m cylinders and
+  // 89% for the truss's 0.9 m chords (the f_AR term grows as w/h falls).
+  EXPECT_NEAR(crushing(4.0, 0.5, 2.4e6) / crushing(4.0, 0.5, 2.4e6, Edition::k2010), 1.0936, 0.0005);
+  EXPECT_NEAR(crushing(0.9, 0.5, 2.4e6) / crushing(0.9, 0.5, 2.4e6, Edition::k2010), 1.888, 0.001);
+}
 
 namespace {
 SlopingInput icefloe_cone() {
