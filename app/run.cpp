@@ -171,8 +171,9 @@ int summarise_run(const std::string& dir, bool force, const SummaryWindow& w) {
     std::ifstream f(out / "summary.json");
     const json old = json::parse(f, nullptr, false);
     if (!old.is_discarded())
-      for (const char* k : {"shielding", "backend", "device", "wall_s", "particle_steps_per_s", "broken_bonds", "steps",
-                            "resumed_from_s", "list_builds", "list_pairs_last_build", "floes"})
+      for (const char* k :
+           {"shielding", "backend", "device", "wall_s", "particle_steps_per_s", "broken_bonds", "steps",
+            "resumed_from_s", "list_builds", "list_pairs_last_build", "floes", "physical_sanity", "warnings"})
         if (old.contains(k)) summary[k] = old[k];
   }
   const fs::path tmp = target.string() + ".tmp";

@@ -428,6 +428,7 @@ class RunSession {
                                                   jams_.interval, zone_, p_.particle.mass);
     if (!jam_line.empty()) log_->line(jam_line);
     summary["floes"] = floes();
+    summary["physical_sanity"] = sanity();
     if (!sim_.warnings.empty()) summary["warnings"] = sim_.warnings;
     io::write_file_atomic(out_ / "summary.json", summary.dump(2) + "\n");
     const std::string plot =
@@ -440,6 +441,31 @@ class RunSession {
                  " kN, breaking events ", l.fx.events, " every ", period_text(l.fx.period_events),
                  " (median; quartiles ", period_text(l.fx.interval_q1), " - ", period_text(l.fx.interval_q3),
                  "), spectral period ", period_text(l.fx.period_spectral));
+  }
+
+  // The run's largest particle speed and height above the waterline (docs/scenes.md,
+  // "physical_sanity"). Once the drive's ramp has ended no particle should move faster than
+  // three times the fastest drive of the scene: said in the log and the summary's warnings.
+  json sanity() {
+    const Extremes ex = st_->extremes();
+    double drive = d_.drive.speed;
+    for (const auto& e : d_.timeline)
+      if (e.set_drive) drive = std::max(drive, e.drive_speed);
+    json j{{"max_particle_speed_m_s", ex.max_speed},
+           {"max_particle_speed_after_ramp_m_s", ex.max_speed_after_ramp},
+           {"max_height_above_waterline_m", ex.max_height},
+           {"drive_speed_m_s", drive},
+           {"after_ramp_over_drive", drive > 0 ? json(ex.max_speed_after_ramp / drive) : json(nullptr)}};
+    if (drive > 0 && ex.max_speed_after_ramp > 3.0 * drive) {
+      const std::string w = "a particle moved at " + std::to_string(ex.max_speed_after_ramp) +
+                            " m/s after the drive's ramp, more than three times the drive speed (" +
+                            std::to_string(drive) + " m/s)";
+      log_->line("warning: ", w);
+      sim_.warnings.push_back(w);
+    }
+    log_->line("largest particle speed ", ex.max_speed, " m/s (", ex.max_speed_after_ramp,
+               " m/s after the ramp), highest particle centre ", ex.max_height, " m above the waterline");
+    return j;
   }
 
   // The floes of the final state (floes.csv, the summary's block): their extent along the

@@ -54,7 +54,7 @@ struct StepperSnapshot {
   std::int64_t check_step = 0;
   int check_pending = 0;
   int kick_pending = 0;  // state.v is the half-step velocity (the second half kick is due)
-  int status[5] = {0, 0, -1, 0, 0};
+  int status[8] = {0, 0, -1, 0, 0, 0, 0, 0};
   physics::Vec3 drive{0, 0, 0}, current{0, 0, 0};
 };
 
@@ -103,6 +103,13 @@ struct RenderPack {
 
 // How many elements of each kind a stepper holds (sim/core/fields.h's `Per`), for the byte
 // estimates of sim/backend/device_memory.h.
+// The run's extremes so far, from the status checks (every few steps, every particle): the
+// largest particle speed (m/s), the same once the drive's ramp has ended, and the largest
+// height of a particle centre above the waterline (m). They survive checkpoints.
+struct Extremes {
+  double max_speed = 0, max_speed_after_ramp = 0, max_height = 0;
+};
+
 struct DeviceSizes {
   std::size_t particles = 0, bonds = 0, slots = 0, cells = 0, legs = 0, members = 0, buckets = 0, bucket_entries = 0;
   std::size_t scratch_bytes = 0;  // the backend's own sort and scan scratch (no row of the table)
@@ -146,6 +153,7 @@ class Stepper {
   virtual std::size_t device_bytes() const = 0;
   virtual DeviceSizes device_sizes() const = 0;
   virtual ListStats list_stats() const = 0;
+  virtual Extremes extremes() = 0;
   // Jamming counts now; zone corners (x, y) counter-clockwise, at most 8 (none: no zone);
   // a particle within `reach` of a member touches it.
   virtual JamStats jam_stats(const std::vector<std::pair<double, double>>& zone, double reach) = 0;

@@ -86,6 +86,15 @@ class StepperCore final : public Stepper {
   ListStats list_stats() const override {
     return {particles_.bonds(), list_.slots_used(), list_.capacity(), counters_.rebuilds, counters_.steps};
   }
+  Extremes extremes() override {
+    if (check_pending_) act_on_status();
+    exec_.post_copy(status_.data(), sizeof(kernels::StepStatus));
+    exec_.wait_copy(&status_host_);
+    const kernels::StepStatus& st = status_host_;
+    return {physics::float_from_order_bits(st.max_speed_bits),
+            physics::float_from_order_bits(st.max_speed_after_ramp_bits),
+            physics::float_from_order_bits(st.max_height_bits)};
+  }
   DeviceSizes device_sizes() const override {
     DeviceSizes z;
     z.particles = particles_.size();
@@ -144,6 +153,9 @@ class StepperCore final : public Stepper {
     c.status[2] = st.error_particle;
     c.status[3] = st.max_count;
     c.status[4] = st.list_total;
+    c.status[5] = st.max_speed_bits;
+    c.status[6] = st.max_speed_after_ramp_bits;
+    c.status[7] = st.max_height_bits;
     c.drive = p_.step.drive_velocity;
     c.current = p_.water.current;
     return c;
@@ -197,7 +209,8 @@ class StepperCore final : public Stepper {
     kick_pending_ = c.kick_pending != 0;
     check_step_ = c.check_step;
     check_pending_ = c.check_pending != 0;
-    kernels::StepStatus st{c.status[0], c.status[1], c.status[2], c.status[3], c.status[4]};
+    kernels::StepStatus st{c.status[0], c.status[1], c.status[2], c.status[3],
+                           c.status[4], c.status[5], c.status[6], c.status[7]};
     status_.upload(&st, 1);
     if (check_pending_) exec_.post_copy(status_.data(), sizeof(kernels::StepStatus));
     p_.step.drive_velocity = c.drive;
@@ -215,7 +228,8 @@ class StepperCore final : public Stepper {
   void reset_status() { exec_.for_each(1, kernels::ResetStatus{status_.data()}); }
   void launch_check() {
     exec_.for_each(particles_.size(), kernels::CheckStatus{particles_.view(), status_.data(), 0.5 * p_.step.skin,
-                                                           2.0 * kCheckInterval * p_.step.dt, p_.step.vmax_abort});
+                                                           2.0 * kCheckInterval * p_.step.dt, p_.step.vmax_abort,
+                                                           p_.water.level, time() > p_.step.drive_ramp ? 1 : 0});
   }
 
   void kick_drift() {

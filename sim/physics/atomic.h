@@ -42,6 +42,27 @@ ICEDEM_HD ICEDEM_INLINE int atomic_or(int* p, int v) {
 #endif
 }
 
+// The bits of a non-negative float as an int: their order is the floats' order, so that
+// atomic_max on them keeps the largest float.
+ICEDEM_HD ICEDEM_INLINE int float_order_bits(float f) {
+#if defined(__CUDA_ARCH__)
+  return __float_as_int(f);
+#else
+  int b;
+  __builtin_memcpy(&b, &f, sizeof b);
+  return b;
+#endif
+}
+ICEDEM_HD ICEDEM_INLINE float float_from_order_bits(int b) {
+#if defined(__CUDA_ARCH__)
+  return __int_as_float(b);
+#else
+  float f;
+  __builtin_memcpy(&f, &b, sizeof f);
+  return f;
+#endif
+}
+
 // Sets *p to v if it still holds `expected`; returns the old value.
 ICEDEM_HD ICEDEM_INLINE int atomic_cas(int* p, int expected, int v) {
 #if defined(__CUDA_ARCH__)

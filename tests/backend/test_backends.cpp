@@ -325,6 +325,33 @@ TEST_P(BackendTest, BlowUpStopsWithMessage) {
   }
 }
 
+// The run's extremes: a free particle thrown up at 3 m/s from 1 m above the waterline (no
+// gravity) reports its speed and its height after the last status check within a check's
+// travel (checks come every few steps); the extremes survive a checkpoint's snapshot.
+TEST_P(BackendTest, ExtremesAreTheFastestAndHighestParticle) {
+  HostState s;
+  s.add_particle({0, 0, 1.0});
+  s.add_particle({5, 0, 0});
+  s.v[0] = {0, 0, 3.0};
+  s.v[1] = {1.0, 0, 0};
+  NumericsSettings num = no_gravity();
+  num.drive_ramp = 0.0;
+  const auto p = make_params(test_ice(), 0.25, num, s);
+  auto st = make(s, p);
+  st->step(1000);
+  const Extremes e = st->extremes();
+  const double t = st->time();
+  EXPECT_NEAR(e.max_speed, 3.0, 1e-5);
+  EXPECT_NEAR(e.max_speed_after_ramp, 3.0, 1e-5);
+  EXPECT_LE(e.max_height, 1.0 + 3.0 * t + 1e-6);
+  EXPECT_GE(e.max_height, 1.0 + 3.0 * (t - 20 * p.step.dt) - 1e-6);
+  const StepperSnapshot snap = st->snapshot();
+  StepperOptions o;
+  o.resume = &snap;
+  auto again = make_stepper(backend_, s, p, o);
+  EXPECT_NEAR(again->extremes().max_height, e.max_height, 1e-6);
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, BackendTest, ::testing::Values("cpu", "cuda"),
                          [](const auto& info) { return info.param; });
 

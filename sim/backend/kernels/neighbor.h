@@ -172,7 +172,10 @@ struct SortReverseRows {
 
 struct ResetStatus {
   StepStatus* status;
-  ICEDEM_HD void operator()(int) const { *status = StepStatus{0, 0, -1, 0, status->list_total}; }
+  ICEDEM_HD void operator()(int) const {
+    const StepStatus o = *status;
+    *status = StepStatus{0, 0, -1, 0, o.list_total, o.max_speed_bits, o.max_speed_after_ramp_bits, o.max_height_bits};
+  }
 };
 
 struct StoreReference {
@@ -186,7 +189,8 @@ struct StoreReference {
 struct CheckStatus {
   ParticleView p;
   StepStatus* status;
-  double half_skin, lookahead_time, vmax;
+  double half_skin, lookahead_time, vmax, level;
+  int after_ramp;
   ICEDEM_HD void operator()(int i) const {
     const Vec3 x = p.x[i], v = p.v[i];
     const double s = x.x + x.y + x.z + v.x + v.y + v.z + p.w[i].x + p.w[i].y + p.w[i].z;
@@ -199,6 +203,12 @@ struct CheckStatus {
       if (physics::atomic_cas(&status->error_particle, -1, i) == -1) status->error = kErrorTooFast;
       return;
     }
+    const int speed_bits = physics::float_order_bits(static_cast<float>(speed));
+    physics::atomic_max(&status->max_speed_bits, speed_bits);
+    if (after_ramp) physics::atomic_max(&status->max_speed_after_ramp_bits, speed_bits);
+    const double height = x.z - level;
+    if (height > 0)
+      physics::atomic_max(&status->max_height_bits, physics::float_order_bits(static_cast<float>(height)));
     const double disp = physics::norm(x - to_d(p.x_ref[i])) + speed * lookahead_time;
     if (disp > half_skin) physics::atomic_max(&status->rebuild, 1);
   }

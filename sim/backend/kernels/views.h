@@ -153,7 +153,11 @@ struct StepStatus {
   int error_particle;  // first offending particle, -1 none
   int max_count;       // largest per-particle neighbour count seen at the last build
   int list_total;      // slots used by the last build
+  // The run's extremes so far, as the bits of non-negative floats (whose order the ints keep):
+  // the largest particle speed (m/s), the same once the drive's ramp has ended, and the
+  // largest height of a particle centre above the waterline (m). Kept across resets.
+  int max_speed_bits, max_speed_after_ramp_bits, max_height_bits;
 };
-static_assert(sizeof(StepStatus) == 20, "the fields table's status row is 20 bytes");
+static_assert(sizeof(StepStatus) == 32, "the fields table's status row is 32 bytes");
 
 }  // namespace icedem::kernels
