@@ -15,13 +15,16 @@ add_executable(icedem_tests
   backend/test_checkpoint.cpp
   backend/test_fields.cpp
   unit/test_physics_laws.cpp
-  unit/test_bond_mechanics.cpp)
+  unit/test_bond_mechanics.cpp
+  backend/test_drift_direction.cpp)
 target_link_libraries(icedem_tests PRIVATE icedem_sim icedem_calibration nlohmann_json::nlohmann_json GTest::gtest
                                            GTest::gtest_main)
 target_compile_definitions(icedem_tests PRIVATE ICEDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # CUDA instances of the backend suites are named */cuda and carry the label gpu; they skip
 # (and ctest reports them skipped) where no CUDA device is present.
-gtest_discover_tests(icedem_tests TEST_FILTER "-*/cuda:*Cuda*" PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(icedem_tests TEST_FILTER "-*/cuda:*Cuda*:*Slow*" PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+# Validation runs of minutes (label slow): on demand, ctest -L slow.
+gtest_discover_tests(icedem_tests TEST_FILTER "*Slow*" PROPERTIES LABELS slow DISCOVERY_TIMEOUT 60)
 gtest_discover_tests(icedem_tests TEST_FILTER "*/cuda:*Cuda*" PROPERTIES LABELS gpu DISCOVERY_TIMEOUT 60)
 
 # Command-line claims (label cli): scenes, bad input, run outputs, restart, sweeps.

@@ -56,6 +56,7 @@ struct StepperSnapshot {
   int kick_pending = 0;  // state.v is the half-step velocity (the second half kick is due)
   int status[8] = {0, 0, -1, 0, 0, 0, 0, 0};
   physics::Vec3 drive{0, 0, 0}, current{0, 0, 0};
+  physics::Vec3 anchor_shift{0, 0, 0};  // how far the far-field ice (the edge springs' anchors) has drifted, m
 };
 
 // Sizes of the pair data: bonds, neighbour-list slots used at the last build the host has

@@ -158,6 +158,7 @@ class StepperCore final : public Stepper {
     c.status[7] = st.max_height_bits;
     c.drive = p_.step.drive_velocity;
     c.current = p_.water.current;
+    c.anchor_shift = anchor_shift_;
     return c;
   }
 
@@ -215,6 +216,7 @@ class StepperCore final : public Stepper {
     if (check_pending_) exec_.post_copy(status_.data(), sizeof(kernels::StepStatus));
     p_.step.drive_velocity = c.drive;
     p_.water.current = c.current;
+    anchor_shift_ = c.anchor_shift;
   }
 
   // The drive velocity now: ramped linearly from zero over drive_ramp seconds.
@@ -232,9 +234,13 @@ class StepperCore final : public Stepper {
                                                            p_.water.level, time() > p_.step.drive_ramp ? 1 : 0});
   }
 
+  // The driven band and the far-field ice beyond the lateral edges drift together: the
+  // edge springs' anchors move with the drive (docs/model.md, "Drive and boundaries").
   void kick_drift() {
+    const physics::Vec3 drive = drive_now();
     exec_.for_each(particles_.size(),
-                   kernels::KickDrift{particles_.view(), drive_now(), p_.step.dt, h_m(), h_i(), kick_pending_ ? 1 : 0});
+                   kernels::KickDrift{particles_.view(), drive, p_.step.dt, h_m(), h_i(), kick_pending_ ? 1 : 0});
+    anchor_shift_ += p_.step.dt * drive;
     kick_pending_ = false;
   }
 
@@ -243,11 +249,26 @@ class StepperCore final : public Stepper {
   void particle_step(double dt, bool record, int parts) {
     const kernels::ParticleView pv = particles_.view();
     const kernels::BondView bv = particles_.bond_view();
-    exec_.for_each(
-        pv.n, kernels::ParticleStep{pv, bv, list_.view(), structures_.view(record), p_.bond, p_.contact, p_.structure,
-                                    p_.water, p_.step.gravity, p_.particle.mass, p_.particle.inertia,
-                                    p_.particle.radius, p_.step.damp_lin, p_.step.damp_rot, p_.step.edge_stiffness,
-                                    p_.step.edge_damping_ratio, dt, parts});
+    exec_.for_each(pv.n, kernels::ParticleStep{pv,
+                                               bv,
+                                               list_.view(),
+                                               structures_.view(record),
+                                               p_.bond,
+                                               p_.contact,
+                                               p_.structure,
+                                               p_.water,
+                                               p_.step.gravity,
+                                               p_.particle.mass,
+                                               p_.particle.inertia,
+                                               p_.particle.radius,
+                                               p_.step.damp_lin,
+                                               p_.step.damp_rot,
+                                               p_.step.edge_stiffness,
+                                               p_.step.edge_damping_ratio,
+                                               anchor_shift_,
+                                               drive_now(),
+                                               dt,
+                                               parts});
     if ((parts & kernels::kPartBonds) && bv.n) exec_.for_each(pv.n, kernels::BondGather{pv, bv});
     list_.swap_springs();
     kick_pending_ = dt > 0;
@@ -333,6 +354,7 @@ class StepperCore final : public Stepper {
   bool check_pending_ = false;
   long long check_step_ = 0;
   kernels::StepStatus status_host_{};
+  physics::Vec3 anchor_shift_{0, 0, 0};
   Buf<kernels::StepStatus> status_;
 };
 

@@ -111,6 +111,16 @@ void bond_touching(HostState& s, int first, double reach) {
   s.finalize_bonds();
 }
 
+SheetFrame sheet_frame(const SheetSpec& spec) {
+  const double a = spec.orientation_deg * M_PI / 180.0;
+  return {{std::cos(a), std::sin(a), 0.0}, {-std::sin(a), std::cos(a), 0.0}};
+}
+
+physics::Vec3 SheetFrame::to_local(const SheetSpec& spec, physics::Vec3 x) const {
+  const physics::Vec3 d = x - spec.origin;
+  return {physics::dot(d, along), physics::dot(d, across), d.z};
+}
+
 int build_sheet(const SheetSpec& spec, HostState& s) {
   const SheetLayout l = sheet_layout(spec);
   const double d = spec.diameter, r = 0.5 * d;
@@ -139,6 +149,14 @@ int build_sheet(const SheetSpec& spec, HostState& s) {
       }
     }
   }
+  // Rotated into the scene's plan about the origin corner (bonds are lengths: unchanged).
+  if (spec.orientation_deg != 0.0) {
+    const SheetFrame f = sheet_frame(spec);
+    for (auto& x : pos) {
+      const double u = x.x - spec.origin.x, v = x.y - spec.origin.y;
+      x = {spec.origin.x + u * f.along.x + v * f.across.x, spec.origin.y + u * f.along.y + v * f.across.y, x.z};
+    }
+  }
   s.resize(first + pos.size());
   std::copy(pos.begin(), pos.end(), s.x.begin() + first);
   std::copy(lo.begin(), lo.end(), s.slab_lo.begin() + first);
@@ -149,12 +167,14 @@ int build_sheet(const SheetSpec& spec, HostState& s) {
 
 void mark_boundaries(const SheetSpec& spec, const SheetBoundaries& b, int first, HostState& s) {
   if (b.drive_band < 0 || b.edge_band < 0) throw std::invalid_argument("boundary bands must not be negative");
+  const SheetFrame f = sheet_frame(spec);
   for (std::size_t i = first; i < s.size(); ++i) {
-    const double x = s.x[i].x - spec.origin.x, y = s.x[i].y - spec.origin.y;
+    const physics::Vec3 l = f.to_local(spec, s.x[i]);
+    const double x = l.x, y = l.y;
     if (b.drive_band > 0 && x < b.drive_band) s.flags[i] |= kParticleDriven;
     if (b.edge_band > 0 && (y < b.edge_band || y > spec.width - b.edge_band)) {
       s.anchor[i] = s.x[i];
-      s.edge_normal[i] = {0.f, y < b.edge_band ? -1.f : 1.f, 0.f};  // outward
+      s.edge_normal[i] = physics::to_f((y < b.edge_band ? -1.0 : 1.0) * f.across);  // outward
     }
   }
 }

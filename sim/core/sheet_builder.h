@@ -10,12 +10,22 @@ struct SheetSpec {
   double thickness = 0.5;         // m
   double diameter = 0.25;         // m
   physics::Vec3 origin{0, 0, 0};  // corner at the plate's bottom face (min x, min y, min z)
+  // Plan rotation of the sheet about its origin corner, from +x, counter-clockwise: the sheet's
+  // length then runs along this direction (the scene's drift by default).
+  double orientation_deg = 0.0;
 };
+
+// The sheet's own plan frame: `along` its length, `across` its width (unit vectors).
+struct SheetFrame {
+  physics::Vec3 along, across;
+  physics::Vec3 to_local(const SheetSpec& spec, physics::Vec3 x) const;  // (along, across, z) from the origin
+};
+SheetFrame sheet_frame(const SheetSpec& spec);
 
 // Marks the sheet's boundary bands after build_sheet (first = first particle of the sheet).
 struct SheetBoundaries {
-  double drive_band = 0.0;  // m from the upstream (min x) edge: driven particles
-  double edge_band = 0.0;   // m from the lateral (min y, max y) edges: far-field springs
+  double drive_band = 0.0;  // m from the upstream edge (the sheet's own min x): driven particles
+  double edge_band = 0.0;   // m from the lateral edges (its own min y, max y): far-field springs
 };
 void mark_boundaries(const SheetSpec& spec, const SheetBoundaries& b, int first, HostState& s);
 

@@ -87,6 +87,7 @@ void fields(IO& io, S& s) {
   io.pod(s.status);
   io.pod(s.drive);
   io.pod(s.current);
+  io.pod(s.anchor_shift);
 }
 
 }  // namespace

@@ -356,6 +356,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
   SceneDesc d;
   d.source = path;
   const std::string file = path;
+  bool sheet_faces_drift = true;
   Section top(&t, "", file);
   const auto* sc = top.sub("scene");
   {
@@ -401,6 +402,10 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
       s.fail(s.node("length"), "length", "the sheet must be at least two particles long and wide");
     sp.origin.x = s.num("x", 0.0, coord, "within +-1e6 m");
     sp.origin.y = s.num("y", -0.5 * sp.width, coord, "within +-1e6 m");
+    // Absent: the drift direction (drive.direction_deg), set once [drive] is read.
+    sheet_faces_drift = s.node("orientation_deg") == nullptr;
+    sp.orientation_deg = s.num(
+        "orientation_deg", 0.0, [](double v) { return std::abs(v) <= 360; }, "within +-360 degrees");
     d.sheet.initial_velocity = s.vec("initial_velocity", {0, 0, 0}, true, 50.0, "m/s");
     s.finish();
   }
@@ -430,6 +435,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
         "non-negative and shorter than the sheet");
     d.drive.ramp = s.num("ramp", 1.0, nonneg, "non-negative (s)");
     s.finish();
+    if (sheet_faces_drift) d.sheet.spec.orientation_deg = d.drive.direction_deg;
   }
   {
     Section s(top.sub("boundaries"), "boundaries", file);
@@ -605,6 +611,7 @@ std::string scene_to_toml(const SceneDesc& d) {
                                 {"particle_diameter", sp.diameter},
                                 {"x", sp.origin.x},
                                 {"y", sp.origin.y},
+                                {"orientation_deg", sp.orientation_deg},
                                 {"initial_velocity", vec3(d.sheet.initial_velocity)}});
   const auto& w = d.water;
   t.insert("water", toml::table{{"enabled", w.enabled},

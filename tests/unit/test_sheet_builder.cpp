@@ -96,3 +96,33 @@ TEST(SheetBuilder, EdgeBandStiffnessIsTheStripsAtEveryResolution) {
     EXPECT_NEAR(-f_high / u / strip, 1.0, 0.02) << "D = " << D;
   }
 }
+
+// A sheet facing a drift at 30 degrees is the unrotated sheet turned about its origin corner:
+// the same particles at the turned positions, the same bonds, the driven band at its own
+// upstream edge and the edge springs' normals along its own width.
+TEST(SheetBuilder, SheetFacingTheDriftIsTheTurnedSheet) {
+  SheetSpec a;
+  a.length = 6;
+  a.width = 4;
+  a.origin = {1.0, -2.0, 0.0};
+  SheetSpec b = a;
+  b.orientation_deg = 30.0;
+  HostState sa, sb;
+  build_sheet(a, sa);
+  build_sheet(b, sb);
+  mark_boundaries(a, {0.5, 0.3}, 0, sa);
+  mark_boundaries(b, {0.5, 0.3}, 0, sb);
+  ASSERT_EQ(sa.size(), sb.size());
+  ASSERT_EQ(sa.bonds.size(), sb.bonds.size());
+  const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
+  for (std::size_t i = 0; i < sa.size(); ++i) {
+    const double u = sa.x[i].x - a.origin.x, v = sa.x[i].y - a.origin.y;
+    EXPECT_NEAR(sb.x[i].x, a.origin.x + c * u - s * v, 1e-12);
+    EXPECT_NEAR(sb.x[i].y, a.origin.y + s * u + c * v, 1e-12);
+    EXPECT_EQ(sa.flags[i], sb.flags[i]);
+    const physics::Vec3f na = sa.edge_normal[i], nb = sb.edge_normal[i];
+    EXPECT_NEAR(nb.x, c * na.x - s * na.y, 1e-6);
+    EXPECT_NEAR(nb.y, s * na.x + c * na.y, 1e-6);
+  }
+  for (std::size_t k = 0; k < sa.bonds.size(); ++k) EXPECT_NEAR(sa.bonds[k].rest, sb.bonds[k].rest, 1e-12);
+}

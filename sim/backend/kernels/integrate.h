@@ -53,7 +53,9 @@ struct ParticleStep {
   physics::StructureParams sp;
   physics::WaterParams water;
   Vec3 gravity;
-  double mass, inertia, radius, damp_lin, damp_rot, edge_k, edge_zeta, dt;
+  double mass, inertia, radius, damp_lin, damp_rot, edge_k, edge_zeta;
+  Vec3 anchor_shift, anchor_velocity;  // the far-field ice's drift since the start, and its velocity
+  double dt;
   int parts;
 
   ICEDEM_HD void bonds(int i, const Kin& self, Vec3& f, Vec3& t) const {
@@ -103,7 +105,8 @@ struct ParticleStep {
     t += wf.torque;
     const Vec3 en = to_d(p.edge_normal[i]);
     if (physics::has_edge_spring(en))
-      f += physics::edge_spring_force(self.x, self.v, p.anchor[i], en, edge_k, edge_zeta, mass);
+      f += physics::edge_spring_force(self.x, self.v - anchor_velocity, p.anchor[i] + anchor_shift, en, edge_k,
+                                      edge_zeta, mass);
     f += physics::body_force(mass, gravity, p.f_ext[i], damp_lin, self.v);
     t -= physics::rotational_damping(inertia, damp_rot, self.w);
     p.force[i] = f;
