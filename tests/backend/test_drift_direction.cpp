@@ -20,10 +20,10 @@ TEST(DriftDirectionSlow, CylinderLoadFollowsTheDrift) {
   for (double deg : {0.0, 30.0, 45.0}) {
     SCOPED_TRACE(deg);
     const double a = deg * M_PI / 180.0;
-    scene::SceneDesc d = scene::load_scene(ICEDEM_SOURCE_DIR "/scenes/quickstart.toml",
-                                           {"sheet.length=8", "sheet.width=8", "sheet.y=0", "drive.ramp=0.5",
-                                            "boundaries.edge_band=0.3", "render.enabled=false",
-                                            "drive.direction_deg=" + std::to_string(deg)});
+    scene::SceneDesc d =
+        scene::load_scene(ICEDEM_SOURCE_DIR "/scenes/quickstart.toml",
+                          {"sheet.length=8", "sheet.width=8", "sheet.y=0", "drive.ramp=0.5", "boundaries.edge_band=0.3",
+                           "render.enabled=false", "drive.direction_deg=" + std::to_string(deg)});
     d.water.current = {std::cos(a), std::sin(a), 0.0};  // the current turned with the drift
     // The leg's front face 5 cm ahead of the middle of the sheet's downstream edge.
     const double reach = d.sheet.spec.length + 0.05 + 0.5 * d.structure.legs[0].cylinder.diameter;
