@@ -203,12 +203,15 @@ struct CheckStatus {
       if (physics::atomic_cas(&status->error_particle, -1, i) == -1) status->error = kErrorTooFast;
       return;
     }
+    // The extremes: an atomic only where the particle beats the maximum read so far (after the
+    // first checks almost none does), so that the check does not queue on three addresses.
     const int speed_bits = physics::float_order_bits(static_cast<float>(speed));
-    physics::atomic_max(&status->max_speed_bits, speed_bits);
-    if (after_ramp) physics::atomic_max(&status->max_speed_after_ramp_bits, speed_bits);
+    if (speed_bits > status->max_speed_bits) physics::atomic_max(&status->max_speed_bits, speed_bits);
+    if (after_ramp && speed_bits > status->max_speed_after_ramp_bits)
+      physics::atomic_max(&status->max_speed_after_ramp_bits, speed_bits);
     const double height = x.z - level;
-    if (height > 0)
-      physics::atomic_max(&status->max_height_bits, physics::float_order_bits(static_cast<float>(height)));
+    const int height_bits = physics::float_order_bits(static_cast<float>(height));
+    if (height > 0 && height_bits > status->max_height_bits) physics::atomic_max(&status->max_height_bits, height_bits);
     const double disp = physics::norm(x - to_d(p.x_ref[i])) + speed * lookahead_time;
     if (disp > half_skin) physics::atomic_max(&status->rebuild, 1);
   }
