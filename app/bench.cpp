@@ -82,9 +82,10 @@ void print_phases(const Measured& m) {
   const double step = 1e3 * m.wall / m.steps;
   std::printf(
       "  %s: ms per step %.4f = kick-drift %.4f + particle step %.4f [bonds %.4f, contacts %.4f, legs %.4f, "
-      "water+rest %.4f] + check/10 %.4f + list build %.3f x %lld/%lld steps = %.4f; render pack %.4f ms a frame\n",
+      "water+rest %.4f] + load record %.4f + check/10 %.4f + list build %.3f x %lld/%lld steps = %.4f; render pack "
+      "%.4f ms a frame\n",
       m.label.c_str(), step, p.kick_drift_ms, p.particle_step_ms, p.bonds_ms, p.contacts_ms, p.structure_ms,
-      p.water_kick_ms, p.check_ms / 10, per_build, static_cast<long long>(m.lists.rebuilds),
+      p.water_kick_ms, p.load_record_ms, p.check_ms / 10, per_build, static_cast<long long>(m.lists.rebuilds),
       static_cast<long long>(m.lists.steps), build_share, p.render_pack_ms);
 }
 
@@ -103,8 +104,9 @@ std::string json_row(const Measured& m) {
     << ", \"bandwidth_fraction\": " << m.bytes.total * m.rate / m.bandwidth
     << ", \"phases_ms\": {\"kick_drift\": " << p.kick_drift_ms << ", \"particle_step\": " << p.particle_step_ms
     << ", \"bonds\": " << p.bonds_ms << ", \"contacts\": " << p.contacts_ms << ", \"structure\": " << p.structure_ms
-    << ", \"water_and_rest\": " << p.water_kick_ms << ", \"check\": " << p.check_ms
-    << ", \"neighbor_build\": " << p.neighbor_build_ms << ", \"render_pack\": " << p.render_pack_ms << "}}";
+    << ", \"water_and_rest\": " << p.water_kick_ms << ", \"load_record\": " << p.load_record_ms
+    << ", \"check\": " << p.check_ms << ", \"neighbor_build\": " << p.neighbor_build_ms
+    << ", \"render_pack\": " << p.render_pack_ms << "}}";
   return j.str();
 }
 

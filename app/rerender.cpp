@@ -143,7 +143,7 @@ int rerender(const RerenderOptions& o) {
     }
     while (next_load < loads.size() && loads[next_load].time <= snap.time + 1e-9) {
       std::vector<double> fx;
-      for (const auto& l : loads[next_load].legs) fx.push_back(l.force.x);
+      for (const auto& l : loads[next_load].legs) fx.push_back(l.mean_force.x);  // the interval's mean
       ren.add_chart_sample(loads[next_load].time, fx);
       ++next_load;
     }

@@ -32,9 +32,11 @@ Run read_run(const fs::path& dir) {
   return r;
 }
 
-double horizontal(const LegLoad& l) { return std::hypot(l.force.x, l.force.y); }
+// The horizontal load of an interval: the magnitude of its mean force.
+double horizontal(const LegLoad& l) { return std::hypot(l.mean_force.x, l.mean_force.y); }
 
-// Mean horizontal load of leg `k` over samples with t0 <= t < t1.
+// Mean horizontal load of leg `k` over samples with t0 <= t < t1, and (`peak`) the largest
+// horizontal force of a step among them.
 double mean_load(const std::vector<LoadSample>& s, int k, double t0, double t1, double* peak = nullptr) {
   double sum = 0, mx = 0;
   int n = 0;
@@ -42,7 +44,7 @@ double mean_load(const std::vector<LoadSample>& s, int k, double t0, double t1, 
     if (x.time >= t0 && x.time < t1) {
       const double h = horizontal(x.legs[k]);
       sum += h;
-      mx = std::max(mx, h);
+      mx = std::max(mx, x.legs[k].max_horizontal);
       ++n;
     }
   if (peak) *peak = mx;

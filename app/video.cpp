@@ -106,7 +106,7 @@ void VideoRecorder::set_jam(const JamStats& j, double m) {
 void VideoRecorder::add_history(const std::vector<LoadSample>& samples) {
   for (const auto& s : samples) {
     std::vector<double> fx;
-    for (const auto& l : s.legs) fx.push_back(l.force.x);
+    for (const auto& l : s.legs) fx.push_back(l.mean_force.x);  // the interval's mean
     renderer_->add_chart_sample(s.time, fx);
   }
 }

@@ -18,8 +18,8 @@ double count_of(fields::Per per, const DeviceSizes& z) {
       return double(z.cells);
     case fields::kPerLeg:
       return double(z.legs);
-    case fields::kPerLegParticle:
-      return double(z.legs) * double(z.particles);
+    case fields::kPerLegAndRig:
+      return z.legs ? double(z.legs) + 1 : 0;
     case fields::kPerMember:
       return double(z.members);
     case fields::kPerBucket:
@@ -27,7 +27,7 @@ double count_of(fields::Per per, const DeviceSizes& z) {
     case fields::kPerBucketEntry:
       return double(z.bucket_entries);
     case fields::kPerSampleSlot:
-      return double(fields::kSampleSlots) * double(z.legs);
+      return z.legs ? double(fields::kSampleSlots) * (double(z.legs) + 1) : 0;
     case fields::kOnce:
       return 1;
   }

@@ -32,14 +32,27 @@ struct StepperCounters {
   std::int64_t rebuilds = 0;
 };
 
-// Loads on every leg at one instant: force on the leg (N) and its moment about the
-// structure's reference point (N m), and the leg's displacement (compliant legs).
+// The loads on one leg over a load interval, every step of it counted on the device: force on
+// the leg (N) and its moment about the structure's reference point (N m) at the sample's step,
+// the leg's displacement (compliant legs), and over the interval's steps the mean, the largest
+// and the smallest value of each component and the largest horizontal force.
 struct LegLoad {
   physics::Vec3 force, moment, offset;
+  physics::Vec3 mean_force, mean_moment;
+  physics::Vec3 max_force, max_moment, min_force, min_moment;
+  double max_horizontal = 0;
 };
+// The rig over the same interval: mean and largest base shear (N) and overturning moment
+// (N m) of its steps (magnitudes of the legs' summed horizontal forces and moments).
+struct RigLoad {
+  double mean_shear = 0, max_shear = 0, mean_overturning = 0, max_overturning = 0;
+};
+// One sample per load interval, taken at the interval's last step; `steps` steps made it.
 struct LoadSample {
   double time;
   std::vector<LegLoad> legs;
+  RigLoad rig{};
+  int steps = 1;
 };
 
 // Everything a stepper needs to continue exactly where it stopped: particle and bond state,
@@ -48,6 +61,7 @@ struct StepperSnapshot {
   HostState state;
   std::vector<physics::Vec3f> x_ref;
   std::vector<physics::Vec3> leg_offset, leg_velocity;
+  std::vector<double> leg_interval;                       // the load interval so far (sim/core/fields.h's layout)
   std::vector<int> s_jgi, l_p, l_n, rev_start, rev_slot;  // the list's used slots only
   std::vector<physics::Vec3f> spring;
   std::int64_t steps = 0, rebuilds = 0;
@@ -76,6 +90,7 @@ struct ListStats {
 struct PhaseTimes {
   double kick_drift_ms = 0, particle_step_ms = 0, bonds_ms = 0, contacts_ms = 0, structure_ms = 0, water_kick_ms = 0,
          check_ms = 0, neighbor_build_ms = 0, render_pack_ms = 0;
+  double load_record_ms = 0;  // summing the step's leg loads into the load interval (every step)
 };
 
 // Jamming between legs at one instant, counted on the device: floes (connected components of

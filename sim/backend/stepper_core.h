@@ -31,7 +31,7 @@ class StepperCore final : public Stepper {
         sample_every_(o.sample_every),
         particles_(exec_, s, p_),
         list_(exec_, p_, particles_.size()),
-        structures_(exec_, p_, o.structure, particles_.size()),
+        structures_(exec_, p_, o.structure),
         analysis_(exec_, particles_.size()),
         render_(exec_) {
     status_.resize(1);
@@ -179,6 +179,12 @@ class StepperCore final : public Stepper {
     pt.contacts_ms = pt.particle_step_ms - part(kernels::kPartAll & ~kernels::kPartContacts);
     pt.structure_ms = pt.particle_step_ms - part(kernels::kPartAll & ~kernels::kPartStructure);
     pt.water_kick_ms = part(0);
+    if (structures_.legs() > 0)
+      pt.load_record_ms = per_step([&] {
+                            particle_step(p_.step.dt, true, kernels::kPartAll);
+                            structures_.after_force_pass(false, time(), p_.step.dt);
+                          }) -
+                          pt.particle_step_ms;
     pt.neighbor_build_ms = exec_.time_ms([&] {
       list_.build(false, particles_.view(), particles_.bond_view(), status_.data());
       ++counters_.rebuilds;
@@ -278,7 +284,7 @@ class StepperCore final : public Stepper {
   void compute_forces(bool kick) {
     const double dt = kick ? p_.step.dt : 0.0;
     const bool store = kick && sample_every_ > 0 && counters_.steps % sample_every_ == 0;
-    const bool record = structures_.legs() > 0 && kick && (store || structures_.compliant());
+    const bool record = structures_.legs() > 0 && kick;  // every step counts in the load interval
     particle_step(dt, record, kernels::kPartAll);
     if (record) structures_.after_force_pass(store, time(), p_.step.dt);
   }

@@ -37,11 +37,11 @@ enum Per : int {
   kPerSlot,  // neighbour-list slot (an unbonded contact)
   kPerCell,  // search-grid cell
   kPerLeg,
-  kPerLegParticle,  // one per leg and particle
+  kPerLegAndRig,  // one per leg and one for the rig (none without legs)
   kPerMember,
   kPerBucket,       // leg-member bucket cell
   kPerBucketEntry,  // member reference in a bucket
-  kPerSampleSlot,   // load sample held on the device, per leg
+  kPerSampleSlot,   // load sample held on the device, per leg and the rig (none without legs)
   kOnce,
 };
 
@@ -93,9 +93,21 @@ struct Row {
 
 #define ICEDEM_COUNT_ONE(...) +1
 inline constexpr int kBondStateFloats = 0 ICEDEM_BOND_STATE_FLOATS(ICEDEM_COUNT_ONE);
-inline constexpr int kPartnerFloats = 6;     // force (3) and torque (3) on a bond's other particle
-inline constexpr int kSampleSlots = 4096;    // load samples held on the device before the host takes them
-inline constexpr int kLegSampleDoubles = 9;  // force, moment, offset
+inline constexpr int kPartnerFloats = 6;   // force (3) and torque (3) on a bond's other particle
+inline constexpr int kSampleSlots = 4096;  // load samples held on the device before the host takes them
+// A load sample: one row per leg, then the rig's row. A leg's row: its force and moment at the
+// sample's step (6), its offset (3), then over the interval's steps the means (6), maxima (6)
+// and minima (6) of the six components and the largest horizontal force (1). The rig's row:
+// base shear mean and max, overturning moment mean and max, the interval's step count.
+inline constexpr int kSampleNow = 0, kSampleOffset = 6, kSampleMean = 9, kSampleMax = 15, kSampleMin = 21,
+                     kSampleMaxHorizontal = 27, kLegSampleDoubles = 28;
+inline constexpr int kSampleRigShearMean = 0, kSampleRigShearMax = 1, kSampleRigOverturningMean = 2,
+                     kSampleRigOverturningMax = 3, kSampleRigSteps = 4;
+// The running load interval, one row per leg (sums, maxima, minima, largest horizontal force)
+// and the rig's row (shear sum and max, overturning sum and max, steps so far).
+inline constexpr int kIntervalSum = 0, kIntervalMax = 6, kIntervalMin = 12, kIntervalMaxHorizontal = 18,
+                     kLegIntervalDoubles = 19;
+inline constexpr int kRigShearSum = 0, kRigShearMax = 1, kRigOverturningSum = 2, kRigOverturningMax = 3, kRigSteps = 4;
 
 #define ICEDEM_FIELD_ROW(name, T, init, use, rw, doc) Row{#name, kPerParticle, sizeof(T), 1, 1, 0, use, rw, doc},
 
@@ -137,9 +149,10 @@ inline constexpr Row kRows[] = {
     Row{"leg_offset", kPerLeg, sizeof(physics::Vec3), 1, 1, 0, kSnapshot, 0, "compliant leg displacement, m"},
     Row{"leg_velocity", kPerLeg, sizeof(physics::Vec3), 1, 1, 0, kSnapshot, 0, "compliant leg velocity, m/s"},
     Row{"leg_dynamics", kPerLeg, sizeof(physics::LegDynamics), 1, 1, 0, 0, 0, "mass, stiffness, damping, direction"},
-    Row{"leg_sums", kPerLeg, sizeof(double), 6, 1, 0, kScratch, 0, "summed force and moment"},
+    Row{"leg_load_sums", kPerLeg, sizeof(long long), 6, 1, 0, kScratch, 0, "the step's force and moment, fixed point"},
+    Row{"leg_interval", kPerLegAndRig, sizeof(double), kLegIntervalDoubles, 1, 0, kSnapshot, 0,
+        "the load interval so far: sums, maxima, minima"},
     Row{"leg_samples", kPerSampleSlot, sizeof(double), kLegSampleDoubles, 1, 0, kScratch, 0, "samples not yet taken"},
-    Row{"leg_loads", kPerLegParticle, sizeof(float), 6, 1, 0, kScratch, 0, "each particle's share of each leg's load"},
     Row{"members", kPerMember, sizeof(physics::Member), 1, 1, 0, 0, 0, "leg members"},
     Row{"bucket_start", kPerBucket, sizeof(int), 1, 1, 1, 0, 0, "member buckets"},
     Row{"bucket_members", kPerBucketEntry, sizeof(int), 1, 1, 0, 0, 0, "member of each bucket entry"},

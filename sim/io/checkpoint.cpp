@@ -73,6 +73,7 @@ void fields(IO& io, S& s) {
   io.vec(s.x_ref);
   io.vec(s.leg_offset);
   io.vec(s.leg_velocity);
+  io.vec(s.leg_interval);
   io.vec(s.s_jgi);
   io.vec(s.l_p);
   io.vec(s.l_n);
@@ -128,6 +129,8 @@ std::string encode_record(const RunRecord& r) {
   for (const auto& s : r.loads) {
     w.pod(s.time);
     w.vec(s.legs);
+    w.pod(s.rig);
+    w.pod(s.steps);
   }
   w.vec(r.jams);
   return std::string(w.buf.begin(), w.buf.end());
@@ -144,6 +147,8 @@ RunRecord decode_record(const std::string& bytes, const std::string& file) {
   for (auto& s : r.loads) {
     rd.pod(s.time);
     rd.vec(s.legs);
+    rd.pod(s.rig);
+    rd.pod(s.steps);
   }
   rd.vec(r.jams);
   if (!rd.done()) throw CheckpointError(file + ": corrupt checkpoint (record)");

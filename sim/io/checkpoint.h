@@ -18,8 +18,9 @@ class CheckpointError : public std::runtime_error {
 
 // 4: edge_normal carries the particle's share of its band's stiffness, and the bond and contact
 // laws changed (bond damping, compression by contact, clipped contacts): a version-3 state
-// would go on under other physics.
-constexpr std::uint32_t kCheckpointVersion = 4;
+// would go on under other physics. 5: the running load interval (per-step means and extremes)
+// is part of the state, and the record's samples carry it.
+constexpr std::uint32_t kCheckpointVersion = 5;
 
 std::uint32_t crc32_of(const std::string& text);
 

@@ -16,8 +16,11 @@ struct RigTotals {
 };
 RigTotals rig_totals(const LoadSample& s);
 
-// Streams samples to loads.csv: time, per leg Fx Fy Fz Mx My Mz (+ displacement for compliant
-// legs), then the rig totals; the header names each column with its unit.
+// Streams samples to loads.csv, one row per load interval: time, per leg Fx Fy Fz Mx My Mz at
+// the interval's last step (+ displacement for compliant legs), the interval's means, maxima
+// and minima of the six and its largest horizontal force; then the rig totals at the step, the
+// interval's mean and largest base shear and overturning moment, and its step count. The
+// header names each column with its unit.
 class LoadWriter {
  public:
   // append_after >= 0: continue an existing file, keeping its rows up to that time (and taking
@@ -40,10 +43,11 @@ std::vector<LoadSample> read_loads(const std::string& path, const std::vector<Le
 // unit first, so 179.6 s reads 3m00s. "?" for a negative or non-finite value.
 std::string format_duration(double seconds);
 
+// Statistics of the interval means; max and min are those of every step (LegLoad).
 struct LegSummary {
   std::string name;
   SeriesStats fx, fy, fz, mx, my, mz, horizontal;
-  double first_load_s = -1;  // time of the first sample with a horizontal load (-1: never loaded)
+  double first_load_s = -1;  // time of the first sample whose interval loaded the leg (-1: never loaded)
 };
 
 // The front leg: the first to be loaded (first contact). `tied` lists the other legs first

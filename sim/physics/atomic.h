@@ -1,5 +1,8 @@
 #pragma once
-// Integer atomics usable in functors on both backends (counts, flags; never float sums).
+// Integer atomics usable in functors on both backends (counts, flags, fixed-point sums; never
+// float sums).
+#include <cmath>
+
 #include "sim/physics/hd.h"
 
 namespace icedem::physics {
@@ -60,6 +63,21 @@ ICEDEM_HD ICEDEM_INLINE float float_from_order_bits(int b) {
   float f;
   __builtin_memcpy(&f, &b, sizeof f);
   return f;
+#endif
+}
+
+// Fixed-point sums of forces and moments: kFixedScale units per N (or N m), resolution about
+// 1e-6, range +-8.8e12. Integer addition is associative, so a sum is the same whatever order
+// the threads add in: the leg loads are deterministic on both backends.
+inline constexpr double kFixedScale = 1048576.0;  // 2^20
+
+ICEDEM_HD ICEDEM_INLINE void atomic_add_fixed(long long* p, double v) {
+  double s = v * kFixedScale;
+  s = s < 4e18 ? (s > -4e18 ? s : -4e18) : 4e18;  // saturate (a NaN reads as the upper limit)
+#if defined(__CUDA_ARCH__)
+  atomicAdd(reinterpret_cast<unsigned long long*>(p), static_cast<unsigned long long>(__double2ll_rn(s)));
+#else
+  __atomic_fetch_add(p, std::llrint(s), __ATOMIC_RELAXED);
 #endif
 }
 

@@ -226,6 +226,74 @@ TEST_P(LegTest, LegImpulseEqualsIceMomentumChange) {
       << ", " << -dp.z << ")";
 }
 
+// The loads count every step, not a snapshot per interval: a block's impact on a leg, shorter
+// than one load interval, is caught whole. With one interval over the run, the sample's own
+// step carries no load (the contact has ended), yet its maximum equals the largest step load of
+// the same run sampled every step, and its mean times the interval equals the impulse the ice
+// lost (within 1%) and the step loads summed (within 1e-9).
+TEST_P(LegTest, IntervalMeanAndMaximumCountEveryStep) {
+  SheetSpec spec;
+  HostState s = test_support::sheet(2.0, 2.0, 0.5, {-3.0, -1.0, -0.25}, 0.25, &spec);
+  for (auto& v : s.v) v = {2.0, 0.3, 0.0};
+  IceMaterial ice;
+  ice.density = 930;
+  ice.flexural_strength = 0.3e6;
+  NumericsSettings num = test_support::no_gravity();
+  const auto p = make_params(ice, spec.diameter, num, s);
+  const int steps = static_cast<int>(2.0 / p.step.dt);
+  auto run = [&](int every, Vec3* dp) {
+    StepperOptions o;
+    LegSpec leg;
+    leg.type = LegSpec::Type::kCylinder;
+    leg.cylinder = {1.0, -5.0, 5.0};
+    add_leg(o.structure, leg);
+    o.sample_every = every;
+    auto st = make_stepper(backend_, s, p, o);
+    st->step(steps);
+    if (dp) {
+      HostState e = s;
+      st->download(e);
+      *dp = {0, 0, 0};
+      for (std::size_t i = 0; i < s.size(); ++i) *dp += p.particle.mass * (e.v[i] - s.v[i]);
+    }
+    return st->take_load_samples();
+  };
+  Vec3 dp;
+  const std::vector<LoadSample> whole = run(steps, &dp);
+  const std::vector<LoadSample> each = run(1, nullptr);
+  ASSERT_EQ(whole.size(), 1u);
+  ASSERT_EQ(each.size(), static_cast<std::size_t>(steps));
+  const LegLoad& w = whole[0].legs[0];
+  EXPECT_EQ(whole[0].steps, steps);
+  EXPECT_EQ(w.force.x, 0.0) << "a snapshot at the interval's end misses the impact";
+  double max_h = 0, max_fx = 0, min_fy = 0, max_shear = 0;
+  Vec3 sum{0, 0, 0};
+  for (const auto& e : each) {
+    const LegLoad& l = e.legs[0];
+    EXPECT_EQ(e.steps, 1);
+    EXPECT_EQ(l.force.x, l.mean_force.x) << "an interval of one step is that step";
+    max_h = std::max(max_h, std::hypot(l.force.x, l.force.y));
+    max_fx = std::max(max_fx, l.force.x);
+    min_fy = std::min(min_fy, l.force.y);
+    max_shear = std::max(max_shear, e.rig.max_shear);
+    sum += l.force;
+  }
+  ASSERT_GT(max_h, 0.0) << "the ice must hit the leg";
+  EXPECT_NEAR(w.max_horizontal, max_h, 1e-9 * max_h);
+  EXPECT_NEAR(w.max_force.x, max_fx, 1e-9 * max_h);
+  EXPECT_NEAR(w.min_force.y, min_fy, 1e-9 * max_h);
+  EXPECT_NEAR(whole[0].rig.max_shear, max_shear, 1e-9 * max_h) << "one leg: the base shear is its horizontal force";
+  const double interval = steps * p.step.dt;
+  const Vec3 impulse = interval * w.mean_force;
+  EXPECT_LT(physics::norm(impulse - p.step.dt * sum), 1e-9 * physics::norm(impulse));
+  EXPECT_GT(physics::norm(dp), 0.05 * physics::norm(p.particle.mass * s.size() * s.v[0]));
+  EXPECT_LT(physics::norm(impulse + dp), 0.01 * physics::norm(dp))
+      << "mean x interval (" << impulse.x << ", " << impulse.y << ") vs the ice's momentum loss (" << -dp.x << ", "
+      << -dp.y << ")";
+  EXPECT_GT(w.max_horizontal, 20.0 * std::hypot(w.mean_force.x, w.mean_force.y))
+      << "the impact is short against the interval, so its peak stands far above the interval's mean";
+}
+
 // A compliant leg is a mass-spring-damper: under the ice's push it moves along its degree of
 // freedom only, and its displacement is recorded with the loads.
 TEST_P(LegTest, CompliantLegMovesAlongItsDirection) {

@@ -68,17 +68,6 @@ struct Exec {
 
   void inclusive_scan(const int* in, int* out, int n) { std::inclusive_scan(in, in + n, out); }
 
-  // out[s] = sum of in[s * len .. (s + 1) * len), summed in index order.
-  void segmented_sum(const float* in, double* out, int segments, int len) {
-#pragma omp parallel for schedule(static)
-    for (int s = 0; s < segments; ++s) {
-      double acc = 0.0;
-      const float* p = in + static_cast<std::size_t>(s) * len;
-      for (int k = 0; k < len; ++k) acc += p[k];
-      out[s] = acc;
-    }
-  }
-
   void post_copy(const void* src, std::size_t bytes) {
     staged_.assign(static_cast<const char*>(src), static_cast<const char*>(src) + bytes);
   }

@@ -2,7 +2,6 @@
 // and scan, pinned staging for the status word) and the StepperCore instance built on it.
 #include <cub/device/device_radix_sort.cuh>
 #include <cub/device/device_scan.cuh>
-#include <cub/device/device_segmented_reduce.cuh>
 
 #include <algorithm>
 #include <string>
@@ -75,23 +74,6 @@ struct Exec {
     ICEDEM_CUDA_CHECK(cub::DeviceScan::InclusiveSum(temp_.data(), need, in, out, n));
   }
 
-  // Sums in double (CUB's accumulator is the output type's).
-  void segmented_sum(const float* in, double* out, int segments, int len) {
-    if (seg_count_ != segments || seg_len_ != len) {
-      std::vector<int> off(segments + 1);
-      for (int s = 0; s <= segments; ++s) off[s] = s * len;
-      offsets_.upload(off);
-      seg_count_ = segments;
-      seg_len_ = len;
-    }
-    std::size_t need = 0;
-    ICEDEM_CUDA_CHECK(
-        cub::DeviceSegmentedReduce::Sum(nullptr, need, in, out, segments, offsets_.data(), offsets_.data() + 1));
-    reserve(need);
-    ICEDEM_CUDA_CHECK(
-        cub::DeviceSegmentedReduce::Sum(temp_.data(), need, in, out, segments, offsets_.data(), offsets_.data() + 1));
-  }
-
   void post_copy(const void* src, std::size_t bytes) {
     if (bytes > kStaging) throw std::logic_error("status copy larger than its staging buffer");
     bytes_ = bytes;
@@ -127,8 +109,6 @@ struct Exec {
   std::size_t bytes_ = 0;
   cudaEvent_t copied_{}, t0_{}, t1_{};
   DeviceBuffer<unsigned char> temp_;
-  DeviceBuffer<int> offsets_;
-  int seg_count_ = -1, seg_len_ = -1;
 };
 
 int device_count() {

@@ -98,7 +98,7 @@ struct ParticleStep {
     Vec3 f{0, 0, 0}, t{0, 0, 0};
     if (parts & kPartBonds) bonds(i, self, f, t);
     if (parts & kPartContacts) contacts(i, self, f, t);
-    if ((parts & kPartStructure) && s.n_members > 0) structure_force(s, sp, radius, i, p.n, self, f, t);
+    if ((parts & kPartStructure) && s.n_members > 0) structure_force(s, sp, radius, self, f, t);
     const physics::WaterForce wf =
         physics::water_force(water, radius, mass, inertia, self.x, self.v, self.w, p.slab_lo[i], p.slab_hi[i]);
     f += wf.force;

@@ -1,7 +1,11 @@
 #pragma once
 // Kernels of the structures: a particle's contacts with the leg members of its bucket, and
-// the one-thread update that stores a load sample and advances compliant legs.
+// the one-thread update after every force pass that sums the step's leg loads into the load
+// interval, stores a sample at the interval's end and advances compliant legs.
+#include <cmath>
+
 #include "sim/backend/kernels/views.h"
+#include "sim/physics/atomic.h"
 #include "sim/physics/compliant_leg.h"
 #include "sim/physics/structure_contact.h"
 
@@ -16,12 +20,10 @@ ICEDEM_HD ICEDEM_INLINE long long member_bucket(const StructureView& s, Vec3 x) 
 }
 
 // Contacts of one particle with the members in its bucket (physics::steel_contact). On record
-// steps each leg's share goes straight into this particle's entries of `loads` (no other
-// thread touches them, zeroed first): the load on the leg is minus the force on the ice.
+// steps each contact adds its load on the leg (minus the force on the ice) and its moment to
+// the leg's fixed-point sums (physics::atomic_add_fixed: the same total in any thread order).
 ICEDEM_HD ICEDEM_INLINE void structure_force(const StructureView& s, const physics::StructureParams& sp, double radius,
-                                             int i, int n, const Kin& a, Vec3& ft, Vec3& tt) {
-  if (s.record)
-    for (int c = 0; c < 6 * s.n_legs; ++c) s.loads[static_cast<long long>(c) * n + i] = 0.f;
+                                             const Kin& a, Vec3& ft, Vec3& tt) {
   const long long b = member_bucket(s, a.x);
   if (b < 0) return;
   for (int k = s.bucket_start[b]; k < s.bucket_start[b + 1]; ++k) {
@@ -34,37 +36,84 @@ ICEDEM_HD ICEDEM_INLINE void structure_force(const StructureView& s, const physi
     if (s.record) {
       const Vec3 f = c.force;
       const Vec3 mo = cross(h.point - s.reference, f);
-      float* L = s.loads + static_cast<long long>(m.leg) * 6 * n + i;
-      L[0 * n] -= static_cast<float>(f.x);
-      L[1 * n] -= static_cast<float>(f.y);
-      L[2 * n] -= static_cast<float>(f.z);
-      L[3 * n] -= static_cast<float>(mo.x);
-      L[4 * n] -= static_cast<float>(mo.y);
-      L[5 * n] -= static_cast<float>(mo.z);
+      long long* L = s.load_sums + 6 * m.leg;
+      physics::atomic_add_fixed(L + 0, -f.x);
+      physics::atomic_add_fixed(L + 1, -f.y);
+      physics::atomic_add_fixed(L + 2, -f.z);
+      physics::atomic_add_fixed(L + 3, -mo.x);
+      physics::atomic_add_fixed(L + 4, -mo.y);
+      physics::atomic_add_fixed(L + 5, -mo.z);
     }
   }
 }
 
-// One thread: store the summed leg loads as a sample and advance compliant legs.
-struct LegUpdate {
-  const double* sums;  // n_legs * 6
-  double* samples;     // [slot][leg][kLegSampleDoubles]: F, M, offset
+// One thread, after every force pass with legs. Reads the step's loads from the fixed-point
+// sums (and zeroes them for the next step), advances compliant legs, and adds the step to the
+// load interval: sums for the means, per-component maxima and minima, the largest horizontal
+// force of each leg and the largest base shear and overturning moment of the rig. On `store`
+// steps it writes the sample of slot `slot` (sim/core/fields.h's layout: the step's loads,
+// the interval's means and extremes) and starts the next interval.
+struct LegStep {
+  long long* load_sums;  // n_legs * 6, fixed point
+  double* interval;      // (n_legs + 1) rows of fields::kLegIntervalDoubles; the last is the rig's
+  double* samples;       // [slot][n_legs + 1][fields::kLegSampleDoubles]
   Vec3* leg_offset;
   Vec3* leg_velocity;
   const physics::LegDynamics* dyn;
   int n_legs, slot, store;
   double dt;
   ICEDEM_HD void operator()(int) const {
+    namespace f = fields;
+    double* rig = interval + static_cast<long long>(n_legs) * f::kLegIntervalDoubles;
+    const double steps = rig[f::kRigSteps] + 1.0;
+    const bool first = steps == 1.0;
+    auto keep_max = [first](double& m, double v) { m = (first || v > m) ? v : m; };
+    auto keep_min = [first](double& m, double v) { m = (first || v < m) ? v : m; };
+    double shear_x = 0, shear_y = 0, over_x = 0, over_y = 0;
     for (int l = 0; l < n_legs; ++l) {
-      const double* F = sums + 6 * l;
-      physics::advance_leg(dyn[l], F, leg_offset[l], leg_velocity[l], dt);
-      if (store) {
-        double* o = samples + (static_cast<long long>(slot) * n_legs + l) * fields::kLegSampleDoubles;
-        for (int c = 0; c < 6; ++c) o[c] = F[c];
-        o[6] = leg_offset[l].x;
-        o[7] = leg_offset[l].y;
-        o[8] = leg_offset[l].z;
+      double F[6];
+      for (int c = 0; c < 6; ++c) {
+        F[c] = static_cast<double>(load_sums[6 * l + c]) / physics::kFixedScale;
+        load_sums[6 * l + c] = 0;
       }
+      physics::advance_leg(dyn[l], F, leg_offset[l], leg_velocity[l], dt);
+      double* iv = interval + static_cast<long long>(l) * f::kLegIntervalDoubles;
+      for (int c = 0; c < 6; ++c) {
+        iv[f::kIntervalSum + c] += F[c];
+        keep_max(iv[f::kIntervalMax + c], F[c]);
+        keep_min(iv[f::kIntervalMin + c], F[c]);
+      }
+      keep_max(iv[f::kIntervalMaxHorizontal], sqrt(F[0] * F[0] + F[1] * F[1]));
+      shear_x += F[0], shear_y += F[1], over_x += F[3], over_y += F[4];
+      if (store) {
+        double* o = samples + (static_cast<long long>(slot) * (n_legs + 1) + l) * f::kLegSampleDoubles;
+        for (int c = 0; c < 6; ++c) {
+          o[f::kSampleNow + c] = F[c];
+          o[f::kSampleMean + c] = iv[f::kIntervalSum + c] / steps;
+          o[f::kSampleMax + c] = iv[f::kIntervalMax + c];
+          o[f::kSampleMin + c] = iv[f::kIntervalMin + c];
+        }
+        o[f::kSampleOffset + 0] = leg_offset[l].x;
+        o[f::kSampleOffset + 1] = leg_offset[l].y;
+        o[f::kSampleOffset + 2] = leg_offset[l].z;
+        o[f::kSampleMaxHorizontal] = iv[f::kIntervalMaxHorizontal];
+        for (int c = 0; c < f::kLegIntervalDoubles; ++c) iv[c] = 0;
+      }
+    }
+    const double shear = sqrt(shear_x * shear_x + shear_y * shear_y), over = sqrt(over_x * over_x + over_y * over_y);
+    rig[f::kRigShearSum] += shear;
+    keep_max(rig[f::kRigShearMax], shear);
+    rig[f::kRigOverturningSum] += over;
+    keep_max(rig[f::kRigOverturningMax], over);
+    rig[f::kRigSteps] = steps;
+    if (store) {
+      double* o = samples + (static_cast<long long>(slot) * (n_legs + 1) + n_legs) * f::kLegSampleDoubles;
+      o[f::kSampleRigShearMean] = rig[f::kRigShearSum] / steps;
+      o[f::kSampleRigShearMax] = rig[f::kRigShearMax];
+      o[f::kSampleRigOverturningMean] = rig[f::kRigOverturningSum] / steps;
+      o[f::kSampleRigOverturningMax] = rig[f::kRigOverturningMax];
+      o[f::kSampleRigSteps] = steps;
+      for (int c = 0; c < f::kLegIntervalDoubles; ++c) rig[c] = 0;
     }
   }
 };

@@ -44,7 +44,7 @@ struct StructureView {
   physics::GridParams grid;
   const Vec3* leg_offset;  // rigid displacement of each leg (compliant legs)
   const Vec3* leg_velocity;
-  float* loads;  // [leg * 6 + c][particle]: F (3) and M about `reference` (3) on legs
+  long long* load_sums;  // [leg * 6 + c], fixed point: F (3) and M about `reference` (3) on legs
   Vec3 reference;
   int n_members;
   int n_legs;

@@ -1,7 +1,7 @@
 #pragma once
-// The legs on the device: members bucketed on a grid, compliant leg states, each particle's
-// share of each leg's load on record steps, and the samples of summed loads that wait on
-// the device until the host takes them.
+// The legs on the device: members bucketed on a grid, compliant leg states, the fixed-point
+// sums of each step's leg loads, the running load interval, and the samples that wait on the
+// device until the host takes them.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -19,7 +19,7 @@ class Structures {
   using Buf = typename Exec::template Buffer<T>;
 
  public:
-  Structures(Exec& exec, const physics::SimParams& p, const Structure& st, int n) : exec_(exec), n_(n) {
+  Structures(Exec& exec, const physics::SimParams& p, const Structure& st) : exec_(exec) {
     n_members_ = static_cast<int>(st.members.size());
     n_legs_ = static_cast<int>(st.legs.size());
     reference_ = st.reference;
@@ -36,22 +36,20 @@ class Structures {
 
   int legs() const { return n_legs_; }
   bool any() const { return n_members_ > 0; }
-  bool compliant() const { return compliant_; }
 
   kernels::StructureView view(bool record) {
-    return {members_.data(), bucket_start_.data(), bucket_members_.data(),
-            bucket_grid_,    leg_offset_.data(),   leg_velocity_.data(),
-            loads_.data(),   reference_,           n_members_,
-            n_legs_,         record ? 1 : 0};
+    return {members_.data(),   bucket_start_.data(), bucket_members_.data(),
+            bucket_grid_,      leg_offset_.data(),   leg_velocity_.data(),
+            load_sums_.data(), reference_,           n_members_,
+            n_legs_,           record ? 1 : 0};
   }
 
-  // After a record step's force pass: sum each leg's shares, advance compliant legs, and
-  // (`store`) keep the sample at `time`.
+  // After every force pass of a step (a record step): add the step's loads to the load
+  // interval, advance compliant legs, and (`store`) keep the interval's sample at `time`.
   void after_force_pass(bool store, double time, double dt) {
-    exec_.segmented_sum(loads_.data(), sums_.data(), n_legs_ * 6, n_);
     if (store && slot_ == fields::kSampleSlots) flush();
-    exec_.for_each(1, kernels::LegUpdate{sums_.data(), samples_.data(), leg_offset_.data(), leg_velocity_.data(),
-                                         leg_dyn_.data(), n_legs_, slot_, store ? 1 : 0, dt});
+    exec_.for_each(1, kernels::LegStep{load_sums_.data(), interval_.data(), samples_.data(), leg_offset_.data(),
+                                       leg_velocity_.data(), leg_dyn_.data(), n_legs_, slot_, store ? 1 : 0, dt});
     if (store) {
       slot_time_.push_back(time);
       ++slot_;
@@ -69,14 +67,16 @@ class Structures {
   void save(StepperSnapshot& c) {
     leg_offset_.download(c.leg_offset);
     leg_velocity_.download(c.leg_velocity);
+    interval_.download(c.leg_interval);
   }
   void restore(const StepperSnapshot& c) {
     if (c.leg_offset.size() != static_cast<std::size_t>(n_legs_) ||
-        c.leg_velocity.size() != static_cast<std::size_t>(n_legs_))
+        c.leg_velocity.size() != static_cast<std::size_t>(n_legs_) || c.leg_interval.size() != interval_.size())
       throw std::invalid_argument("checkpoint does not match this scene (leg counts differ)");
     if (n_legs_ > 0) {
       leg_offset_.upload(c.leg_offset);
       leg_velocity_.upload(c.leg_velocity);
+      interval_.upload(c.leg_interval);
     }
   }
 
@@ -86,7 +86,8 @@ class Structures {
   std::size_t device_bytes() const {
     std::size_t b = 0;
     auto add = [&b](const auto&... bufs) { ((b += bufs.bytes()), ...); };
-    add(members_, bucket_start_, bucket_members_, leg_offset_, leg_velocity_, leg_dyn_, loads_, sums_, samples_);
+    add(members_, bucket_start_, bucket_members_, leg_offset_, leg_velocity_, leg_dyn_, load_sums_, interval_,
+        samples_);
     return b;
   }
 
@@ -160,18 +161,18 @@ class Structures {
                          : c.enabled            ? physics::kLegCompliant
                                                 : physics::kLegRigid;
       dyn.push_back({c.mass, c.stiffness, damping, dir, motion, leg.prescribed.velocity});
-      compliant_ = compliant_ || motion != physics::kLegRigid;  // moves: advanced every step
     }
     leg_dyn_.upload(dyn);
     leg_offset_.resize(n_legs_);
     leg_velocity_.resize(n_legs_);
     leg_offset_.zero();
     leg_velocity_.zero();
-    loads_.resize(static_cast<std::size_t>(n_legs_) * 6 * n_);
-    loads_.zero();
-    sums_.resize(static_cast<std::size_t>(n_legs_) * 6);
-    sums_.zero();
-    samples_.resize(static_cast<std::size_t>(fields::kSampleSlots) * n_legs_ * fields::kLegSampleDoubles);
+    load_sums_.resize(static_cast<std::size_t>(n_legs_) * 6);
+    load_sums_.zero();
+    const std::size_t rows = n_legs_ ? static_cast<std::size_t>(n_legs_) + 1 : 0;  // the legs and the rig
+    interval_.resize(rows * fields::kLegIntervalDoubles);
+    interval_.zero();
+    samples_.resize(static_cast<std::size_t>(fields::kSampleSlots) * rows * fields::kLegSampleDoubles);
   }
 
   void flush() {
@@ -179,12 +180,30 @@ class Structures {
     std::vector<double> raw;
     exec_.sync();
     samples_.download(raw);
+    namespace f = fields;
+    const std::size_t rows = static_cast<std::size_t>(n_legs_) + 1;
+    auto vec = [](const double* o) { return physics::Vec3{o[0], o[1], o[2]}; };
     for (int k = 0; k < slot_; ++k) {
       LoadSample ls{slot_time_[k], {}};
       for (int l = 0; l < n_legs_; ++l) {
-        const double* o = raw.data() + (static_cast<std::size_t>(k) * n_legs_ + l) * fields::kLegSampleDoubles;
-        ls.legs.push_back({{o[0], o[1], o[2]}, {o[3], o[4], o[5]}, {o[6], o[7], o[8]}});
+        const double* o = raw.data() + (static_cast<std::size_t>(k) * rows + l) * f::kLegSampleDoubles;
+        LegLoad g;
+        g.force = vec(o + f::kSampleNow);
+        g.moment = vec(o + f::kSampleNow + 3);
+        g.offset = vec(o + f::kSampleOffset);
+        g.mean_force = vec(o + f::kSampleMean);
+        g.mean_moment = vec(o + f::kSampleMean + 3);
+        g.max_force = vec(o + f::kSampleMax);
+        g.max_moment = vec(o + f::kSampleMax + 3);
+        g.min_force = vec(o + f::kSampleMin);
+        g.min_moment = vec(o + f::kSampleMin + 3);
+        g.max_horizontal = o[f::kSampleMaxHorizontal];
+        ls.legs.push_back(g);
       }
+      const double* r = raw.data() + (static_cast<std::size_t>(k) * rows + n_legs_) * f::kLegSampleDoubles;
+      ls.rig = {r[f::kSampleRigShearMean], r[f::kSampleRigShearMax], r[f::kSampleRigOverturningMean],
+                r[f::kSampleRigOverturningMax]};
+      ls.steps = static_cast<int>(r[f::kSampleRigSteps]);
       host_samples_.push_back(std::move(ls));
     }
     slot_ = 0;
@@ -192,9 +211,7 @@ class Structures {
   }
 
   Exec& exec_;
-  int n_;
   int n_members_ = 0, n_legs_ = 0, slot_ = 0;
-  bool compliant_ = false;
   physics::Vec3 reference_{0, 0, 0};
   physics::GridParams bucket_grid_{};
   std::vector<double> slot_time_;
@@ -203,8 +220,8 @@ class Structures {
   Buf<int> bucket_start_, bucket_members_;
   Buf<physics::Vec3> leg_offset_, leg_velocity_;
   Buf<physics::LegDynamics> leg_dyn_;
-  Buf<float> loads_;
-  Buf<double> sums_, samples_;
+  Buf<long long> load_sums_;
+  Buf<double> interval_, samples_;
 };
 
 }  // namespace icedem::units
