@@ -185,7 +185,10 @@ json summary_head(const scene::SceneDesc& d, const SummaryHead& h) {
             {"dt_s", h.dt},
             {"simulated_s", h.simulated_s},
             {"load_samples", h.load_samples},
-            {"load_interval_s", h.load_interval_s}};
+            {"load_interval_s", h.load_interval_s},
+            {"load_statistics",
+             "max and min over every step; mean, std, breaking events and periods of the series of "
+             "load-interval means"}};
   if (d.time.lead > 0) s["lead_s"] = d.time.lead;  // the rig's time = this run's + lead_s
   return s;
 }
