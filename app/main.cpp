@@ -11,7 +11,9 @@
 #include "app/bench.h"
 #include "app/calibrate.h"
 #include "app/shielding.h"
+#include "sim/io/run_folder.h"
 #include "app/rerender.h"
+#include "app/ensemble.h"
 #include "app/run.h"
 #include "app/sweep.h"
 #include "sim/scene/scene_toml.h"
@@ -89,6 +91,15 @@ int main(int argc, char** argv) {
                 "times back)")
       ->check(non_negative)
       ->type_name("SECONDS");
+  icedem::app::EnsembleOptions ens;
+  r->add_option("--members", ens.members,
+                "Run an ensemble of this many members (lattice offsets drawn from --seed) into --out (default "
+                "out/<scene name>-ensemble): ensemble.json and ensemble.csv with means and 95% intervals")
+      ->check(CLI::Range(2, 1000));
+  r->add_option("--parallel", ens.parallel,
+                "With --members: members at once (default: as many as the GPU holds; cpu: 1)")
+      ->check(CLI::Range(1, 64));
+  r->add_option("--seed", ens.seed, "With --members: seed of the members' lattice offsets")->default_val(1);
 
   std::string info_scene;
   std::vector<std::string> info_sets;
@@ -201,10 +212,23 @@ int main(int argc, char** argv) {
         std::cerr << "icedem run: --lead needs --only-leg (it moves that leg upstream)\n";
         return 2;
       }
+      if (ens.members > 0) {
+        ens.run = run;
+        return icedem::app::run_ensemble(ens);
+      }
+      if (r->count("--parallel") || r->count("--seed")) {
+        std::cerr << "icedem run: --parallel and --seed belong to an ensemble (--members N)\n";
+        return 2;
+      }
       return icedem::app::run_scene(run);
     }
     if (*sw) return icedem::app::run_sweep(sweep);
-    if (*sm) return icedem::app::summarise_run(sum_dir, sum_force, sum_window);
+    if (*sm) {
+      if (std::filesystem::exists(std::filesystem::path(sum_dir) /
+                                  icedem::io::marker_name(icedem::io::FolderKind::kEnsemble)))
+        return icedem::app::collect_ensemble(sum_dir);  // an ensemble folder: its tables again
+      return icedem::app::summarise_run(sum_dir, sum_force, sum_window);
+    }
     if (*sh) return icedem::app::shielding(sh_rig, sh_refs, sh_window, sh_from);
     if (*cal) return icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
     if (*ren) return icedem::app::rerender(rr);

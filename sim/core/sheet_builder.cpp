@@ -142,8 +142,8 @@ int build_sheet(const SheetSpec& spec, HostState& s) {
       const float below = static_cast<float>(k == 0 ? e : 0.5 * layer);
       const float above = static_cast<float>(k == l.layers - 1 ? e : 0.5 * layer);
       for (int i = 0; i < count; ++i) {
-        pos.push_back(
-            {spec.origin.x + r + shift + i * d, spec.origin.y + r + oy + j * row, spec.origin.z + e + k * layer});
+        pos.push_back({spec.origin.x + spec.offset_along + r + shift + i * d,
+                       spec.origin.y + spec.offset_across + r + oy + j * row, spec.origin.z + e + k * layer});
         lo.push_back(below);
         hi.push_back(above);
       }

@@ -13,6 +13,12 @@ struct SheetSpec {
   // Plan rotation of the sheet about its origin corner, from +x, counter-clockwise: the sheet's
   // length then runs along this direction (the scene's drift by default).
   double orientation_deg = 0.0;
+  // The lattice moved within its own frame (m, along and across the sheet), within one period
+  // of the packing: -D < along <= 0 (upstream, so that the ice never starts closer to the
+  // legs), |across| <= sqrt(3) D / 2 (two rows, centred). The sheet keeps its
+  // shape and its bonds their lengths; only where the rows meet the legs changes. Ensemble
+  // members differ by it (docs/model.md, "Ensembles").
+  double offset_along = 0.0, offset_across = 0.0;
 };
 
 // The sheet's own plan frame: `along` its length, `across` its width (unit vectors).

@@ -26,6 +26,8 @@ const std::vector<const char*> kRunFiles = {
 const std::vector<const char*> kRunDirs = {"vtk", "frames", "video_from_*", "render_*_frames"};
 const std::vector<const char*> kRunDirFiles = {"ice_*.vtp", "ice_*.vtm", "legs.vtp", "ice.pvd", "*.tmp", "frame_*.png"};
 const std::vector<const char*> kSweepFiles = {".icedem-sweep", "sweep.csv", "cases.txt", "sweep.slurm", "*.tmp"};
+const std::vector<const char*> kEnsembleFiles = {".icedem-ensemble", "ensemble.json", "ensemble.csv",
+                                                 "members.csv",      "member-*.txt",  "*.tmp"};
 
 bool matches(const std::string& name, const std::vector<const char*>& patterns) {
   for (const char* p : patterns)
@@ -55,7 +57,9 @@ bool same_or_above(const fs::path& a, const fs::path& b) {
 
 }  // namespace
 
-const char* marker_name(FolderKind k) { return k == FolderKind::kRun ? ".icedem-run" : ".icedem-sweep"; }
+const char* marker_name(FolderKind k) {
+  return k == FolderKind::kRun ? ".icedem-run" : k == FolderKind::kSweep ? ".icedem-sweep" : ".icedem-ensemble";
+}
 
 std::string check_folder_name(const std::string& n) {
   if (n.empty()) return "must not be empty (it names the run folder)";
@@ -79,7 +83,7 @@ std::string why_not_writable(const fs::path& dir, FolderKind k, bool force) {
   std::error_code ec;
   const fs::file_status st = fs::symlink_status(dir, ec);
   if (ec || !fs::exists(st)) return "";
-  const std::string what = k == FolderKind::kRun ? "run" : "sweep";
+  const std::string what = k == FolderKind::kRun ? "run" : k == FolderKind::kSweep ? "sweep" : "ensemble";
   if (fs::is_symlink(st)) return dir.string() + " is a symbolic link, not a " + what + " folder icedem made";
   if (!fs::is_directory(st)) return dir.string() + " is a file, not a " + what + " folder; choose another --out";
   const fs::path canon = fs::weakly_canonical(dir, ec);
@@ -107,13 +111,14 @@ std::string why_not_writable(const fs::path& dir, FolderKind k, bool force) {
 
 std::vector<std::string> clear_outputs(const fs::path& dir, FolderKind k) {
   std::vector<std::string> kept;
-  if (k == FolderKind::kSweep) {
+  if (k != FolderKind::kRun) {  // a sweep's cases or an ensemble's members, and its own files
+    const std::vector<const char*>& own = k == FolderKind::kSweep ? kSweepFiles : kEnsembleFiles;
     for (const auto& e : fs::directory_iterator(dir)) {
       const std::string name = e.path().filename().string();
       if (e.is_directory() && fs::exists(e.path() / marker_name(FolderKind::kRun))) {
         for (const auto& in : clear_outputs(e.path(), FolderKind::kRun)) kept.push_back(name + "/" + in);
         if (fs::is_empty(e.path())) fs::remove(e.path());
-      } else if (!e.is_directory() && matches(name, kSweepFiles)) {
+      } else if (!e.is_directory() && matches(name, own)) {
         fs::remove(e.path());
       } else {
         kept.push_back(name);

@@ -8,9 +8,9 @@
 
 namespace icedem::io {
 
-enum class FolderKind { kRun, kSweep };
+enum class FolderKind { kRun, kSweep, kEnsemble };
 
-const char* marker_name(FolderKind k);  // ".icedem-run" or ".icedem-sweep"
+const char* marker_name(FolderKind k);  // ".icedem-run", ".icedem-sweep" or ".icedem-ensemble"
 
 // Characters allowed in a run folder's name (scene.name): letters, digits, '-', '_', '.', not
 // starting with '.', 1..100 characters. Returns "" or the reason the name is refused.

@@ -406,6 +406,12 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     sheet_faces_drift = s.node("orientation_deg") == nullptr;
     sp.orientation_deg = s.num(
         "orientation_deg", 0.0, [](double v) { return std::abs(v) <= 360; }, "within +-360 degrees");
+    sp.offset_along = s.num(
+        "offset_along", 0.0, [&](double v) { return v > -sp.diameter && v <= 0; },
+        "in (-particle_diameter, 0] (m): at most one period of the packing, upstream");
+    sp.offset_across = s.num(
+        "offset_across", 0.0, [&](double v) { return std::abs(v) <= 0.5 * std::sqrt(3.0) * sp.diameter; },
+        "within +-sqrt(3)/2 particle_diameter (m): one period of the packing (two rows) across the sheet");
     d.sheet.initial_velocity = s.vec("initial_velocity", {0, 0, 0}, true, 50.0, "m/s");
     s.finish();
   }
@@ -612,6 +618,8 @@ std::string scene_to_toml(const SceneDesc& d) {
                                 {"x", sp.origin.x},
                                 {"y", sp.origin.y},
                                 {"orientation_deg", sp.orientation_deg},
+                                {"offset_along", sp.offset_along},
+                                {"offset_across", sp.offset_across},
                                 {"initial_velocity", vec3(d.sheet.initial_velocity)}});
   const auto& w = d.water;
   t.insert("water", toml::table{{"enabled", w.enabled},
