@@ -283,11 +283,6 @@ int run_ensemble(const EnsembleOptions& o) {
   }
   const scene::SceneDesc d = scene::load_scene(r.scene, r.sets);  // a bad scene fails here, before any folder
   const fs::path out = r.out.empty() ? fs::path("out") / (d.name + "-ensemble") : fs::path(r.out);
-  const std::string refuse = io::why_not_writable(out, io::FolderKind::kEnsemble, r.force);
-  if (!refuse.empty()) {
-    std::cerr << "icedem run: --out " << refuse << "\n";
-    return 2;
-  }
   // Members at once: the cpu backend already uses every core; on a GPU as many as its free
   // memory holds (each member is its own process and CUDA context), at most 8.
   int parallel = o.parallel;
@@ -306,9 +301,6 @@ int run_ensemble(const EnsembleOptions& o) {
     }
   }
   parallel = std::min(parallel, o.members);
-  if (fs::exists(out)) io::clear_outputs(out, io::FolderKind::kEnsemble);
-  io::create_folder(out, io::FolderKind::kEnsemble, r.scene);
-
   // The perturbation: the lattice moved within one period of the packing (uniform).
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -321,11 +313,42 @@ int run_ensemble(const EnsembleOptions& o) {
     offset[k] = {-unit(rng) * D, (unit(rng) - 0.5) * std::sqrt(3.0) * D};
     members_csv << member_name(k) << "," << number(offset[k].first) << "," << number(offset[k].second) << "\n";
   }
-  io::write_file_atomic(out / "members.csv", members_csv.str());
+  // The ensemble's scene as run (with --duration), to know an ensemble to continue.
+  scene::SceneDesc as_run = d;
+  if (r.duration > 0) as_run.time.duration = r.duration;
+  const std::string resolved = scene::scene_to_toml(as_run);
+  auto read_text = [](const fs::path& f) {
+    std::ifstream in(f);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return in ? ss.str() : std::string();
+  };
+  // The same command again on its own ensemble folder continues it: finished members stay,
+  // interrupted ones resume, missing ones run. Anything else needs a new folder or --force.
+  const bool continuing = !r.force && fs::exists(out / io::marker_name(io::FolderKind::kEnsemble)) &&
+                          read_text(out / "members.csv") == members_csv.str() &&
+                          read_text(out / "resolved.toml") == resolved;
+  if (!continuing) {
+    if (!r.force && fs::exists(out / io::marker_name(io::FolderKind::kEnsemble))) {
+      std::cerr << "icedem run: --out " << out.string()
+                << " holds an ensemble of other members or another scene (--members, --seed, --set, --duration "
+                   "differ); use --force to replace it\n";
+      return 2;
+    }
+    const std::string refuse = io::why_not_writable(out, io::FolderKind::kEnsemble, r.force);
+    if (!refuse.empty()) {
+      std::cerr << "icedem run: --out " << refuse << "\n";
+      return 2;
+    }
+    if (fs::exists(out)) io::clear_outputs(out, io::FolderKind::kEnsemble);
+    io::create_folder(out, io::FolderKind::kEnsemble, r.scene);
+    io::write_file_atomic(out / "members.csv", members_csv.str());
+    io::write_file_atomic(out / "resolved.toml", resolved);
+  }
 
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-  std::cout << "ensemble of " << o.members << " members of " << r.scene << " in " << out.string() << ", " << parallel
-            << " at once (seed " << o.seed << ")\n";
+  std::cout << (continuing ? "continuing the ensemble of " : "ensemble of ") << o.members << " members of " << r.scene
+            << " in " << out.string() << ", " << parallel << " at once (seed " << o.seed << ")\n";
   struct Child {
     pid_t pid;
     int member;
@@ -343,14 +366,22 @@ int run_ensemble(const EnsembleOptions& o) {
   const std::string self = self_path();
   int next = 0;
   auto launch = [&](int k) {
-    std::vector<std::string> args = {self, "run", r.scene};
-    for (const auto& s : r.sets) args.insert(args.end(), {"--set", s});
-    args.insert(args.end(), {"--set", "sheet.offset_along=" + number(offset[k].first), "--set",
-                             "sheet.offset_across=" + number(offset[k].second), "--out",
-                             (out / member_name(k)).string(), "--backend", r.backend});
-    if (r.duration > 0) args.insert(args.end(), {"--duration", number(r.duration)});
-    if (!r.only_leg.empty()) args.insert(args.end(), {"--only-leg", r.only_leg});
-    if (r.lead > 0) args.insert(args.end(), {"--lead", number(r.lead)});
+    const fs::path dir = out / member_name(k);
+    std::vector<std::string> args = {self, "run"};
+    const bool resume = continuing && fs::exists(dir / "checkpoint.bin");
+    if (resume) {
+      args.insert(args.end(), {"--resume", dir.string(), "--backend", r.backend});
+    } else {
+      args.push_back(r.scene);
+      for (const auto& s : r.sets) args.insert(args.end(), {"--set", s});
+      args.insert(args.end(),
+                  {"--set", "sheet.offset_along=" + number(offset[k].first), "--set",
+                   "sheet.offset_across=" + number(offset[k].second), "--out", dir.string(), "--backend", r.backend});
+      if (r.duration > 0) args.insert(args.end(), {"--duration", number(r.duration)});
+      if (!r.only_leg.empty()) args.insert(args.end(), {"--only-leg", r.only_leg});
+      if (r.lead > 0) args.insert(args.end(), {"--lead", number(r.lead)});
+      if (fs::exists(dir / io::marker_name(io::FolderKind::kRun))) args.push_back("--force");  // a failed member
+    }
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -365,21 +396,31 @@ int run_ensemble(const EnsembleOptions& o) {
     const std::string log = (out / ("member-" + member_name(k) + ".txt")).string();
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, log.c_str(),
+                                     O_WRONLY | O_CREAT | (continuing ? O_APPEND : O_TRUNC), 0644);
     posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
     pid_t pid = 0;
-    const int err = posix_spawn(&pid, self.c_str(), &fa, nullptr, argv.data(), envp.data());
+    // /proc/self/exe: this very binary, even when a rebuild has replaced its file meanwhile.
+    const int err = posix_spawn(&pid, "/proc/self/exe", &fa, nullptr, argv.data(), envp.data());
     posix_spawn_file_actions_destroy(&fa);
     if (err != 0) throw std::runtime_error("cannot start ensemble member " + member_name(k) + ": " + strerror(err));
     running.push_back({pid, k, std::chrono::steady_clock::now()});
-    std::cout << "member " << member_name(k) << " started (offset " << offset[k].first << ", " << offset[k].second
-              << " m; output in " << log << ")\n"
+    std::cout << "member " << member_name(k) << (resume ? " resumed" : " started") << " (offset " << offset[k].first
+              << ", " << offset[k].second << " m; output in " << log << ")\n"
               << std::flush;
   };
   auto last_report = std::chrono::steady_clock::now();
   bool forwarded = false;
   while (next < o.members || !running.empty()) {
-    while (!g_stop && next < o.members && static_cast<int>(running.size()) < parallel) launch(next++);
+    while (!g_stop && next < o.members && static_cast<int>(running.size()) < parallel) {
+      const int k = next++;
+      if (continuing && fs::exists(out / member_name(k) / "summary.json")) {
+        rc[k] = 0;
+        std::cout << "member " << member_name(k) << " already done\n";
+        continue;
+      }
+      launch(k);
+    }
     if (g_stop && !forwarded) {
       // A terminal's SIGINT reaches the members too; a scheduler's SIGTERM only this process.
       for (const auto& c : running) kill(c.pid, SIGTERM);
@@ -414,9 +455,8 @@ int run_ensemble(const EnsembleOptions& o) {
   sigaction(SIGINT, &old_int, nullptr);
   sigaction(SIGTERM, &old_term, nullptr);
   if (g_stop) {
-    std::cerr << "icedem: ensemble interrupted; continue each unfinished member with icedem run --resume "
-              << out.string() << "/NNN (started ones) or run the ensemble again, then icedem summary " << out.string()
-              << "\n";
+    std::cerr << "icedem: ensemble interrupted; the same command again continues it (finished members stay, "
+                 "interrupted ones resume from their checkpoints)\n";
     collect_ensemble(out.string());
     return 130;
   }

@@ -26,8 +26,8 @@ const std::vector<const char*> kRunFiles = {
 const std::vector<const char*> kRunDirs = {"vtk", "frames", "video_from_*", "render_*_frames"};
 const std::vector<const char*> kRunDirFiles = {"ice_*.vtp", "ice_*.vtm", "legs.vtp", "ice.pvd", "*.tmp", "frame_*.png"};
 const std::vector<const char*> kSweepFiles = {".icedem-sweep", "sweep.csv", "cases.txt", "sweep.slurm", "*.tmp"};
-const std::vector<const char*> kEnsembleFiles = {".icedem-ensemble", "ensemble.json", "ensemble.csv",
-                                                 "members.csv",      "member-*.txt",  "*.tmp"};
+const std::vector<const char*> kEnsembleFiles = {".icedem-ensemble", "ensemble.json", "ensemble.csv", "members.csv",
+                                                 "resolved.toml",    "member-*.txt",  "*.tmp"};
 
 bool matches(const std::string& name, const std::vector<const char*>& patterns) {
   for (const char* p : patterns)

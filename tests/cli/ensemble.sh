@@ -5,7 +5,8 @@
 # headline quantity the mean, the sample standard deviation and the 95% interval of the mean
 # (t_0.975 with n - 1 degrees of freedom) of the members' own summary values; `icedem summary`
 # on the ensemble folder rewrites the same tables; the same seed draws the same offsets;
-# --members 1 and a folder icedem did not make are refused.
+# --members 1 and a folder icedem did not make are refused; the same command again continues the
+# ensemble (finished members stay, a missing one runs, to the same loads).
 set -u
 icedem=$1
 scene=$2
@@ -65,6 +66,17 @@ msg=$(ens --members 2 --out "$tmp/mine" --force 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q "not made by icedem" <<<"$msg" || fail "a folder icedem did not make was not refused: exit $rc, $msg"
 [ "$(cat "$tmp/mine/notes.txt")" = keep ] || fail "the user's file was touched"
 msg=$(ens --members 2 --out "$tmp/e" 2>&1); rc=$?
-[ $rc -eq 2 ] && grep -q -- "--force" <<<"$msg" || fail "an earlier ensemble was not refused without --force: exit $rc"
-echo "ok   refusals: --members 1, a foreign folder (even with --force), an earlier ensemble without --force"
+[ $rc -eq 2 ] && grep -q -- "--force" <<<"$msg" || fail "an ensemble of other members was not refused without --force: exit $rc"
+echo "ok   refusals: --members 1, a foreign folder (even with --force), another ensemble's folder without --force"
+
+# The same command again continues the ensemble: finished members are not run again, a member
+# whose folder was lost runs again, and the tables come out as before.
+touch -d '2000-01-01' "$tmp/e/000/summary.json" "$tmp/e/001/summary.json"
+rm -r "$tmp/e/002"
+ens --members 3 --parallel 2 --out "$tmp/e" >"$tmp/cont.txt" 2>&1 || { cat "$tmp/cont.txt"; fail "continuing failed"; }
+grep -q "member 000 already done" "$tmp/cont.txt" || fail "member 000 was not kept: $(cat "$tmp/cont.txt")"
+[ "$(date -r "$tmp/e/000/summary.json" +%Y)" = 2000 ] || fail "member 000 ran again"
+[ -s "$tmp/e/002/summary.json" ] || fail "the lost member 002 did not run again"
+python3 -c "import json,sys; a=json.load(open(sys.argv[1]))['quantities']['cylinder_Fx_max_N']; b=json.load(open(sys.argv[2]))['quantities']['cylinder_Fx_max_N']; assert a['members']==b['members'], (a['members'], b['members'])" "$tmp/first.json" "$tmp/e/ensemble.json" || fail "the continued ensemble's member values differ"
+echo "ok   the same command continues the ensemble (finished members kept, a lost one rerun to the same loads)"
 echo PASS
