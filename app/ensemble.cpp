@@ -76,12 +76,6 @@ std::string member_name(int k) {
   return b;
 }
 
-std::string self_path() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("icedem") : p.string();
-}
-
 std::string number(double v) {
   char b[40];
   std::snprintf(b, sizeof b, "%.17g", v);
@@ -363,7 +357,7 @@ int run_ensemble(const EnsembleOptions& o) {
   }, old_term{};
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
-  const std::string self = self_path();
+  const std::string self = icedem_path();
   int next = 0;
   auto launch = [&](int k) {
     const fs::path dir = out / member_name(k);

@@ -89,6 +89,12 @@ std::string window_name(const SummaryWindow& w) {
   return buf;
 }
 
+std::string icedem_path() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("icedem") : p.string();
+}
+
 namespace {
 
 // Keeps the samples in [from, to]; "" or why the window is refused. A window may end up to one

@@ -26,6 +26,9 @@ struct RunOptions {
 
 int run_scene(const RunOptions& o);
 
+// The path of this icedem binary (/proc/self/exe), for the commands it writes or starts.
+std::string icedem_path();
+
 // The checksum a run's checkpoints carry: of its resolved scene without time.duration (which
 // `--resume --duration` may change).
 std::uint32_t scene_checksum(scene::SceneDesc d);

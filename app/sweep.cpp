@@ -76,13 +76,6 @@ std::string sh(const std::string& w) {
   return q + "'";
 }
 
-// The path of this icedem binary (for scripts run elsewhere).
-std::string self_path() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("icedem") : p.string();
-}
-
 // A number of summary.json for a CSV cell: empty when absent or null.
 std::string cell(const nlohmann::json& j) { return j.is_null() ? "" : j.dump(); }
 
@@ -154,7 +147,7 @@ int run_sweep(const SweepOptions& o) {
     for (std::size_t i = 0; i < total; ++i)
       if (!fs::exists(aout / case_name(i) / io::marker_name(io::FolderKind::kRun)))
         io::create_folder(aout / case_name(i), io::FolderKind::kRun, ascene);
-    std::string collect = sh(self_path()) + " sweep " + sh(ascene);
+    std::string collect = sh(icedem_path()) + " sweep " + sh(ascene);
     for (const auto& v : o.vary) collect += " --vary " + sh(v);
     for (const auto& st : o.sets) collect += " --set " + sh(st);
     collect += " --collect --out " + sh(aout.string());
@@ -167,7 +160,7 @@ int run_sweep(const SweepOptions& o) {
       << "# before the time limit); a requeued task resumes from its checkpoint.\n"
       << "# Afterwards, gather the table with:\n#   " << collect << "\n"
       << "set -euo pipefail\n"
-      << "icedem=" << sh(self_path()) << "\n"
+      << "icedem=" << sh(icedem_path()) << "\n"
       << "scene=" << sh(ascene) << "\n"
       << "task=${SLURM_ARRAY_TASK_ID:?not run as a Slurm array task}\n"
       << "dir=" << sh(aout.string()) << "/$(printf %03d \"$task\")\n"

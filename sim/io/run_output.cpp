@@ -118,11 +118,11 @@ std::vector<LoadSample> read_rows(const std::string& path, const std::vector<Leg
     if (!c.set) continue;
     const auto it = at.find(c.name);
     if (it == at.end())
-      throw std::runtime_error(path + ": no column '" + c.name + "'" +
-                               (c.name.find("_mean_") != std::string::npos || c.name == "steps"
-                                    ? " (written by an icedem that sampled the loads instead of "
-                                      "counting every step: run the scene again)"
-                                    : " (the file does not belong to this scene's legs)"));
+      throw std::invalid_argument(path + ": no column '" + c.name + "'" +
+                                  (c.name.find("_mean_") != std::string::npos || c.name == "steps"
+                                       ? " (written by an icedem that sampled the loads instead of "
+                                         "counting every step: run the scene again)"
+                                       : " (the file does not belong to this scene's legs)"));
     read.emplace_back(it->second, &c);
   }
   std::vector<LoadSample> rows;
@@ -134,8 +134,8 @@ std::vector<LoadSample> read_rows(const std::string& path, const std::vector<Leg
     for (std::string c; std::getline(ss, c, ',');) v.push_back(std::stod(c));
     if (v.empty() || v[0] > upto + 1e-12) break;
     if (v.size() != at.size())
-      throw std::runtime_error(path + ": line " + std::to_string(line_no) + " has " + std::to_string(v.size()) +
-                               " columns, the header " + std::to_string(at.size()));
+      throw std::invalid_argument(path + ": line " + std::to_string(line_no) + " has " + std::to_string(v.size()) +
+                                  " columns, the header " + std::to_string(at.size()));
     LoadSample s{0, std::vector<LegLoad>(legs.size())};
     for (const auto& [k, c] : read) c->set(s, v[k]);
     rows.push_back(std::move(s));

@@ -4,7 +4,8 @@
 # whose count matches the run, a .pvd listing each snapshot, the video, floes.csv (every
 # particle in the parent sheet or in one listed piece); the summary counts at
 # least one neighbour-list build (the one at set-up) and its pairs; an existing run folder is
-# not overwritten without --force; a summary of a time window goes to its own file.
+# not overwritten without --force; a summary of a time window goes to its own file; a loads.csv
+# without the interval columns is refused (exit 2) with the missing column named.
 set -eu
 icedem=$1
 scene=$2
@@ -66,4 +67,9 @@ cmp "$tmp/a/loads.csv" "$tmp/b/loads.csv" || { echo "FAIL: resolved.toml does no
 # No overwrite without --force.
 if "$icedem" run "$scene" --out "$tmp/a" --backend cpu >/dev/null 2>&1; then echo "FAIL: overwrote a run"; exit 1; fi
 [ -s "$tmp/a/summary.json" ] || { echo "FAIL: earlier results damaged"; exit 1; }
+# A loads.csv without the interval columns (an older icedem's) is refused with exit 2, naming one.
+mkdir "$tmp/old" && cp "$tmp/a/resolved.toml" "$tmp/a/.icedem-run" "$tmp/old/"
+cut -d, -f1-7 "$tmp/a/loads.csv" >"$tmp/old/loads.csv"
+rc=0; msg=$("$icedem" summary "$tmp/old" 2>&1 >/dev/null) || rc=$?
+[ "$rc" -eq 2 ] && grep -q "no column 'cylinder_Fx_mean_N'" <<<"$msg" || { echo "FAIL: an old loads.csv: rc $rc, $msg"; exit 1; }
 echo "ok: $rows load rows, $snaps snapshots of $particles particles, resolved.toml repeats the run"
