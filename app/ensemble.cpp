@@ -349,7 +349,6 @@ int run_ensemble(const EnsembleOptions& o) {
     std::chrono::steady_clock::time_point start;
   };
   std::vector<Child> running;
-  std::vector<int> rc(o.members, -1);
   struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
@@ -409,7 +408,6 @@ int run_ensemble(const EnsembleOptions& o) {
     while (!g_stop && next < o.members && static_cast<int>(running.size()) < parallel) {
       const int k = next++;
       if (continuing && fs::exists(out / member_name(k) / "summary.json")) {
-        rc[k] = 0;
         std::cout << "member " << member_name(k) << " already done\n";
         continue;
       }
@@ -426,7 +424,6 @@ int run_ensemble(const EnsembleOptions& o) {
       const pid_t w = waitpid(it->pid, &status, WNOHANG);
       if (w == it->pid) {
         const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-        rc[it->member] = code;
         const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - it->start).count();
         std::cout << "member " << member_name(it->member) << (code == 0 ? " done" : " failed") << " (exit " << code
                   << ") after " << io::format_duration(s) << "\n"
