@@ -2,11 +2,12 @@
 # The validation runs of the corrected model (docs/validation.md) as continuing ensembles, in
 # pieces that fit a limited device call:
 #   scripts/gpu-validation.sh ICEDEM OUT_ROOT SECONDS
-# runs the stages below in order for at most SECONDS of wall time. A stage whose ensemble is
+# runs the stages below in order for at most SECONDS of wall time. The JZ20-2 members
+# (85,056 particles) run five at once on one GPU; the rigs' (332,000) fill it alone and run
+# one at a time, so that a call's limit stops one member only. A stage whose ensemble is
 # complete is skipped; an unfinished one continues (`icedem run --members` on its own folder
-# keeps finished members and resumes interrupted ones). Members run one at a time, so a
-# call's time limit loses at most one member's unfinished work when checkpoints cannot be
-# kept. Finished members' folders may be copied back and forth between calls; the
+# keeps finished members and resumes interrupted ones from the checkpoint written at
+# SIGTERM). Finished members' folders may be copied back and forth between calls; the
 # checkpoint.bin files are not needed for finished members.
 set -u
 icedem=${1:?usage: scripts/gpu-validation.sh ICEDEM OUT_ROOT SECONDS}
@@ -14,18 +15,18 @@ root=${2:?usage}
 budget=${3:?usage}
 here=$(cd "$(dirname "$0")/.." && pwd)
 start=$(date +%s)
-# name | scene | members | duration s | extra --set (pile modes: k = m (2 pi f)^2, m = 2.0e5 kg)
+# name | scene | members | at once | duration s | extra --set (pile modes: k = m (2 pi f)^2, m = 2.0e5 kg)
 stages=(
-  "jz20-2-compliant-1.59Hz|jz20-2-cone|5|30|"
-  "jz20-2-rigid|jz20-2-cone|5|30|legs.0.compliant.enabled=false"
-  "jz20-2-compliant-0.80Hz|jz20-2-cone|3|30|legs.0.compliant.stiffness=5.053e6"
-  "jz20-2-compliant-3.20Hz|jz20-2-cone|3|30|legs.0.compliant.stiffness=8.085e7"
-  "jackup-truss-40s|jackup-truss|3|40|"
-  "jackup-cylinders-40s|jackup-cylinders|3|40|"
+  "jz20-2-compliant-1.59Hz|jz20-2-cone|5|5|30|"
+  "jz20-2-rigid|jz20-2-cone|5|5|30|legs.0.compliant.enabled=false"
+  "jz20-2-compliant-0.80Hz|jz20-2-cone|3|3|30|legs.0.compliant.stiffness=5.053e6"
+  "jz20-2-compliant-3.20Hz|jz20-2-cone|3|3|30|legs.0.compliant.stiffness=8.085e7"
+  "jackup-truss-40s|jackup-truss|3|1|40|"
+  "jackup-cylinders-40s|jackup-cylinders|3|1|40|"
 )
 mkdir -p "$root"
 for s in "${stages[@]}"; do
-  IFS='|' read -r name scene members duration extra <<<"$s"
+  IFS='|' read -r name scene members parallel duration extra <<<"$s"
   dir="$root/$name"
   if [ -s "$dir/ensemble.json" ] && python3 -c "import json,sys; e=json.load(open(sys.argv[1])); sys.exit(0 if len(e['members_ok']) == e['members'] else 1)" "$dir/ensemble.json"; then
     echo "stage $name: complete"
@@ -39,7 +40,7 @@ for s in "${stages[@]}"; do
   sets=(--set render.enabled=false)
   [ -n "$extra" ] && sets+=(--set "$extra")
   echo "stage $name: $members members of $duration s, ${left} s left"
-  timeout -s TERM "$left" "$icedem" run "$here/scenes/$scene.toml" --members "$members" --parallel 1 --duration "$duration" \
+  timeout -s TERM -k 60 "$left" "$icedem" run "$here/scenes/$scene.toml" --members "$members" --parallel "$parallel" --duration "$duration" \
     --backend cuda "${sets[@]}" --out "$dir"
   echo "stage $name: exit $?"
 done
