@@ -244,8 +244,9 @@ class StepperCore final : public Stepper {
   // edge springs' anchors move with the drive (docs/model.md, "Drive and boundaries").
   void kick_drift() {
     const physics::Vec3 drive = drive_now();
-    exec_.for_each(particles_.size(),
-                   kernels::KickDrift{particles_.view(), drive, p_.step.dt, h_m(), h_i(), kick_pending_ ? 1 : 0});
+    exec_.for_each(particles_.size(), kernels::KickDrift{particles_.view(), drive, p_.step.dt, h_m(), h_i(),
+                                                         static_cast<float>(physics::kMaxCrush * p_.particle.radius),
+                                                         kick_pending_ ? 1 : 0});
     anchor_shift_ += p_.step.dt * drive;
     kick_pending_ = false;
   }

@@ -127,6 +127,7 @@ LatticeSection lattice_section(int rows, int layers, double D) {
 physics::SimParams lab_params(const IceMaterial& m, double D, const HostState& s) {
   physics::SimParams p = make_params(m, D, lab_numerics(), s);
   p.structure = structure_contact_params(p, 0.0);  // frictionless fixtures
+  p.structure.crush_force = 0.0;                   // that never crush the specimen (it crushes in itself)
   return p;
 }
 
@@ -327,6 +328,7 @@ std::string calibration_json(const CalibrationResult& r, const std::string& scen
            {"bond_radius_ratio", m.bond_radius_ratio},
            {"softening_ratio", m.softening_ratio},
            {"bond_damping_ratio", m.bond_damping_ratio},
+           {"crushing_factor", m.crushing_factor},
            {"restitution", m.restitution},
            {"friction", m.friction},
            {"density", m.density}}},

@@ -81,6 +81,10 @@ struct Row {
   X(edge_normal, physics::Vec3f, (physics::Vec3f{0.f, 0.f, 0.f}),                                                \
     fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                                                     \
     "outward edge normal scaled by the particle's share of its band's stiffness, zero when none")                \
+  X(crush, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                                \
+    "crushed depth, m: the particle's contacts act on the overlap beyond it (docs/model.md, Crushing)")          \
+  X(crush_step, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 2,                           \
+    "the crushing the last force pass asked of the particle, m; added to crush and zeroed at the next kick")     \
   X(force, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 4,     \
     "total force, N")                                                                                            \
   X(torque, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 4,    \
@@ -93,7 +97,7 @@ struct Row {
 
 #define ICEDEM_COUNT_ONE(...) +1
 inline constexpr int kBondStateFloats = 0 ICEDEM_BOND_STATE_FLOATS(ICEDEM_COUNT_ONE);
-inline constexpr int kPartnerFloats = 6;   // force (3) and torque (3) on a bond's other particle
+inline constexpr int kPartnerFloats = 7;   // force (3), torque (3) and crushing (1) for a bond's other particle
 inline constexpr int kSampleSlots = 4096;  // load samples held on the device before the host takes them
 // A load sample: one row per leg, then the rig's row. A leg's row: its force and moment at the
 // sample's step (6), its offset (3), then over the interval's steps the means (6), maxima (6)

@@ -124,6 +124,7 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
   if (!(m.restitution > 0 && m.restitution <= 1)) throw std::invalid_argument("restitution must lie in (0, 1]");
   if (!(m.bond_damping_ratio >= 0 && m.bond_damping_ratio <= 1))
     throw std::invalid_argument("bond damping ratio must lie in [0, 1]");
+  if (!(m.crushing_factor >= 0)) throw std::invalid_argument("crushing factor must be non-negative");
   physics::SimParams p{};
   const double r = 0.5 * diameter;
   p.particle.radius = r;
@@ -163,6 +164,9 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
   p.step.dt = n.dt > 0 ? n.dt : n.dt_safety * dt_stable;
   p.step.vmax_abort = 0.5 * r / p.step.dt;  // half a radius per step: the search breaks down
   fit_grid(p.grid, s, 2.0 * r + p.step.skin, n.grid_margin, n.grid_margin_z);
+  // Crushing: no contact pushes harder than an intact bond's compressive peak (times the factor).
+  p.contact.crush_force = m.crushing_factor * p.bond.sigma_c * p.bond.area;
+  p.bond.crush_force = p.contact.crush_force;
   p.structure = structure_contact_params(p, Structure{}.friction);
   return p;
 }
@@ -174,6 +178,7 @@ physics::StructureParams structure_contact_params(const physics::SimParams& p, d
   sp.damp_n = 2.0 * zeta_n * std::sqrt(sp.kn * p.particle.mass);
   sp.damp_t = sp.damp_n;
   sp.friction = friction;
+  sp.crush_force = p.contact.crush_force;
   return sp;
 }
 

@@ -25,6 +25,9 @@ struct IceMaterial {
   double tensile_factor = 1.0;
   double shear_factor = 0.5;
   double compressive_factor = 1.0;
+  // Crushing (docs/model.md, "Crushing"): a contact, ice-ice or ice-steel, pushes at most
+  // crushing_factor x the bond's compressive peak force sigma_c,bond pi R_b^2; 0: no limit.
+  double crushing_factor = 1.0;
 };
 
 struct NumericsSettings {
@@ -86,7 +89,8 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
                                const WaterSettings& water = {}, const PlateInfo* plate = nullptr);
 
 // Ice on rigid steel (physics::steel_contact): the normal stiffness of two ice spheres in
-// contact, and the damping that gives the ice-ice restitution with the sphere's own mass.
+// contact, the damping that gives the ice-ice restitution with the sphere's own mass, and the
+// ice's crushing force (p.contact.crush_force; docs/model.md "Crushing").
 physics::StructureParams structure_contact_params(const physics::SimParams& p, double friction);
 
 // Floating draft of a sheet of spheres (the sphere buoyancy model): the depth below the

@@ -19,8 +19,9 @@ class CheckpointError : public std::runtime_error {
 // 4: edge_normal carries the particle's share of its band's stiffness, and the bond and contact
 // laws changed (bond damping, compression by contact, clipped contacts): a version-3 state
 // would go on under other physics. 5: the running load interval (per-step means and extremes)
-// is part of the state, and the record's samples carry it.
-constexpr std::uint32_t kCheckpointVersion = 5;
+// is part of the state, and the record's samples carry it. 6: each particle's crushed depth and
+// the crushing its last force pass asked for (the contacts' crushing limit).
+constexpr std::uint32_t kCheckpointVersion = 6;
 
 std::uint32_t crc32_of(const std::string& text);
 

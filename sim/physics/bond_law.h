@@ -17,12 +17,33 @@ struct BondState {
   unsigned char status;
 };
 
-// What the bond does to its two particles this step.
+// What the bond (or contact) does to its two particles this step.
 struct BondForce {
   Vec3f force_i;   // force on i, N (force on j is its negative)
   Vec3f torque_i;  // torque on i about its centre, N m
   Vec3f torque_j;  // torque on j about its centre, N m
+  float crush;     // m: each particle's crushed depth grows by at least this (crush_excess)
 };
+
+// Crushing (docs/model.md, "Crushing"). Each particle carries a crushed depth (the field
+// `crush`): its contacts act on the overlap beyond the pair's crushed depths, as if it had
+// lost that much of its radius. A particle's crushed depth stops at kMaxCrush of its radius:
+// crushed through, it is pulverised ice that no longer touches steel (its mass floats on).
+constexpr double kMaxCrush = 1.0;
+// Where the spring k (N/m) on `overlap` (m) would push harder than cap (N, > 0), the contact
+// crushes: `overlap` is cut to cap / k and the excess is returned, half of it for each
+// particle of a pair (the whole for a particle on steel). Below the cap, or when cap is 0
+// (no limit) or `limited` is false (the particles are crushed as far as they go), returns 0.
+ICEDEM_HD ICEDEM_INLINE double crush_excess(double k, double cap, bool limited, double& overlap) {
+  if (!(limited && cap > 0.0 && k * overlap > cap)) return 0.0;
+  const double e = overlap - cap / k;
+  overlap = cap / k;
+  return e;
+}
+// True while a pair whose crushed depths add up to `crushed` may crush further.
+ICEDEM_HD ICEDEM_INLINE bool pair_may_crush(double crushed, double radius) {
+  return crushed < 2.0 * kMaxCrush * radius * (1.0 - 1e-6);
+}
 
 // Kinematics of one particle.
 struct Kin {
@@ -54,12 +75,19 @@ ICEDEM_HD ICEDEM_INLINE double bond_damage_factor(double rn_max, double rs_max, 
 }
 
 // Normal force of the contact law on a pair at distance `len` closing at -vn with the
-// dashpot c (N s/m): k_c overlap - c v_n, clipped at zero, as a tension along n (<= 0: a
-// push). A compressed bond pushes at least this much (docs/model.md, "Bonds in compression").
-ICEDEM_HD ICEDEM_INLINE float contact_floor(const BondParams& p, double len, float vn, float c) {
-  const double overlap = p.contact_reach - len;
+// dashpot c (N s/m): k_c overlap - c v_n, clipped at zero and at the crushing force, as a
+// tension along n (<= 0: a push). The overlap is beyond the pair's crushed depths `crushed`;
+// `crush` receives each particle's share of the crushing (crush_excess). A compressed bond
+// pushes at least this much (docs/model.md, "Bonds in compression").
+ICEDEM_HD ICEDEM_INLINE float contact_floor(const BondParams& p, double len, float vn, float c, float crushed,
+                                            float& crush) {
+  double overlap = p.contact_reach - static_cast<double>(crushed) - len;
   if (overlap <= 0.0) return 0.f;
-  const float push = static_cast<float>(p.contact_kn * overlap) - c * vn;
+  const bool limited = pair_may_crush(crushed, 0.5 * p.contact_reach);
+  crush = static_cast<float>(0.5 * crush_excess(p.contact_kn, p.crush_force, limited, overlap));
+  float push = static_cast<float>(p.contact_kn * overlap) - c * vn;
+  if (limited && p.crush_force > 0.0 && push > static_cast<float>(p.crush_force))
+    push = static_cast<float>(p.crush_force);
   return push > 0.f ? -push : 0.f;
 }
 
@@ -70,7 +98,8 @@ ICEDEM_HD ICEDEM_INLINE bool compression_by_contact(const BondParams& p, double 
 }
 
 // Advance bond history by one step and return the forces (units: N, N m).
-// rest: rest length L0 (m); a, b: particles i and j with half-step velocities; dt: s.
+// rest: rest length L0 (m); a, b: particles i and j with half-step velocities; dt: s;
+// crushed: the sum of the two particles' crushed depths (m), for the contact law's floor.
 // Normal displacement is total, |x_j - x_i| - L0 in double (it is a small difference of
 // lengths); shear, bending and twist are incremental and rotated into the current bond plane
 // every step. The differences of positions and velocities are taken in double; the rest of
@@ -78,8 +107,8 @@ ICEDEM_HD ICEDEM_INLINE bool compression_by_contact(const BondParams& p, double 
 // the precision of the stored history and of the returned forces.
 // Each spring has a dashpot in parallel (p.damp_*), scaled by the same damage factor.
 ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, BondState& s, const Kin& a,
-                                              const Kin& b, double dt) {
-  BondForce out{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}};
+                                              const Kin& b, double dt, float crushed = 0.f) {
+  BondForce out{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, 0.f};
   if (s.status == kBondBroken) return out;
   const Vec3 dd = b.x - a.x;
   const double len = norm(dd);
@@ -127,7 +156,7 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, 
   if (rn_max >= p.soft_ratio || rs_max >= p.soft_ratio) {
     // The pair goes on as a contact from the next step; this step it already pushes as one.
     s.status = kBondBroken;
-    out.force_i = contact_floor(p, len, vn, static_cast<float>(p.contact_damp_n)) * n;
+    out.force_i = contact_floor(p, len, vn, static_cast<float>(p.contact_damp_n), crushed, out.crush) * n;
     return out;
   }
   s.status = (rn_max > 1.f || rs_max > 1.f) ? kBondSoftening : kBondIntact;
@@ -139,9 +168,10 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, 
   // to the contact's with the damage, so that neither the switch nor the break steps the force.
   const float k_bond = D * kn * static_cast<float>(p.area);
   const float c_bond = D * static_cast<float>(p.damp_n);
-  const float fn = dn < 0.f && compression_by_contact(p, k_bond)
-                       ? contact_floor(p, len, vn, c_bond + (1.f - D) * static_cast<float>(p.contact_damp_n))
-                       : k_bond * dn + c_bond * vn;
+  const float fn =
+      dn < 0.f && compression_by_contact(p, k_bond)
+          ? contact_floor(p, len, vn, c_bond + (1.f - D) * static_cast<float>(p.contact_damp_n), crushed, out.crush)
+          : k_bond * dn + c_bond * vn;
   const Vec3f f_n = fn * n;
   const Vec3f f_s = D * ((ks * static_cast<float>(p.area)) * us + static_cast<float>(p.damp_s) * vt);
   const Vec3f m_b = D * ((kn * static_cast<float>(p.inertia)) * tb + static_cast<float>(p.damp_b) * wbend);

@@ -42,27 +42,33 @@ inline double damping_ratio_from_restitution(double e) {
 }
 
 // Contact force on i from j, given equal radii R. `spring` is the stored tangential spring
-// (m); it is zeroed when the spheres separate. Returns force on i, torques on i and j.
+// (m); it is zeroed when the spheres separate. `crushed`: the sum of the two particles'
+// crushed depths (m): the spheres touch at 2R - crushed, and the normal force stops at
+// p.crush_force with the excess crushed (bond_law.h, crush_excess; the result's `crush`).
+// Returns force on i, torques on i and j.
 ICEDEM_HD ICEDEM_INLINE BondForce contact_update(const ContactParams& p, double radius, Vec3f& spring, const Kin& a,
-                                                 const Kin& b, double dt) {
-  BondForce out{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}};
+                                                 const Kin& b, double dt, float crushed = 0.f) {
+  BondForce out{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, 0.f};
   const Vec3 d = b.x - a.x;
   const double dist2 = norm2(d);
-  const double reach = 2.0 * radius;
+  const double reach = 2.0 * radius - static_cast<double>(crushed);
   if (dist2 >= reach * reach) {
     spring = {0.f, 0.f, 0.f};
     return out;
   }
   const double dist = sqrt(dist2);
   const Vec3 n = (1.0 / dist) * d;  // from i to j
-  const double overlap = reach - dist;
-  const Vec3 ra = (radius - 0.5 * overlap) * n, rb = -ra;
+  double overlap = reach - dist;
+  const bool limited = pair_may_crush(crushed, radius);
+  out.crush = static_cast<float>(0.5 * crush_excess(p.kn, p.crush_force, limited, overlap));
+  const Vec3 ra = (0.5 * dist) * n, rb = -ra;  // the contact point midway (equal spheres)
   const Vec3 vrel = (b.v + cross(b.w, rb)) - (a.v + cross(a.w, ra));
   const double vn = dot(vrel, n);
   const Vec3 vt = vrel - vn * n;
   // Normal: repulsion k delta plus dashpot, clipped at zero (a contact never pulls); the
   // force on i points along -n.
-  const double fn_mag = fmax(0.0, p.kn * overlap - p.damp_n * vn);
+  double fn_mag = fmax(0.0, p.kn * overlap - p.damp_n * vn);
+  if (limited && p.crush_force > 0.0) fn_mag = fmin(fn_mag, p.crush_force);
   const Vec3 fn = (-fn_mag) * n;
   // Tangential spring rotated into the current tangent plane, then incremented.
   Vec3 s = to_d(spring);

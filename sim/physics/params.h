@@ -29,6 +29,7 @@ struct BondParams {
   double contact_kn;      // N/m
   double contact_damp_n;  // N s/m
   double contact_reach;   // 2R, m
+  double crush_force;     // N, as ContactParams::crush_force
 };
 
 // Linear spring-dashpot contact with Coulomb friction (Cundall & Strack 1979).
@@ -38,6 +39,10 @@ struct ContactParams {
   double damp_n;    // normal damping coefficient, N s/m (from restitution)
   double damp_t;    // tangential damping coefficient, N s/m
   double friction;  // Coulomb coefficient, ice-ice
+  // Crushing limit (docs/model.md, "Crushing"): the largest normal force a contact pushes with
+  // (crushing_factor x the bond's compressive peak sigma_c,b A); beyond it the pair's crushed
+  // depths grow instead. 0: no limit.
+  double crush_force;  // N
 };
 
 // Uniform grid for the cell sort (paper, step 1). Cells slightly larger than the
@@ -70,10 +75,11 @@ struct StepParams {
 
 // Ice-steel contact of a sphere with a rigid leg member.
 struct StructureParams {
-  double kn;        // normal stiffness, N/m
-  double damp_n;    // N s/m
-  double damp_t;    // tangential viscous coefficient, N s/m (regularised Coulomb)
-  double friction;  // ice-steel Coulomb coefficient
+  double kn;           // normal stiffness, N/m
+  double damp_n;       // N s/m
+  double damp_t;       // tangential viscous coefficient, N s/m (regularised Coulomb)
+  double friction;     // ice-steel Coulomb coefficient
+  double crush_force;  // N: the crushing limit (ContactParams::crush_force); 0: none (calibration fixtures)
 };
 
 struct SimParams {

@@ -153,17 +153,28 @@ ICEDEM_HD ICEDEM_INLINE MemberHit member_contact(const Member& m, Vec3 offset, V
 // (a wall does not pull) and viscously regularised Coulomb friction, at the contact point
 // -radius * normal from the sphere's centre. `leg_velocity`: the member's velocity
 // (compliant legs). Returns the force and torque on the particle.
+//
+// Crushing (docs/model.md, "Crushing"): the spring acts on the overlap beyond the particle's
+// crushed depth `crush` (m), and the normal force stops at sp.crush_force; the excess overlap
+// is returned in `crush` for the particle's crushed depth to grow by (steel does not crush,
+// so the particle takes all of it).
 struct SteelContact {
   Vec3 force, torque;
+  float crush;  // m
 };
 ICEDEM_HD ICEDEM_INLINE SteelContact steel_contact(const StructureParams& sp, double radius, const MemberHit& h,
-                                                   const Kin& a, Vec3 leg_velocity) {
+                                                   const Kin& a, Vec3 leg_velocity, float crush = 0.f) {
   const Vec3 nrm = h.normal;
   const Vec3 rc = (-radius) * nrm;
+  double overlap = h.overlap - static_cast<double>(crush);
+  const bool limited = static_cast<double>(crush) < kMaxCrush * radius * (1.0 - 1e-6);
+  if (overlap <= 0.0 || !limited) return {{0, 0, 0}, {0, 0, 0}, 0.f};  // apart, or pulverised
+  const float excess = static_cast<float>(crush_excess(sp.kn, sp.crush_force, limited, overlap));
   const Vec3 vrel = (a.v + cross(a.w, rc)) - leg_velocity;
   const double vn = dot(vrel, nrm);
-  double fn = sp.kn * h.overlap - sp.damp_n * vn;
+  double fn = sp.kn * overlap - sp.damp_n * vn;
   fn = fn > 0.0 ? fn : 0.0;
+  if (sp.crush_force > 0.0 && fn > sp.crush_force) fn = sp.crush_force;
   const Vec3 vt = vrel - vn * nrm;
   const double vtn = norm(vt);
   Vec3 f = fn * nrm;
@@ -171,7 +182,7 @@ ICEDEM_HD ICEDEM_INLINE SteelContact steel_contact(const StructureParams& sp, do
     const double cap = sp.friction * fn, visc = sp.damp_t * vtn;
     f -= ((cap < visc ? cap : visc) / vtn) * vt;
   }
-  return {f, cross(rc, f - fn * nrm)};
+  return {f, cross(rc, f - fn * nrm), excess};
 }
 
 }  // namespace icedem::physics

@@ -387,6 +387,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     m.tensile_factor = s.num("tensile_factor", 1.0, positive, "positive");
     m.shear_factor = s.num("shear_factor", 0.5, positive, "positive");
     m.compressive_factor = s.num("compressive_factor", 1.0, positive, "positive");
+    m.crushing_factor = s.num("crushing_factor", 1.0, nonneg, "non-negative (0: no crushing limit)");
     s.finish();
   }
   {
@@ -609,7 +610,8 @@ std::string scene_to_toml(const SceneDesc& d) {
                               {"bond_damping_ratio", m.bond_damping_ratio},
                               {"tensile_factor", m.tensile_factor},
                               {"shear_factor", m.shear_factor},
-                              {"compressive_factor", m.compressive_factor}});
+                              {"compressive_factor", m.compressive_factor},
+                              {"crushing_factor", m.crushing_factor}});
   const auto& sp = d.sheet.spec;
   t.insert("sheet", toml::table{{"length", sp.length},
                                 {"width", sp.width},

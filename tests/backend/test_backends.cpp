@@ -311,8 +311,10 @@ TEST_P(BackendTest, BlowUpStopsWithMessage) {
   s.add_particle({0, 0, 0});
   s.add_particle({0.2, 0, 0});  // deep overlap
   NumericsSettings num = no_gravity();
-  num.dt = 40 * make_params(test_ice(), 0.25, num, s).step.dt;  // far above the stable step
-  const auto p = make_params(test_ice(), 0.25, num, s);
+  IceMaterial ice = test_ice();
+  ice.crushing_factor = 0;  // elastic contacts: the overlap's full force at a far too large step
+  num.dt = 40 * make_params(ice, 0.25, num, s).step.dt;  // far above the stable step
+  const auto p = make_params(ice, 0.25, num, s);
   auto st = make(s, p);
   try {
     st->step(2000);
@@ -480,7 +482,8 @@ TEST_P(BackendTest, ContactHistorySurvivesRebuilds) {
   s.add_particle({-3, 2, 0});     // runs through the grid, triggering rebuilds
   s.flags = {kParticleFixed, kParticleFixed, kParticleFree};
   IceMaterial ice = test_ice();
-  ice.friction = 10.0;  // stay below the sliding limit
+  ice.friction = 10.0;      // stay below the sliding limit
+  ice.crushing_factor = 0;  // and elastic in the normal direction (1 mm is past the crushing force)
   NumericsSettings num = no_gravity();
   auto p = make_params(ice, 0.25, num, s);
   const double shear_rate = 1e-6 / p.step.dt;  // 1 um a step

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Claim: `icedem render` of a finished run's snapshots draws the frames the live render drew.
-# A CPU run of the tiny scene records PNG frames with a snapshot at every frame (interval
+# A CPU run of the tiny scene (1.2 s: its ice meets the leg at 0.6 s and crushes before it
+# breaks) records PNG frames with a snapshot at every frame (interval
 # 1 / fps) while its ice breaks; re-rendering the run then gives, for the first frame, the
 # last frame and one in between, an image that differs from the live one in at most 0.1% of
 # its bytes and by at least 60 dB PSNR. They cannot be identical to the bit: the snapshots
@@ -12,7 +13,7 @@ scene=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-"$icedem" run "$scene" --backend cpu --out "$tmp/run" --duration 0.7 --set render.enabled=true --set render.format=png \
+"$icedem" run "$scene" --backend cpu --out "$tmp/run" --duration 1.2 --set render.enabled=true --set render.format=png \
   --set render.width=160 --set render.height=90 --set render.fps=20 --set output.snapshot_interval=0.05 \
   --set output.checkpoint_interval=0 >"$tmp/run.txt" 2>&1 || { cat "$tmp/run.txt"; fail "the run failed"; }
 "$icedem" render "$tmp/run" --format png --width 160 --height 90 --fps 20 >"$tmp/render.txt" 2>&1 ||

@@ -86,6 +86,8 @@ TEST(Calibration, EveryScenesFactorsAreItsStoredCalibration) {
     EXPECT_DOUBLE_EQ(t.at("compressive_strength_pa").get<double>(), d.ice.compressive_strength);
     EXPECT_DOUBLE_EQ(t.at("youngs_modulus_pa").get<double>(), d.ice.youngs_modulus);
     EXPECT_DOUBLE_EQ(t.at("bond_damping_ratio").get<double>(), d.ice.bond_damping_ratio);
+    ASSERT_TRUE(t.contains("crushing_factor")) << stored << ": made before the contacts' crushing limit";
+    EXPECT_DOUBLE_EQ(t.at("crushing_factor").get<double>(), d.ice.crushing_factor);
     const auto& k = j.at("factors");
     // The scene holds the factors as printed (4 decimals).
     EXPECT_NEAR(k.at("tensile_factor").get<double>(), d.ice.tensile_factor, 5e-5);

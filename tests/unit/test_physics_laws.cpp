@@ -5,18 +5,22 @@
 // - the ice-steel contact (steel_contact) pushes along the normal with k_n overlap - c_n v_n,
 //   never pulls, caps friction at mu F_n against the sliding direction and is viscous below
 //   the cap; a sphere dropped on the wall with structure_contact_params bounces with the ice's
-//   restitution within 2% (its damping is that of the clipped spring-dashpot);
+//   restitution within 2% (its damping is that of the clipped spring-dashpot); past the
+//   crushing force it holds that force, unloads elastically from the crushed depth and so
+//   returns only cap^2 / (2 k_n) of the work (a thrown sphere's rebound energy);
 // - velocity Verlet (half_kick, drift) keeps a linear spring's energy within (w dt)^2 / 4 of
 //   its start over one period and closes the orbit to within (w dt)^2; fixed, driven and
 //   held-z particles obey their flags.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "sim/core/material.h"
 #include "sim/physics/bond_law.h"
 #include "sim/physics/body_forces.h"
 #include "sim/physics/compliant_leg.h"
+#include "sim/physics/contact_law.h"
 #include "sim/physics/integrator.h"
 #include "sim/physics/structure_contact.h"
 
@@ -84,30 +88,38 @@ physics::MemberHit wall_hit(double overlap) {  // a wall below the sphere, norma
 
 TEST(SteelContact, NormalSpringDashpotAndNoPull) {
   const physics::StructureParams sp = steel();
+  float crush = 0.f;  // no crushing limit (crush_force 0): stays 0
   const double r = 0.125, d = 1e-3;
-  const auto rest = physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, 0}, {0, 0, 0}}, {0, 0, 0});
+  const auto rest =
+      physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, 0}, {0, 0, 0}}, {0, 0, 0}, crush);
   EXPECT_DOUBLE_EQ(rest.force.z, sp.kn * d);
-  const auto in = physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, -2}, {0, 0, 0}}, {0, 0, 0});
+  const auto in =
+      physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, -2}, {0, 0, 0}}, {0, 0, 0}, crush);
   EXPECT_DOUBLE_EQ(in.force.z, sp.kn * d + 2 * sp.damp_n);
   // Leaving faster than the spring pushes: the dashpot would pull; the wall does not.
-  const auto out = physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, 50}, {0, 0, 0}}, {0, 0, 0});
+  const auto out =
+      physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, 50}, {0, 0, 0}}, {0, 0, 0}, crush);
   EXPECT_EQ(out.force.z, 0.0);
   EXPECT_EQ(out.force.x, 0.0);
   // A wall moving with the sphere: no dashpot force.
-  const auto along = physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, -2}, {0, 0, 0}}, {0, 0, -2});
+  const auto along =
+      physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, -2}, {0, 0, 0}}, {0, 0, -2}, crush);
   EXPECT_DOUBLE_EQ(along.force.z, sp.kn * d);
 }
 
 TEST(SteelContact, FrictionCappedAtMuFnAndViscousBelow) {
   const physics::StructureParams sp = steel();
+  float crush = 0.f;
   const double r = 0.125, d = 1e-3;
   const double fn = sp.kn * d;
-  const auto fast = physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {3, 0, 0}, {0, 0, 0}}, {0, 0, 0});
+  const auto fast =
+      physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {3, 0, 0}, {0, 0, 0}}, {0, 0, 0}, crush);
   EXPECT_NEAR(fast.force.x, -sp.friction * fn, 1e-9 * fn);
   // The friction acts at the contact point, -r n from the centre: torque r x F about y.
   EXPECT_NEAR(fast.torque.y, r * sp.friction * fn, 1e-9 * fn);
   const double v = 1e-3;  // c_t v = 10 N < mu F_n = 1e4 N
-  const auto slow = physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, v, 0}, {0, 0, 0}}, {0, 0, 0});
+  const auto slow =
+      physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, v, 0}, {0, 0, 0}}, {0, 0, 0}, crush);
   EXPECT_NEAR(slow.force.y, -sp.damp_t * v, 1e-12);
 }
 
@@ -119,6 +131,7 @@ TEST(SteelContact, BounceHasTheIceRestitution) {
   s.add_particle({0, 0, 0});
   const physics::SimParams p = make_params(ice, 0.25, num, s);
   const physics::StructureParams sp = structure_contact_params(p, 0.0);
+  float crush = 0.f;
   const double m = p.particle.mass, r = p.particle.radius, dt = 0.02 * std::sqrt(m / sp.kn);
   Vec3 x{0, 0, r}, v{0, 0, -1}, w{0, 0, 0};
   physics::Quat q{1, 0, 0, 0};
@@ -127,12 +140,122 @@ TEST(SteelContact, BounceHasTheIceRestitution) {
     physics::half_kick(0, v, w, f, t, 0.5 * dt / m, 0.5 * dt / p.particle.inertia, {});
     physics::drift(x, q, v, w, dt);
     const double overlap = r - x.z;
-    const auto c = overlap > 0 ? physics::steel_contact(sp, r, wall_hit(overlap), Kin{x, v, w}, {0, 0, 0})
-                               : physics::SteelContact{{0, 0, 0}, {0, 0, 0}};
+    const auto c = overlap > 0 ? physics::steel_contact(sp, r, wall_hit(overlap), Kin{x, v, w}, {0, 0, 0}, crush)
+                               : physics::SteelContact{{0, 0, 0}, {0, 0, 0}, 0.f};
     f = c.force;
     physics::half_kick(0, v, w, f, t, 0.5 * dt / m, 0.5 * dt / p.particle.inertia, {});
   }
   EXPECT_NEAR(v.z, 0.5, 0.01) << "rebound speed over impact speed";
+}
+
+// Crushing (docs/model.md, "Crushing"), on steel: pressed quasi-statically past the crushing
+// force, the contact holds exactly that force while the particle's crushed depth grows by the
+// extra overlap, and unloads along the elastic line from the crushed depth, so it gives back
+// only cap^2 / (2 k_n) of the work done on it. Crushed through its radius, the particle no
+// longer touches the steel.
+TEST(SteelContact, CrushingCapsTheForceAndUnloadsElastically) {
+  physics::StructureParams sp = steel();
+  sp.damp_n = 0;
+  sp.crush_force = 5e4;  // yields at 0.5 mm
+  const double r = 0.125, yield = sp.crush_force / sp.kn;
+  float crush = 0.f;
+  auto press = [&](double d) {  // one step at overlap d; the kick then adds the crushing asked for
+    const auto c =
+        physics::steel_contact(sp, r, wall_hit(d), Kin{{0, 0, r - d}, {0, 0, 0}, {0, 0, 0}}, {0, 0, 0}, crush);
+    crush = std::min(static_cast<float>(physics::kMaxCrush * r), crush + c.crush);
+    return c.force.z;
+  };
+  double work_in = 0, work_out = 0, largest = 0, prev_f = 0;
+  const int n = 3000;
+  for (int k = 1; k <= n; ++k) {  // loading to 3 mm
+    const double f = press(3e-3 * k / n);
+    work_in += 0.5 * (prev_f + f) * 3e-3 / n;
+    prev_f = f;
+    largest = std::max(largest, f);
+  }
+  EXPECT_LE(largest, sp.crush_force * (1 + 1e-12));
+  EXPECT_NEAR(prev_f, sp.crush_force, 1e-6 * sp.crush_force);
+  EXPECT_NEAR(crush, 3e-3 - yield, 1e-7) << "crushed depth = overlap beyond the yield overlap";
+  const float at_top = crush;
+  EXPECT_NEAR(press(2.8e-3), sp.kn * (2.8e-3 - at_top), 1e-3 * sp.crush_force) << "unloads along the elastic line";
+  for (int k = n - 1; k >= 0; --k) {  // unloading to 0
+    const double f = press(3e-3 * k / n);
+    work_out += 0.5 * (prev_f + f) * 3e-3 / n;
+    prev_f = f;
+  }
+  EXPECT_EQ(crush, at_top) << "the crushed depth never shrinks";
+  const double stored = sp.crush_force * yield / 2;  // cap^2 / (2 k_n) = 12.5 J
+  EXPECT_NEAR(work_out, stored, 0.02 * stored);
+  EXPECT_NEAR(work_in, sp.crush_force * (3e-3 - yield / 2), 0.01 * work_in);
+  // Crushed through: pulverised, no contact.
+  EXPECT_NEAR(press(0.2), sp.crush_force, 1e-6 * sp.crush_force);
+  EXPECT_FLOAT_EQ(crush, static_cast<float>(physics::kMaxCrush * r));
+  EXPECT_EQ(press(0.2), 0.0);
+}
+
+// A sphere thrown at the wall with no damping: elastic contact returns its speed; with the
+// crushing limit it leaves with the stored energy cap^2 / (2 k_n) at most (here 12.5 of 125 J).
+TEST(SteelContact, CrushedSphereReboundsWithTheStoredEnergyOnly) {
+  for (const double cap : {0.0, 5e4}) {
+    physics::StructureParams sp = steel();
+    sp.damp_n = 0;
+    sp.crush_force = cap;
+    const double m = 10, r = 0.125, dt = 0.01 * std::sqrt(m / sp.kn);
+    float crush = 0.f;
+    Vec3 x{0, 0, r}, v{0, 0, -5}, w{0, 0, 0}, f{0, 0, 0};
+    physics::Quat q{1, 0, 0, 0};
+    for (int k = 0; k < 1000000 && !(x.z > r && v.z > 0); ++k) {
+      physics::half_kick(0, v, w, f, {0, 0, 0}, 0.5 * dt / m, 0, {});
+      physics::drift(x, q, v, w, dt);
+      const double overlap = r - x.z;
+      f = {0, 0, 0};
+      if (overlap > 0) {
+        const auto c = physics::steel_contact(sp, r, wall_hit(overlap), Kin{x, v, w}, {0, 0, 0}, crush);
+        f = c.force;
+        crush += c.crush;
+      }
+      physics::half_kick(0, v, w, f, {0, 0, 0}, 0.5 * dt / m, 0, {});
+    }
+    const double out = 0.5 * m * v.z * v.z;
+    if (cap == 0)
+      EXPECT_NEAR(out, 125.0, 0.5) << "no crushing limit: elastic";
+    else
+      EXPECT_NEAR(out, cap * cap / (2 * sp.kn), 0.02 * cap * cap / (2 * sp.kn)) << "crushed: the stored energy only";
+  }
+}
+
+// The same law between two ice particles (contact_update): a pair pressed together past the
+// crushing force holds that force, each particle's crushed depth takes half the excess, and
+// the pair then touches at 2R minus the two depths.
+TEST(ContactLaw, CrushingCapsThePairForceAndSplitsTheDepth) {
+  physics::ContactParams cp{};
+  cp.kn = 2e8;
+  cp.kt = 1e8;
+  cp.friction = 0.3;
+  cp.crush_force = 1e5;  // yields at 0.5 mm
+  const double r = 0.125;
+  float ci = 0.f, cj = 0.f;
+  double largest = 0;
+  physics::Vec3f h{0.f, 0.f, 0.f};
+  for (int k = 1; k <= 2000; ++k) {  // closing to 2 mm of overlap
+    const double d = 2e-3 * k / 2000;
+    const auto out = physics::contact_update(cp, r, h, Kin{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}},
+                                             Kin{{2 * r - d, 0, 0}, {0, 0, 0}, {0, 0, 0}}, 1e-5, ci + cj);
+    largest = std::max(largest, -static_cast<double>(out.force_i.x));
+    ci += out.crush;
+    cj += out.crush;
+  }
+  EXPECT_LE(largest, cp.crush_force * (1 + 1e-6));
+  EXPECT_NEAR(ci + cj, 2e-3 - cp.crush_force / cp.kn, 1e-7);
+  EXPECT_EQ(ci, cj);
+  // Apart by more than 2R - crushed: no contact; closer: the spring on the overlap beyond.
+  const auto gap = physics::contact_update(cp, r, h, Kin{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}},
+                                           Kin{{2 * r - (ci + cj) + 1e-5, 0, 0}, {0, 0, 0}, {0, 0, 0}}, 1e-5, ci + cj);
+  EXPECT_EQ(gap.force_i.x, 0.f);
+  const auto touch =
+      physics::contact_update(cp, r, h, Kin{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}},
+                              Kin{{2 * r - (ci + cj) - 1e-4, 0, 0}, {0, 0, 0}, {0, 0, 0}}, 1e-5, ci + cj);
+  EXPECT_NEAR(-touch.force_i.x, cp.kn * 1e-4, 1e-3 * cp.kn * 1e-4);
 }
 
 TEST(Integrator, SpringEnergyOverOnePeriod) {

@@ -20,6 +20,7 @@ struct KickDrift {
   ParticleView p;
   Vec3 drive;
   double dt, h_m, h_i;
+  float crush_max;  // kMaxCrush R, m
   int pending;
   ICEDEM_HD void operator()(int i) const {
     const unsigned char fl = p.flags[i];
@@ -30,6 +31,13 @@ struct KickDrift {
     p.v[i] = v;
     p.w[i] = w;
     physics::drift(p.x[i], p.q[i], v, w, dt);
+    // The crushing the last force pass asked for (docs/model.md, "Crushing"), up to kMaxCrush R.
+    const float grow = p.crush_step[i];
+    if (grow > 0.f) {
+      const float c = p.crush[i] + grow;
+      p.crush[i] = c < crush_max ? c : crush_max;
+      p.crush_step[i] = 0.f;
+    }
   }
 };
 
@@ -58,47 +66,58 @@ struct ParticleStep {
   double dt;
   int parts;
 
-  ICEDEM_HD void bonds(int i, const Kin& self, Vec3& f, Vec3& t) const {
+  // The pair's crushed depths, summed in the pair's order (i < j) so both particles get the
+  // same sum and so the same force.
+  ICEDEM_HD float crushed(int lo, int hi) const { return p.crush[lo] + p.crush[hi]; }
+  ICEDEM_HD void bonds(int i, const Kin& self, Vec3& f, Vec3& t, float& grow) const {
     for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k) {
       const int j = b.bj[k];
       const Kin other{p.x[j], p.v[j], p.w[j]};
+      const float c = crushed(i, j);
       BondState st = b.load(k);
       BondForce out{};
       if (st.status != physics::kBondBroken) {
-        out = physics::bond_update(bp, b.rest[k], st, self, other, dt);
+        out = physics::bond_update(bp, b.rest[k], st, self, other, dt, c);
         if (st.status == physics::kBondBroken) st.shear = Vec3f{0.f, 0.f, 0.f};  // the contact starts unloaded
       }
-      if (st.status == physics::kBondBroken) out = physics::contact_update(cp, radius, st.shear, self, other, dt);
+      if (st.status == physics::kBondBroken) out = physics::contact_update(cp, radius, st.shear, self, other, dt, c);
       b.store(k, st);
-      b.store_partner(k, PartnerLoad{Vec3f{-out.force_i.x, -out.force_i.y, -out.force_i.z}, out.torque_j});
+      b.store_partner(k, PartnerLoad{Vec3f{-out.force_i.x, -out.force_i.y, -out.force_i.z}, out.torque_j, out.crush});
       f += to_d(out.force_i);
       t += to_d(out.torque_i);
+      grow = out.crush > grow ? out.crush : grow;
     }
   }
-  ICEDEM_HD void contacts(int i, const Kin& self, Vec3& f, Vec3& t) const {
+  ICEDEM_HD void contacts(int i, const Kin& self, Vec3& f, Vec3& t, float& grow) const {
     for (int k = nb.s_jgi[i]; k < nb.s_jgi[i + 1]; ++k) {
       const int j = nb.l_n[k];
       Vec3f h = nb.spring[k];
-      const BondForce out = physics::contact_update(cp, radius, h, self, Kin{p.x[j], p.v[j], p.w[j]}, dt);
+      const BondForce out =
+          physics::contact_update(cp, radius, h, self, Kin{p.x[j], p.v[j], p.w[j]}, dt, crushed(i, j));
       nb.spring_next[k] = h;
       f += to_d(out.force_i);
       t += to_d(out.torque_i);
+      grow = out.crush > grow ? out.crush : grow;
     }
     for (int r = nb.rev_start[i]; r < nb.rev_start[i + 1]; ++r) {
       const int k = nb.rev_slot[r];
       const int j = nb.l_p[k];
       Vec3f h = nb.spring[k];
-      const BondForce out = physics::contact_update(cp, radius, h, Kin{p.x[j], p.v[j], p.w[j]}, self, dt);
+      const BondForce out =
+          physics::contact_update(cp, radius, h, Kin{p.x[j], p.v[j], p.w[j]}, self, dt, crushed(j, i));
       f -= to_d(out.force_i);
       t += to_d(out.torque_j);
+      grow = out.crush > grow ? out.crush : grow;
     }
   }
   ICEDEM_HD void operator()(int i) const {
     const Kin self{p.x[i], p.v[i], p.w[i]};
     Vec3 f{0, 0, 0}, t{0, 0, 0};
-    if (parts & kPartBonds) bonds(i, self, f, t);
-    if (parts & kPartContacts) contacts(i, self, f, t);
-    if ((parts & kPartStructure) && s.n_members > 0) structure_force(s, sp, radius, self, f, t);
+    float grow = 0.f;  // the crushing this step asks of the particle (the largest of its contacts')
+    if (parts & kPartBonds) bonds(i, self, f, t, grow);
+    if (parts & kPartContacts) contacts(i, self, f, t, grow);
+    if ((parts & kPartStructure) && s.n_members > 0) structure_force(s, sp, radius, self, p.crush[i], grow, f, t);
+    if (grow > 0.f) p.crush_step[i] = grow;  // zero otherwise since the kick (KickDrift)
     const physics::WaterForce wf =
         physics::water_force(water, radius, mass, inertia, self.x, self.v, self.w, p.slab_lo[i], p.slab_hi[i]);
     f += wf.force;
@@ -122,13 +141,17 @@ struct BondGather {
     const int s = b.in_start[i], e = b.in_start[i + 1];
     if (s == e) return;
     Vec3 f = p.force[i], t = p.torque[i];
+    const float own = p.crush_step[i];
+    float grow = own;
     for (int r = s; r < e; ++r) {
       const PartnerLoad l = b.load_partner(b.in_bond[r]);
       f += to_d(l.force);
       t += to_d(l.torque);
+      grow = l.crush > grow ? l.crush : grow;
     }
     p.force[i] = f;
     p.torque[i] = t;
+    if (grow > own) p.crush_step[i] = grow;
   }
 };
 

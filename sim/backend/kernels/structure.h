@@ -19,20 +19,22 @@ ICEDEM_HD ICEDEM_INLINE long long member_bucket(const StructureView& s, Vec3 x) 
   return physics::cell_index(s.grid, static_cast<int>(gx), static_cast<int>(gy), static_cast<int>(gz));
 }
 
-// Contacts of one particle with the members in its bucket (physics::steel_contact). On record
+// Contacts of one particle with the members in its bucket (physics::steel_contact; `crush`:
+// the particle's crushed depth; `grow` takes the largest crushing asked for). On record
 // steps each contact adds its load on the leg (minus the force on the ice) and its moment to
 // the leg's fixed-point sums (physics::atomic_add_fixed: the same total in any thread order).
 ICEDEM_HD ICEDEM_INLINE void structure_force(const StructureView& s, const physics::StructureParams& sp, double radius,
-                                             const Kin& a, Vec3& ft, Vec3& tt) {
+                                             const Kin& a, float crush, float& grow, Vec3& ft, Vec3& tt) {
   const long long b = member_bucket(s, a.x);
   if (b < 0) return;
   for (int k = s.bucket_start[b]; k < s.bucket_start[b + 1]; ++k) {
     const physics::Member m = s.members[s.bucket_members[k]];
     const physics::MemberHit h = physics::member_contact(m, s.leg_offset[m.leg], a.x, radius);
     if (h.mode == physics::kNoContact) continue;
-    const physics::SteelContact c = physics::steel_contact(sp, radius, h, a, s.leg_velocity[m.leg]);
+    const physics::SteelContact c = physics::steel_contact(sp, radius, h, a, s.leg_velocity[m.leg], crush);
     ft += c.force;
     tt += c.torque;
+    grow = c.crush > grow ? c.crush : grow;
     if (s.record) {
       const Vec3 f = c.force;
       const Vec3 mo = cross(h.point - s.reference, f);

@@ -55,6 +55,7 @@ struct StructureView {
 struct PartnerLoad {
   Vec3f force;
   Vec3f torque;
+  float crush;  // m, the crushing the bond asks of j (BondForce::crush)
 };
 
 // Bonds (i < j, sorted by i). Each bond is computed once a step, by its owner i, which
@@ -102,10 +103,11 @@ struct BondView {
     f[3 * n] = l.torque.x;
     f[4 * n] = l.torque.y;
     f[5 * n] = l.torque.z;
+    f[6 * n] = l.crush;
   }
   ICEDEM_HD PartnerLoad load_partner(int k) const {
     const float* f = partner + k;
-    return {Vec3f{f[0], f[n], f[2 * n]}, Vec3f{f[3 * n], f[4 * n], f[5 * n]}};
+    return {Vec3f{f[0], f[n], f[2 * n]}, Vec3f{f[3 * n], f[4 * n], f[5 * n]}, f[6 * n]};
   }
 };
 
