@@ -28,8 +28,12 @@ struct BondForce {
 // Crushing (docs/model.md, "Crushing"). Each particle carries a crushed depth (the field
 // `crush`): its contacts act on the overlap beyond the pair's crushed depths, as if it had
 // lost that much of its radius. A particle's crushed depth stops at kMaxCrush of its radius:
-// crushed through, it is pulverised ice that no longer touches steel (its mass floats on).
+// crushed through, it is pulverised ice: its bonds break, it touches neither steel nor ice,
+// and its mass floats on with the water forces.
 constexpr double kMaxCrush = 1.0;
+ICEDEM_HD ICEDEM_INLINE bool pulverised(float crush, double radius) {
+  return static_cast<double>(crush) >= kMaxCrush * radius * (1.0 - 1e-6);
+}
 // Where the spring k (N/m) on `overlap` (m) would push harder than cap (N, > 0), the contact
 // crushes: `overlap` is cut to cap / k and the excess is returned, half of it for each
 // particle of a pair (the whole for a particle on steel). Below the cap, or when cap is 0

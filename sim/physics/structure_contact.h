@@ -167,9 +167,8 @@ ICEDEM_HD ICEDEM_INLINE SteelContact steel_contact(const StructureParams& sp, do
   const Vec3 nrm = h.normal;
   const Vec3 rc = (-radius) * nrm;
   double overlap = h.overlap - static_cast<double>(crush);
-  const bool limited = static_cast<double>(crush) < kMaxCrush * radius * (1.0 - 1e-6);
-  if (overlap <= 0.0 || !limited) return {{0, 0, 0}, {0, 0, 0}, 0.f};  // apart, or pulverised
-  const float excess = static_cast<float>(crush_excess(sp.kn, sp.crush_force, limited, overlap));
+  if (overlap <= 0.0 || pulverised(crush, radius)) return {{0, 0, 0}, {0, 0, 0}, 0.f};
+  const float excess = static_cast<float>(crush_excess(sp.kn, sp.crush_force, true, overlap));
   const Vec3 vrel = (a.v + cross(a.w, rc)) - leg_velocity;
   const double vn = dot(vrel, nrm);
   double fn = sp.kn * overlap - sp.damp_n * vn;

@@ -69,18 +69,25 @@ struct ParticleStep {
   // The pair's crushed depths, summed in the pair's order (i < j) so both particles get the
   // same sum and so the same force.
   ICEDEM_HD float crushed(int lo, int hi) const { return p.crush[lo] + p.crush[hi]; }
+  ICEDEM_HD bool dust(int k) const { return physics::pulverised(p.crush[k], radius); }
   ICEDEM_HD void bonds(int i, const Kin& self, Vec3& f, Vec3& t, float& grow) const {
     for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k) {
       const int j = b.bj[k];
       const Kin other{p.x[j], p.v[j], p.w[j]};
       const float c = crushed(i, j);
+      const bool dust = physics::pulverised(p.crush[i], radius) || physics::pulverised(p.crush[j], radius);
       BondState st = b.load(k);
       BondForce out{};
+      if (dust && st.status != physics::kBondBroken) {  // pulverised ice holds nothing together
+        st.status = physics::kBondBroken;
+        st.shear = Vec3f{0.f, 0.f, 0.f};
+      }
       if (st.status != physics::kBondBroken) {
         out = physics::bond_update(bp, b.rest[k], st, self, other, dt, c);
         if (st.status == physics::kBondBroken) st.shear = Vec3f{0.f, 0.f, 0.f};  // the contact starts unloaded
       }
-      if (st.status == physics::kBondBroken) out = physics::contact_update(cp, radius, st.shear, self, other, dt, c);
+      if (st.status == physics::kBondBroken && !dust)
+        out = physics::contact_update(cp, radius, st.shear, self, other, dt, c);
       b.store(k, st);
       b.store_partner(k, PartnerLoad{Vec3f{-out.force_i.x, -out.force_i.y, -out.force_i.z}, out.torque_j, out.crush});
       f += to_d(out.force_i);
@@ -92,6 +99,10 @@ struct ParticleStep {
     for (int k = nb.s_jgi[i]; k < nb.s_jgi[i + 1]; ++k) {
       const int j = nb.l_n[k];
       Vec3f h = nb.spring[k];
+      if (dust(i) || dust(j)) {
+        nb.spring_next[k] = Vec3f{0.f, 0.f, 0.f};
+        continue;
+      }
       const BondForce out =
           physics::contact_update(cp, radius, h, self, Kin{p.x[j], p.v[j], p.w[j]}, dt, crushed(i, j));
       nb.spring_next[k] = h;
@@ -102,6 +113,7 @@ struct ParticleStep {
     for (int r = nb.rev_start[i]; r < nb.rev_start[i + 1]; ++r) {
       const int k = nb.rev_slot[r];
       const int j = nb.l_p[k];
+      if (dust(i) || dust(j)) continue;
       Vec3f h = nb.spring[k];
       const BondForce out =
           physics::contact_update(cp, radius, h, Kin{p.x[j], p.v[j], p.w[j]}, self, dt, crushed(j, i));
