@@ -3,9 +3,10 @@
 // drifting with it, loads the cylinder along the drift: the mean horizontal load after the
 // first metre of penetration (for 1.5 s) points within 5 degrees of the drift direction.
 // Measured on 2026-12-17 (CPU, one run each): 11.8, 7.0 and under 5 degrees off at 0, 30 and
-// 45 degrees: the claim fails at 0 and 30 degrees. The 0-degree case has no turned sheet or
-// moving anchor in play, so the spread is that of a single run's asymmetric breaking in front
-// of the leg; the claim is to be held by an ensemble's mean (docs/validation.md).
+// 45 degrees before the contacts' crushing limit; under 5, 5.03 and 10.4 with it (8c5a927):
+// the claim fails. The 0-degree case has no turned sheet or moving anchor in play, so the
+// spread there is that of a single run's asymmetric breaking in front of the leg; the claim
+// is to be held by an ensemble's mean (docs/validation.md).
 #include <gtest/gtest.h>
 
 #include <cmath>
