@@ -37,16 +37,13 @@ ICEDEM_HD ICEDEM_INLINE bool pulverised(float crush, double radius) {
 // Where the spring k (N/m) on `overlap` (m) would push harder than cap (N, > 0), the contact
 // crushes: `overlap` is cut to cap / k and the excess is returned, half of it for each
 // particle of a pair (the whole for a particle on steel). Below the cap, or when cap is 0
-// (no limit) or `limited` is false (the particles are crushed as far as they go), returns 0.
-ICEDEM_HD ICEDEM_INLINE double crush_excess(double k, double cap, bool limited, double& overlap) {
-  if (!(limited && cap > 0.0 && k * overlap > cap)) return 0.0;
+// (no limit), returns 0. Pulverised particles never reach a contact law (the force pass
+// skips them), so every pair that does may crush further.
+ICEDEM_HD ICEDEM_INLINE double crush_excess(double k, double cap, double& overlap) {
+  if (!(cap > 0.0 && k * overlap > cap)) return 0.0;
   const double e = overlap - cap / k;
   overlap = cap / k;
   return e;
-}
-// True while a pair whose crushed depths add up to `crushed` may crush further.
-ICEDEM_HD ICEDEM_INLINE bool pair_may_crush(double crushed, double radius) {
-  return crushed < 2.0 * kMaxCrush * radius * (1.0 - 1e-6);
 }
 
 // Kinematics of one particle.
@@ -87,11 +84,9 @@ ICEDEM_HD ICEDEM_INLINE float contact_floor(const BondParams& p, double len, flo
                                             float& crush) {
   double overlap = p.contact_reach - static_cast<double>(crushed) - len;
   if (overlap <= 0.0) return 0.f;
-  const bool limited = pair_may_crush(crushed, 0.5 * p.contact_reach);
-  crush = static_cast<float>(0.5 * crush_excess(p.contact_kn, p.crush_force, limited, overlap));
+  crush = static_cast<float>(0.5 * crush_excess(p.contact_kn, p.crush_force, overlap));
   float push = static_cast<float>(p.contact_kn * overlap) - c * vn;
-  if (limited && p.crush_force > 0.0 && push > static_cast<float>(p.crush_force))
-    push = static_cast<float>(p.crush_force);
+  if (p.crush_force > 0.0 && push > static_cast<float>(p.crush_force)) push = static_cast<float>(p.crush_force);
   return push > 0.f ? -push : 0.f;
 }
 

@@ -59,8 +59,7 @@ ICEDEM_HD ICEDEM_INLINE BondForce contact_update(const ContactParams& p, double 
   const double dist = sqrt(dist2);
   const Vec3 n = (1.0 / dist) * d;  // from i to j
   double overlap = reach - dist;
-  const bool limited = pair_may_crush(crushed, radius);
-  out.crush = static_cast<float>(0.5 * crush_excess(p.kn, p.crush_force, limited, overlap));
+  out.crush = static_cast<float>(0.5 * crush_excess(p.kn, p.crush_force, overlap));
   const Vec3 ra = (0.5 * dist) * n, rb = -ra;  // the contact point midway (equal spheres)
   const Vec3 vrel = (b.v + cross(b.w, rb)) - (a.v + cross(a.w, ra));
   const double vn = dot(vrel, n);
@@ -68,7 +67,7 @@ ICEDEM_HD ICEDEM_INLINE BondForce contact_update(const ContactParams& p, double 
   // Normal: repulsion k delta plus dashpot, clipped at zero (a contact never pulls); the
   // force on i points along -n.
   double fn_mag = fmax(0.0, p.kn * overlap - p.damp_n * vn);
-  if (limited && p.crush_force > 0.0) fn_mag = fmin(fn_mag, p.crush_force);
+  if (p.crush_force > 0.0) fn_mag = fmin(fn_mag, p.crush_force);
   const Vec3 fn = (-fn_mag) * n;
   // Tangential spring rotated into the current tangent plane, then incremented.
   Vec3 s = to_d(spring);

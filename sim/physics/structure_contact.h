@@ -168,7 +168,7 @@ ICEDEM_HD ICEDEM_INLINE SteelContact steel_contact(const StructureParams& sp, do
   const Vec3 rc = (-radius) * nrm;
   double overlap = h.overlap - static_cast<double>(crush);
   if (overlap <= 0.0 || pulverised(crush, radius)) return {{0, 0, 0}, {0, 0, 0}, 0.f};
-  const float excess = static_cast<float>(crush_excess(sp.kn, sp.crush_force, true, overlap));
+  const float excess = static_cast<float>(crush_excess(sp.kn, sp.crush_force, overlap));
   const Vec3 vrel = (a.v + cross(a.w, rc)) - leg_velocity;
   const double vn = dot(vrel, nrm);
   double fn = sp.kn * overlap - sp.damp_n * vn;

@@ -75,10 +75,10 @@ struct ParticleStep {
       const int j = b.bj[k];
       const Kin other{p.x[j], p.v[j], p.w[j]};
       const float c = crushed(i, j);
-      const bool dust = physics::pulverised(p.crush[i], radius) || physics::pulverised(p.crush[j], radius);
+      const bool gone = dust(i) || dust(j);
       BondState st = b.load(k);
       BondForce out{};
-      if (dust && st.status != physics::kBondBroken) {  // pulverised ice holds nothing together
+      if (gone && st.status != physics::kBondBroken) {  // pulverised ice holds nothing together
         st.status = physics::kBondBroken;
         st.shear = Vec3f{0.f, 0.f, 0.f};
       }
@@ -86,7 +86,7 @@ struct ParticleStep {
         out = physics::bond_update(bp, b.rest[k], st, self, other, dt, c);
         if (st.status == physics::kBondBroken) st.shear = Vec3f{0.f, 0.f, 0.f};  // the contact starts unloaded
       }
-      if (st.status == physics::kBondBroken && !dust)
+      if (st.status == physics::kBondBroken && !gone)
         out = physics::contact_update(cp, radius, st.shear, self, other, dt, c);
       b.store(k, st);
       b.store_partner(k, PartnerLoad{Vec3f{-out.force_i.x, -out.force_i.y, -out.force_i.z}, out.torque_j, out.crush});
