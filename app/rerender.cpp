@@ -93,7 +93,6 @@ int rerender(const RerenderOptions& o) {
   const double fps = o.fps > 0 ? o.fps : 1.0 / std::max(1e-9, d.output.snapshot_interval);
 
   render::EglContext ctx({});
-  std::cout << "rendering " << files.size() << " snapshots on " << ctx.description() << "\n";
   // The bonds of the scene, in the same order as the snapshots' lines.
   const auto& sp = d.sheet.spec;
   HostState s0;
@@ -108,6 +107,8 @@ int rerender(const RerenderOptions& o) {
   const double fade_s = setup.settings.fade_frames / std::max(1.0, double(d.render.fps));
   setup.settings.fade_frames = std::max(2.f, float(fade_s / std::max(1e-9, d.output.snapshot_interval)));
   render::Renderer ren(setup.settings, setup.frame, setup.legs, s0.size(), setup.bond_pairs);
+  std::cout << "rendering " << files.size() << " snapshots on " << ctx.description() << ", " << ren.samples()
+            << " sample(s) a pixel\n";
   const std::string name = "render_" + r.camera + "_" + r.color;
   std::unique_ptr<render::FrameSink> sink =
       r.format == "png" ? render::make_png_sink((dir / (name + "_frames")).string(), r.width, r.height)

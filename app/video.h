@@ -43,6 +43,7 @@ class VideoRecorder {
   void set_jam(const JamStats& j, double particle_mass);
   void finish();
   const std::string& context_description() const { return ctx_->description(); }
+  int samples() const { return renderer_->samples(); }  // multisampling in use
   const std::string& output() const { return output_; }
   double frame_interval() const { return 1.0 / fps_; }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <string>
 
 #include "render/shaders_embedded.h"
 
@@ -47,10 +48,12 @@ GlObject compile(GLenum type, const char* src, const char* name) {
   return s;
 }
 
-GlObject program(const char* vs, const char* fs, const char* name) {
+// A program; `lit`: the fragment shader (no #version line of its own) gets lighting.glsl.
+GlObject program(const char* vs, const char* fs, const char* name, bool lit = false) {
   GlObject p = GlObject::make(GlKind::kProgram);
   {
-    const GlObject a = compile(GL_VERTEX_SHADER, vs, name), b = compile(GL_FRAGMENT_SHADER, fs, name);
+    const std::string frag = lit ? std::string("#version 450 core\n") + shaders::lighting_glsl + fs : std::string(fs);
+    const GlObject a = compile(GL_VERTEX_SHADER, vs, name), b = compile(GL_FRAGMENT_SHADER, frag.c_str(), name);
     glAttachShader(p, a);
     glAttachShader(p, b);
     glLinkProgram(p);
@@ -82,6 +85,35 @@ void look_at(float m[16], V3 eye, V3 at, V3 up) {
                        s.z, u.z, -f.z, 0, -dt3(s, eye), -dt3(u, eye), dt3(f, eye), 1};
   std::memcpy(m, r, sizeof r);
 }
+void ortho(float m[16], float l, float r, float b, float t, float n, float f) {
+  std::fill(m, m + 16, 0.f);
+  m[0] = 2 / (r - l);
+  m[5] = 2 / (t - b);
+  m[10] = -2 / (f - n);
+  m[12] = -(r + l) / (r - l);
+  m[13] = -(t + b) / (t - b);
+  m[14] = -(f + n) / (f - n);
+  m[15] = 1;
+}
+// Inverse of a rigid view matrix (rotation R, translation t): R^T, -R^T t.
+void inverse_rigid(const float m[16], float out[16]) {
+  std::fill(out, out + 16, 0.f);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) out[4 * j + i] = m[4 * i + j];
+  for (int i = 0; i < 3; ++i) out[12 + i] = -(out[i] * m[12] + out[4 + i] * m[13] + out[8 + i] * m[14]);
+  out[15] = 1;
+}
+void multiply(const float a[16], const float b[16], float out[16]) {  // column-major a * b
+  float r[16];
+  for (int c = 0; c < 4; ++c)
+    for (int row = 0; row < 4; ++row) {
+      float s = 0;
+      for (int k = 0; k < 4; ++k) s += a[4 * k + row] * b[4 * c + k];
+      r[4 * c + row] = s;
+    }
+  std::memcpy(out, r, sizeof r);
+}
+
 void perspective(float m[16], float fovy, float aspect, float znear, float zfar) {
   const float f = 1.0f / std::tan(0.5f * fovy);
   std::fill(m, m + 16, 0.f);
@@ -120,11 +152,78 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb_);
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
     throw std::runtime_error("OpenGL: framebuffer incomplete");
+  // Multisampling: the request capped by the context's limits for colour and depth.
+  if (s.samples < 1) throw std::invalid_argument("render samples must be at least 1");
+  GLint max_samples = 1, max_depth = 1, max_color = 1;
+  glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
+  glGetIntegerv(GL_MAX_DEPTH_TEXTURE_SAMPLES, &max_depth);
+  glGetIntegerv(GL_MAX_COLOR_TEXTURE_SAMPLES, &max_color);
+  samples_ = std::max(1, std::min({s.samples, int(max_samples), int(max_depth), int(max_color)}));
+  if (samples_ > 1) {
+    msaa_fbo_ = GlObject::make(GlKind::kFramebuffer);
+    glBindFramebuffer(GL_FRAMEBUFFER, msaa_fbo_);
+    msaa_color_rb_ = GlObject::make(GlKind::kRenderbuffer);
+    glBindRenderbuffer(GL_RENDERBUFFER, msaa_color_rb_);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples_, GL_RGBA8, s.width, s.height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaa_color_rb_);
+    msaa_depth_rb_ = GlObject::make(GlKind::kRenderbuffer);
+    glBindRenderbuffer(GL_RENDERBUFFER, msaa_depth_rb_);
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples_, GL_DEPTH_COMPONENT24, s.width, s.height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaa_depth_rb_);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("OpenGL: multisampled framebuffer (" + std::to_string(samples_) +
+                               " samples) incomplete");
+  }
 
-  prog_sphere_ = program(shaders::sphere_vert, shaders::sphere_frag, "sphere");
+  prog_sphere_ = program(shaders::sphere_vert, shaders::sphere_frag, "sphere", true);
   prog_bond_ = program(shaders::bond_vert, shaders::bond_frag, "bond");
-  prog_mesh_ = program(shaders::mesh_vert, shaders::mesh_frag, "mesh");
+  prog_mesh_ = program(shaders::mesh_vert, shaders::mesh_frag, "mesh", true);
   prog_overlay_ = program(shaders::overlay_vert, shaders::overlay_frag, "overlay");
+  prog_water_ = program(shaders::mesh_vert, shaders::water_frag, "water");
+  prog_shadow_sphere_ = program(shaders::shadow_sphere_vert, shaders::shadow_sphere_frag, "shadow sphere");
+  prog_shadow_mesh_ = program(shaders::mesh_vert, shaders::shadow_mesh_frag, "shadow mesh");
+
+  // The sun's shadow map: a depth texture compared on lookup, over a box that holds the
+  // legs and the sheet with room to drift its own size any way.
+  shadow_size_ = s.height > 1440 ? 4096 : 2048;
+  shadow_tex_ = GlObject::make(GlKind::kTexture);
+  glBindTexture(GL_TEXTURE_2D, shadow_tex_);
+  glTexStorage2D(GL_TEXTURE_2D, 1, GL_DEPTH_COMPONENT32F, shadow_size_, shadow_size_);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+  shadow_fbo_ = GlObject::make(GlKind::kFramebuffer);
+  glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo_);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, shadow_tex_, 0);
+  glDrawBuffer(GL_NONE);
+  glReadBuffer(GL_NONE);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    throw std::runtime_error("OpenGL: shadow map framebuffer incomplete");
+  {
+    const float ex = scene.hi.x - scene.lo.x, ey = scene.hi.y - scene.lo.y;
+    float lo[3] = {scene.lo.x - ex, scene.lo.y - ey, std::min(scene.lo.z, scene.water_level) - 1.f};
+    float hi[3] = {scene.hi.x + ex, scene.hi.y + ey, scene.hi.z + 1.f};
+    for (const Vec3f& v : legs.vertices) {
+      const float p[3] = {v.x, v.y, v.z};
+      for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], p[c]), hi[c] = std::max(hi[c], p[c]);
+    }
+    const V3 sun = nrm(V3{kSunDirection.x, kSunDirection.y, kSunDirection.z});
+    const V3 mid{0.5f * (lo[0] + hi[0]), 0.5f * (lo[1] + hi[1]), 0.5f * (lo[2] + hi[2])};
+    look_at(light_view_, V3{mid.x + sun.x, mid.y + sun.y, mid.z + sun.z}, mid, V3{0, 1, 0});
+    float a[3] = {1e30f, 1e30f, 1e30f}, b[3] = {-1e30f, -1e30f, -1e30f};
+    for (int k = 0; k < 8; ++k) {
+      const float w[3] = {k & 1 ? hi[0] : lo[0], k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]};
+      for (int r = 0; r < 3; ++r) {
+        const float q =
+            light_view_[r] * w[0] + light_view_[4 + r] * w[1] + light_view_[8 + r] * w[2] + light_view_[12 + r];
+        a[r] = std::min(a[r], q), b[r] = std::max(b[r], q);
+      }
+    }
+    ortho(light_proj_, a[0], b[0], a[1], b[1], -b[2] - 1.f, -a[2] + 1.f);
+  }
 
   // Particles: one buffer of float4, one of float keys; spheres are instanced quads.
   vbo_pos_ = GlObject::make(GlKind::kBuffer);
@@ -277,7 +376,7 @@ void Renderer::camera(float view[16], float proj[16], Vec3f follow) const {
 
 void Renderer::draw(double time, float frame, Vec3f follow) {
   time_ = time;
-  glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
   glViewport(0, 0, s_.width, s_.height);
   glClearColor(0.55f, 0.68f, 0.80f, 1.f);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
@@ -285,8 +384,36 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
   glDisable(GL_BLEND);
   float view[16], proj[16];
   camera(view, proj, follow);
-  // Light from above-left, in view space.
-  const V3 lw = nrm(V3{-0.4f, -0.3f, 1.f});
+  if (s_.depth_cues) {  // the sun's depth: legs and spheres
+    glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo_);
+    glViewport(0, 0, shadow_size_, shadow_size_);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    for (GLuint prog : {GLuint(prog_shadow_mesh_), GLuint(prog_shadow_sphere_)}) {
+      glUseProgram(prog);
+      glUniformMatrix4fv(glGetUniformLocation(prog, prog == prog_shadow_mesh_ ? "view" : "light_view"), 1, GL_FALSE,
+                         light_view_);
+      glUniformMatrix4fv(glGetUniformLocation(prog, prog == prog_shadow_mesh_ ? "proj" : "light_proj"), 1, GL_FALSE,
+                         light_proj_);
+    }
+    glUseProgram(prog_shadow_mesh_);
+    glBindVertexArray(vao_mesh_);
+    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(ntri_ * 3), GL_UNSIGNED_INT, nullptr);
+    glUseProgram(prog_shadow_sphere_);
+    glBindVertexArray(vao_sphere_);
+    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(n_));
+    glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
+    glViewport(0, 0, s_.width, s_.height);
+  }
+  float view_inv[16], light_from_view[16];
+  inverse_rigid(view, view_inv);
+  multiply(light_view_, view_inv, light_from_view);
+  multiply(light_proj_, light_from_view, light_from_view);
+  glActiveTexture(GL_TEXTURE1);
+  glBindTexture(GL_TEXTURE_2D, shadow_tex_);
+  glActiveTexture(GL_TEXTURE0);
+  const float water_rgb[3] = {0.05f, 0.22f, 0.33f};
+  // Light from above-left (the sun of the shadow map), in view space.
+  const V3 lw = nrm(V3{kSunDirection.x, kSunDirection.y, kSunDirection.z});
   const V3 lv =
       nrm(V3{view[0] * lw.x + view[4] * lw.y + view[8] * lw.z, view[1] * lw.x + view[5] * lw.y + view[9] * lw.z,
              view[2] * lw.x + view[6] * lw.y + view[10] * lw.z});
@@ -296,6 +423,14 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
     glUniformMatrix4fv(glGetUniformLocation(p, "proj"), 1, GL_FALSE, proj);
     const GLint l = glGetUniformLocation(p, "light_dir");
     if (l >= 0) glUniform3f(l, lv.x, lv.y, lv.z);
+    if (const GLint u = glGetUniformLocation(p, "shadow_map"); u >= 0) {  // a lit program
+      glUniform1i(u, 1);
+      glUniform1i(glGetUniformLocation(p, "shadows"), s_.depth_cues);
+      glUniformMatrix4fv(glGetUniformLocation(p, "view_inv"), 1, GL_FALSE, view_inv);
+      glUniformMatrix4fv(glGetUniformLocation(p, "light_from_view"), 1, GL_FALSE, light_from_view);
+      glUniform1f(glGetUniformLocation(p, "water_level"), scene_.water_level);
+    }
+    if (const GLint u = glGetUniformLocation(p, "water_color"); u >= 0) glUniform3fv(u, 1, water_rgb);
   };
   // Seabed, legs.
   common(prog_mesh_);
@@ -310,7 +445,13 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
   glUniform1i(glGetUniformLocation(prog_sphere_, "color_mode"), static_cast<int>(s_.color));
   glUniform2f(glGetUniformLocation(prog_sphere_, "key_range"), s_.key_range[0], s_.key_range[1]);
   glBindVertexArray(vao_sphere_);
+  // Impostors: the quad's coverage is not the sphere's, so each sample runs the ray cast.
+  if (samples_ > 1) {
+    glEnable(GL_SAMPLE_SHADING);
+    glMinSampleShading(1.f);
+  }
   glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(n_));
+  glDisable(GL_SAMPLE_SHADING);
   // Bonds, drawn over the spheres' upper halves (depth test against the spheres).
   if (nbonds_) {
     common(prog_bond_);
@@ -327,19 +468,130 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
   }
   // Water: translucent, after the opaque scene.
   glEnable(GL_BLEND);
-  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
   glDepthMask(GL_FALSE);
-  common(prog_mesh_);
   glBindVertexArray(vao_quad_);
-  glUniform4f(glGetUniformLocation(prog_mesh_, "color"), 0.10f, 0.30f, 0.55f, 0.55f);
+  if (s_.depth_cues) {  // the sky's reflection over what the lit shaders tinted (premultiplied)
+    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    common(prog_water_);
+  } else {  // a flat tint
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    common(prog_mesh_);
+    glUniform4f(glGetUniformLocation(prog_mesh_, "color"), 0.10f, 0.30f, 0.55f, 0.55f);
+  }
   glDrawArrays(GL_TRIANGLES, 0, 6);
+  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
   glDepthMask(GL_TRUE);
-  draw_overlay(time);
+  if (samples_ > 1) {  // resolve: one colour a pixel, the mean of its samples
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, msaa_fbo_);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo_);
+    glBlitFramebuffer(0, 0, s_.width, s_.height, 0, 0, s_.width, s_.height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+  }
+  if (s_.overlay) draw_overlay(time, follow);
   glBindVertexArray(0);
   check_gl("draw");
 }
 
-void Renderer::draw_overlay(double time) {
+namespace {
+
+// Leg colours of the chart and its legend (Okabe & Ito's colour-blind-safe palette).
+constexpr std::array<std::array<float, 4>, 8> kLegColors{{{0.90f, 0.62f, 0.00f, 1},
+                                                          {0.34f, 0.71f, 0.91f, 1},
+                                                          {0.00f, 0.62f, 0.45f, 1},
+                                                          {0.94f, 0.89f, 0.26f, 1},
+                                                          {0.00f, 0.45f, 0.70f, 1},
+                                                          {0.84f, 0.37f, 0.00f, 1},
+                                                          {0.80f, 0.47f, 0.65f, 1},
+                                                          {0.60f, 0.60f, 0.60f, 1}}};
+
+// A round tick step (1, 2 or 5 x 10^k) giving about `n` ticks over `span`.
+double tick_step(double span, int n) {
+  const double raw = std::max(span, 1e-12) / n, p = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0})
+    if (m * p >= raw) return m * p;
+  return 10.0 * p;
+}
+
+// Is (x, y) inside the convex polygon `poly` (counter-clockwise or clockwise)?
+bool in_convex(const std::vector<std::array<float, 2>>& poly, float x, float y) {
+  int sign = 0;
+  for (std::size_t k = 0; k < poly.size(); ++k) {
+    const auto& a = poly[k];
+    const auto& b = poly[(k + 1) % poly.size()];
+    const float c = (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0]);
+    if (c == 0) continue;
+    if (sign == 0) sign = c > 0 ? 1 : -1;
+    if ((c > 0 ? 1 : -1) != sign) return false;
+  }
+  return true;
+}
+
+// Convex hull (Andrew's monotone chain) of screen points.
+std::vector<std::array<float, 2>> hull(std::vector<std::array<float, 2>> p) {
+  std::sort(p.begin(), p.end());
+  if (p.size() < 3) return p;
+  std::vector<std::array<float, 2>> h(2 * p.size());
+  std::size_t k = 0;
+  auto cross = [](const std::array<float, 2>& o, const std::array<float, 2>& a, const std::array<float, 2>& b) {
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+  };
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(h[k - 2], h[k - 1], p[i - 1]) <= 0) --k;
+    h[k++] = p[i - 1];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+}  // namespace
+
+OverlayLayout Renderer::layout_overlay(Vec3f follow) const {
+  OverlayLayout L;
+  const float sc = std::max(1.5f, s_.height / 360.f), W = float(s_.width), H = float(s_.height);
+  L.scale = sc;
+  L.time_box = {8, 8, 8 + 95 * sc, 8 + 12 * sc};
+  L.color_legend = {8, H - 30 * sc - 4, 8 + 180 * sc, H - 8 * sc};
+  if (chart_t_.empty() || chart_fx_.empty()) return L;
+  // The chart (axes inside) and, beside it, the legend of the legs with their load bars.
+  const float cw = std::min(0.34f * W, 150 * sc * W / H), ch = std::min(0.24f * H, 75 * sc);
+  const float lw = 86 * sc, lh = std::max(ch, (8 + 11 * float(std::min<std::size_t>(scene_.legs.size(), 8))) * sc);
+  const float pw = cw + 6 + lw, ph = std::max(ch, lh);
+  // The corners it may take, each clear of the time and the colour legend; the one that
+  // hides the least of the ice (the sheet's box, projected) wins, top right on a tie.
+  std::vector<std::array<float, 2>> pts;
+  for (int k = 0; k < 8; ++k)
+    pts.push_back(project(
+        {k & 1 ? scene_.hi.x : scene_.lo.x, k & 2 ? scene_.hi.y : scene_.lo.y, k & 4 ? scene_.hi.z : scene_.lo.z},
+        follow));
+  const auto ice = hull(pts);
+  const float m = 10;
+  const std::array<std::array<float, 2>, 4> corners{
+      {{W - pw - m, m}, {W - pw - m, H - ph - m}, {m, L.time_box[3] + 6}, {m, L.color_legend[1] - ph - 6}}};
+  int best = 0;
+  float best_hidden = 2.f;
+  for (int c = 0; c < 4; ++c) {
+    const auto [x0, y0] = corners[c];
+    if (y0 < 0 || y0 + ph > H || x0 < 0) continue;
+    int hidden = 0;
+    for (int i = 0; i < 24; ++i)
+      for (int j = 0; j < 12; ++j) hidden += in_convex(ice, x0 + pw * (i + 0.5f) / 24, y0 + ph * (j + 0.5f) / 12);
+    const float f = hidden / 288.f;
+    if (f < best_hidden - 1e-6f) best = c, best_hidden = f;
+  }
+  L.hidden_ice = best_hidden;
+  const auto [x0, y0] = corners[best];
+  L.chart = {x0, y0, x0 + cw, y0 + ch};
+  L.legend = {x0 + cw + 6, y0, x0 + pw, y0 + lh};
+  // The plot area inside the chart: room for the load labels left, the time labels below.
+  L.plot = {L.chart[0] + 34 * sc * 0.7f, L.chart[1] + 12 * sc * 0.7f, L.chart[2] - 6, L.chart[3] - 12 * sc * 0.7f};
+  return L;
+}
+
+void Renderer::draw_overlay(double time, Vec3f follow) {
   std::vector<float> v;  // x, y, r, g, b, a per vertex (triangles)
   auto quad = [&](float x0, float y0, float x1, float y1, std::array<float, 4> c) {
     for (auto [x, y] : {std::pair{x0, y0}, {x1, y0}, {x1, y1}, {x0, y0}, {x1, y1}, {x0, y1}})
@@ -351,59 +603,113 @@ void Renderer::draw_overlay(double time) {
     const float* q = reinterpret_cast<const float*>(buf);  // 4 vertices of (x, y, z, rgba8) = 16 bytes each
     for (int k = 0; k < nq; ++k) {
       const float* p = q + k * 16;
-      quad(x + scale * p[0], y + scale * p[1], x + scale * p[8], y + scale * p[9], c);
+      quad(std::round(x + scale * p[0]), std::round(y + scale * p[1]), std::round(x + scale * p[8]),
+           std::round(y + scale * p[9]), c);
     }
+    return float(stb_easy_font_width(const_cast<char*>(s.c_str()))) * scale;
   };
-  const float sc = std::max(1.5f, s_.height / 360.f);
+  const std::array<float, 4> white{1, 1, 1, 1}, panel{0, 0, 0, 0.55f}, grid{1, 1, 1, 0.18f};
+  layout_ = layout_overlay(follow);
+  const OverlayLayout& L = layout_;
+  const float sc = L.scale;
   char tbuf[64];
   std::snprintf(tbuf, sizeof tbuf, "t = %.2f s", time);
-  quad(8, 8, 8 + 95 * sc, 8 + 12 * sc, {0, 0, 0, 0.45f});
-  text(12, 10, tbuf, sc, {1, 1, 1, 1});
+  quad(L.time_box[0], L.time_box[1], L.time_box[2], L.time_box[3], panel);
+  text(12, 10, tbuf, sc, white);
 
-  // Legend of the colour mode.
-  const char* names[] = {"bond state: intact -> broken", "floe", "speed", "depth"};
-  const float lx = 8, ly = s_.height - 30 * sc;
-  quad(lx, ly - 4, lx + 180 * sc, ly + 22 * sc, {0, 0, 0, 0.45f});
-  text(lx + 4, ly, names[static_cast<int>(s_.color)], sc * 0.8f, {1, 1, 1, 1});
-  for (int k = 0; k < 20; ++k) {
-    const float t = k / 19.f;
-    std::array<float, 4> c = t < 0.5f ? std::array<float, 4>{0.86f + (0.98f - 0.86f) * 2 * t, 0.92f - 0.12f * 2 * t,
-                                                             0.97f - 0.72f * 2 * t, 1}
-                                      : std::array<float, 4>{0.98f - 0.13f * (2 * t - 1), 0.80f - 0.68f * (2 * t - 1),
-                                                             0.25f - 0.15f * (2 * t - 1), 1};
-    quad(lx + 4 + k * 8 * sc, ly + 10 * sc, lx + 4 + (k + 1) * 8 * sc, ly + 18 * sc, c);
+  // Legend of the colour mode: a ramp, or for floes the colours being categories.
+  const float lx = L.color_legend[0], ly = L.color_legend[1] + 4;
+  quad(L.color_legend[0], L.color_legend[1], L.color_legend[2], L.color_legend[3], panel);
+  if (s_.color == ColorMode::kFloe) {
+    text(lx + 4, ly, "colour: one a floe (bonded piece)", sc * 0.8f, white);
+    for (int k = 0; k < 8; ++k) {  // the shader's hash colours of a few floe labels
+      const float hs = std::sin(float(k * 97 + 13) * 12.9898f) * 43758.5453f, h = hs - std::floor(hs);
+      std::array<float, 4> c{0, 0, 0, 1};
+      for (int i = 0; i < 3; ++i) {
+        const float pp = std::abs(std::fmod(h + (3 - i) / 3.f, 1.f) * 6.f - 3.f);
+        c[i] = (1.f + 0.55f * (std::clamp(pp - 1.f, 0.f, 1.f) - 1.f)) * 0.95f;
+      }
+      quad(lx + 4 + k * 20 * sc, ly + 10 * sc, lx + 4 + k * 20 * sc + 16 * sc, ly + 18 * sc, c);
+    }
+  } else {
+    const char* names[] = {"bond state: intact -> broken", "", "speed", "depth"};
+    char range[96];
+    if (s_.color == ColorMode::kBondState)
+      std::snprintf(range, sizeof range, "%s", names[0]);
+    else
+      std::snprintf(range, sizeof range, "%s: %g -> %g %s", names[static_cast<int>(s_.color)], s_.key_range[0],
+                    s_.key_range[1], s_.color == ColorMode::kSpeed ? "m/s" : "m");
+    text(lx + 4, ly, range, sc * 0.8f, white);
+    for (int k = 0; k < 20; ++k) {
+      const float t = k / 19.f;
+      std::array<float, 4> c = t < 0.5f ? std::array<float, 4>{0.86f + (0.98f - 0.86f) * 2 * t, 0.92f - 0.12f * 2 * t,
+                                                               0.97f - 0.72f * 2 * t, 1}
+                                        : std::array<float, 4>{0.98f - 0.13f * (2 * t - 1), 0.80f - 0.68f * (2 * t - 1),
+                                                               0.25f - 0.15f * (2 * t - 1), 1};
+      quad(lx + 4 + k * 8 * sc, ly + 10 * sc, lx + 4 + (k + 1) * 8 * sc, ly + 18 * sc, c);
+    }
   }
-  // Status line (jamming) above the legend, clear of the strip chart.
+  // Status line (jamming) above the legend.
   if (!status_.empty()) {
-    const float w = 6.0f * sc * static_cast<float>(status_.size()) * 0.8f + 10, y = ly - 18 * sc;
+    const float w = 6.0f * sc * static_cast<float>(status_.size()) * 0.8f + 10, y = L.color_legend[1] - 16 * sc;
     quad(lx, y, lx + w, y + 12 * sc,
          status_alert_ ? std::array<float, 4>{0.75f, 0.05f, 0.05f, 0.8f} : std::array<float, 4>{0, 0, 0, 0.45f});
-    text(lx + 4, y + 2, status_, sc * 0.8f, {1, 1, 1, 1});
+    text(lx + 4, y + 2, status_, sc * 0.8f, white);
   }
-  // Strip chart of each leg's Fx over the last 10 s (0 .. running maximum).
+  // Strip chart of each leg's Fx (the interval means) over the last 10 s: a time axis in s,
+  // a load axis in kN from 0 to the running maximum; the legend with each leg's colour, name,
+  // and a bar of its latest load beside it, never under the traces.
   if (!chart_t_.empty() && !chart_fx_.empty()) {
-    const float w = s_.width * 0.32f, h = s_.height * 0.18f, x0 = s_.width - w - 10, y0 = 10;
-    quad(x0, y0, x0 + w, y0 + h, {0, 0, 0, 0.45f});
+    const auto& C = L.chart;
+    const auto& P = L.plot;
+    quad(C[0], C[1], C[2], C[3], panel);
     double fmax = 1.0;
     for (const auto& f : chart_fx_)
       for (double x : f) fmax = std::max(fmax, x);
-    const double t1 = chart_t_.back(), t0 = std::max(0.0, t1 - 10.0);
-    const std::array<std::array<float, 4>, 4> cols{
-        {{1, 0.3f, 0.3f, 1}, {0.3f, 1, 0.3f, 1}, {0.4f, 0.6f, 1, 1}, {1, 1, 0.3f, 1}}};
+    const double t1 = std::max(chart_t_.back(), 10.0), t0 = t1 - 10.0;
+    const float ts = sc * 0.7f;
+    const double fstep = tick_step(fmax / 1e3, 3) * 1e3;
+    const double ftop = std::ceil(fmax / fstep - 1e-9) * fstep;
+    auto px = [&](double t) { return P[0] + (P[2] - P[0]) * float((t - t0) / (t1 - t0)); };
+    auto py = [&](double f) { return P[3] - (P[3] - P[1]) * float(std::clamp(f / ftop, 0.0, 1.0)); };
+    for (double f = 0; f <= ftop + 1e-6 * fstep; f += fstep) {
+      quad(P[0], py(f), P[2], py(f) + 1, grid);
+      char b[32];
+      std::snprintf(b, sizeof b, "%.0f", f / 1e3);
+      const float tw = float(stb_easy_font_width(b)) * ts;
+      text(P[0] - tw - 3, py(f) - 3.5f * ts, b, ts, white);
+    }
+    const double tstep = tick_step(t1 - t0, 5);
+    for (double t = std::ceil(t0 / tstep) * tstep; t <= t1 + 1e-9; t += tstep) {
+      quad(px(t), P[1], px(t) + 1, P[3], grid);
+      char b[32];
+      std::snprintf(b, sizeof b, "%g", t);
+      text(px(t) - float(stb_easy_font_width(b)) * ts * 0.5f, P[3] + 2, b, ts, white);
+    }
+    text(C[0] + 3, C[1] + 2, "Fx, kN", ts, white);
     for (std::size_t l = 0; l < chart_fx_.size(); ++l)
       for (std::size_t k = 1; k < chart_t_.size(); ++k) {
         if (chart_t_[k] < t0) continue;
-        const float xa = x0 + w * float((chart_t_[k - 1] - t0) / std::max(1e-9, t1 - t0 > 10 ? 10.0 : 10.0));
-        const float xb = x0 + w * float((chart_t_[k] - t0) / 10.0);
-        const float ya = y0 + h - h * float(std::max(0.0, chart_fx_[l][k - 1]) / fmax);
-        const float yb = y0 + h - h * float(std::max(0.0, chart_fx_[l][k]) / fmax);
-        quad(std::min(xa, xb), std::min(ya, yb) - 1, std::max(xa, xb) + 1, std::max(ya, yb) + 1, cols[l % 4]);
+        const float xa = px(std::max(chart_t_[k - 1], t0)), xb = px(chart_t_[k]);
+        const float ya = py(chart_fx_[l][k - 1]), yb = py(chart_fx_[l][k]);
+        quad(std::min(xa, xb), std::min(ya, yb) - 1, std::max(xa, xb) + 1, std::max(ya, yb) + 1,
+             kLegColors[l % kLegColors.size()]);
       }
-    char lb[96];
-    std::snprintf(lb, sizeof lb, "Fx, max %.0f kN", fmax / 1e3);
-    text(x0 + 4, y0 + 2, lb, sc * 0.8f, {1, 1, 1, 1});
-    for (std::size_t l = 0; l < scene_.legs.size() && l < 4; ++l)
-      text(x0 + 4 + 60 * sc * l, y0 + h - 10 * sc, scene_.legs[l], sc * 0.7f, cols[l % 4]);
+    const auto& G = L.legend;
+    quad(G[0], G[1], G[2], G[3], panel);
+    text(G[0] + 4, G[1] + 2, "legs: Fx now", ts, white);
+    for (std::size_t l = 0; l < scene_.legs.size() && l < kLegColors.size(); ++l) {
+      const float y = G[1] + (8 + 11 * float(l)) * sc;
+      const auto& col = kLegColors[l % kLegColors.size()];
+      quad(G[0] + 4, y + 1, G[0] + 4 + 7 * sc, y + 7 * sc, col);
+      const float nx = G[0] + 6 + 9 * sc;
+      text(nx, y, scene_.legs[l].substr(0, 14), ts, white);
+      // The bar of the latest load, on the legend's scale of the chart's axis.
+      const double f = l < chart_fx_.size() && !chart_fx_[l].empty() ? chart_fx_[l].back() : 0.0;
+      const float bx0 = nx, bx1 = G[2] - 4, by = y + 7.5f * ts;
+      quad(bx0, by, bx1, by + 2 * ts, grid);
+      quad(bx0, by, bx0 + (bx1 - bx0) * float(std::clamp(f / ftop, 0.0, 1.0)), by + 2 * ts, col);
+    }
   }
   glDisable(GL_DEPTH_TEST);
   glEnable(GL_BLEND);

@@ -17,12 +17,18 @@ struct Vec3f {
   float x, y, z;
 };
 
+// Towards the sun, the key light and the shadows' source (not normalised): from downstream
+// and from the oblique camera's side, so a leg's shadow falls on the ice coming at it.
+inline constexpr Vec3f kSunDirection{0.30f, -0.45f, 0.85f};
+
 struct MeshData {
   std::vector<Vec3f> vertices;  // relative to the scene origin
   std::vector<std::uint32_t> triangles;
 };
 
-using ColorMode = render_contract::ColorMode;  // what a particle's key holds (sim/render_contract.h)
+using ColorMode = render_contract::ColorMode;
+using Rect = std::array<float, 4>;  // x0, y0, x1, y1 in pixels from the top left  // what a particle's key holds
+                                    // (sim/render_contract.h)
 enum class CameraPreset { kTop, kOblique, kSide, kLeg, kFollow, kPath };
 
 struct CameraKey {
@@ -48,6 +54,17 @@ struct RenderSettings {
   std::array<float, 2> key_range{0.f, 1.f};  // fixed across frames
   float fade_frames = 8.f;                   // frames a just-broken bond stays visible
   std::vector<CameraKey> path;               // kPath: keyframes, interpolated linearly in time
+  int samples = 4;                           // multisampling: samples a pixel asked for (1: none)
+  bool overlay = true;                       // time, legend, chart and status drawn over the scene
+  bool depth_cues = true;                    // the sun's shadows and the water's depth tint and sky
+};
+
+// Where the overlay's parts go in the frame (pixels from the top left).
+struct OverlayLayout {
+  float scale = 1;  // text scale
+  Rect time_box{}, color_legend{};
+  Rect chart{}, plot{}, legend{};  // zero while there is no chart
+  float hidden_ice = 0;            // fraction of the chart's and legend's area over the sheet's projected box
 };
 
 class Renderer {
@@ -82,17 +99,30 @@ class Renderer {
 
   int width() const { return s_.width; }
   int height() const { return s_.height; }
+  // Samples a pixel the frames are drawn with: the request, capped by what the context offers.
+  int samples() const { return samples_; }
+  // The overlay's layout of the last frame drawn.
+  const OverlayLayout& overlay_layout() const { return layout_; }
 
  private:
   void camera(float view[16], float proj[16], Vec3f follow) const;
   double time_ = 0;
-  void draw_overlay(double time);
+  void draw_overlay(double time, Vec3f follow);
+  OverlayLayout layout_overlay(Vec3f follow) const;
+  OverlayLayout layout_;
   RenderSettings s_;
   SceneFrame scene_;
   std::size_t n_, nbonds_, ntri_;
+  int samples_ = 1;
   // GL objects, deleted in reverse order when the renderer goes (or its constructor throws).
+  // The scene is drawn into the multisampled framebuffer (samples_ > 1), resolved into fbo_,
+  // and the overlay drawn there, unsampled (crisp text, exact colours), before readback.
   GlObject fbo_, color_rb_, depth_rb_;
-  GlObject prog_sphere_, prog_bond_, prog_mesh_, prog_overlay_;
+  GlObject msaa_fbo_, msaa_color_rb_, msaa_depth_rb_;
+  GlObject prog_sphere_, prog_bond_, prog_mesh_, prog_overlay_, prog_water_, prog_shadow_sphere_, prog_shadow_mesh_;
+  GlObject shadow_tex_, shadow_fbo_;
+  int shadow_size_ = 2048;
+  float light_view_[16] = {}, light_proj_[16] = {};
   GlObject vbo_pos_, vbo_key_, ebo_bond_, tbo_buf_, tbo_tex_;
   GlObject vbo_mesh_, ebo_mesh_, vbo_quad_, vbo_overlay_, pbo_;
   GlObject vao_sphere_, vao_bond_, vao_mesh_, vao_quad_, vao_overlay_;

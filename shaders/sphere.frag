@@ -1,5 +1,6 @@
-#version 450 core
 // Ray-cast sphere with correct depth; colour from the particle's key and the colour mode.
+// Multisampled frames run it once a sample (sample shading), so the silhouettes and the
+// shading of spheres a few pixels wide are both antialiased.
 in vec3 v_center;
 in float v_radius;
 in vec3 v_quad;
@@ -38,6 +39,7 @@ void main() {
   float diff = max(dot(n, light_dir), 0.0);
   float rim = pow(1.0 - max(dot(n, -d), 0.0), 3.0);
   // Darken towards the silhouette: edges of floes stay legible (a cheap occlusion term).
-  vec3 col = base * (0.35 + 0.65 * diff) * (1.0 - 0.35 * rim);
+  vec3 col = base * (0.35 + 0.65 * diff * sunlight(p, 0.002)) * (1.0 - 0.35 * rim);
+  col = through_water(col, p);
   frag = vec4(col, 1.0);
 }

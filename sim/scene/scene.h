@@ -77,6 +77,8 @@ struct RenderDesc {
   std::string color = "bond_state";
   std::string format = "mp4";  // mp4 | png
   int crf = 20;
+  int samples = 4;         // multisampling (antialiasing), samples a pixel; capped by the GL context
+  bool depth_cues = true;  // the sun's shadows, the water's depth tint and sky reflection
 };
 
 struct SceneDesc {

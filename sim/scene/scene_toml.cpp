@@ -586,6 +586,8 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     r.color = s.text("color", "bond_state", {"bond_state", "floe", "speed", "depth"});
     r.format = s.text("format", "mp4", {"mp4", "png"});
     r.crf = s.integer("crf", 20, 0, 51);
+    r.samples = s.integer("samples", 4, 1, 32);
+    r.depth_cues = s.boolean("depth_cues", true);
     s.finish();
   }
   top.node("extends");
@@ -722,7 +724,9 @@ std::string scene_to_toml(const SceneDesc& d) {
                                  {"camera", r.camera},
                                  {"color", r.color},
                                  {"format", r.format},
-                                 {"crf", r.crf}});
+                                 {"crf", r.crf},
+                                 {"samples", r.samples},
+                                 {"depth_cues", r.depth_cues}});
   if (!keys.empty()) t["render"].as_table()->insert("keyframes", std::move(keys));
   std::ostringstream o;
   o << "# Resolved scene: every key with the value used (defaults included).\n" << t << "\n";

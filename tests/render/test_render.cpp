@@ -7,6 +7,7 @@
 #include <stb/stb_image_write.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -226,4 +227,162 @@ TEST_F(RenderTest, KeyframedCameraPathPassesThroughKeys) {
     EXPECT_NEAR(px[0], 160.f, 0.5f) << "t = " << t;
     EXPECT_NEAR(px[1], 120.f, 0.5f) << "t = " << t;
   }
+}
+
+// Multisampling antialiases an intact sheet seen at a grazing angle (where the lattice of
+// spheres shows moire): against a reference drawn at 4x the width and height without
+// multisampling and box-filtered down (16 samples a pixel), the 4-sample frame's mean
+// difference is under half the unantialiased frame's. Measured on llvmpipe (2026-12-17):
+// 1 sample 3.33/255, 4 samples 1.03/255 (printed by the test). Spheres a few pixels wide
+// alias in their shading as much as at their silhouettes: coverage alone (alpha to
+// coverage, or a per-sample mask with shading once a pixel) gave 3.3-4.1/255 here.
+TEST_F(RenderTest, MultisamplingApproachesTheSupersampledFrame) {
+  std::vector<float> pos, key;
+  const float d = 0.25f, row = d * std::sqrt(3.f) / 2.f;
+  for (int j = 0; j < 40; ++j)
+    for (int i = 0; i < 48; ++i) {
+      pos.insert(pos.end(), {-6.f + i * d + (j % 2 ? 0.5f * d : 0.f), -4.3f + j * row, -0.125f, 0.5f * d});
+      key.push_back(0.f);
+    }
+  SceneFrame scene;
+  scene.lo = {-6.f, -4.3f, -0.25f};
+  scene.hi = {6.f, 4.3f, 0.f};
+  scene.focus = {6.f, 0.f, 0.f};
+  scene.water_level = -0.5f;
+  scene.seabed = -5.f;
+  const MeshData no_legs;
+  const int w = 320, h = 180;
+  auto frame = [&](int scale, int samples, int* used) {
+    RenderSettings s;
+    s.width = scale * w;
+    s.height = scale * h;
+    s.camera = CameraPreset::kOblique;
+    s.samples = samples;
+    s.overlay = false;
+    Renderer r(s, scene, no_legs, key.size(), {});
+    *used = r.samples();
+    r.upload(pos.data(), key.data(), nullptr);
+    r.draw(0.0, 0.f, {0, 0, 0});
+    std::vector<std::uint8_t> rgb;
+    r.read(rgb);
+    return rgb;
+  };
+  int used = 0;
+  const auto big = frame(4, 1, &used);
+  std::vector<double> ref(static_cast<std::size_t>(w) * h * 3, 0.0);  // 4 x 4 box filter
+  for (int y = 0; y < 4 * h; ++y)
+    for (int x = 0; x < 4 * w; ++x)
+      for (int c = 0; c < 3; ++c)
+        ref[(static_cast<std::size_t>(y / 4) * w + x / 4) * 3 + c] +=
+            big[(static_cast<std::size_t>(y) * 4 * w + x) * 3 + c] / 16.0;
+  auto error = [&](const std::vector<std::uint8_t>& rgb) {
+    double e = 0;
+    for (std::size_t k = 0; k < rgb.size(); ++k) e += std::abs(rgb[k] - ref[k]);
+    return e / rgb.size();
+  };
+  const double aliased = error(frame(1, 1, &used));
+  const double msaa = error(frame(1, 4, &used));
+  if (used < 4) GTEST_SKIP() << "this GL context offers " << used << " samples a pixel, not 4";
+  std::printf("mean difference from the 16-sample reference: 1 sample %.2f/255, %d samples %.2f/255\n", aliased, used,
+              msaa);
+  EXPECT_GT(aliased, 2.0) << "the frame does not alias: the test shows nothing";
+  EXPECT_LT(msaa, 0.5 * aliased);
+}
+
+// The overlay can be read on any frame: with a full chart (three legs, 12 s of loads, one
+// leg's trace pinned at the chart's maximum) the legend's labels keep their white (every
+// label pixel of the legend box is white or the box's dark panel: no trace runs over them),
+// the chart and its legend do not overlap, and they sit where they hide the least of the
+// sheet (top view: the sheet fills the middle).
+TEST_F(RenderTest, OverlayLabelsStayLegibleWithAFullChart) {
+  Patch p = make_patch();
+  p.scene.legs = {"front", "rear left", "rear right"};
+  RenderSettings s;
+  s.width = 640;
+  s.height = 360;
+  s.camera = CameraPreset::kTop;
+  Renderer r(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
+  r.upload(p.pos.data(), p.key.data(), p.bond.data());
+  for (int k = 0; k <= 1200; ++k) {
+    const double t = 0.01 * k;
+    r.add_chart_sample(t, {2e6, 1e6 * (1 + std::sin(7 * t)), 1e6 * (k % 50 == 0 ? 2.0 : 0.3)});
+  }
+  r.draw(12.0, 0.f, {0, 0, 0});
+  std::vector<std::uint8_t> rgb;
+  r.read(rgb);
+  const OverlayLayout& L = r.overlay_layout();
+  ASSERT_GT(L.legend[2], L.legend[0]) << "no legend drawn";
+  EXPECT_TRUE(L.legend[0] >= L.chart[2] || L.legend[2] <= L.chart[0]) << "the legend overlaps the chart";
+  EXPECT_LT(L.hidden_ice, 0.05);
+  // Inside the legend box every pixel is either text (white), the panel over the scene
+  // (dark), a colour swatch or a bar: none is the bright mix of a trace over text. Count
+  // white pixels (the labels) and check the label rows hold no coloured pixel.
+  std::size_t white = 0, stained = 0;
+  const int x0 = int(L.legend[0]) + 2, x1 = int(L.legend[2]) - 2;
+  const float sc = L.scale;
+  for (int l = 0; l < 3; ++l) {
+    // The label's text band: from the legend's swatch column to the right edge, 7 px scaled.
+    const int y0 = int(L.legend[1] + (8 + 11 * l) * sc), y1 = int(y0 + 5 * sc);
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0 + int(12 * sc); x < x1; ++x) {
+        const auto c = pixel(rgb, s.width, {float(x), float(y)});
+        const int lo = std::min({c[0], c[1], c[2]}), hi = std::max({c[0], c[1], c[2]});
+        if (lo > 240)
+          ++white;
+        else if (hi - lo > 40 && hi > 120)
+          ++stained;  // saturated and bright: a trace's colour
+      }
+  }
+  EXPECT_GT(white, 60u) << "the legs' names are not drawn in white";
+  EXPECT_EQ(stained, 0u) << "coloured pixels over the legs' names";
+  stbi_write_png("/tmp/overlay.png", s.width, s.height, 3, rgb.data(), s.width * 3);
+}
+
+// Depth cues: a particle held 1 m over the patch shades the patch where the sun's ray through
+// it lands (darker by a fifth with depth cues on; not with them off), and a sphere 0.4 m
+// under the water is drawn at least 15% nearer the water's colour than the same sphere above
+// it (the tint's 1/e path is 1.5 m: 23% at 0.4 m seen from straight above).
+TEST_F(RenderTest, ShadowsAndTheWaterDepthTint) {
+  Patch p = make_patch();
+  p.pos[4 * 24 + 0] = 0.0f, p.pos[4 * 24 + 1] = 0.0f, p.pos[4 * 24 + 2] = 0.9f;  // a loose one, over the patch
+  const float len = std::sqrt(kSunDirection.x * kSunDirection.x + kSunDirection.y * kSunDirection.y +
+                              kSunDirection.z * kSunDirection.z);
+  const Vec3f sun{kSunDirection.x / len, kSunDirection.y / len, kSunDirection.z / len};
+  const float top = -0.1f + 0.125f, drop = (0.9f - 0.125f - top) / sun.z;  // from its underside to the patch top
+  const Vec3f shade{-drop * sun.x, -drop * sun.y, top};
+  auto draw = [&](bool cues, std::vector<std::uint8_t>& rgb, std::unique_ptr<Renderer>& r) {
+    RenderSettings s;
+    s.width = 320;
+    s.height = 240;
+    s.camera = CameraPreset::kTop;
+    s.depth_cues = cues;
+    s.overlay = false;
+    r = std::make_unique<Renderer>(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
+    r->upload(p.pos.data(), p.key.data(), p.bond.data());
+    r->draw(1.0, 0.f, {0, 0, 0});
+    r->read(rgb);
+  };
+  std::vector<std::uint8_t> on, off;
+  std::unique_ptr<Renderer> r_on, r_off;
+  draw(true, on, r_on);
+  draw(false, off, r_off);
+  auto lum = [](std::array<int, 3> c) { return c[0] + c[1] + c[2]; };
+  // The patch's particle under the shadow's centre, and one far from it: same shading off.
+  const auto px = r_on->project(shade);
+  const int shadow_on = lum(pixel(on, 320, px)), shadow_off = lum(pixel(off, 320, px));
+  EXPECT_LT(shadow_on, 0.8 * shadow_off) << "no shadow under the raised particle";
+  // Under the water: particle 0 moved 0.6 m down (the water level is -0.3 m).
+  Patch q = p;
+  std::vector<std::uint8_t> dry, wet;
+  draw(true, dry, r_on);
+  const auto at = r_on->project({q.pos[0], q.pos[1], q.pos[2]});
+  const auto c_dry = pixel(dry, 320, at);
+  p.pos[2] -= 0.6f;
+  draw(true, wet, r_on);
+  const auto c_wet = pixel(wet, 320, r_on->project({p.pos[0], p.pos[1], p.pos[2]}));
+  auto to_water = [](std::array<int, 3> c) {  // the water colour (0.05, 0.22, 0.33) in 8 bits
+    return std::hypot(c[0] - 12.75, c[1] - 56.1, c[2] - 84.15);
+  };
+  EXPECT_LT(to_water(c_wet), 0.85 * to_water(c_dry)) << "dry " << c_dry[0] << "," << c_dry[1] << "," << c_dry[2]
+                                                     << " wet " << c_wet[0] << "," << c_wet[1] << "," << c_wet[2];
 }

@@ -1,0 +1,16 @@
+#version 450 core
+// The sun's shadow map: each sphere as a disc facing the sun (orthographic projection).
+layout(location = 0) in vec4 pos_radius;
+uniform mat4 light_view;
+uniform mat4 light_proj;
+out vec2 v_offset;
+out float v_radius;
+out float v_center_z;
+void main() {
+  const vec2 corner[4] = vec2[](vec2(-1, -1), vec2(1, -1), vec2(-1, 1), vec2(1, 1));
+  vec4 c = light_view * vec4(pos_radius.xyz, 1.0);
+  v_radius = pos_radius.w;
+  v_offset = corner[gl_VertexID] * v_radius;
+  v_center_z = c.z;
+  gl_Position = light_proj * vec4(c.xy + v_offset, c.z + v_radius, 1.0);
+}
