@@ -15,6 +15,7 @@
 #include "sim/backend/device_memory.h"
 #include "sim/backend/stepper.h"
 #include "app/run.h"
+#include "app/video.h"
 #include "sim/core/bench_sheet.h"
 #include "sim/scene/scene_toml.h"
 #include "sim/scene/setup.h"
@@ -155,6 +156,32 @@ int run_bench(const BenchOptions& o) {
     print_row(all.back());
     std::printf("legs (%zu members) cost %.1f%% of the step (throughput without legs / with = %.3f)\n",
                 d.structure.members.size(), 100.0 * (all.back().rate / with - 1.0), all.back().rate / with);
+    if (o.render_width > 0) {
+      // A frame: pack (interop on CUDA), draw, resolve, overlay and readback, timed to the
+      // pixels on the host; the encoder (a worker thread in a run) is not in it.
+      auto st = make_stepper(b, sim.state, sim.params, sim.options);
+      st->step(std::max(1, o.warmup));
+      st->finish();
+      double plain_ms = 0;
+      for (const auto& [samples, cues] : {std::pair{1, false}, {4, true}}) {
+        scene::SceneDesc dv = d;
+        dv.render.width = o.render_width;
+        dv.render.height = o.render_height;
+        dv.render.samples = samples;
+        dv.render.depth_cues = cues;
+        VideoRecorder rec(dv, sim.state, *st, "", true);
+        std::vector<std::uint8_t> rgb;
+        for (int k = 0; k < 3; ++k) rec.render_only(*st, rgb);
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int k = 0; k < o.render_frames; ++k) rec.render_only(*st, rgb);
+        const double ms =
+            1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / o.render_frames;
+        if (samples == 1) plain_ms = ms;
+        std::printf("render %dx%d, %d sample(s) a pixel, depth cues %s, %s: %.3f ms a frame%s\n", o.render_width,
+                    o.render_height, rec.samples(), cues ? "on" : "off", rec.uses_interop() ? "interop" : "upload", ms,
+                    samples == 1 ? "" : (" (" + std::to_string(ms / plain_ms).substr(0, 5) + " x plain)").c_str());
+      }
+    }
   }
   if (!o.run.empty()) {
     // A state later in a run (broken ice, contacts, rubble), from its checkpoint.

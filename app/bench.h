@@ -14,6 +14,8 @@ struct BenchOptions {
   std::string run;     // also time the state of this run folder's last checkpoint
   bool phases = true;  // time the parts of the step after each run
   int phase_steps = 20;
+  int render_width = 0, render_height = 0;  // > 0: also time the frames of --scene at this size
+  int render_frames = 20;
 };
 
 int run_bench(const BenchOptions& o);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <iostream>
 #include <set>
+#include <sstream>
 
 #include "icedem_commit.h"
 #include "app/bench.h"
@@ -67,6 +68,10 @@ int main(int argc, char** argv) {
   b->add_option("--json", bench.json, "Write the results as JSON to this file");
   b->add_option("--scene", bench.scene, "Also time this scene's first steps with and without its legs");
   b->add_option("--run", bench.run, "Also time the state of this run folder's last checkpoint (later, broken ice)");
+  std::string render_size;
+  b->add_option("--render", render_size,
+                "Also time the frames of --scene at WIDTHxHEIGHT: without and with antialiasing and depth cues");
+  b->add_option("--render-frames", bench.render_frames, "Frames timed for each --render variant")->check(count);
   bool no_phases = false;
   b->add_flag("--no-phases", no_phases, "Skip the timing of the parts of the step");
   b->add_option("--phase-steps", bench.phase_steps, "Steps for each part's timing")->check(count);
@@ -201,6 +206,19 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   bench.phases = !no_phases;
+  if (!render_size.empty()) {
+    char x = 0;
+    std::istringstream in(render_size);
+    if (!(in >> bench.render_width >> x >> bench.render_height) || x != 'x' || bench.render_width < 16 ||
+        bench.render_height < 16 || bench.render_width % 2 || bench.render_height % 2 || !in.eof()) {
+      std::cerr << "icedem bench: --render " << render_size << ": expected WIDTHxHEIGHT, even numbers of 16 or more\n";
+      return 2;
+    }
+    if (bench.scene.empty()) {
+      std::cerr << "icedem bench: --render needs --scene (the scene whose frames are timed)\n";
+      return 2;
+    }
+  }
   try {
     if (*b) return icedem::app::run_bench(bench);
     if (*r) {
