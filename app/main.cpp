@@ -143,6 +143,12 @@ int main(int argc, char** argv) {
   ren->add_option("--format", rr.format, "mp4 or png")->check(CLI::IsMember({"mp4", "png"}));
   ren->add_option("--width", rr.width, "Frame width")->check(count)->default_str("the scene's");
   ren->add_option("--height", rr.height, "Frame height")->check(count)->default_str("the scene's");
+  ren->add_option("--at", rr.at,
+                  "One still (PNG) of the snapshot nearest to T s, or to the peak load of a leg: peak:LEG");
+  ren->add_option("--samples", rr.samples, "Multisampling, samples a pixel (1: none)")
+      ->check(count)
+      ->default_str("the scene's");
+  ren->add_flag("--force", rr.force, "Replace an earlier render of the same name (else a new name is taken)");
   ren->add_option("--fps", rr.fps, "Video frame rate")
       ->check(positive)
       ->default_str("one frame per snapshot in real time");

@@ -1,9 +1,11 @@
 #include "app/rerender.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -59,6 +61,35 @@ Snapshot read_snapshot(const std::string& file) {
 
 }  // namespace
 
+// A name in `dir` not yet taken: base + ext, else base_2 + ext, base_3 + ext, ...
+// (`force`: base + ext, whether or not it exists).
+fs::path free_name(const fs::path& dir, const std::string& base, const std::string& ext, bool force) {
+  if (force || !fs::exists(dir / (base + ext))) return dir / (base + ext);
+  for (int k = 2;; ++k)
+    if (const fs::path p = dir / (base + "_" + std::to_string(k) + ext); !fs::exists(p)) return p;
+}
+
+// The time of the largest horizontal load of leg `which` (a name or a 1-based number).
+double peak_time(const std::vector<LoadSample>& loads, const std::vector<LegSpec>& legs, const std::string& which,
+                 std::string& leg_name) {
+  int k = -1;
+  for (std::size_t i = 0; i < legs.size(); ++i)
+    if (legs[i].name == which) k = static_cast<int>(i);
+  if (k < 0 && !which.empty() && which.find_first_not_of("0123456789") == std::string::npos) k = std::stoi(which) - 1;
+  if (k < 0 || k >= static_cast<int>(legs.size())) {
+    std::string names;
+    for (const auto& l : legs) names += (names.empty() ? "" : ", ") + l.name;
+    throw std::runtime_error("--at peak:" + which + ": no such leg (the legs: " + names + ", or 1.." +
+                             std::to_string(legs.size()) + ")");
+  }
+  leg_name = legs[k].name;
+  double best = -1, t = 0;
+  for (const LoadSample& s : loads)
+    if (s.legs[k].max_horizontal > best) best = s.legs[k].max_horizontal, t = s.time;
+  if (best < 0) throw std::runtime_error("--at peak:" + which + ": loads.csv holds no samples");
+  return t;
+}
+
 int rerender(const RerenderOptions& o) {
   const fs::path dir(o.run_dir);
   const fs::path pvd = dir / "vtk" / "ice.pvd";
@@ -74,14 +105,16 @@ int rerender(const RerenderOptions& o) {
   if (!o.format.empty()) r.format = o.format;
   if (o.width > 0) r.width = o.width;
   if (o.height > 0) r.height = o.height;
+  if (o.samples > 0) r.samples = o.samples;
   if (r.width % 2 || r.height % 2) {
     std::cerr << "icedem render: width and height must be even\n";
     return 2;
   }
   std::vector<std::string> files;
+  std::vector<double> times;
   try {
     for (const auto& e : io::read_pvd(pvd.string()))
-      if (e.part == 0) files.push_back((dir / "vtk" / e.file).string());  // part 1: the legs
+      if (e.part == 0) files.push_back((dir / "vtk" / e.file).string()), times.push_back(e.time);  // part 1: the legs
   } catch (const std::runtime_error& e) {
     std::cerr << "icedem render: " << e.what() << "\n";
     return 2;
@@ -89,6 +122,43 @@ int rerender(const RerenderOptions& o) {
   if (files.empty()) {
     std::cerr << "icedem render: " << pvd.string() << " lists no snapshots\n";
     return 2;
+  }
+  std::vector<LoadSample> loads;
+  if (fs::exists(dir / "loads.csv")) loads = io::read_loads((dir / "loads.csv").string(), d.structure.legs);
+  // --at: one still of the snapshot nearest to the time asked for (or to a leg's peak load).
+  std::size_t still = files.size();
+  std::string still_what;
+  if (!o.at.empty()) {
+    double t = 0;
+    try {
+      if (o.at.rfind("peak:", 0) == 0) {
+        if (loads.empty())
+          throw std::runtime_error("--at " + o.at + ": " + (dir / "loads.csv").string() + " is missing");
+        std::string leg;
+        t = peak_time(loads, d.structure.legs, o.at.substr(5), leg);
+        for (char& c : leg)
+          if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-') c = '_';  // a file name
+        still_what = "peak_" + leg;
+      } else {
+        std::size_t used = 0;
+        t = std::stod(o.at, &used);
+        if (used != o.at.size() || !(t >= 0)) throw std::invalid_argument("");
+        still_what = "t";
+      }
+    } catch (const std::invalid_argument&) {
+      std::cerr << "icedem render: --at " << o.at << ": expected a time in seconds (>= 0) or peak:LEG\n";
+      return 2;
+    } catch (const std::runtime_error& e) {
+      std::cerr << "icedem render: " << e.what() << "\n";
+      return 2;
+    }
+    still = 0;
+    for (std::size_t k = 1; k < times.size(); ++k)
+      if (std::abs(times[k] - t) < std::abs(times[still] - t)) still = k;
+    char b[64];
+    std::snprintf(b, sizeof b, "%s%s%.3fs", still_what.c_str(), still_what == "t" ? "" : "_t", times[still]);
+    still_what = b;
+    std::cout << "the snapshot nearest to " << t << " s is at " << times[still] << " s\n";
   }
   const double fps = o.fps > 0 ? o.fps : 1.0 / std::max(1e-9, d.output.snapshot_interval);
 
@@ -107,19 +177,35 @@ int rerender(const RerenderOptions& o) {
   const double fade_s = setup.settings.fade_frames / std::max(1.0, double(d.render.fps));
   setup.settings.fade_frames = std::max(2.f, float(fade_s / std::max(1e-9, d.output.snapshot_interval)));
   render::Renderer ren(setup.settings, setup.frame, setup.legs, s0.size(), setup.bond_pairs);
-  std::cout << "rendering " << files.size() << " snapshots on " << ctx.description() << ", " << ren.samples()
-            << " sample(s) a pixel\n";
-  const std::string name = "render_" + r.camera + "_" + r.color;
-  std::unique_ptr<render::FrameSink> sink =
-      r.format == "png" ? render::make_png_sink((dir / (name + "_frames")).string(), r.width, r.height)
-                        : render::make_mp4_sink((dir / (name + ".mp4")).string(), r.width, r.height, fps, r.crf);
+  std::cout << "rendering " << (still < files.size() ? 1 : files.size()) << " snapshot(s) on " << ctx.description()
+            << ", " << ren.samples() << " sample(s) a pixel\n";
+  // The output: a name of its own, never an earlier render's (unless --force), and a log.
+  const bool one = still < files.size();
+  const std::string base = (one ? "still_" : "render_") + r.camera + "_" + r.color + (one ? "_" + still_what : "");
+  const fs::path target = free_name(dir, base, one ? ".png" : r.format == "png" ? "_frames" : ".mp4", o.force);
+  const std::string stem =
+      target.filename().string().substr(0, target.filename().string().size() - (one                 ? 4
+                                                                                : r.format == "png" ? 7
+                                                                                                    : 4));
+  std::ofstream log(dir / (stem + ".log"));
+  if (!log) {
+    std::cerr << "icedem render: cannot write " << (dir / (stem + ".log")).string() << "\n";
+    return 1;
+  }
+  log << "icedem render " << dir.string() << "\ncamera " << r.camera << ", colour " << r.color << ", " << r.width << "x"
+      << r.height << ", " << ren.samples() << " sample(s) a pixel, depth cues " << (r.depth_cues ? "on" : "off")
+      << "\nrenderer: " << ctx.description() << "\n";
+  std::unique_ptr<render::FrameSink> sink;
+  if (one)
+    sink = render::make_png_file_sink(target.string(), r.width, r.height);
+  else
+    sink = r.format == "png" ? render::make_png_sink(target.string(), r.width, r.height)
+                             : render::make_mp4_sink(target.string(), r.width, r.height, fps, r.crf);
   render::AsyncSink async(std::move(sink));
-  std::vector<LoadSample> loads;
-  if (fs::exists(dir / "loads.csv")) loads = io::read_loads((dir / "loads.csv").string(), d.structure.legs);
   std::size_t next_load = 0;
   std::vector<float> pos(4 * s0.size()), key(s0.size()), bonds(s0.bonds.size(), 0.f);
   std::vector<std::uint8_t> rgb;
-  for (std::size_t f = 0; f < files.size(); ++f) {
+  for (std::size_t f = one ? still : 0; f < (one ? still + 1 : files.size()); ++f) {
     const Snapshot snap = read_snapshot(files[f]);
     if (snap.x.size() != 3 * s0.size() || snap.bond_state.size() != s0.bonds.size())
       throw std::runtime_error(files[f] + ": particle or bond count differs from the scene");
@@ -154,8 +240,13 @@ int rerender(const RerenderOptions& o) {
     async.write(rgb);
   }
   async.finish();
-  std::cout << "wrote " << (dir / (r.format == "png" ? name + "_frames" : name + ".mp4")).string() << " ("
-            << files.size() << " frames at " << fps << " fps)\n";
+  std::ostringstream done;
+  if (one)
+    done << "wrote " << target.string() << " (the snapshot at " << times[still] << " s)";
+  else
+    done << "wrote " << target.string() << " (" << files.size() << " frames at " << fps << " fps)";
+  std::cout << done.str() << "\n";
+  log << done.str() << "\n";
   return 0;
 }
 

@@ -37,6 +37,22 @@ class PngSink final : public FrameSink {
   int w_, h_, n_ = 0;
 };
 
+// One frame into one PNG file (a still); a second frame is an error.
+class PngFileSink final : public FrameSink {
+ public:
+  PngFileSink(std::string path, int w, int h) : path_(std::move(path)), w_(w), h_(h) {}
+  void write(const std::vector<std::uint8_t>& rgb) override {
+    if (written_++) throw std::logic_error("a still takes one frame: " + path_);
+    if (!stbi_write_png(path_.c_str(), w_, h_, 3, rgb.data(), w_ * 3))
+      throw std::runtime_error("cannot write " + path_);
+  }
+  void finish() override {}
+
+ private:
+  std::string path_;
+  int w_, h_, written_ = 0;
+};
+
 std::string av_err(int e) {
   char b[AV_ERROR_MAX_STRING_SIZE] = {0};
   av_strerror(e, b, sizeof b);
@@ -146,6 +162,10 @@ class Mp4Sink final : public FrameSink {
 
 std::unique_ptr<FrameSink> make_png_sink(const std::string& dir, int w, int h) {
   return std::make_unique<PngSink>(dir, w, h);
+}
+
+std::unique_ptr<FrameSink> make_png_file_sink(const std::string& path, int width, int height) {
+  return std::make_unique<PngFileSink>(path, width, height);
 }
 std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, int w, int h, double fps, int crf) {
   return std::make_unique<Mp4Sink>(path, w, h, fps, crf);

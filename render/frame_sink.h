@@ -21,6 +21,7 @@ class FrameSink {
 };
 
 std::unique_ptr<FrameSink> make_png_sink(const std::string& dir, int width, int height);
+std::unique_ptr<FrameSink> make_png_file_sink(const std::string& path, int width, int height);  // one still
 std::unique_ptr<FrameSink> make_mp4_sink(const std::string& path, int width, int height, double fps, int crf);
 
 // Runs a sink's writes on a worker thread; at most `depth` frames wait in the queue.
