@@ -137,7 +137,9 @@ int main(int argc, char** argv) {
   auto* ren = app.add_subcommand("render", "Re-render a finished run from its VTK snapshots (no simulation)");
   ren->add_option("run_dir", rr.run_dir, "Run folder (with resolved.toml and vtk/)")->required();
   ren->add_option("--camera", rr.camera, "top, oblique, side, leg, follow, path (the scene's keyframes)")
-      ->check(CLI::IsMember({"top", "oblique", "side", "leg", "follow", "path"}));
+      ->check(CLI::IsMember({"top", "oblique", "side", "leg", "rear_legs", "follow", "path"}));
+  ren->add_option("--layout", rr.layout, "single (the camera) or quad (top, oblique, side, rear legs)")
+      ->check(CLI::IsMember({"single", "quad"}));
   ren->add_option("--color", rr.color, "bond_state, floe, speed, depth")
       ->check(CLI::IsMember({"bond_state", "floe", "speed", "depth"}));
   ren->add_option("--format", rr.format, "mp4 or png")->check(CLI::IsMember({"mp4", "png"}));

@@ -103,6 +103,7 @@ int rerender(const RerenderOptions& o) {
   if (!o.camera.empty()) r.camera = o.camera;
   if (!o.color.empty()) r.color = o.color;
   if (!o.format.empty()) r.format = o.format;
+  if (!o.layout.empty()) r.layout = o.layout;
   if (o.width > 0) r.width = o.width;
   if (o.height > 0) r.height = o.height;
   if (o.samples > 0) r.samples = o.samples;
@@ -181,7 +182,8 @@ int rerender(const RerenderOptions& o) {
             << ", " << ren.samples() << " sample(s) a pixel\n";
   // The output: a name of its own, never an earlier render's (unless --force), and a log.
   const bool one = still < files.size();
-  const std::string base = (one ? "still_" : "render_") + r.camera + "_" + r.color + (one ? "_" + still_what : "");
+  const std::string base = (one ? "still_" : "render_") + (r.layout == "quad" ? std::string("quad") : r.camera) + "_" +
+                           r.color + (one ? "_" + still_what : "");
   const fs::path target = free_name(dir, base, one ? ".png" : r.format == "png" ? "_frames" : ".mp4", o.force);
   const std::string stem =
       target.filename().string().substr(0, target.filename().string().size() - (one                 ? 4

@@ -8,6 +8,7 @@ struct RerenderOptions {
   std::string camera;  // empty: the scene's
   std::string color;   // empty: the scene's
   std::string format;  // empty: the scene's
+  std::string layout;  // empty: the scene's
   int width = 0, height = 0;
   double fps = 0;   // video frame rate; 0: one frame per snapshot, at the snapshots' rate
   int samples = 0;  // multisampling; 0: the scene's

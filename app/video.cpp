@@ -1,6 +1,8 @@
 #include <cstdio>
 #include "app/video.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "sim/io/vtk_writer.h"
@@ -20,6 +22,24 @@ RenderSetup render_setup(const scene::SceneDesc& d, const HostState& state) {
   rs.frame.hi = rel({sp.origin.x + sp.length, sp.origin.y + sp.width, d.water.level});
   rs.frame.focus = d.structure.legs.empty() ? rel({sp.origin.x + sp.length, 0, d.water.level})
                                             : rel({d.structure.legs[0].x, d.structure.legs[0].y, d.water.level});
+  // The rear legs: all but the front one (the most upstream along the drift); one leg: itself.
+  {
+    const double a = d.drive.direction_deg * M_PI / 180.0;
+    std::size_t front = 0;
+    for (std::size_t k = 1; k < d.structure.legs.size(); ++k)
+      if (std::cos(a) * d.structure.legs[k].x + std::sin(a) * d.structure.legs[k].y <
+          std::cos(a) * d.structure.legs[front].x + std::sin(a) * d.structure.legs[front].y)
+        front = k;
+    double sx = 0, sy = 0, n = 0, lox = 1e30, hix = -1e30, loy = 1e30, hiy = -1e30;
+    for (std::size_t k = 0; k < d.structure.legs.size(); ++k)
+      if (k != front || d.structure.legs.size() == 1) {
+        const auto& l = d.structure.legs[k];
+        sx += l.x, sy += l.y, n += 1;
+        lox = std::min(lox, l.x), hix = std::max(hix, l.x), loy = std::min(loy, l.y), hiy = std::max(hiy, l.y);
+      }
+    rs.frame.rear_focus = n > 0 ? rel({sx / n, sy / n, d.water.level}) : rs.frame.focus;
+    rs.frame.rear_span = n > 0 ? float(std::max(10.0, std::hypot(hix - lox, hiy - loy) + 12.0)) : 10.f;
+  }
   rs.frame.water_level = 0.f;
   rs.frame.seabed = float(d.structure.reference.z - rs.origin.z);
   for (const auto& l : d.structure.legs) rs.frame.legs.push_back(l.name);
@@ -30,6 +50,7 @@ RenderSetup render_setup(const scene::SceneDesc& d, const HostState& state) {
   rs.settings.width = r.width;
   rs.settings.height = r.height;
   rs.settings.camera = render::parse_camera(r.camera);
+  rs.settings.layout = render::parse_layout(r.layout);
   rs.settings.color = render::parse_color(r.color);
   rs.settings.samples = r.samples;
   rs.settings.depth_cues = r.depth_cues;

@@ -28,7 +28,24 @@ CameraPreset parse_camera(const std::string& s) {
   if (s == "leg") return CameraPreset::kLeg;
   if (s == "follow") return CameraPreset::kFollow;
   if (s == "path") return CameraPreset::kPath;
-  throw std::invalid_argument("unknown camera '" + s + "' (top, oblique, side, leg, follow, path)");
+  if (s == "rear_legs") return CameraPreset::kRearLegs;
+  throw std::invalid_argument("unknown camera '" + s + "' (top, oblique, side, leg, rear_legs, follow, path)");
+}
+
+Layout parse_layout(const std::string& s) {
+  if (s == "single") return Layout::kSingle;
+  if (s == "quad") return Layout::kQuad;
+  throw std::invalid_argument("unknown layout '" + s + "' (single, quad)");
+}
+
+std::vector<Renderer::View> Renderer::views() const {
+  const int W = s_.width, H = s_.height;
+  if (s_.layout == Layout::kSingle) return {{s_.camera, 0, 0, W, H}};
+  const int w = W / 2, h = H / 2;
+  return {{CameraPreset::kTop, 0, H - h, w, h},
+          {CameraPreset::kOblique, W - w, H - h, w, h},
+          {CameraPreset::kSide, 0, 0, w, h},
+          {CameraPreset::kRearLegs, W - w, 0, w, h}};
 }
 
 namespace {
@@ -326,7 +343,7 @@ void Renderer::add_chart_sample(double t, const std::vector<double>& fx) {
   for (std::size_t k = 0; k < chart_fx_.size() && k < fx.size(); ++k) chart_fx_[k].push_back(fx[k]);
 }
 
-void Renderer::camera(float view[16], float proj[16], Vec3f follow) const {
+void Renderer::camera(const View& v, float view[16], float proj[16], Vec3f follow) const {
   const V3 lo{scene_.lo.x, scene_.lo.y, scene_.lo.z}, hi{scene_.hi.x, scene_.hi.y, scene_.hi.z};
   const float ext = std::max({hi.x - lo.x, hi.y - lo.y, 4.f});
   V3 c{0.5f * (lo.x + hi.x), 0.5f * (lo.y + hi.y), scene_.water_level};
@@ -334,7 +351,11 @@ void Renderer::camera(float view[16], float proj[16], Vec3f follow) const {
   c.x = 0.5f * (c.x + scene_.focus.x);
   const float span = std::max(ext, std::abs(scene_.focus.x - lo.x) + 2.f);
   V3 eye, up{0, 0, 1};
-  switch (s_.camera) {
+  switch (v.camera) {
+    case CameraPreset::kRearLegs:
+      c = {scene_.rear_focus.x, scene_.rear_focus.y, scene_.water_level};
+      eye = {c.x - 0.55f * scene_.rear_span, c.y - 0.75f * scene_.rear_span, c.z + 0.45f * scene_.rear_span};
+      break;
     case CameraPreset::kTop:
       eye = {c.x, c.y, c.z + 1.05f * span};
       up = {1, 0, 0};
@@ -369,41 +390,16 @@ void Renderer::camera(float view[16], float proj[16], Vec3f follow) const {
       break;
     }
   }
-  if (s_.camera == CameraPreset::kTop) up = {0, 1, 0};
+  if (v.camera == CameraPreset::kTop) up = {0, 1, 0};
   look_at(view, eye, c, up);
-  perspective(proj, 45.f * 3.14159265f / 180.f, float(s_.width) / s_.height, 0.5f, 10.f * span + 100.f);
+  perspective(proj, 45.f * 3.14159265f / 180.f, float(v.w) / v.h, 0.5f, 10.f * span + 100.f);
 }
 
-void Renderer::draw(double time, float frame, Vec3f follow) {
-  time_ = time;
-  glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
-  glViewport(0, 0, s_.width, s_.height);
-  glClearColor(0.55f, 0.68f, 0.80f, 1.f);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  glEnable(GL_DEPTH_TEST);
-  glDisable(GL_BLEND);
+// One view of the scene into its viewport of the (multisampled) frame.
+void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
+  glViewport(v.x, v.y, v.w, v.h);
   float view[16], proj[16];
-  camera(view, proj, follow);
-  if (s_.depth_cues) {  // the sun's depth: legs and spheres
-    glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo_);
-    glViewport(0, 0, shadow_size_, shadow_size_);
-    glClear(GL_DEPTH_BUFFER_BIT);
-    for (GLuint prog : {GLuint(prog_shadow_mesh_), GLuint(prog_shadow_sphere_)}) {
-      glUseProgram(prog);
-      glUniformMatrix4fv(glGetUniformLocation(prog, prog == prog_shadow_mesh_ ? "view" : "light_view"), 1, GL_FALSE,
-                         light_view_);
-      glUniformMatrix4fv(glGetUniformLocation(prog, prog == prog_shadow_mesh_ ? "proj" : "light_proj"), 1, GL_FALSE,
-                         light_proj_);
-    }
-    glUseProgram(prog_shadow_mesh_);
-    glBindVertexArray(vao_mesh_);
-    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(ntri_ * 3), GL_UNSIGNED_INT, nullptr);
-    glUseProgram(prog_shadow_sphere_);
-    glBindVertexArray(vao_sphere_);
-    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(n_));
-    glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
-    glViewport(0, 0, s_.width, s_.height);
-  }
+  camera(v, view, proj, follow);
   float view_inv[16], light_from_view[16];
   inverse_rigid(view, view_inv);
   multiply(light_view_, view_inv, light_from_view);
@@ -481,6 +477,38 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
   glDrawArrays(GL_TRIANGLES, 0, 6);
   glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
   glDepthMask(GL_TRUE);
+}
+
+void Renderer::draw(double time, float frame, Vec3f follow) {
+  time_ = time;
+  glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
+  glViewport(0, 0, s_.width, s_.height);
+  glClearColor(0.55f, 0.68f, 0.80f, 1.f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDisable(GL_BLEND);
+  if (s_.depth_cues) {  // the sun's depth: legs and spheres
+    glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo_);
+    glViewport(0, 0, shadow_size_, shadow_size_);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    for (GLuint prog : {GLuint(prog_shadow_mesh_), GLuint(prog_shadow_sphere_)}) {
+      glUseProgram(prog);
+      glUniformMatrix4fv(glGetUniformLocation(prog, prog == prog_shadow_mesh_ ? "view" : "light_view"), 1, GL_FALSE,
+                         light_view_);
+      glUniformMatrix4fv(glGetUniformLocation(prog, prog == prog_shadow_mesh_ ? "proj" : "light_proj"), 1, GL_FALSE,
+                         light_proj_);
+    }
+    glUseProgram(prog_shadow_mesh_);
+    glBindVertexArray(vao_mesh_);
+    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(ntri_ * 3), GL_UNSIGNED_INT, nullptr);
+    glUseProgram(prog_shadow_sphere_);
+    glBindVertexArray(vao_sphere_);
+    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(n_));
+    glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
+    glViewport(0, 0, s_.width, s_.height);
+  }
+  for (const View& v : views()) draw_view(v, frame, follow);
+  glViewport(0, 0, s_.width, s_.height);
   if (samples_ > 1) {  // resolve: one colour a pixel, the mean of its samples
     glBindFramebuffer(GL_READ_FRAMEBUFFER, msaa_fbo_);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo_);
@@ -562,23 +590,38 @@ OverlayLayout Renderer::layout_overlay(Vec3f follow) const {
   const float pw = cw + 6 + lw, ph = std::max(ch, lh);
   // The corners it may take, each clear of the time and the colour legend; the one that
   // hides the least of the ice (the sheet's box, projected) wins, top right on a tie.
-  std::vector<std::array<float, 2>> pts;
-  for (int k = 0; k < 8; ++k)
-    pts.push_back(project(
-        {k & 1 ? scene_.hi.x : scene_.lo.x, k & 2 ? scene_.hi.y : scene_.lo.y, k & 4 ? scene_.hi.z : scene_.lo.z},
-        follow));
-  const auto ice = hull(pts);
+  // The sheet's box as each view shows it (clipped to its viewport by the test below).
+  const std::vector<View> vs = views();
+  std::vector<std::vector<std::array<float, 2>>> ice;
+  for (std::size_t vi = 0; vi < vs.size(); ++vi) {
+    std::vector<std::array<float, 2>> pts;
+    for (int k = 0; k < 8; ++k)
+      pts.push_back(project_in(
+          static_cast<int>(vi),
+          {k & 1 ? scene_.hi.x : scene_.lo.x, k & 2 ? scene_.hi.y : scene_.lo.y, k & 4 ? scene_.hi.z : scene_.lo.z},
+          follow));
+    ice.push_back(hull(pts));
+  }
+  auto over_ice = [&](float x, float y) {
+    for (std::size_t vi = 0; vi < vs.size(); ++vi) {
+      const View& v = vs[vi];
+      const float top = float(s_.height - v.y - v.h);
+      if (x >= v.x && x < v.x + v.w && y >= top && y < top + v.h) return in_convex(ice[vi], x, y);
+    }
+    return false;
+  };
   const float m = 10;
-  const std::array<std::array<float, 2>, 4> corners{
-      {{W - pw - m, m}, {W - pw - m, H - ph - m}, {m, L.time_box[3] + 6}, {m, L.color_legend[1] - ph - 6}}};
+  std::vector<std::array<float, 2>> corners{
+      {W - pw - m, m}, {W - pw - m, H - ph - m}, {m, L.time_box[3] + 6}, {m, L.color_legend[1] - ph - 6}};
+  if (s_.layout == Layout::kQuad) corners.push_back({m, 0.5f * H + 12 * sc});  // the side view's sky
   int best = 0;
   float best_hidden = 2.f;
-  for (int c = 0; c < 4; ++c) {
+  for (int c = 0; c < static_cast<int>(corners.size()); ++c) {
     const auto [x0, y0] = corners[c];
     if (y0 < 0 || y0 + ph > H || x0 < 0) continue;
     int hidden = 0;
     for (int i = 0; i < 24; ++i)
-      for (int j = 0; j < 12; ++j) hidden += in_convex(ice, x0 + pw * (i + 0.5f) / 24, y0 + ph * (j + 0.5f) / 12);
+      for (int j = 0; j < 12; ++j) hidden += over_ice(x0 + pw * (i + 0.5f) / 24, y0 + ph * (j + 0.5f) / 12);
     const float f = hidden / 288.f;
     if (f < best_hidden - 1e-6f) best = c, best_hidden = f;
   }
@@ -612,6 +655,19 @@ void Renderer::draw_overlay(double time, Vec3f follow) {
   layout_ = layout_overlay(follow);
   const OverlayLayout& L = layout_;
   const float sc = L.scale;
+  if (s_.layout == Layout::kQuad) {  // the views' borders and names (top centre of each)
+    const float W = float(s_.width), H = float(s_.height);
+    quad(0.5f * W - 1, 0, 0.5f * W + 1, H, {0, 0, 0, 0.8f});
+    quad(0, 0.5f * H - 1, W, 0.5f * H + 1, {0, 0, 0, 0.8f});
+    const char* names[] = {"top", "oblique", "side", "rear legs"};
+    const std::vector<View> vs = views();
+    for (std::size_t k = 0; k < vs.size() && k < 4; ++k) {
+      const float w = float(stb_easy_font_width(const_cast<char*>(names[k]))) * sc * 0.8f;
+      const float x = vs[k].x + 0.5f * (vs[k].w - w), y = float(s_.height - vs[k].y - vs[k].h) + 4;
+      quad(x - 4, y - 2, x + w + 4, y + 9 * sc, {0, 0, 0, 0.45f});
+      text(x, y, names[k], sc * 0.8f, white);
+    }
+  }
   char tbuf[64];
   std::snprintf(tbuf, sizeof tbuf, "t = %.2f s", time);
   quad(L.time_box[0], L.time_box[1], L.time_box[2], L.time_box[3], panel);
@@ -722,13 +778,15 @@ void Renderer::draw_overlay(double time, Vec3f follow) {
   glEnable(GL_DEPTH_TEST);
 }
 
-std::array<float, 2> Renderer::project(Vec3f p, Vec3f follow) const {
+std::array<float, 2> Renderer::project_in(int vi, Vec3f p, Vec3f follow) const {
+  const View vw = views().at(static_cast<std::size_t>(vi));
   float view[16], proj[16];
-  camera(view, proj, follow);
+  camera(vw, view, proj, follow);
   float v[4], c[4];
   for (int r = 0; r < 4; ++r) v[r] = view[r] * p.x + view[4 + r] * p.y + view[8 + r] * p.z + view[12 + r];
   for (int r = 0; r < 4; ++r) c[r] = proj[r] * v[0] + proj[4 + r] * v[1] + proj[8 + r] * v[2] + proj[12 + r] * v[3];
-  return {(c[0] / c[3] * 0.5f + 0.5f) * s_.width, (0.5f - c[1] / c[3] * 0.5f) * s_.height};
+  // Into the frame's pixels, rows from the top: the viewport's offset and size.
+  return {vw.x + (c[0] / c[3] * 0.5f + 0.5f) * vw.w, (s_.height - vw.y - vw.h) + (0.5f - c[1] / c[3] * 0.5f) * vw.h};
 }
 
 void Renderer::read(std::vector<std::uint8_t>& rgb) {

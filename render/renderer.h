@@ -29,7 +29,9 @@ struct MeshData {
 using ColorMode = render_contract::ColorMode;
 using Rect = std::array<float, 4>;  // x0, y0, x1, y1 in pixels from the top left  // what a particle's key holds
                                     // (sim/render_contract.h)
-enum class CameraPreset { kTop, kOblique, kSide, kLeg, kFollow, kPath };
+enum class CameraPreset { kTop, kOblique, kSide, kLeg, kFollow, kPath, kRearLegs };
+// One view filling the frame, or four: top, oblique, side and the rear legs close up.
+enum class Layout { kSingle, kQuad };
 
 struct CameraKey {
   double time;
@@ -38,10 +40,13 @@ struct CameraKey {
 
 ColorMode parse_color(const std::string& s);
 CameraPreset parse_camera(const std::string& s);
+Layout parse_layout(const std::string& s);
 
 struct SceneFrame {
   Vec3f lo, hi;                   // bounds of the ice sheet (initial), relative to the origin
   Vec3f focus;                    // the first leg's axis at the waterline (close-up camera)
+  Vec3f rear_focus;               // the rear legs' centre at the waterline (all legs but the front one)
+  float rear_span = 10.f;         // their spread (m), for the rear legs' close-up
   float water_level;              // relative z
   float seabed;                   // relative z
   std::vector<std::string> legs;  // names, for the chart
@@ -50,6 +55,7 @@ struct SceneFrame {
 struct RenderSettings {
   int width = 1280, height = 720;
   CameraPreset camera = CameraPreset::kOblique;
+  Layout layout = Layout::kSingle;
   ColorMode color = ColorMode::kBondState;
   std::array<float, 2> key_range{0.f, 1.f};  // fixed across frames
   float fade_frames = 8.f;                   // frames a just-broken bond stays visible
@@ -94,8 +100,16 @@ class Renderer {
   // Reads the frame (RGB, top row first) into `rgb` (width * height * 3).
   void read(std::vector<std::uint8_t>& rgb);
 
-  // Pixel (column, row from the top) where a point (relative to the origin) appears.
-  std::array<float, 2> project(Vec3f p, Vec3f follow = {0, 0, 0}) const;
+  // Pixel (column, row from the top) where a point (relative to the origin) appears, in the
+  // first view (single layout: the frame) or in view `v` of the layout.
+  std::array<float, 2> project(Vec3f p, Vec3f follow = {0, 0, 0}) const { return project_in(0, p, follow); }
+  std::array<float, 2> project_in(int v, Vec3f p, Vec3f follow = {0, 0, 0}) const;
+  // The layout's views: camera and viewport (pixels, GL's origin at the bottom left).
+  struct View {
+    CameraPreset camera;
+    int x, y, w, h;
+  };
+  std::vector<View> views() const;
 
   int width() const { return s_.width; }
   int height() const { return s_.height; }
@@ -105,7 +119,8 @@ class Renderer {
   const OverlayLayout& overlay_layout() const { return layout_; }
 
  private:
-  void camera(float view[16], float proj[16], Vec3f follow) const;
+  void camera(const View& v, float view[16], float proj[16], Vec3f follow) const;
+  void draw_view(const View& v, float frame, Vec3f follow);
   double time_ = 0;
   void draw_overlay(double time, Vec3f follow);
   OverlayLayout layout_overlay(Vec3f follow) const;

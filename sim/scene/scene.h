@@ -73,6 +73,7 @@ struct RenderDesc {
   int width = 1280, height = 720;
   double fps = 30.0;
   std::string camera = "oblique";    // a preset, or "path" for the keyframes
+  std::string layout = "single";     // single (the camera) | quad (top, oblique, side, rear legs)
   std::vector<CameraKey> keyframes;  // linear interpolation in time, held before and after
   std::string color = "bond_state";
   std::string format = "mp4";  // mp4 | png

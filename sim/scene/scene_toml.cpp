@@ -562,7 +562,8 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     if (r.width % 2 || r.height % 2) s.fail(s.node("width"), "width", "width and height must be even (H.264, yuv420p)");
     r.fps = s.num(
         "fps", 30.0, [](double v) { return v > 0 && v <= 240; }, "in (0, 240]");
-    r.camera = s.text("camera", "oblique", {"top", "oblique", "side", "leg", "follow", "path"});
+    r.camera = s.text("camera", "oblique", {"top", "oblique", "side", "leg", "rear_legs", "follow", "path"});
+    r.layout = s.text("layout", "single", {"single", "quad"});
     if (const toml::node* kn = s.node("keyframes")) {
       const toml::array* a = kn->as_array();
       if (!a) s.fail(kn, "keyframes", "expected an array of tables ([[render.keyframes]])");
@@ -722,6 +723,7 @@ std::string scene_to_toml(const SceneDesc& d) {
                                  {"height", r.height},
                                  {"fps", r.fps},
                                  {"camera", r.camera},
+                                 {"layout", r.layout},
                                  {"color", r.color},
                                  {"format", r.format},
                                  {"crf", r.crf},

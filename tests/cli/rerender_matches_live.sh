@@ -7,6 +7,8 @@
 # its bytes and by at least 60 dB PSNR. They cannot be identical to the bit: the snapshots
 # hold positions in Float32 (the live render packs them from double), which moves an edge
 # pixel by a level here and there.
+# Then: a second render of the same run takes a new name and leaves the first untouched;
+# --at peak:1 writes one still of the first leg's peak and a log; a bad --at is refused.
 set -eu
 icedem=$1
 scene=$2
@@ -45,4 +47,17 @@ import json, sys
 s = json.load(open(sys.argv[1]))
 assert s["broken_bonds"] > 0, "no bond broke: the test shows nothing about broken bonds"
 PY
-echo "PASS: $live frames, the re-render matches the live render"
+first=$(cat "$tmp/run"/render_oblique_bond_state_frames/*.png | md5sum)
+"$icedem" render "$tmp/run" --format png --width 160 --height 90 --fps 20 >"$tmp/render2.txt" 2>&1 ||
+  { cat "$tmp/render2.txt"; fail "the second icedem render failed"; }
+[ -d "$tmp/run/render_oblique_bond_state_2_frames" ] || fail "the second render did not take a new name"
+[ "$(cat "$tmp/run"/render_oblique_bond_state_frames/*.png | md5sum)" = "$first" ] ||
+  fail "the second render changed the first one's frames"
+[ -f "$tmp/run/render_oblique_bond_state_2.log" ] || fail "the second render kept no log"
+grep -q "renderer: " "$tmp/run/render_oblique_bond_state_2.log" || fail "the render log does not name the renderer"
+"$icedem" render "$tmp/run" --at peak:1 --width 160 --height 90 >"$tmp/still.txt" 2>&1 ||
+  { cat "$tmp/still.txt"; fail "icedem render --at peak:1 failed"; }
+ls "$tmp/run"/still_oblique_bond_state_peak_*_t*.png >/dev/null 2>&1 || fail "no still of the peak"
+if "$icedem" render "$tmp/run" --at soon >"$tmp/bad.txt" 2>&1; then fail "--at soon was accepted"; fi
+grep -q -- "--at soon" "$tmp/bad.txt" || { cat "$tmp/bad.txt"; fail "the refusal of --at soon does not name it"; }
+echo "PASS: $live frames, the re-render matches the live render; renders never overwrite, stills of a peak"

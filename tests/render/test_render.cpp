@@ -386,3 +386,31 @@ TEST_F(RenderTest, ShadowsAndTheWaterDepthTint) {
   EXPECT_LT(to_water(c_wet), 0.85 * to_water(c_dry)) << "dry " << c_dry[0] << "," << c_dry[1] << "," << c_dry[2]
                                                      << " wet " << c_wet[0] << "," << c_wet[1] << "," << c_wet[2];
 }
+
+// The quad layout shows four views of the same scene: the leg's steel in each quadrant (top,
+// oblique, side, the rear legs close up), and the chart placed where it hides the least ice.
+TEST_F(RenderTest, QuadLayoutShowsTheLegInEveryView) {
+  Patch p = make_patch();
+  p.scene.rear_focus = p.scene.focus;
+  RenderSettings s;
+  s.width = 640;
+  s.height = 360;
+  s.layout = Layout::kQuad;
+  Renderer r(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
+  r.upload(p.pos.data(), p.key.data(), p.bond.data());
+  for (int k = 0; k <= 100; ++k) r.add_chart_sample(0.1 * k, {1e6 * (1 + std::sin(0.5 * k))});
+  r.draw(10.0, 0.f, {0, 0, 0});
+  std::vector<std::uint8_t> rgb;
+  r.read(rgb);
+  ASSERT_EQ(r.views().size(), 4u);
+  for (int q = 0; q < 4; ++q) {
+    std::size_t yellow = 0;
+    for (int y = (q / 2) * 180; y < (q / 2 + 1) * 180; ++y)
+      for (int x = (q % 2) * 320; x < (q % 2 + 1) * 320; ++x) {
+        const auto c = pixel(rgb, 640, {float(x), float(y)});
+        yellow += c[0] > 120 && c[1] > 80 && c[2] < 70;
+      }
+    EXPECT_GT(yellow, 50u) << "quadrant " << q << " shows no leg";
+  }
+  EXPECT_LT(r.overlay_layout().hidden_ice, 0.05);
+}
