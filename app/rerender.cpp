@@ -1,6 +1,8 @@
 #include "app/rerender.h"
 
 #include <algorithm>
+#include <map>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
@@ -14,6 +16,7 @@
 #include "render/frame_sink.h"
 #include "render/renderer.h"
 #include "sim/io/run_output.h"
+#include "sim/physics/structure_contact.h"
 #include "sim/io/vtk_reader.h"
 #include "sim/io/vtk_writer.h"
 #include "app/video.h"
@@ -88,6 +91,41 @@ double peak_time(const std::vector<LoadSample>& loads, const std::vector<LegSpec
     if (s.legs[k].max_horizontal > best) best = s.legs[k].max_horizontal, t = s.time;
   if (best < 0) throw std::runtime_error("--at peak:" + which + ": loads.csv holds no samples");
   return t;
+}
+
+// Per particle: 1 when its floe (the snapshot's labels) touches two legs or more within
+// `reach` (the run's jam count: sim/backend/kernels/analysis.h, JamMark), the legs at rest.
+std::vector<int> jammed_particles(const Snapshot& s, const Structure& st, double radius, double reach) {
+  const std::size_t n = s.floe.size();
+  std::vector<int> out(n, 0);
+  if (st.legs.size() < 2) return out;
+  // Each leg's box, grown by the reach, to skip the members of legs far away.
+  std::vector<std::array<double, 6>> box(st.legs.size(), {1e300, 1e300, 1e300, -1e300, -1e300, -1e300});
+  for (const physics::Member& m : st.members) {
+    auto& b = box[m.leg];
+    const double g = std::max(m.r0, m.r1) + radius + reach;
+    for (const physics::Vec3& p : {m.a, m.b})
+      for (int c = 0; c < 3; ++c) {
+        const double v = c == 0 ? p.x : c == 1 ? p.y : p.z;
+        b[c] = std::min(b[c], v - g), b[3 + c] = std::max(b[3 + c], v + g);
+      }
+  }
+  std::map<long long, int> floe_legs;
+  std::vector<int> legs(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const physics::Vec3 x{s.x[3 * i], s.x[3 * i + 1], s.x[3 * i + 2]};
+    for (const physics::Member& m : st.members) {
+      const auto& b = box[m.leg];
+      if (x.x < b[0] || x.y < b[1] || x.z < b[2] || x.x > b[3] || x.y > b[4] || x.z > b[5]) continue;
+      if (physics::member_contact(m, {0, 0, 0}, x, radius + reach).mode != physics::kNoContact) legs[i] |= 1 << m.leg;
+    }
+    if (legs[i]) floe_legs[static_cast<long long>(s.floe[i])] |= legs[i];
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto it = floe_legs.find(static_cast<long long>(s.floe[i]));
+    if (it != floe_legs.end()) out[i] = __builtin_popcount(static_cast<unsigned>(it->second)) >= 2;
+  }
+  return out;
 }
 
 int rerender(const RerenderOptions& o) {
@@ -216,10 +254,12 @@ int rerender(const RerenderOptions& o) {
         if (snap.lines[2 * k] != s0.bonds[k].i || snap.lines[2 * k + 1] != s0.bonds[k].j)
           throw std::runtime_error(files[f] + ": bond " + std::to_string(k) +
                                    " joins other particles than the scene's");
+    // As the live film: 0.25 R of reach (app/run_session.cpp), a negative radius when jammed.
+    const std::vector<int> jammed = jammed_particles(snap, d.structure, 0.5 * sp.diameter, 0.125 * sp.diameter);
     for (std::size_t i = 0; i < s0.size(); ++i) {
       for (int c = 0; c < 3; ++c)
         pos[4 * i + c] = float(snap.x[3 * i + c] - (c == 0 ? origin.x : c == 1 ? origin.y : origin.z));
-      pos[4 * i + 3] = float(0.5 * sp.diameter);
+      pos[4 * i + 3] = float((jammed[i] ? -0.5 : 0.5) * sp.diameter);
       const double sx = snap.v[3 * i], sy = snap.v[3 * i + 1], sz = snap.v[3 * i + 2];
       key[i] = rs.color == render::ColorMode::kBondState ? float(snap.damage[i])
                : rs.color == render::ColorMode::kFloe    ? float(snap.floe[i])

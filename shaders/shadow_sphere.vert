@@ -9,7 +9,7 @@ out float v_center_z;
 void main() {
   const vec2 corner[4] = vec2[](vec2(-1, -1), vec2(1, -1), vec2(-1, 1), vec2(1, 1));
   vec4 c = light_view * vec4(pos_radius.xyz, 1.0);
-  v_radius = pos_radius.w;
+  v_radius = abs(pos_radius.w);
   v_offset = corner[gl_VertexID] * v_radius;
   v_center_z = c.z;
   gl_Position = light_proj * vec4(c.xy + v_offset, c.z + v_radius, 1.0);

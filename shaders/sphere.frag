@@ -5,6 +5,7 @@ in vec3 v_center;
 in float v_radius;
 in vec3 v_quad;
 in float v_key;
+flat in int v_jammed;
 uniform mat4 proj;
 uniform int color_mode;  // 0 bond state (damage), 1 floe, 2 speed, 3 depth
 uniform vec2 key_range;  // fixed range of the key across frames
@@ -40,6 +41,8 @@ void main() {
   float rim = pow(1.0 - max(dot(n, -d), 0.0), 3.0);
   // Darken towards the silhouette: edges of floes stay legible (a cheap occlusion term).
   vec3 col = base * (0.35 + 0.65 * diff * sunlight(p, 0.002)) * (1.0 - 0.35 * rim);
+  // A floe touching two legs or more (jamming): turquoise, strongest at the rim (an outline).
+  if (v_jammed == 1) col = mix(col, vec3(0.0, 0.85, 0.75), 0.45 + 0.5 * rim);
   col = through_water(col, p);
   frag = vec4(col, 1.0);
 }

@@ -16,8 +16,9 @@ enum class ColorMode : int {
 };
 
 // Layout of the render buffers written by Stepper::pack_render: pos_radius holds
-// kPosRadiusFloats floats a particle (x, y, z relative to `origin`, radius), key one float a
-// particle, bond_state one float a bond (bond_code).
+// kPosRadiusFloats floats a particle (x, y, z relative to `origin`, radius; the radius
+// negated while the particle's floe touches two legs or more, at the latest jam count: the
+// film highlights it), key one float a particle, bond_state one float a bond (bond_code).
 inline constexpr int kPosRadiusFloats = 4;
 struct RenderBuffers {
   float* pos_radius;

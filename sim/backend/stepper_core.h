@@ -116,7 +116,7 @@ class StepperCore final : public Stepper {
   void pack_render(const RenderPack& r) override {
     const int* floe =
         r.mode == render_contract::ColorMode::kFloe ? analysis_.label_floes(particles_.bond_view()) : analysis_.floes();
-    render_.pack(r, particles_.view(), particles_.bond_view(), floe, p_);
+    render_.pack(r, particles_.view(), particles_.bond_view(), floe, analysis_.jammed(), p_);
   }
   void pack_render_host(std::vector<float>& pos, std::vector<float>& key, std::vector<float>& bonds,
                         physics::Vec3 origin, render_contract::ColorMode mode, float frame) override {

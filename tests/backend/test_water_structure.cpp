@@ -363,6 +363,10 @@ TEST_P(LegTest, JamCountsFloesOnTwoLegsAndIceBetweenThem) {
     EXPECT_EQ(j.largest_jam, static_cast<long long>(s.size()));
     EXPECT_EQ(j.zone_particles, static_cast<long long>(inside));
     EXPECT_EQ(j.zone_broken, 0);
+    // The film highlights the jammed floe: every particle's radius is packed negated.
+    std::vector<float> pos, key, bonds;
+    st->pack_render_host(pos, key, bonds, {0, 0, 0}, render_contract::ColorMode::kBondState, 0.f);
+    for (std::size_t i = 0; i < s.size(); ++i) ASSERT_LT(pos[4 * i + 3], 0.f) << "particle " << i;
   }
   HostState broken = s;
   for (auto& b : broken.bond_state) b.status = physics::kBondBroken;
@@ -372,4 +376,8 @@ TEST_P(LegTest, JamCountsFloesOnTwoLegsAndIceBetweenThem) {
   EXPECT_EQ(j.jam_particles, 0);
   EXPECT_EQ(j.zone_particles, static_cast<long long>(inside));
   EXPECT_EQ(j.zone_broken, static_cast<long long>(inside));
+  // Floes of one particle each touch one leg at most: none is highlighted.
+  std::vector<float> pos, key, bonds;
+  st->pack_render_host(pos, key, bonds, {0, 0, 0}, render_contract::ColorMode::kBondState, 0.f);
+  for (std::size_t i = 0; i < broken.size(); ++i) ASSERT_GT(pos[4 * i + 3], 0.f) << "particle " << i;
 }

@@ -414,3 +414,18 @@ TEST_F(RenderTest, QuadLayoutShowsTheLegInEveryView) {
   }
   EXPECT_LT(r.overlay_layout().hidden_ice, 0.05);
 }
+
+// A particle packed with a negative radius (its floe touches two legs or more) is drawn in
+// the jamming highlight (turquoise), its neighbour with the same key in the ramp's colour.
+TEST_F(RenderTest, JammedFloesAreHighlighted) {
+  Patch p = make_patch();
+  p.pos[4 * 0 + 3] = -p.pos[4 * 0 + 3];
+  Renderer* r = nullptr;
+  std::unique_ptr<Renderer> keep;
+  const auto rgb = render(p, CameraPreset::kTop, 0.f, &r, &keep);
+  const auto jam = pixel(rgb, 320, r->project({p.pos[0], p.pos[1], p.pos[2] + 0.1f}));
+  const auto plain = pixel(rgb, 320, r->project({p.pos[4 * 6], p.pos[4 * 6 + 1], p.pos[4 * 6 + 2] + 0.1f}));
+  EXPECT_GT(jam[1], jam[0] + 60) << jam[0] << "," << jam[1] << "," << jam[2];
+  EXPECT_GT(jam[2], jam[0] + 40);
+  EXPECT_LT(std::abs(plain[1] - plain[0]), 40) << "the unjammed particle is not the ramp's whitish blue";
+}

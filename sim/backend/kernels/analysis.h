@@ -112,4 +112,16 @@ struct JamFloes {
   }
 };
 
+// Per particle, after JamFloes: 1 when its floe touches two legs or more (the film's highlight).
+struct JamFlag {
+  const int* floe;
+  const int* floe_legs;
+  int* jammed;
+  ICEDEM_HD void operator()(int i) const {
+    int legs = floe_legs[floe[i]], count = 0;
+    for (; legs; legs &= legs - 1) ++count;
+    jammed[i] = count >= 2;
+  }
+};
+
 }  // namespace icedem::kernels

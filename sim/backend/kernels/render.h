@@ -13,7 +13,8 @@ struct PackRender {
   ParticleView p;
   BondView b;
   render_contract::RenderBuffers out;
-  const int* floe;  // kFloe
+  const int* floe;    // kFloe
+  const int* jammed;  // per particle, 1: its floe touches two legs or more (null: none known)
   Vec3 origin;
   double radius, soft_ratio, level;
   render_contract::ColorMode mode;
@@ -26,7 +27,7 @@ struct PackRender {
       pr[0] = static_cast<float>(x.x);
       pr[1] = static_cast<float>(x.y);
       pr[2] = static_cast<float>(x.z);
-      pr[3] = static_cast<float>(radius);
+      pr[3] = static_cast<float>(jammed && jammed[k] ? -radius : radius);  // render_contract: < 0 jammed
       float v = 0.f;
       if (mode == ColorMode::kBondState) {
         for_each_bond(b, k, [&](int bond, int) { v = fmaxf(v, bond_damage(b.load(bond), soft_ratio)); });

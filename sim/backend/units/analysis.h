@@ -44,6 +44,9 @@ class Analysis {
     return out;
   }
   const int* floes() { return floe_.data(); }
+  // Per particle, from the latest jam count: 1 when its floe touched two legs or more (null
+  // before the first count).
+  const int* jammed() const { return jammed_.size() ? jammed_.data() : nullptr; }
 
   JamStats jam_stats(const std::vector<std::pair<double, double>>& zone, double reach, kernels::ParticleView pv,
                      const kernels::BondView& b, const kernels::StructureView& s, double radius) {
@@ -66,6 +69,8 @@ class Analysis {
     exec_.for_each(n_, kernels::JamMark{pv, b, s, z, radius, floe_.data(), floe_legs_.data(), floe_size_.data(),
                                         jam_counters_.data()});
     exec_.for_each(n_, kernels::JamFloes{floe_.data(), floe_legs_.data(), floe_size_.data(), jam_counters_.data()});
+    jammed_.resize(n_);
+    exec_.for_each(n_, kernels::JamFlag{floe_.data(), floe_legs_.data(), jammed_.data()});
     std::vector<int> c;
     jam_counters_.download(c);
     JamStats js;
@@ -78,13 +83,14 @@ class Analysis {
   }
 
   std::size_t device_bytes() const {
-    return floe_.bytes() + floe_changed_.bytes() + floe_legs_.bytes() + floe_size_.bytes() + jam_counters_.bytes();
+    return floe_.bytes() + floe_changed_.bytes() + floe_legs_.bytes() + floe_size_.bytes() + jam_counters_.bytes() +
+           jammed_.bytes();
   }
 
  private:
   Exec& exec_;
   int n_;
-  Buf<int> floe_, floe_changed_, floe_legs_, floe_size_, jam_counters_;
+  Buf<int> floe_, floe_changed_, floe_legs_, floe_size_, jam_counters_, jammed_;
 };
 
 }  // namespace icedem::units

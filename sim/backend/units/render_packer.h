@@ -18,11 +18,12 @@ class RenderPacker {
   explicit RenderPacker(Exec& exec) : exec_(exec) {}
 
   void pack(const RenderPack& r, kernels::ParticleView pv, const kernels::BondView& b, const int* floe,
-            const physics::SimParams& p) {
+            const int* jammed, const physics::SimParams& p) {
     exec_.for_each(std::max(pv.n, b.n), kernels::PackRender{pv,
                                                             b,
                                                             {r.pos_radius, r.key, r.bond_state},
                                                             floe,
+                                                            jammed,
                                                             r.origin,
                                                             p.particle.radius,
                                                             p.bond.soft_ratio,
