@@ -10,7 +10,7 @@ qs=${1:-out/quickstart}
 jt=${2:-out/jackup-truss-1s}
 mkdir -p media
 ffmpeg -loglevel error -y -ss 5 -i "$qs/video.mp4" -frames:v 1 -vf scale=960:-2 -q:v 3 media/quickstart-5s.jpg
-build/app/icedem render "$qs" --camera top --color floe --width 960 --height 540 --format mp4 >/dev/null
+build/app/icedem render "$qs" --camera top --color floe --width 960 --height 540 --format mp4 --force >/dev/null  # this script's own render, remade
 ffmpeg -loglevel error -y -ss 5.5 -i "$qs/render_top_floe.mp4" -frames:v 1 -q:v 3 media/quickstart-floes-top.jpg
 ffmpeg -loglevel error -y -i "$qs/video.mp4" -vf scale=640:-2 -c:v libx264 -crf 28 -preset slow -an \
   -movflags +faststart media/quickstart.mp4
