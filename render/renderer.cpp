@@ -733,7 +733,7 @@ void Renderer::draw_overlay(double time, Vec3f follow) {
       char b[32];
       std::snprintf(b, sizeof b, "%.0f", f / 1e3);
       const float tw = float(stb_easy_font_width(b)) * ts;
-      text(P[0] - tw - 3, py(f) - 3.5f * ts, b, ts, white);
+      if (f > 0) text(P[0] - tw - 3, py(f) - 3.5f * ts, b, ts, white);  // 0: the time axis' corner
     }
     const double tstep = tick_step(t1 - t0, 5);
     for (double t = std::ceil(t0 / tstep) * tstep; t <= t1 + 1e-9; t += tstep) {
