@@ -11,11 +11,10 @@
 // slides past, so a member's mean load points up to 40 degrees to one side, and which side
 // follows the lattice's position across the leg. Measured (2026-12-17, CPU, 4 members):
 // deviations +32, +39, -11, -7 degrees at 0 degrees, ensemble means +7.9, +8.0, +8.8 degrees at
-// 0, 30, 45 (standard error 12 degrees); the drift's own 5 degrees would take about 100
-// members (docs/validation.md). Each angle runs kMembers members with the lattice moved as
-// `icedem run --members` moves it, its position across stratified over the period of the
-// rows (one member in each quarter) and along drawn from a fixed seed, the same members at
-// every angle; each member's direction is printed.
+// 0, 30, 45 (standard errors 12.9, 10.5, 12.3; the test passes, 11 min on 2 cores); the drift's own 5 degrees would
+// take about 100 members (docs/validation.md). Each angle runs kMembers members with the lattice moved as `icedem run
+// --members` moves it, its position across stratified over the period of the rows (one member in each quarter) and
+// along drawn from a fixed seed, the same members at every angle; each member's direction is printed.
 #include <gtest/gtest.h>
 
 #include <cmath>
