@@ -64,12 +64,15 @@ Snapshot read_snapshot(const std::string& file) {
 
 }  // namespace
 
-// A name in `dir` not yet taken: base + ext, else base_2 + ext, base_3 + ext, ...
-// (`force`: base + ext, whether or not it exists).
-fs::path free_name(const fs::path& dir, const std::string& base, const std::string& ext, bool force) {
-  if (force || !fs::exists(dir / (base + ext))) return dir / (base + ext);
+// A stem in `dir` whose output (stem + ext) and log (stem + ".log") are both free: base,
+// else base_2, base_3, ... (`force`: base, whether or not they exist).
+std::string free_stem(const fs::path& dir, const std::string& base, const std::string& ext, bool force) {
+  auto taken = [&](const std::string& stem) {
+    return fs::exists(dir / (stem + ext)) || fs::exists(dir / (stem + ".log"));
+  };
+  if (force || !taken(base)) return base;
   for (int k = 2;; ++k)
-    if (const fs::path p = dir / (base + "_" + std::to_string(k) + ext); !fs::exists(p)) return p;
+    if (const std::string stem = base + "_" + std::to_string(k); !taken(stem)) return stem;
 }
 
 // The time of the largest horizontal load of leg `which` (a name or a 1-based number).
@@ -222,11 +225,9 @@ int rerender(const RerenderOptions& o) {
   const bool one = still < files.size();
   const std::string base = (one ? "still_" : "render_") + (r.layout == "quad" ? std::string("quad") : r.camera) + "_" +
                            r.color + (one ? "_" + still_what : "");
-  const fs::path target = free_name(dir, base, one ? ".png" : r.format == "png" ? "_frames" : ".mp4", o.force);
-  const std::string stem =
-      target.filename().string().substr(0, target.filename().string().size() - (one                 ? 4
-                                                                                : r.format == "png" ? 7
-                                                                                                    : 4));
+  const std::string ext = one ? ".png" : r.format == "png" ? "_frames" : ".mp4";
+  const std::string stem = free_stem(dir, base, ext, o.force);
+  const fs::path target = dir / (stem + ext);
   std::ofstream log(dir / (stem + ".log"));
   if (!log) {
     std::cerr << "icedem render: cannot write " << (dir / (stem + ".log")).string() << "\n";
