@@ -49,6 +49,11 @@ add_custom_target(icedem_commit_stamp ALL
   COMMENT "Stamping the git commit")
 
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>)
+# sqrt and friends need not set errno, and no code traps on floating-point exceptions: the
+# square roots of the force pass become single instructions, and the bond law's selects may
+# compute both sides, so that its loop vectorises (kernels::ParticleStep::block). Neither
+# option changes a result.
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno> $<$<COMPILE_LANGUAGE:CXX>:-fno-trapping-math>)
 # CI builds with warnings as errors (scripts/test.sh); a user's build only reports them.
 option(ICEDEM_WERROR "Treat compiler warnings as errors" OFF)
 if(ICEDEM_WERROR)

@@ -256,26 +256,27 @@ class StepperCore final : public Stepper {
   void particle_step(double dt, bool record, int parts) {
     const kernels::ParticleView pv = particles_.view();
     const kernels::BondView bv = particles_.bond_view();
-    exec_.for_each(pv.n, kernels::ParticleStep{pv,
-                                               bv,
-                                               list_.view(),
-                                               structures_.view(record),
-                                               p_.bond,
-                                               p_.contact,
-                                               p_.structure,
-                                               p_.water,
-                                               p_.step.gravity,
-                                               p_.particle.mass,
-                                               p_.particle.inertia,
-                                               p_.particle.radius,
-                                               p_.step.damp_lin,
-                                               p_.step.damp_rot,
-                                               p_.step.edge_stiffness,
-                                               p_.step.edge_damping_ratio,
-                                               anchor_shift_,
-                                               drive_now(),
-                                               dt,
-                                               parts});
+    exec_.for_each_block(pv.n, kernels::ParticleStep{pv,
+                                                     bv,
+                                                     list_.view(),
+                                                     structures_.view(record),
+                                                     p_.bond,
+                                                     p_.contact,
+                                                     p_.structure,
+                                                     p_.water,
+                                                     p_.step.gravity,
+                                                     p_.particle.mass,
+                                                     p_.particle.inertia,
+                                                     p_.particle.radius,
+                                                     p_.step.damp_lin,
+                                                     p_.step.damp_rot,
+                                                     p_.step.edge_stiffness,
+                                                     p_.step.edge_damping_ratio,
+                                                     anchor_shift_,
+                                                     drive_now(),
+                                                     dt,
+                                                     parts,
+                                                     physics::pulverised_depth(p_.particle.radius)});
     if ((parts & kernels::kPartBonds) && bv.n) exec_.for_each(pv.n, kernels::BondGather{pv, bv});
     list_.swap_springs();
     kick_pending_ = dt > 0;

@@ -31,8 +31,20 @@ struct BondForce {
 // crushed through, it is pulverised ice: its bonds break, it touches neither steel nor ice,
 // and its mass floats on with the water forces.
 constexpr double kMaxCrush = 1.0;
+// The smallest float not below t: for a float x, x >= t holds exactly when
+// x >= float_at_least(t), so that a float is held to a double bound in single precision
+// (and a loop over floats keeps masks of their width).
+ICEDEM_HD ICEDEM_INLINE float float_at_least(double t) {
+  const float f = static_cast<float>(t);
+  return static_cast<double>(f) < t ? nextafterf(f, 3.0e38f) : f;
+}
+// A particle is pulverised once its crushed depth reaches kMaxCrush R (to a part in 1e6).
 ICEDEM_HD ICEDEM_INLINE bool pulverised(float crush, double radius) {
   return static_cast<double>(crush) >= kMaxCrush * radius * (1.0 - 1e-6);
+}
+// The same bound as a float: pulverised(c, radius) == (c >= pulverised_depth(radius)).
+ICEDEM_HD ICEDEM_INLINE float pulverised_depth(double radius) {
+  return float_at_least(kMaxCrush * radius * (1.0 - 1e-6));
 }
 // Where the spring k (N/m) on `overlap` (m) would push harder than cap (N, > 0), the contact
 // crushes: `overlap` is cut to cap / k and the excess is returned, half of it for each
@@ -55,10 +67,12 @@ struct Kin {
 // F = K1 delta for r <= 1; on the softening branch the envelope is
 // F_env = F_max (delta_f - delta)/(delta_f - delta_crit) (eq. 1 with delta_f = soft_ratio
 // delta_crit), and unloading/reloading follow the secant F = (F_env(delta_max)/delta_max) delta.
+// The bond law below is written without branches (every case computed, the one that applies
+// selected), so that the CPU's loop over a block of bonds becomes vector code; the selected
+// arithmetic is that of each case alone, so no result depends on it.
 ICEDEM_HD ICEDEM_INLINE double softening_factor(double r_max, double soft_ratio) {
-  if (r_max <= 1.0) return 1.0;
-  if (r_max >= soft_ratio) return 0.0;
-  return (soft_ratio - r_max) / ((soft_ratio - 1.0) * r_max);
+  const double secant = (soft_ratio - r_max) / ((soft_ratio - 1.0) * r_max);
+  return r_max <= 1.0 ? 1.0 : (r_max >= soft_ratio ? 0.0 : secant);
 }
 
 // Normal force envelope of eq. (1) in units of F_max, for a monotonic opening r.
@@ -78,16 +92,20 @@ ICEDEM_HD ICEDEM_INLINE double bond_damage_factor(double rn_max, double rs_max, 
 // Normal force of the contact law on a pair at distance `len` closing at -vn with the
 // dashpot c (N s/m): k_c overlap - c v_n, clipped at zero and at the crushing force, as a
 // tension along n (<= 0: a push). The overlap is beyond the pair's crushed depths `crushed`;
-// `crush` receives each particle's share of the crushing (crush_excess). A compressed bond
-// pushes at least this much (docs/model.md, "Bonds in compression").
+// `crush` receives each particle's share of the crushing (crush_excess; 0 when the pair is
+// apart). A compressed bond pushes at least this much (docs/model.md, "Bonds in compression").
 ICEDEM_HD ICEDEM_INLINE float contact_floor(const BondParams& p, double len, float vn, float c, float crushed,
                                             float& crush) {
-  double overlap = p.contact_reach - static_cast<double>(crushed) - len;
-  if (overlap <= 0.0) return 0.f;
-  crush = static_cast<float>(0.5 * crush_excess(p.contact_kn, p.crush_force, overlap));
-  float push = static_cast<float>(p.contact_kn * overlap) - c * vn;
-  if (p.crush_force > 0.0 && push > static_cast<float>(p.crush_force)) push = static_cast<float>(p.crush_force);
-  return push > 0.f ? -push : 0.f;
+  const double overlap = p.contact_reach - static_cast<double>(crushed) - len;
+  const double cap = p.crush_force, k = p.contact_kn;
+  // crush_excess without its branch: beyond the cap the overlap is cut to cap / k (k > 0, so
+  // a crushing pair touches).
+  const bool crushing = (cap > 0.0) & (k * overlap > cap);
+  const double acting = crushing ? cap / k : overlap;
+  crush = crushing ? static_cast<float>(0.5 * (overlap - cap / k)) : 0.f;
+  float push = static_cast<float>(k * acting) - c * vn;
+  push = (cap > 0.0) & (push > static_cast<float>(cap)) ? static_cast<float>(cap) : push;
+  return (overlap > 0.0) & (push > 0.f) ? -push : 0.f;
 }
 
 // True when a compressed bond of normal stiffness k_bond (N/m, damage included) is softer
@@ -96,7 +114,10 @@ ICEDEM_HD ICEDEM_INLINE bool compression_by_contact(const BondParams& p, double 
   return k_bond < p.contact_kn * (1.0 - 1e-6);
 }
 
-// Advance bond history by one step and return the forces (units: N, N m).
+ICEDEM_HD ICEDEM_INLINE float larger(float a, float b) { return a > b ? a : b; }
+
+// One step of a bond that holds at its start (status intact or softening): the forces it
+// applies (units: N, N m) and its new history `next`, status included.
 // rest: rest length L0 (m); a, b: particles i and j with half-step velocities; dt: s;
 // crushed: the sum of the two particles' crushed depths (m), for the contact law's floor.
 // Normal displacement is total, |x_j - x_i| - L0 in double (it is a small difference of
@@ -105,10 +126,12 @@ ICEDEM_HD ICEDEM_INLINE bool compression_by_contact(const BondParams& p, double 
 // the bond's arithmetic (directions, increments, forces) is single precision, which is also
 // the precision of the stored history and of the returned forces.
 // Each spring has a dashpot in parallel (p.damp_*), scaled by the same damage factor.
-ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, BondState& s, const Kin& a,
-                                              const Kin& b, double dt, float crushed = 0.f) {
-  BondForce out{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, 0.f};
-  if (s.status == kBondBroken) return out;
+// Written without branches (each case computed, the one that applies selected, masks of the
+// width of the data), so that the CPU's loop over a block of bonds becomes vector code
+// (kernels::ParticleStep::block); the selected arithmetic is that of the case alone.
+ICEDEM_HD ICEDEM_INLINE BondForce bond_law_holding(const BondParams& p, double rest, const BondState& s,
+                                                   BondState& next, const Kin& a, const Kin& b, double dt,
+                                                   float crushed) {
   const Vec3 dd = b.x - a.x;
   const double len = norm(dd);
   const float dn = static_cast<float>(len - rest);
@@ -133,8 +156,8 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, 
   us = us - dot(us, n) * n;
   tb = tb - dot(tb, n) * n;
   const float us1 = norm(us), tb1 = norm(tb);
-  if (us1 > 0.f) us = (us0 / us1) * us;
-  if (tb1 > 0.f) tb = (tb0 / tb1) * tb;
+  us = select(us1 > 0.f, (us0 / us1) * us, us);
+  tb = select(tb1 > 0.f, (tb0 / tb1) * tb, tb);
   us = us + h * vt;
   tb = tb + (dth - dtwist * n);
   const float tw = s.twist + dtwist;
@@ -145,20 +168,12 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, 
   const float rt = (dn + R * tbn) * kn / static_cast<float>(p.sigma_t);
   const float rc = (-dn + R * tbn) * kn / static_cast<float>(p.sigma_c);
   const float rs = (usn + R * fabsf(tw)) * ks / static_cast<float>(p.tau);
-  const float rn_max = fmaxf(s.rn_max, fmaxf(rt, rc));
-  const float rs_max = fmaxf(s.rs_max, rs);
-  s.shear = us;
-  s.bend = tb;
-  s.twist = tw;
-  s.rn_max = rn_max;
-  s.rs_max = rs_max;
-  if (rn_max >= p.soft_ratio || rs_max >= p.soft_ratio) {
-    // The pair goes on as a contact from the next step; this step it already pushes as one.
-    s.status = kBondBroken;
-    out.force_i = contact_floor(p, len, vn, static_cast<float>(p.contact_damp_n), crushed, out.crush) * n;
-    return out;
-  }
-  s.status = (rn_max > 1.f || rs_max > 1.f) ? kBondSoftening : kBondIntact;
+  const float rn_max = larger(s.rn_max, larger(rt, rc));
+  const float rs_max = larger(s.rs_max, rs);
+  // At delta_f the pair goes on as a contact from the next step; this step it already pushes
+  // as one (the contact floor alone, no shear, no moments).
+  const float breaking = float_at_least(p.soft_ratio);
+  const bool breaks = (rn_max >= breaking) | (rs_max >= breaking);
   const float D = static_cast<float>(bond_damage_factor(rn_max, rs_max, p.soft_ratio));
 
   // Normal: tension pulls i towards j. In compression the pair follows the stiffer of the
@@ -167,18 +182,40 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, 
   // to the contact's with the damage, so that neither the switch nor the break steps the force.
   const float k_bond = D * kn * static_cast<float>(p.area);
   const float c_bond = D * static_cast<float>(p.damp_n);
-  const float fn =
-      dn < 0.f && compression_by_contact(p, k_bond)
-          ? contact_floor(p, len, vn, c_bond + (1.f - D) * static_cast<float>(p.contact_damp_n), crushed, out.crush)
-          : k_bond * dn + c_bond * vn;
+  const bool by_contact = breaks | ((dn < 0.f) & compression_by_contact(p, k_bond));
+  const float c_floor =
+      breaks ? static_cast<float>(p.contact_damp_n) : c_bond + (1.f - D) * static_cast<float>(p.contact_damp_n);
+  float crush = 0.f;
+  const float floor = contact_floor(p, len, vn, c_floor, crushed, crush);
+  const float fn = by_contact ? floor : k_bond * dn + c_bond * vn;
   const Vec3f f_n = fn * n;
   const Vec3f f_s = D * ((ks * static_cast<float>(p.area)) * us + static_cast<float>(p.damp_s) * vt);
   const Vec3f m_b = D * ((kn * static_cast<float>(p.inertia)) * tb + static_cast<float>(p.damp_b) * wbend);
   const Vec3f m_t = (D * (ks * static_cast<float>(p.polar) * tw + static_cast<float>(p.damp_t) * wtw)) * n;
   const Vec3f r_fs = cross(ra, f_s);  // r_j = -r_i, so r_j x (-f_s) = r_i x f_s
-  out.force_i = f_n + f_s;
-  out.torque_i = r_fs + m_b + m_t;
-  out.torque_j = r_fs - m_b - m_t;
+  const Vec3f zero{0.f, 0.f, 0.f};
+  BondForce out;
+  out.force_i = select(breaks, f_n, f_n + f_s);
+  out.torque_i = select(breaks, zero, r_fs + m_b + m_t);
+  out.torque_j = select(breaks, zero, r_fs - m_b - m_t);
+  out.crush = by_contact ? crush : 0.f;
+  next.shear = us;
+  next.bend = tb;
+  next.twist = tw;
+  next.rn_max = rn_max;
+  next.rs_max = rs_max;
+  next.status = breaks ? kBondBroken : ((rn_max > 1.f) | (rs_max > 1.f) ? kBondSoftening : kBondIntact);
+  return out;
+}
+
+// Advance bond history by one step and return the forces: bond_law_holding for a bond that
+// holds; a bond already broken gets no force and keeps its state.
+ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, BondState& s, const Kin& a,
+                                              const Kin& b, double dt, float crushed = 0.f) {
+  if (s.status == kBondBroken) return BondForce{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, 0.f};
+  BondState next;
+  const BondForce out = bond_law_holding(p, rest, s, next, a, b, dt, crushed);
+  s = next;
   return out;
 }
 

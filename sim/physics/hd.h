@@ -6,5 +6,7 @@
 #define ICEDEM_INLINE __forceinline__
 #else
 #define ICEDEM_HD
-#define ICEDEM_INLINE inline
+// Forced on the host too: the force pass's loops then see the laws whole, and what depends
+// only on the parameters is computed once a loop rather than once a bond.
+#define ICEDEM_INLINE inline __attribute__((always_inline))
 #endif

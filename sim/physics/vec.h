@@ -52,6 +52,8 @@ ICEDEM_HD ICEDEM_INLINE Vec3f cross(Vec3f a, Vec3f b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 ICEDEM_HD ICEDEM_INLINE float norm(Vec3f a) { return sqrtf(dot(a, a)); }
+// a where c holds, else b, component by component (no branch: loops over them vectorise).
+ICEDEM_HD ICEDEM_INLINE Vec3f select(bool c, Vec3f a, Vec3f b) { return {c ? a.x : b.x, c ? a.y : b.y, c ? a.z : b.z}; }
 
 // Unit quaternion (w, x, y, z) for particle orientation.
 struct Quat {

@@ -10,11 +10,15 @@
 //   returns only cap^2 / (2 k_n) of the work (a thrown sphere's rebound energy);
 // - velocity Verlet (half_kick, drift) keeps a linear spring's energy within (w dt)^2 / 4 of
 //   its start over one period and closes the orbit to within (w dt)^2; fixed, driven and
-//   held-z particles obey their flags.
+//   held-z particles obey their flags;
+// - a float is held to a double bound in single precision without changing a verdict:
+//   x >= t exactly when x >= float_at_least(t), for bounds that are and are not floats and
+//   for the floats next to them (the bond law's break test and the pulverised test use it).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "sim/core/material.h"
 #include "sim/physics/bond_law.h"
@@ -256,6 +260,27 @@ TEST(ContactLaw, CrushingCapsThePairForceAndSplitsTheDepth) {
       physics::contact_update(cp, r, h, Kin{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}},
                               Kin{{2 * r - (ci + cj) - 1e-4, 0, 0}, {0, 0, 0}, {0, 0, 0}}, 1e-5, ci + cj);
   EXPECT_NEAR(-touch.force_i.x, cp.kn * 1e-4, 1e-3 * cp.kn * 1e-4);
+}
+
+TEST(FloatBound, FloatAtLeastKeepsEveryComparison) {
+  std::vector<double> bounds = {1.5, 1.0, 0.125 * (1.0 - 1e-6), 0.25 * (1.0 - 1e-6), 1.0 / 3.0, 1e-7, 7.3e4};
+  for (int k = 1; k < 200; ++k) bounds.push_back(std::ldexp(1.0 + k * 0.0123456789, (k % 40) - 20));
+  int checked = 0;
+  for (double t : bounds) {
+    const float b = physics::float_at_least(t);
+    ASSERT_GE(static_cast<double>(b), t) << t;
+    ASSERT_LT(static_cast<double>(std::nextafter(b, 0.f)), t) << t;  // the smallest such float
+    const float c = static_cast<float>(t);
+    for (float x : {c, std::nextafter(c, 0.f), std::nextafter(c, 1e30f), b, std::nextafter(b, 0.f)}) {
+      EXPECT_EQ(static_cast<double>(x) >= t, x >= b) << "x " << x << " t " << t;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 5 * static_cast<int>(bounds.size()));
+  // The pulverised test in both forms, at the bound of a 0.125 m particle.
+  const float at = physics::pulverised_depth(0.125);
+  EXPECT_TRUE(physics::pulverised(at, 0.125));
+  EXPECT_FALSE(physics::pulverised(std::nextafter(at, 0.f), 0.125));
 }
 
 TEST(Integrator, SpringEnergyOverOnePeriod) {

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "sim/backend/kernels/views.h"
+#include "sim/backend/kernels/integrate.h"
 #include "sim/backend/stepper.h"
 
 namespace icedem::cpu {
@@ -52,6 +52,37 @@ struct Exec {
     kernels::check_functor<F>();
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < n; ++i) f(i);
+  }
+
+  // The functor's block(i0, i1, scratch) over blocks of kBlock items, each thread with its
+  // own scratch for the bonds a block owns (`bonds_of(i0, i1)`); the block form lets the
+  // compiler vectorise the bond law across bonds (kernels::ParticleStep::block).
+  template <class F>
+  void for_each_block(int n, const F& f) {
+    kernels::check_functor<F>();
+    constexpr int kBlock = 256;
+    const int blocks = (n + kBlock - 1) / kBlock;
+#pragma omp parallel
+    {
+      std::vector<kernels::BondForce> law, out;
+      std::vector<float> next;
+      std::vector<int> next_status;
+      // Blocks differ in cost (broken bonds are computed as contacts): taken as they come.
+#pragma omp for schedule(dynamic, 4)
+      for (int q = 0; q < blocks; ++q) {
+        const int i0 = q * kBlock, i1 = std::min(n, i0 + kBlock);
+        const int need = f.bonds_of(i0, i1);
+        if (static_cast<int>(out.size()) < need) {
+          law.resize(need);
+          out.resize(need);
+          next.resize(static_cast<std::size_t>(need) * fields::kBondStateFloats);
+          next_status.resize(need);
+        }
+        kernels::BondBlockScratch w{law.data(), next.data(), next_status.data(), out.data(),
+                                    static_cast<int>(out.size())};
+        f.block(i0, i1, w);
+      }
+    }
   }
 
   // Stable sort of (key, value) by key: equal keys keep their input order, as CUB's radix sort.

@@ -58,6 +58,12 @@ struct Exec {
     ICEDEM_CUDA_CHECK(cudaGetLastError());
   }
 
+  // A thread an item: the functor's operator() (its GPU form; the CPU runs its block form).
+  template <class F>
+  void for_each_block(int n, const F& f) {
+    for_each(n, f);
+  }
+
   void sort_pairs(const unsigned* keys_in, unsigned* keys_out, const int* vals_in, int* vals_out, int n, int key_bits) {
     std::size_t need = 0;
     ICEDEM_CUDA_CHECK(
