@@ -70,8 +70,12 @@ set -e
 "$icedem" run "$scene" --out "$tmp/long" "${common[@]}" --set time.duration=0.9 >/dev/null
 "$icedem" run --resume "$tmp/straight" --duration 0.9 --backend cpu >"$tmp/ext.out" &
 pid=$!
-for _ in $(seq 300); do grep -q "t = 0\.[67]" "$tmp/ext.out" 2>/dev/null && break; sleep 0.05; done
-gone=1; [ -e "$tmp/straight/summary.json" ] && gone=0
+# Watched while the run lasts (not at a progress line: a fast run may end between the two).
+gone=0
+while kill -0 $pid 2>/dev/null; do
+  [ -e "$tmp/straight/summary.json" ] || { gone=1; break; }
+  sleep 0.01
+done
 wait $pid
 [ $gone -eq 1 ] || fail "the earlier summary.json stayed while the run was continued"
 same_run "$tmp/long" "$tmp/straight"

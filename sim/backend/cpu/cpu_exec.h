@@ -57,29 +57,31 @@ struct Exec {
   // The functor's block(i0, i1, scratch) over blocks of kBlock items, each thread with its
   // own scratch for the bonds a block owns (`bonds_of(i0, i1)`); the block form lets the
   // compiler vectorise the bond law across bonds (kernels::ParticleStep::block).
+  // Compiled twice, for AVX2 and for any x86-64, the loader picking the machine's (GCC's
+  // function multiversioning). AVX2 brings no fused multiply-add, so both give the same bits.
   template <class F>
-  void for_each_block(int n, const F& f) {
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+  __attribute__((target_clones("avx2", "default")))
+#endif
+  void
+  for_each_block(int n, const F& f) {
     kernels::check_functor<F>();
     constexpr int kBlock = 256;
     const int blocks = (n + kBlock - 1) / kBlock;
 #pragma omp parallel
     {
-      std::vector<kernels::BondForce> law, out;
-      std::vector<float> next;
-      std::vector<int> next_status;
+      std::vector<float> out;
+      std::vector<int> held;
       // Blocks differ in cost (broken bonds are computed as contacts): taken as they come.
 #pragma omp for schedule(dynamic, 4)
       for (int q = 0; q < blocks; ++q) {
         const int i0 = q * kBlock, i1 = std::min(n, i0 + kBlock);
         const int need = f.bonds_of(i0, i1);
-        if (static_cast<int>(out.size()) < need) {
-          law.resize(need);
-          out.resize(need);
-          next.resize(static_cast<std::size_t>(need) * fields::kBondStateFloats);
-          next_status.resize(need);
+        if (static_cast<int>(held.size()) < need) {
+          held.resize(need);
+          out.resize(static_cast<std::size_t>(kernels::BondBlockScratch::kForceFloats) * need);
         }
-        kernels::BondBlockScratch w{law.data(), next.data(), next_status.data(), out.data(),
-                                    static_cast<int>(out.size())};
+        kernels::BondBlockScratch w{held.data(), out.data(), static_cast<int>(held.size())};
         f.block(i0, i1, w);
       }
     }

@@ -41,14 +41,31 @@ struct KickDrift {
   }
 };
 
-// A CPU thread's scratch for ParticleStep::block: for each bond of the block the law's
-// forces and new history as if it held, and the bond's outcome.
+// A CPU thread's scratch for ParticleStep::block, row by row (field c of the block's bond q
+// at [c * capacity + q], as BondView).
 struct BondBlockScratch {
-  BondForce* law;
-  float* next;       // kBondStateFloats x capacity
-  int* next_status;  // capacity
-  BondForce* out;
+  static constexpr int kForceFloats = 10;  // force_i, torque_i, torque_j, crush
+  int* held;                               // capacity: the bond held at the start; then, that it was settled by the law
+  float* out;                              // kForceFloats x capacity: the bond's forces
   int capacity;
+
+  ICEDEM_HD ICEDEM_INLINE static void put(float* rows, int cap, int q, const BondForce& f) {
+    rows[q] = f.force_i.x;
+    rows[cap + q] = f.force_i.y;
+    rows[2 * cap + q] = f.force_i.z;
+    rows[3 * cap + q] = f.torque_i.x;
+    rows[4 * cap + q] = f.torque_i.y;
+    rows[5 * cap + q] = f.torque_i.z;
+    rows[6 * cap + q] = f.torque_j.x;
+    rows[7 * cap + q] = f.torque_j.y;
+    rows[8 * cap + q] = f.torque_j.z;
+    rows[9 * cap + q] = f.crush;
+  }
+  ICEDEM_HD ICEDEM_INLINE static BondForce get(const float* rows, int cap, int q) {
+    return BondForce{Vec3f{rows[q], rows[cap + q], rows[2 * cap + q]},
+                     Vec3f{rows[3 * cap + q], rows[4 * cap + q], rows[5 * cap + q]},
+                     Vec3f{rows[6 * cap + q], rows[7 * cap + q], rows[8 * cap + q]}, rows[9 * cap + q]};
+  }
 };
 
 // What each part of ParticleStep computes; all on in a run, masked only by the profiler.
@@ -192,56 +209,76 @@ struct ParticleStep {
   // block's bonds. The same functions compute the same bonds as operator(), so both forms
   // give the same bits.
   int bonds_of(int i0, int i1) const { return (parts & kPartBonds) ? b.own_start[i1] - b.own_start[i0] : 0; }
-  void block(int i0, int i1, BondBlockScratch& w) const {
-    BondForce* __restrict out = w.out;
+  // Inlined into each of the CPU's builds of its caller (cpu::Exec::for_each_block).
+  __attribute__((always_inline)) inline void block(int i0, int i1, BondBlockScratch& w) const {
+    const int cap = w.capacity;
+    const int k0 = b.own_start[i0], k1 = b.own_start[i1];
     if (parts & kPartBonds) {
-      const int k0 = b.own_start[i0], k1 = b.own_start[i1];
-      // The law for every bond as if it held, into the scratch. A copy of the views that the
-      // stores below cannot reach (they could alias *this), so that they stay in registers.
+      // The law for every bond as if it held. A bond that holds and goes on holding (most
+      // of them) is settled here: its new history stored, its forces taken. The others keep
+      // their history for the pass below. A copy of the views that the stores cannot reach
+      // (they could alias *this), so that they stay in registers.
       {
         const ParticleStep step = *this;
-        BondForce* __restrict law = w.law;
-        float* __restrict next = w.next;
-        int* __restrict next_status = w.next_status;
-        const int cap = w.capacity;
-        // The loop writes only bond k's scratch, and reads particles and bonds it never writes.
+        float* __restrict settled = w.out;
+        int* __restrict held = w.held;
+        const Vec3f zero{0.f, 0.f, 0.f};
+        // Whether each bond held at the start, as ints: the loop below then combines masks of
+        // its floats' width only (a mask of the statuses' bytes would stop the vectoriser).
+        for (int k = k0; k < k1; ++k) held[k - k0] = step.b.status[k] != physics::kBondBroken;
+          // The loop writes only bond k's rows and scratch, and reads particles it never writes.
 #if !defined(__CUDACC__)
 #pragma GCC ivdep
 #endif
         for (int k = k0; k < k1; ++k) {
+          const int q = k - k0;
           const int i = step.b.bi[k], j = step.b.bj[k];
-          BondState st = step.b.load(k);
+          const BondState st = step.b.load(k);
           BondState nx;
-          law[k - k0] = step.bond_law(k, i, j, step.kin(i), step.kin(j), st, nx);
-          int c = 0;
-#define ICEDEM_KEEP_FLOAT(member) next[(c++) * cap + (k - k0)] = nx.member;
-          ICEDEM_BOND_STATE_FLOATS(ICEDEM_KEEP_FLOAT)
-#undef ICEDEM_KEEP_FLOAT
-          next_status[k - k0] = nx.status;
+          const BondForce l = step.bond_law(k, i, j, step.kin(i), step.kin(j), st, nx);
+          // What bond_step makes of a bond not pulverised that held and still holds.
+          const bool keep = (held[q] != 0) & (nx.status != physics::kBondBroken) & !(step.dust(i) | step.dust(j));
+          held[q] = keep;
+          BondState kept;
+          kept.shear = physics::select(keep, nx.shear, st.shear);
+          kept.bend = physics::select(keep, nx.bend, st.bend);
+          kept.twist = keep ? nx.twist : st.twist;
+          kept.rn_max = keep ? nx.rn_max : st.rn_max;
+          kept.rs_max = keep ? nx.rs_max : st.rs_max;
+          kept.status = keep ? nx.status : st.status;
+          step.b.store(k, kept);
+          BondForce o;
+          o.force_i = physics::select(keep, l.force_i, zero);
+          o.torque_i = physics::select(keep, l.torque_i, zero);
+          o.torque_j = physics::select(keep, l.torque_j, zero);
+          o.crush = keep ? l.crush : 0.f;
+          BondBlockScratch::put(settled, cap, q, o);
+          step.b.store_partner(k, partner_share(o));
         }
       }
-      // Then each bond's outcome, in bond order, from the law's result where it holds.
+      // Then the rest, in bond order, as the GPU computes them: bonds that break now, broken
+      // ones (contacts) and pulverised ones. The law, where bond_step asks for it, gives the
+      // bits it gave above.
       for (int k = k0; k < k1; ++k) {
-        const int i = b.bi[k], j = b.bj[k];
-        BondState st = b.load(k);
         const int q = k - k0;
-        out[q] = bond_step(i, j, kin(i), kin(j), st, [&](BondState& nx) {
-          int c = 0;
-#define ICEDEM_TAKE_FLOAT(member) nx.member = w.next[(c++) * w.capacity + q];
-          ICEDEM_BOND_STATE_FLOATS(ICEDEM_TAKE_FLOAT)
-#undef ICEDEM_TAKE_FLOAT
-          nx.status = static_cast<unsigned char>(w.next_status[q]);
-          return w.law[q];
-        });
+        if (w.held[q]) continue;
+        const int i = b.bi[k], j = b.bj[k];
+        const Kin self = kin(i), other = kin(j);
+        BondState st = b.load(k);
+        const BondState start = st;
+        const BondForce o =
+            bond_step(i, j, self, other, st, [&](BondState& nx) { return bond_law(k, i, j, self, other, start, nx); });
+        BondBlockScratch::put(w.out, cap, q, o);
         b.store(k, st);
-        b.store_partner(k, partner_share(out[q]));
+        b.store_partner(k, partner_share(o));
       }
     }
     for (int i = i0; i < i1; ++i) {
       Vec3 f{0, 0, 0}, t{0, 0, 0};
       float grow = 0.f;
       if (parts & kPartBonds)
-        for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k) add_own_share(out[k - b.own_start[i0]], f, t, grow);
+        for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k)
+          add_own_share(BondBlockScratch::get(w.out, cap, k - k0), f, t, grow);
       after_bonds(i, kin(i), f, t, grow);
     }
   }
