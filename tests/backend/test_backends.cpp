@@ -6,11 +6,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <set>
 #include <utility>
 #include <vector>
 
+#include "sim/backend/cpu/cpu_exec.h"
 #include "sim/backend/stepper.h"
 #include "sim/core/bench_sheet.h"
 #include "sim/core/material.h"
@@ -470,6 +472,46 @@ TEST(CpuVsCuda, TornSheetAgreesAfter1000Steps) {
   EXPECT_GT(broken, 0u) << "the comparison should exercise fracture";
   std::printf("cpu vs cuda: %zu particles, max |dx| %.3e m (largest displacement %.3e m), %zu broken bonds\n", a.size(),
               worst, moved, broken);
+}
+
+// The CPU computes the force pass in blocks (the bond law vectorised across a block's bonds,
+// then the breaking, broken and pulverised bonds in bond order); the GPU a particle at a
+// time. On a torn sheet, with bonds softening and breaking and broken ones acting as
+// contacts, the two forms give the same bits: positions, velocities, spins and every bond's
+// history after 1000 steps. (With one OpenMP thread or two: neither form's sums depend on the
+// schedule.)
+TEST(CpuForcePass, BlocksGiveTheBitsOfTheParticleForm) {
+  BenchSheet b = make_bench_sheet(10000);
+  HostState blocks = b.state, particles = b.state;
+  auto run = [&](bool in_blocks, HostState& out) {
+    cpu::Exec::force_pass_in_blocks = in_blocks;
+    auto st = make_stepper(Backend::kCpu, b.state, b.params);
+    st->step(1000);
+    st->download(out);
+    cpu::Exec::force_pass_in_blocks = true;
+  };
+  run(true, blocks);
+  run(false, particles);
+  std::size_t differ = 0, broken = 0, softening = 0;
+  for (std::size_t i = 0; i < blocks.size(); ++i)
+    differ += std::memcmp(&blocks.x[i], &particles.x[i], sizeof(Vec3)) != 0 ||
+              std::memcmp(&blocks.v[i], &particles.v[i], sizeof(Vec3)) != 0 ||
+              std::memcmp(&blocks.w[i], &particles.w[i], sizeof(Vec3)) != 0;
+  EXPECT_EQ(differ, 0u) << "particles whose state differs between the two forms";
+  std::size_t bonds_differ = 0;
+  for (std::size_t k = 0; k < blocks.bonds.size(); ++k) {
+    const physics::BondState &p = blocks.bond_state[k], &q = particles.bond_state[k];
+    bonds_differ += p.status != q.status || std::memcmp(&p.shear, &q.shear, sizeof(p.shear)) != 0 ||
+                    std::memcmp(&p.bend, &q.bend, sizeof(p.bend)) != 0 || p.twist != q.twist || p.rn_max != q.rn_max ||
+                    p.rs_max != q.rs_max;
+    broken += p.status == physics::kBondBroken;
+    softening += p.status == physics::kBondSoftening;
+  }
+  EXPECT_EQ(bonds_differ, 0u) << "bonds whose history differs between the two forms";
+  EXPECT_GT(broken, 50u) << "the comparison should exercise fracture and broken-bond contacts";
+  EXPECT_GT(softening, 0u) << "the comparison should exercise softening";
+  std::printf("blocks vs particles: %zu particles, %zu bonds (%zu broken, %zu softening), identical\n", blocks.size(),
+              blocks.bonds.size(), broken, softening);
 }
 
 // The tangential spring of a contact is carried across neighbour-list rebuilds: two pressed

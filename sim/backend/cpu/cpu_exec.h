@@ -54,6 +54,10 @@ struct Exec {
     for (int i = 0; i < n; ++i) f(i);
   }
 
+  // Whether for_each_block runs the block form (the CPU's) or a particle at a time (the
+  // GPU's form); a test holds the two to the same bits.
+  static inline bool force_pass_in_blocks = true;
+
   // The functor's block(i0, i1, scratch) over blocks of kBlock items, each thread with its
   // own scratch for the bonds a block owns (`bonds_of(i0, i1)`); the block form lets the
   // compiler vectorise the bond law across bonds (kernels::ParticleStep::block).
