@@ -176,7 +176,7 @@ struct ParticleStep {
   }
   // Everything but the bonds, after them (in this order, so that the sums do not depend on
   // how the bonds were computed).
-  ICEDEM_HD void after_bonds(int i, const Kin& self, Vec3 f, Vec3 t, float grow) const {
+  ICEDEM_HD ICEDEM_INLINE void after_bonds(int i, const Kin& self, Vec3 f, Vec3 t, float grow) const {
     if (parts & kPartContacts) contacts(i, self, f, t, grow);
     if ((parts & kPartStructure) && s.n_members > 0) structure_force(s, sp, radius, self, p.crush[i], grow, f, t);
     if (grow > 0.f) p.crush_step[i] = grow;  // zero otherwise since the kick (KickDrift)
