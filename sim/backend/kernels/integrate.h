@@ -45,8 +45,9 @@ struct KickDrift {
 // at [c * capacity + q], as BondView).
 struct BondBlockScratch {
   static constexpr int kForceFloats = 10;  // force_i, torque_i, torque_j, crush
-  int* held;                               // capacity: the bond held at the start; then, that it was settled by the law
-  float* out;                              // kForceFloats x capacity: the bond's forces
+  // capacity: the bond held at the start of the step; then, that the vector loop settled it
+  int* held;
+  float* out;  // kForceFloats x capacity: the bond's forces
   int capacity;
 
   ICEDEM_HD ICEDEM_INLINE static void put(float* rows, int cap, int q, const BondForce& f) {
@@ -203,11 +204,11 @@ struct ParticleStep {
   }
 
   // The CPU's form (cpu::Exec::for_each_block): the particles [i0, i1) together. First the
-  // bond law over all the bonds they own in one loop without branches, which the compiler
-  // turns into vector code; then, one by one, the bonds acting as contacts; then each
-  // particle's sums, in the order of operator(). `out` holds a BondForce for each of the
-  // block's bonds. The same functions compute the same bonds as operator(), so both forms
-  // give the same bits.
+  // bond law over all the bonds they own, in one loop without branches that the compiler
+  // turns into vector code; then, in bond order, the bonds that break, have broken or are
+  // pulverised; then each particle's sums, in the order of operator(). The same functions
+  // compute the same bonds as operator(), so both forms give the same bits
+  // (CpuForcePass.BlocksGiveTheBitsOfTheParticleForm).
   int bonds_of(int i0, int i1) const { return (parts & kPartBonds) ? b.own_start[i1] - b.own_start[i0] : 0; }
   // Inlined into each of the CPU's builds of its caller (cpu::Exec::for_each_block).
   __attribute__((always_inline)) inline void block(int i0, int i1, BondBlockScratch& w) const {
