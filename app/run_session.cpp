@@ -386,11 +386,15 @@ class RunSession {
     broken_ = st_->broken_bonds();
     const double wall = std::chrono::duration<double>(now - t0_).count();
     const double sps = (done_ - done0_) / wall;
-    char line[256];
+    char line[320];
+    // The rate is this command's average so far; the wall time and the list builds (over the
+    // whole run) let scripts/rate-plot.sh draw the rate and the builds interval by interval.
     std::snprintf(line, sizeof line,
-                  "t = %.3f / %.3f s (%5.1f%%)  %.0f steps/s  %.3g particle-steps/s  ETA %s  broken bonds %zu",
+                  "t = %.3f / %.3f s (%5.1f%%)  %.0f steps/s  %.3g particle-steps/s  ETA %s  broken bonds %zu  "
+                  "wall %.3f s  list builds %lld",
                   st_->time(), d_.time.duration, 100.0 * done_ / total_, sps, sps * double(sim_.state.size()),
-                  io::format_duration((total_ - done_) / sps).c_str(), broken_);
+                  io::format_duration((total_ - done_) / sps).c_str(), broken_, wall,
+                  static_cast<long long>(st_->list_stats().rebuilds));
     if (tty_) {
       std::printf("\r%s\033[K", line);
     } else {
@@ -423,6 +427,7 @@ class RunSession {
     // Neighbour-list builds over the whole run (steps per build: how fast the fastest particles move).
     const ListStats ls_list = st_->list_stats();
     summary["list_builds"] = ls_list.rebuilds;
+    summary["list_builds_per_simulated_s"] = st_->time() > 0 ? double(ls_list.rebuilds) / st_->time() : 0.0;
     summary["list_pairs_last_build"] = ls_list.list_slots;
     const io::LoadSummary ls = io::summarise(loads_->all(), d_.structure.legs, sample_dt);
     const std::string jam_line = add_load_summary(summary, d_, ls, jam_writer_ ? &jam_writer_->all() : nullptr,

@@ -58,6 +58,8 @@ add_test(NAME cli.restart COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/restart.sh ${I
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 add_test(NAME cli.sweep_2x2 COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep.sh ${ICEDEM_BIN}
          ${PROJECT_SOURCE_DIR}/scenes/quickstart.toml)
+add_test(NAME cli.rate_plot COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/rate_plot.sh ${ICEDEM_BIN}
+         ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml ${PROJECT_SOURCE_DIR}/scripts/rate-plot.sh)
 add_test(NAME cli.ensemble COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/ensemble.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 add_test(NAME cli.jam_shielding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/jam_shielding.sh ${ICEDEM_BIN}
@@ -70,7 +72,7 @@ add_test(NAME cli.rerender_matches_live COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 set_tests_properties(cli.rerender_matches_live PROPERTIES LABELS "cli;gl")
 set_tests_properties(cli.behaviour_unchanged cli.bad_scenes cli.data_safety cli.kill_recording cli.vtk_output cli.run_outputs cli.restart cli.sweep_2x2
-                     cli.jam_shielding cli.ensemble PROPERTIES LABELS cli)
+                     cli.jam_shielding cli.ensemble cli.rate_plot PROPERTIES LABELS cli)
 
 # Renderer (label gl): needs an EGL context; llvmpipe is enough.
 add_executable(icedem_render_tests render/test_render.cpp)
