@@ -9,6 +9,7 @@ force=${2:-}
 log="$run/log.txt"
 summary="$run/summary.json"
 [ -f "$log" ] || { echo "rate-plot: $log: no such file (not a run folder?)" >&2; exit 2; }
+[ -f "$run/.icedem-run" ] || { echo "rate-plot: $run/.icedem-run: no such file (writes only into a run folder icedem made)" >&2; exit 2; }
 [ -f "$summary" ] || { echo "rate-plot: $summary: no such file (the run has not written its summary)" >&2; exit 2; }
 csv="$run/rate.csv"
 png="$run/rate.png"
@@ -20,6 +21,8 @@ num() { sed -n "s/.*\"$1\": *\([-0-9.eE+]*\).*/\1/p" "$summary" | head -1; }
 dt=$(num dt_s)
 particles=$(num particles)
 [ -n "$dt" ] && [ -n "$particles" ] || { echo "rate-plot: $summary lacks dt_s or particles" >&2; exit 2; }
+tmp=$(mktemp "$run/.rate.csv.XXXXXX")  # a name of its own, removed unless it becomes rate.csv
+trap 'rm -f "$tmp"' EXIT
 # Progress lines: "t = T / D s (...) ... wall W s  list builds L". An interval whose wall time
 # does not grow (a resumed command restarts its clock) is left out.
 awk -v dt="$dt" -v n="$particles" '
@@ -31,10 +34,10 @@ awk -v dt="$dt" -v n="$particles" '
     if (have && w > w0 && t > t0)
       printf "%.4f,%.4g,%.4g\n", t, n * (t - t0) / dt / (w - w0), (l - l0) / (t - t0)
     t0 = t; w0 = w; l0 = l; have = 1
-  }' "$log" >"$csv.tmp"
-rows=$(($(wc -l <"$csv.tmp") - 1))
-[ "$rows" -ge 1 ] || { rm -f "$csv.tmp"; echo "rate-plot: $log has fewer than two progress lines with wall time and list builds" >&2; exit 2; }
-mv "$csv.tmp" "$csv"
+  }' "$log" >"$tmp"
+rows=$(($(wc -l <"$tmp") - 1))
+[ "$rows" -ge 1 ] || { echo "rate-plot: $log has fewer than two progress lines with wall time and list builds" >&2; exit 2; }
+mv "$tmp" "$csv"
 gnuplot <<GP
 set terminal pngcairo size 900,600 font ",10"
 set output "$png"

@@ -5,8 +5,9 @@
 # - scripts/rate-plot.sh turns them into rate.csv and rate.png: one row per progress interval
 #   after the first, rates positive, and builds per simulated second whose sum over the
 #   intervals' lengths is the builds counted between the first and last progress lines;
-# - it refuses to replace its own outputs without --force (exit 2, files untouched) and names
-#   the missing file of a folder that is not a run.
+# - it refuses to replace its own outputs without --force (exit 2, files untouched), names
+#   the missing file of a folder that is not a run, writes nothing into a folder without
+#   icedem's run marker, and leaves no temporary file behind.
 set -eu
 icedem=$1
 scene=$2
@@ -47,4 +48,12 @@ msg=$("$plot" "$tmp/empty" 2>&1)
 rc=$?
 set -e
 [ $rc -eq 2 ] && grep -q "log.txt: no such file" <<<"$msg" || fail "a folder without a run gave $rc: $msg"
+cp "$tmp/r/log.txt" "$tmp/r/summary.json" "$tmp/empty/"
+set +e
+msg=$("$plot" "$tmp/empty" 2>&1)
+rc=$?
+set -e
+[ $rc -eq 2 ] && grep -q ".icedem-run: no such file" <<<"$msg" && [ ! -e "$tmp/empty/rate.csv" ] ||
+  fail "a folder icedem did not make gave $rc: $msg"
+ls -A "$tmp/r" | grep -q "^\.rate\.csv\." && fail "a temporary file stayed in the run folder"
 echo "PASS: rate-plot of $lines progress lines, $rows intervals"
