@@ -149,6 +149,7 @@ int collect_ensemble(const std::string& dir_s) {
   // members.csv: member, offset_along_m, offset_across_m (written before the members ran).
   std::vector<std::string> names;
   std::map<std::string, std::pair<std::string, std::string>> offsets;
+  bool floes_vary = false;  // a broken ice field: each member's floes drawn from its own seed
   {
     std::ifstream in(dir / "members.csv");
     if (!in) {
@@ -157,6 +158,7 @@ int collect_ensemble(const std::string& dir_s) {
     }
     std::string line;
     std::getline(in, line);
+    floes_vary = line.find(",floe_seed") != std::string::npos;
     while (std::getline(in, line)) {
       std::stringstream ss(line);
       std::string m, a, c;
@@ -215,15 +217,19 @@ int collect_ensemble(const std::string& dir_s) {
   std::vector<std::string> distinct_fronts = fronts;
   std::sort(distinct_fronts.begin(), distinct_fronts.end());
   distinct_fronts.erase(std::unique(distinct_fronts.begin(), distinct_fronts.end()), distinct_fronts.end());
-  json e = {{"members", names.size()},
-            {"members_ok", ok},
-            {"members_without_summary", failed},
-            {"perturbation",
-             "each member's ice lattice moved by sheet.offset_along in (-D, 0] and sheet.offset_across in "
-             "[-sqrt(3) D / 2, sqrt(3) D / 2), uniform (one period of the packing); nothing else differs"},
-            {"interval", "95% confidence interval of the ensemble mean: mean +- t_0.975(n - 1) std / sqrt(n)"},
-            {"front_legs", distinct_fronts},
-            {"quantities", quantities}};
+  json e = {
+      {"members", names.size()},
+      {"members_ok", ok},
+      {"members_without_summary", failed},
+      {"perturbation",
+       std::string("each member's ice lattice moved by sheet.offset_along in (-D, 0] and sheet.offset_across "
+                   "in [-sqrt(3) D / 2, sqrt(3) D / 2), uniform (one period of the packing)") +
+           (floes_vary ? "; the floes of member k drawn with sheet.floes.seed = the scene's seed + k (members.csv)"
+                       : "") +
+           "; nothing else differs"},
+      {"interval", "95% confidence interval of the ensemble mean: mean +- t_0.975(n - 1) std / sqrt(n)"},
+      {"front_legs", distinct_fronts},
+      {"quantities", quantities}};
   if (distinct_fronts.size() > 1)
     e["front_legs_note"] = "the members' front legs (first contact) differ; each ratio is to its member's front leg";
   // ensemble.csv: one row per member, then mean, std and the interval's ends.
@@ -300,12 +306,16 @@ int run_ensemble(const EnsembleOptions& o) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const double D = d.sheet.spec.diameter;
   std::ostringstream members_csv;
-  members_csv << "member,offset_along_m,offset_across_m\n";
+  // A broken ice field also draws each member's floes anew: seed = the scene's + k.
+  const bool floes = d.sheet.floes.enabled;
+  members_csv << "member,offset_along_m,offset_across_m" << (floes ? ",floe_seed" : "") << "\n";
   std::vector<std::pair<double, double>> offset(o.members);
   for (int k = 0; k < o.members; ++k) {
     // along in (-D, 0] (upstream), across in [-sqrt(3) D / 2, sqrt(3) D / 2).
     offset[k] = {-unit(rng) * D, (unit(rng) - 0.5) * std::sqrt(3.0) * D};
-    members_csv << member_name(k) << "," << number(offset[k].first) << "," << number(offset[k].second) << "\n";
+    members_csv << member_name(k) << "," << number(offset[k].first) << "," << number(offset[k].second);
+    if (floes) members_csv << "," << d.sheet.floes.seed + k;
+    members_csv << "\n";
   }
   // The ensemble's scene as run (with --duration), to know an ensemble to continue.
   scene::SceneDesc as_run = d;
@@ -370,6 +380,7 @@ int run_ensemble(const EnsembleOptions& o) {
       args.insert(args.end(),
                   {"--set", "sheet.offset_along=" + number(offset[k].first), "--set",
                    "sheet.offset_across=" + number(offset[k].second), "--out", dir.string(), "--backend", r.backend});
+      if (floes) args.insert(args.end(), {"--set", "sheet.floes.seed=" + std::to_string(d.sheet.floes.seed + k)});
       if (r.duration > 0) args.insert(args.end(), {"--duration", number(r.duration)});
       if (!r.only_leg.empty()) args.insert(args.end(), {"--only-leg", r.only_leg});
       if (r.lead > 0) args.insert(args.end(), {"--lead", number(r.lead)});

@@ -210,6 +210,10 @@ class RunSession {
                d_.structure.legs.size() == 1 ? " leg" : " legs", ", dt ", p_.step.dt, " s, duration ", d_.time.duration,
                " s");
     log_->line("search grid ", grid_description(sim_));
+    if (const FloeFieldResult& f = sim_.floes; f.floes > 0)
+      log_->line("broken ice: ", f.floes, " floes, concentration ", f.concentration, ", mean floe area ", f.mean_area,
+                 " m^2 away from the region's edges, thickness ", f.thickness_mean, " m on average (", f.layers_min,
+                 "-", f.layers_max, " layers)");
     for (const auto& w : sim_.warnings) log_->line("warning: ", w);
   }
 
@@ -434,6 +438,18 @@ class RunSession {
                                                   jams_.interval, zone_, p_.particle.mass);
     if (!jam_line.empty()) log_->line(jam_line);
     summary["floes"] = floes();
+    if (const FloeFieldResult& f = sim_.floes; f.floes > 0) {
+      const FloeFieldSpec& fs = d_.sheet.floes;
+      summary["ice_field"] = {{"floes_at_start", f.floes},
+                              {"concentration", f.concentration},
+                              {"concentration_asked", fs.concentration},
+                              {"mean_floe_area_m2", f.mean_area},
+                              {"mean_floe_area_asked_m2", M_PI * fs.mean_diameter * fs.mean_diameter / 4.0},
+                              {"gap_from_cell_edge_m", f.gap},
+                              {"thickness_mean_m", f.thickness_mean},
+                              {"layers_min", f.layers_min},
+                              {"layers_max", f.layers_max}};
+    }
     summary["physical_sanity"] = sanity();
     if (!sim_.warnings.empty()) summary["warnings"] = sim_.warnings;
     io::write_file_atomic(out_ / "summary.json", summary.dump(2) + "\n");

@@ -1,5 +1,6 @@
 add_library(icedem_sim STATIC
   core/host_state.cpp
+  core/floe_field.cpp
   core/material.cpp
   core/sheet_builder.cpp
   core/bench_sheet.cpp

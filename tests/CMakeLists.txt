@@ -9,6 +9,7 @@ add_executable(icedem_tests
   unit/test_calibration.cpp
   unit/test_search_grid.cpp
   unit/test_floe_sizes.cpp
+  unit/test_floe_field.cpp
   unit/test_vtk_io.cpp
   backend/test_backends.cpp
   backend/test_water_structure.cpp
@@ -62,6 +63,8 @@ add_test(NAME cli.rate_plot COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/rate_plot.sh
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml ${PROJECT_SOURCE_DIR}/scripts/rate-plot.sh)
 add_test(NAME cli.ensemble COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/ensemble.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
+add_test(NAME cli.pack_ice COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/pack_ice.sh ${ICEDEM_BIN}
+         ${PROJECT_SOURCE_DIR}/scenes/pack-small.toml)
 add_test(NAME cli.jam_shielding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/jam_shielding.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/two_legs.toml)
 add_test(NAME cli.behaviour_unchanged COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/behaviour_unchanged.sh ${ICEDEM_BIN}
@@ -72,7 +75,7 @@ add_test(NAME cli.rerender_matches_live COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 set_tests_properties(cli.rerender_matches_live PROPERTIES LABELS "cli;gl")
 set_tests_properties(cli.behaviour_unchanged cli.bad_scenes cli.data_safety cli.kill_recording cli.vtk_output cli.run_outputs cli.restart cli.sweep_2x2
-                     cli.jam_shielding cli.ensemble cli.rate_plot PROPERTIES LABELS cli)
+                     cli.jam_shielding cli.ensemble cli.rate_plot cli.pack_ice PROPERTIES LABELS cli)
 
 # Renderer (label gl): needs an EGL context; llvmpipe is enough.
 add_executable(icedem_render_tests render/test_render.cpp)
@@ -93,6 +96,7 @@ gtest_discover_tests(icedem_gpu_render_tests PROPERTIES LABELS "gpu;gl" DISCOVER
 set(ICEDEM_FUZZ_SOURCES
   ${PROJECT_SOURCE_DIR}/sim/scene/scene_toml.cpp ${PROJECT_SOURCE_DIR}/sim/scene/setup.cpp
   ${PROJECT_SOURCE_DIR}/sim/core/material.cpp ${PROJECT_SOURCE_DIR}/sim/core/sheet_builder.cpp
+  ${PROJECT_SOURCE_DIR}/sim/core/floe_field.cpp
   ${PROJECT_SOURCE_DIR}/sim/core/host_state.cpp ${PROJECT_SOURCE_DIR}/sim/core/structure.cpp
   ${PROJECT_SOURCE_DIR}/sim/io/run_folder.cpp)
 add_executable(icedem_scene_fuzz fuzz/scene_fuzz.cpp ${ICEDEM_FUZZ_SOURCES})

@@ -6,6 +6,7 @@
 
 #include "sim/core/material.h"
 #include "sim/core/sheet_builder.h"
+#include "sim/core/floe_field.h"
 #include "sim/core/iso19906.h"
 #include "sim/core/structure.h"
 
@@ -14,6 +15,7 @@ namespace icedem::scene {
 struct SheetDesc {
   SheetSpec spec;  // origin.z is placed at the floating draft
   physics::Vec3 initial_velocity{0, 0, 0};
+  FloeFieldSpec floes;  // [sheet.floes]: a region of the sheet broken into floes (enabled when present)
 };
 
 struct DriveDesc {

@@ -414,6 +414,34 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
         "offset_across", 0.0, [&](double v) { return std::abs(v) <= 0.5 * std::sqrt(3.0) * sp.diameter; },
         "within +-sqrt(3)/2 particle_diameter (m): one period of the packing (two rows) across the sheet");
     d.sheet.initial_velocity = s.vec("initial_velocity", {0, 0, 0}, true, 50.0, "m/s");
+    if (const toml::table* ft = s.sub("floes")) {
+      Section f(ft, "sheet.floes", file);
+      auto& fl = d.sheet.floes;
+      fl.enabled = f.boolean("enabled", true);
+      fl.mean_diameter = f.num(
+          "mean_diameter", 5.0, [&](double v) { return v >= 4 * sp.diameter && v <= 1e4; },
+          "at least 4 particle diameters and at most 1e4 m");
+      fl.concentration = f.num(
+          "concentration", 0.8, [](double v) { return v > 0 && v <= 1; }, "in (0, 1]");
+      fl.irregularity = f.num(
+          "irregularity", 0.4, [](double v) { return v >= 0 && v <= 0.5; }, "in [0, 0.5]");
+      fl.thickness_min = f.num(
+          "thickness_min", sp.thickness, [&](double v) { return v > 0 && v <= sp.thickness; },
+          "positive and at most sheet.thickness (m)");
+      fl.thickness_max = f.num(
+          "thickness_max", sp.thickness, [&](double v) { return v >= fl.thickness_min && v <= sp.thickness; },
+          "between thickness_min and sheet.thickness (m)");
+      fl.from = f.num(
+          "from", 0.0, [&](double v) { return v >= 0 && v < sp.length; }, "in [0, sheet.length) (m)");
+      fl.to = f.num(
+          "to", sp.length, [&](double v) { return v > fl.from + 2 * sp.diameter && v <= sp.length; },
+          "above from + 2 particle diameters and at most sheet.length (m)");
+      fl.channel_width = f.num(
+          "channel_width", sp.width, [&](double v) { return v >= 2 * sp.diameter && v <= sp.width; },
+          "at least 2 particle diameters and at most sheet.width (m)");
+      fl.seed = static_cast<std::uint64_t>(f.integer("seed", 1, 0, 2147483647));
+      f.finish();
+    }
     s.finish();
   }
   {
@@ -626,6 +654,16 @@ std::string scene_to_toml(const SceneDesc& d) {
                                 {"offset_along", sp.offset_along},
                                 {"offset_across", sp.offset_across},
                                 {"initial_velocity", vec3(d.sheet.initial_velocity)}});
+  if (const auto& fl = d.sheet.floes; fl.enabled)
+    t["sheet"].as_table()->insert("floes", toml::table{{"mean_diameter", fl.mean_diameter},
+                                                       {"concentration", fl.concentration},
+                                                       {"irregularity", fl.irregularity},
+                                                       {"thickness_min", fl.thickness_min},
+                                                       {"thickness_max", fl.thickness_max},
+                                                       {"from", fl.from},
+                                                       {"to", fl.to},
+                                                       {"channel_width", fl.channel_width},
+                                                       {"seed", static_cast<std::int64_t>(fl.seed)}});
   const auto& w = d.water;
   t.insert("water", toml::table{{"enabled", w.enabled},
                                 {"level", w.level},

@@ -105,6 +105,7 @@ Simulation build_simulation_checked(const SceneDesc& d) {
   const double ratio = d.ice.density / d.water.density;
   spec.origin.z = 0.0;
   build_sheet(spec, sim.state);
+  if (d.sheet.floes.enabled) sim.floes = break_into_floes(spec, d.sheet.floes, 0, sim.state);
   if (d.water.enabled) {
     sim.draft = d.water.model == physics::kBuoyancyPlate
                     ? ratio * spec.thickness
@@ -113,6 +114,9 @@ Simulation build_simulation_checked(const SceneDesc& d) {
                            0.5 * spec.diameter);
     const double shift = d.water.level - sim.draft;
     for (auto& x : sim.state.x) x.z += shift;
+    // A floe thinner than the sheet floats higher by its missing draft (ratio x the missing layers).
+    if (!sim.floes.thinner_by.empty())
+      for (std::size_t i = 0; i < sim.state.size(); ++i) sim.state.x[i].z += ratio * sim.floes.thinner_by[i];
   }
   mark_boundaries(spec, {d.drive.band, d.boundaries.edge_band}, 0, sim.state);
   for (auto& v : sim.state.v) v = d.sheet.initial_velocity;

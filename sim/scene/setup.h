@@ -14,6 +14,8 @@ struct Simulation {
   double grid_travel_m = 0;           // the longest drift of the ice over the run (drive, current)
   double grid_travel_covered = 1;     // the fraction of it the search grid covers (fit_grid)
   std::vector<std::string> warnings;  // what the log and the summary should say (a leg the ice never reaches)
+  // The broken region's floes ([sheet.floes]); floes = 0 when the sheet is level ice only.
+  FloeFieldResult floes;
 };
 
 Simulation build_simulation(const SceneDesc& d);
