@@ -113,15 +113,18 @@ std::map<std::string, double> headline(const json& j, std::string& front) {
       const std::string n = l.value("name", "leg");
       put(n + "_Fx_max_N", at(l, {"Fx_N", "max"}));
       put(n + "_Fx_mean_N", at(l, {"Fx_N", "mean"}));
+      put(n + "_Fx_p99_N", at(l, {"Fx_N", "p99"}));
       put(n + "_Fh_max_N", at(l, {"F_horizontal_N", "max"}));
       put(n + "_Fh_mean_N", at(l, {"F_horizontal_N", "mean"}));
       put(n + "_Fx_period_events_s", at(l, {"Fx_N", "period_events_s"}));
     }
   put("base_shear_max_N", at(j, {"base_shear_N", "max"}));
   put("base_shear_mean_N", at(j, {"base_shear_N", "mean"}));
+  put("base_shear_p99_N", at(j, {"base_shear_N", "p99"}));
   put("base_shear_period_events_s", at(j, {"base_shear_N", "period_events_s"}));
   put("overturning_max_Nm", at(j, {"overturning_moment_Nm", "max"}));
   put("overturning_mean_Nm", at(j, {"overturning_moment_Nm", "mean"}));
+  put("overturning_p99_Nm", at(j, {"overturning_moment_Nm", "p99"}));
   put("breaking_length_m", at(j, {"floes", "along_mean_m"}));
   front = at(j, {"rear_over_front", "front"}).is_string() ? at(j, {"rear_over_front", "front"}).get<std::string>() : "";
   if (j.contains("rear_over_front"))

@@ -131,7 +131,14 @@ int main(int argc, char** argv) {
       ->default_str("the scene's");
   sw->add_flag("--force", sweep.force, "Replace an existing sweep folder");
   sw->add_flag("--emit-slurm", sweep.emit_slurm, "Write a Slurm job-array script (one task a case) instead of running");
-  sw->add_flag("--collect", sweep.collect, "Only gather the finished cases into sweep.csv");
+  sw->add_flag("--collect", sweep.collect, "Only gather the finished cases into sweep.csv (study.csv with --members)");
+  sw->add_option("--members", sweep.members,
+                 "A design study: every case an ensemble of this many members; study.csv, study.json and load "
+                 "charts (study-*.png) with each case's mean and 95% interval and the ISO 19906 reference")
+      ->check(CLI::Range(2, 1000));
+  sw->add_option("--parallel", sweep.parallel, "With --members: members at once (default: as many as the GPU holds)")
+      ->check(CLI::Range(1, 64));
+  sw->add_option("--seed", sweep.seed, "With --members: seed of the members' lattice offsets")->default_val(1);
 
   icedem::app::RerenderOptions rr;
   auto* ren = app.add_subcommand("render", "Re-render a finished run from its VTK snapshots (no simulation)");

@@ -72,6 +72,8 @@ json stats_json(const io::SeriesStats& s) {
           {"min", s.min},
           {"mean", s.mean},
           {"std", s.std},
+          {"p95", s.p95},
+          {"p99", s.p99},
           {"period_spectral_s", period(s.period_spectral)},
           {"breaking_events", s.events},
           {"period_events_s", period(s.period_events)},

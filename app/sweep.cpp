@@ -9,7 +9,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "app/ensemble.h"
 #include "app/run.h"
+#include "app/study.h"
 #include "sim/io/run_folder.h"
 #include "sim/scene/scene_toml.h"
 
@@ -116,6 +118,18 @@ int run_sweep(const SweepOptions& o) {
     cases.push_back(sets);
   }
   const scene::SceneDesc base = scene::load_scene(o.scene, o.sets);
+  const bool study = o.members >= 2;
+  if (study && o.emit_slurm)
+    throw scene::SceneError(
+        "--emit-slurm with --members: a study's cases are ensembles; submit one `icedem run --members` job per case "
+        "(each continues its own folder when requeued), then gather them with --collect");
+  if (study)
+    for (const auto& a : axes)
+      if (changes_calibration(a.key))
+        std::cout << "note: " << a.key
+                  << " enters the bond calibration; every case keeps the scene's strength factors (study.json says "
+                     "so; icedem calibrate SCENE --set "
+                  << a.key << "=VALUE gives each value's)\n";
   const fs::path out = o.out.empty() ? fs::path("out") / (base.name + "-sweep") : fs::path(o.out);
   if (o.collect) {
     if (!fs::is_directory(out) || !fs::exists(out / io::marker_name(io::FolderKind::kSweep))) {
@@ -199,7 +213,16 @@ int run_sweep(const SweepOptions& o) {
     std::cout << "\n";
     int rc = 1;
     try {
-      rc = run_scene(r);
+      if (study) {
+        EnsembleOptions e;
+        e.run = r;
+        e.members = o.members;
+        e.parallel = o.parallel;
+        e.seed = o.seed;
+        rc = run_ensemble(e);
+      } else {
+        rc = run_scene(r);
+      }
     } catch (const std::exception& e) {
       std::cerr << "icedem: sweep case " << case_name(i) << ": " << e.what() << "\n";
     }
@@ -207,6 +230,32 @@ int run_sweep(const SweepOptions& o) {
       ++failures;
       std::cerr << "icedem: sweep case " << case_name(i) << " failed with exit code " << rc << "\n";
     }
+  }
+  if (study) {
+    std::vector<std::string> keys;
+    for (const auto& a : axes) keys.push_back(a.key);
+    std::vector<StudyCase> sc;
+    for (std::size_t i = 0; i < total; ++i) {
+      StudyCase c{(out / case_name(i)).string(), {}};
+      for (std::size_t k = o.sets.size(); k < cases[i].size(); ++k)
+        c.values.push_back(cases[i][k].substr(cases[i][k].find('=') + 1));
+      sc.push_back(c);
+    }
+    std::vector<std::string> legs, not_ok, notes;
+    for (const auto& l : base.structure.legs) legs.push_back(l.name);
+    if (const int rc = write_study(out, keys, sc, legs, not_ok, notes); rc != 0) return rc;
+    for (const auto& n : notes) std::cout << "note: " << n << "\n";
+    std::cout << "study: " << total << " cases of " << o.members << " members, " << total - not_ok.size()
+              << " complete";
+    if (!o.collect) std::cout << ", " << failures << " failed to run";
+    std::cout << "; tables in " << (out / "study.csv").string() << " and study.json, charts study-*.png\n";
+    if (!not_ok.empty()) {
+      std::string list;
+      for (const auto& c : not_ok) list += (list.empty() ? "" : ", ") + c;
+      std::cerr << "icedem sweep: " << not_ok.size() << " of " << total << " cases are incomplete: " << list << "\n";
+      return 1;
+    }
+    return failures ? 1 : 0;
   }
   // sweep.csv: the varied values, then the summary statistics of each run.
   std::ostringstream csv;

@@ -63,6 +63,8 @@ add_test(NAME cli.rate_plot COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/rate_plot.sh
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml ${PROJECT_SOURCE_DIR}/scripts/rate-plot.sh)
 add_test(NAME cli.ensemble COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/ensemble.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
+add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study.sh ${ICEDEM_BIN}
+         ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 add_test(NAME cli.pack_ice COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/pack_ice.sh ${ICEDEM_BIN}
          ${PROJECT_SOURCE_DIR}/scenes/pack-small.toml)
 add_test(NAME cli.jam_shielding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/jam_shielding.sh ${ICEDEM_BIN}
@@ -75,7 +77,7 @@ add_test(NAME cli.rerender_matches_live COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 set_tests_properties(cli.rerender_matches_live PROPERTIES LABELS "cli;gl")
 set_tests_properties(cli.behaviour_unchanged cli.bad_scenes cli.data_safety cli.kill_recording cli.vtk_output cli.run_outputs cli.restart cli.sweep_2x2
-                     cli.jam_shielding cli.ensemble cli.rate_plot cli.pack_ice PROPERTIES LABELS cli)
+                     cli.jam_shielding cli.ensemble cli.rate_plot cli.pack_ice cli.study PROPERTIES LABELS cli)
 
 # Renderer (label gl): needs an EGL context; llvmpipe is enough.
 add_executable(icedem_render_tests render/test_render.cpp)

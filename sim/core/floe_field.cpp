@@ -93,7 +93,8 @@ FloeFieldResult break_into_floes(const SheetSpec& sheet, const FloeFieldSpec& f,
                                 " m; a floe needs at least 4 particle diameters (" + std::to_string(4 * d) + " m)");
   const double from = std::max(0.0, f.from), to = std::min(sheet.length, f.to);
   if (!(to - from >= 2 * d))
-    throw std::invalid_argument(key("from") + "the broken region [from, to] must cover at least two particles of the sheet");
+    throw std::invalid_argument(key("from") +
+                                "the broken region [from, to] must cover at least two particles of the sheet");
   const double half_channel = 0.5 * std::min(sheet.width, f.channel_width);
   if (!(2 * half_channel >= 2 * d))
     throw std::invalid_argument(key("channel_width") + "at least two particle diameters");
@@ -148,8 +149,8 @@ FloeFieldResult break_into_floes(const SheetSpec& sheet, const FloeFieldSpec& f,
   FloeFieldResult r;
   std::vector<double> sorted = region_edges;
   std::sort(sorted.begin(), sorted.end(), std::greater<double>());
-  const std::size_t keep_n =
-      std::clamp<std::size_t>(static_cast<std::size_t>(std::llround(f.concentration * sorted.size())), 1, sorted.size());
+  const std::size_t keep_n = std::clamp<std::size_t>(
+      static_cast<std::size_t>(std::llround(f.concentration * sorted.size())), 1, sorted.size());
   r.gap = keep_n == sorted.size() ? -1.0 : sorted[keep_n - 1];
   std::vector<char> keep(n, 1);
   for (int i = first; i < n; ++i) {

@@ -18,6 +18,17 @@ SeriesStats series_stats(const std::vector<double>& v, double dt) {
   double var = 0;
   for (double x : v) var += (x - s.mean) * (x - s.mean);
   s.std = std::sqrt(var / n);
+  {
+    std::vector<double> sorted(v);
+    std::sort(sorted.begin(), sorted.end());
+    auto at = [&](double q) {
+      const double x = q * static_cast<double>(n - 1);
+      const std::size_t lo = static_cast<std::size_t>(x), hi = std::min(lo + 1, n - 1);
+      return sorted[lo] + (x - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
+    };
+    s.p95 = at(0.95);
+    s.p99 = at(0.99);
+  }
   const double quiet_below = 0.01 * std::max(std::abs(s.max), std::abs(s.min));
   s.quiet_share =
       static_cast<double>(std::count_if(v.begin(), v.end(), [&](double x) { return std::abs(x) <= quiet_below; })) /

@@ -9,6 +9,9 @@ namespace icedem::io {
 
 struct SeriesStats {
   double max = 0, min = 0, mean = 0, std = 0;
+  // High percentiles of the series (linear between order statistics): the load exceeded
+  // 5% and 1% of the time, as design studies quote beside the maximum.
+  double p95 = 0, p99 = 0;
   // s, 1 / frequency of the largest peak of the power spectrum, only when the record holds
   // at least kSpectralCycles of it (0: absent).
   double period_spectral = 0;

@@ -25,7 +25,9 @@ const std::vector<const char*> kRunFiles = {
 // (A scheduler's log, slurm-*.out, is not icedem's: it stays.)
 const std::vector<const char*> kRunDirs = {"vtk", "frames", "video_from_*", "render_*_frames"};
 const std::vector<const char*> kRunDirFiles = {"ice_*.vtp", "ice_*.vtm", "legs.vtp", "ice.pvd", "*.tmp", "frame_*.png"};
-const std::vector<const char*> kSweepFiles = {".icedem-sweep", "sweep.csv", "cases.txt", "sweep.slurm", "*.tmp"};
+const std::vector<const char*> kSweepFiles = {".icedem-sweep",  "sweep.csv",      "cases.txt",  "sweep.slurm",
+                                              "*.tmp",          "study.csv",      "study.json", "study-*.png",
+                                              "study-*.png.gp", "study-*.png.err"};
 const std::vector<const char*> kEnsembleFiles = {".icedem-ensemble", "ensemble.json", "ensemble.csv", "members.csv",
                                                  "resolved.toml",    "member-*.txt",  "*.tmp"};
 
@@ -117,6 +119,10 @@ std::vector<std::string> clear_outputs(const fs::path& dir, FolderKind k) {
       const std::string name = e.path().filename().string();
       if (e.is_directory() && fs::exists(e.path() / marker_name(FolderKind::kRun))) {
         for (const auto& in : clear_outputs(e.path(), FolderKind::kRun)) kept.push_back(name + "/" + in);
+        if (fs::is_empty(e.path())) fs::remove(e.path());
+      } else if (k == FolderKind::kSweep && e.is_directory() &&
+                 fs::exists(e.path() / marker_name(FolderKind::kEnsemble))) {  // a study's case
+        for (const auto& in : clear_outputs(e.path(), FolderKind::kEnsemble)) kept.push_back(name + "/" + in);
         if (fs::is_empty(e.path())) fs::remove(e.path());
       } else if (!e.is_directory() && matches(name, own)) {
         fs::remove(e.path());

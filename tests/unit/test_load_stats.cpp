@@ -144,3 +144,18 @@ TEST(FormatDuration, RoundsBeforeSplittingIntoUnits) {
   EXPECT_EQ(icedem::io::format_duration(3 * 3600 + 59 * 60 + 45), "4h00m");
   EXPECT_EQ(icedem::io::format_duration(-1.0), "?");
 }
+
+TEST(LoadStats, HighPercentilesAreOrderStatistics) {
+  // A ramp 0..1 in 10001 samples: the 95th and 99th percentiles are 0.95 and 0.99, whatever
+  // the order of the samples; one spike of 100 moves the maximum, not the 99th percentile
+  // (it is one sample in 10002).
+  std::vector<double> v;
+  for (int k = 0; k <= 10000; ++k) v.push_back(((k * 7919) % 10001) / 10000.0);
+  auto s = series_stats(v, 0.01);
+  EXPECT_NEAR(s.p95, 0.95, 1e-12);
+  EXPECT_NEAR(s.p99, 0.99, 1e-12);
+  v.push_back(100.0);
+  s = series_stats(v, 0.01);
+  EXPECT_EQ(s.max, 100.0);
+  EXPECT_NEAR(s.p99, 0.99, 2e-4);
+}
