@@ -210,6 +210,11 @@ class RunSession {
                d_.structure.legs.size() == 1 ? " leg" : " legs", ", dt ", p_.step.dt, " s, duration ", d_.time.duration,
                " s");
     log_->line("search grid ", grid_description(sim_));
+    if (const RidgeResult& rg = sim_.ridge; rg.keel > 0)
+      log_->line("ridge: keel ", rg.keel, " particles in ", rg.keel_blocks, " blocks to ", rg.keel_depth,
+                 " m below the waterline (", rg.keel_top_width, " m wide under the consolidated layer, porosity ",
+                 rg.keel_porosity, "), consolidated layer +", rg.consolidated, " particles to ",
+                 rg.consolidated_draft_bottom, " m, sail ", rg.sail, " particles in ", rg.sail_blocks, " blocks");
     if (const FloeFieldResult& f = sim_.floes; f.floes > 0)
       log_->line("broken ice: ", f.floes, " floes, concentration ", f.concentration, ", mean floe area ", f.mean_area,
                  " m^2 away from the region's edges, thickness ", f.thickness_mean, " m on average (", f.layers_min,
@@ -438,6 +443,18 @@ class RunSession {
                                                   jams_.interval, zone_, p_.particle.mass);
     if (!jam_line.empty()) log_->line(jam_line);
     summary["floes"] = floes();
+    if (const RidgeResult& rg = sim_.ridge; rg.keel > 0)
+      summary["ridge"] = {{"keel_particles", rg.keel},
+                          {"keel_blocks", rg.keel_blocks},
+                          {"keel_depth_m", rg.keel_depth},
+                          {"keel_top_width_m", rg.keel_top_width},
+                          {"keel_cross_section_m2", rg.keel_volume_per_m},
+                          {"keel_porosity", rg.keel_porosity},
+                          {"keel_porosity_asked", d_.ridge.spec.porosity},
+                          {"consolidated_particles_added", rg.consolidated},
+                          {"consolidated_bottom_below_waterline_m", rg.consolidated_draft_bottom},
+                          {"sail_particles", rg.sail},
+                          {"sail_blocks", rg.sail_blocks}};
     if (const FloeFieldResult& f = sim_.floes; f.floes > 0) {
       const FloeFieldSpec& fs = d_.sheet.floes;
       summary["ice_field"] = {{"floes_at_start", f.floes},

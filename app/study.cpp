@@ -82,7 +82,7 @@ struct Chart {
 
 bool changes_calibration(const std::string& key) {
   static const std::set<std::string> keys = {
-      "sheet.particle_diameter", "sheet.thickness",         "ice.youngs_modulus",     "ice.poisson",
+      "sheet.particle_diameter", "sheet.thickness",          "ice.youngs_modulus",    "ice.poisson",
       "ice.flexural_strength",   "ice.compressive_strength", "ice.bond_radius_ratio", "ice.softening_ratio",
       "ice.bond_damping_ratio",  "ice.crushing_factor",      "ice.tensile_factor",    "ice.shear_factor",
       "ice.compressive_factor"};
@@ -253,12 +253,13 @@ int write_study(const fs::path& out, const std::vector<std::string>& keys, const
                       1e-3,
                       {{l + "_Fx_max_N", "max"}, {l + "_Fx_p99_N", "99th percentile"}, {l + "_Fx_mean_N", "mean"}},
                       l + "_iso_"});
-  charts.push_back({"study-base_shear.png",
-                    "whole rig: base shear, ensemble mean and 95% interval of each case",
-                    "base shear (kN)",
-                    1e-3,
-                    {{"base_shear_max_N", "max"}, {"base_shear_p99_N", "99th percentile"}, {"base_shear_mean_N", "mean"}},
-                    ""});
+  charts.push_back(
+      {"study-base_shear.png",
+       "whole rig: base shear, ensemble mean and 95% interval of each case",
+       "base shear (kN)",
+       1e-3,
+       {{"base_shear_max_N", "max"}, {"base_shear_p99_N", "99th percentile"}, {"base_shear_mean_N", "mean"}},
+       ""});
   charts.push_back(
       {"study-overturning.png",
        "whole rig: overturning moment, ensemble mean and 95% interval of each case",
@@ -271,7 +272,8 @@ int write_study(const fs::path& out, const std::vector<std::string>& keys, const
     std::ostringstream g;
     g << "set terminal pngcairo size 1100,650 font 'sans,10' noenhanced\nset output " << gq(png.string()) << "\n"
       << "set title " << gq(ch.title) << "\nset xlabel " << gq(numeric_x ? keys[0] : keys[0] + " (case)") << "\n"
-      << "set ylabel " << gq(ch.ylabel) << "\nset grid\nset key outside right top\nset offsets graph 0.05, graph 0.05\n";
+      << "set ylabel " << gq(ch.ylabel)
+      << "\nset grid\nset key outside right top\nset offsets graph 0.05, graph 0.05\n";
     if (!numeric_x) {
       g << "set xtics (";
       for (std::size_t c = 0; c < cases.size(); ++c) g << (c ? ", " : "") << gq(cases[c].values[0]) << " " << c;

@@ -28,13 +28,37 @@ json iso_json(const scene::SceneDesc& d, const LegSpec& l) {
                 {"sub_arctic_CR_2.4MPa_N", iso::crushing(w, h, 2.4e6, ed)},
                 {"arctic_CR_2.8MPa_N", iso::crushing(w, h, 2.8e6, ed)}};
   };
+  // A first-year ridge: the keel's passive failure plus the consolidated layer's crushing
+  // (A.8.2.4.5), over the leg's width (a truss leg: its chords' outer width).
+  auto ridge = [&](double w, json j) {
+    if (!d.ridge.spec.enabled) return j;
+    const RidgeSpec& r = d.ridge.spec;
+    const double hc = r.consolidated_thickness > 0 ? r.consolidated_thickness : h;
+    const double below = r.keel_depth - (d.ice.density / d.water.density) * h - (hc - h);  // below the layer
+    const double fk = iso::ridge_keel(w, below, d.ridge.keel_cohesion, d.ridge.keel_friction_angle_deg, r.porosity,
+                                      d.water.density, d.ice.density);
+    json c{{"temperate_CR_1.8MPa_N", iso::crushing(w, hc, 1.8e6, ed)},
+           {"sub_arctic_CR_2.4MPa_N", iso::crushing(w, hc, 2.4e6, ed)},
+           {"arctic_CR_2.8MPa_N", iso::crushing(w, hc, 2.8e6, ed)}};
+    j["ridge"] = {
+        {"method", "first-year ridge, ISO 19906 A.8.2.4.5: keel passive failure (keel depth " + std::to_string(below) +
+                       " m below the consolidated layer, c = " + std::to_string(d.ridge.keel_cohesion) +
+                       " Pa, phi = " + std::to_string(d.ridge.keel_friction_angle_deg) +
+                       " deg, eta = " + std::to_string(r.porosity) + ") plus crushing of the " + std::to_string(hc) +
+                       " m consolidated layer, w = " + std::to_string(w) + " m"},
+        {"keel_N", fk},
+        {"consolidated_crushing", c},
+        {"total_sub_arctic_CR_2.4MPa_N", fk + iso::crushing(w, hc, 2.4e6, ed)}};
+    return j;
+  };
   switch (l.type) {
     case LegSpec::Type::kCylinder:
-      return {{"method", std::string("crushing, ") + form + ", w = leg diameter"},
-              {"crushing", crush(l.cylinder.diameter)}};
+      return ridge(l.cylinder.diameter, {{"method", std::string("crushing, ") + form + ", w = leg diameter"},
+                                         {"crushing", crush(l.cylinder.diameter)}});
     case LegSpec::Type::kTruss:
-      return {{"method", std::string("crushing on one chord, ") + form + " (no shielding between chords)"},
-              {"crushing_per_chord", crush(l.truss.chord_diameter)}};
+      return ridge(l.truss.chord_spacing + l.truss.chord_diameter,
+                   {{"method", std::string("crushing on one chord, ") + form + " (no shielding between chords)"},
+                    {"crushing_per_chord", crush(l.truss.chord_diameter)}});
     case LegSpec::Type::kCone: {
       iso::SlopingInput in{};
       in.width = l.cone.waterline_diameter;
@@ -52,12 +76,13 @@ json iso_json(const scene::SceneDesc& d, const LegSpec& l) {
       in.rubble_friction_deg = 45.0;
       in.ice_ice_friction = d.ice.friction;
       const iso::CroasdaleTerms c = iso::croasdale(in);
-      return {{"method", "Croasdale 2D+3D (ISO 19906 A.8.2.4.4) and Ralston, ride-up rubble h_r = " +
-                             std::to_string(in.rubble_height) + " m ([iso19906] rubble_height)"},
-              {"croasdale_N", c.total},
-              {"croasdale_breaking_N", c.breaking},
-              {"croasdale_turning_N", c.turning},
-              {"ralston_N", iso::ralston(in, l.cone.top_diameter)}};
+      return ridge(l.cone.waterline_diameter,
+                   {{"method", "Croasdale 2D+3D (ISO 19906 A.8.2.4.4) and Ralston, ride-up rubble h_r = " +
+                                   std::to_string(in.rubble_height) + " m ([iso19906] rubble_height)"},
+                    {"croasdale_N", c.total},
+                    {"croasdale_breaking_N", c.breaking},
+                    {"croasdale_turning_N", c.turning},
+                    {"ralston_N", iso::ralston(in, l.cone.top_diameter)}});
     }
   }
   return {};

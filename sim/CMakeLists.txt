@@ -2,6 +2,7 @@ add_library(icedem_sim STATIC
   core/host_state.cpp
   core/floe_field.cpp
   core/material.cpp
+  core/ridge.cpp
   core/sheet_builder.cpp
   core/bench_sheet.cpp
   core/structure.cpp

@@ -10,6 +10,7 @@ add_executable(icedem_tests
   unit/test_search_grid.cpp
   unit/test_floe_sizes.cpp
   unit/test_floe_field.cpp
+  unit/test_ridge.cpp
   unit/test_vtk_io.cpp
   backend/test_backends.cpp
   backend/test_water_structure.cpp
@@ -65,6 +66,8 @@ add_test(NAME cli.ensemble COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/ensemble.sh $
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 add_test(NAME cli.study COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
+add_test(NAME cli.ridge COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/ridge.sh ${ICEDEM_BIN}
+         ${PROJECT_SOURCE_DIR}/scenes/ridge-small.toml)
 add_test(NAME cli.pack_ice COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/pack_ice.sh ${ICEDEM_BIN}
          ${PROJECT_SOURCE_DIR}/scenes/pack-small.toml)
 add_test(NAME cli.jam_shielding COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/jam_shielding.sh ${ICEDEM_BIN}
@@ -77,7 +80,7 @@ add_test(NAME cli.rerender_matches_live COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 set_tests_properties(cli.rerender_matches_live PROPERTIES LABELS "cli;gl")
 set_tests_properties(cli.behaviour_unchanged cli.bad_scenes cli.data_safety cli.kill_recording cli.vtk_output cli.run_outputs cli.restart cli.sweep_2x2
-                     cli.jam_shielding cli.ensemble cli.rate_plot cli.pack_ice cli.study PROPERTIES LABELS cli)
+                     cli.jam_shielding cli.ensemble cli.rate_plot cli.pack_ice cli.study cli.ridge PROPERTIES LABELS cli)
 
 # Renderer (label gl): needs an EGL context; llvmpipe is enough.
 add_executable(icedem_render_tests render/test_render.cpp)
@@ -98,7 +101,7 @@ gtest_discover_tests(icedem_gpu_render_tests PROPERTIES LABELS "gpu;gl" DISCOVER
 set(ICEDEM_FUZZ_SOURCES
   ${PROJECT_SOURCE_DIR}/sim/scene/scene_toml.cpp ${PROJECT_SOURCE_DIR}/sim/scene/setup.cpp
   ${PROJECT_SOURCE_DIR}/sim/core/material.cpp ${PROJECT_SOURCE_DIR}/sim/core/sheet_builder.cpp
-  ${PROJECT_SOURCE_DIR}/sim/core/floe_field.cpp
+  ${PROJECT_SOURCE_DIR}/sim/core/floe_field.cpp ${PROJECT_SOURCE_DIR}/sim/core/ridge.cpp
   ${PROJECT_SOURCE_DIR}/sim/core/host_state.cpp ${PROJECT_SOURCE_DIR}/sim/core/structure.cpp
   ${PROJECT_SOURCE_DIR}/sim/io/run_folder.cpp)
 add_executable(icedem_scene_fuzz fuzz/scene_fuzz.cpp ${ICEDEM_FUZZ_SOURCES})

@@ -56,4 +56,10 @@ double ralston(const SlopingInput& in, double dt) {
   return hb + hr;
 }
 
+double ridge_keel(double w, double hk, double c, double phi_deg, double eta, double rho_w, double rho_i) {
+  const double mu = std::tan(rad(45.0 + 0.5 * phi_deg));
+  const double gamma_e = (1.0 - eta) * (rho_w - rho_i) * kG;
+  return mu * hk * w * (0.5 * hk * mu * gamma_e + 2.0 * c) * (1.0 + hk / (6.0 * w));
+}
+
 }  // namespace icedem::iso

@@ -44,4 +44,11 @@ CroasdaleTerms croasdale(const SlopingInput& in);
 // ice density in G (as IceFloe). Returns the horizontal force H_B + H_R.
 double ralston(const SlopingInput& in, double top_diameter);
 
+// First-year ridge keel, passive failure (ISO 19906 A.8.2.4.5, after Dolgopolov et al. 1975):
+// F_K = mu_phi h_k w (h_k mu_phi gamma_e / 2 + 2 c) (1 + h_k / (6 w)), mu_phi = tan(45 deg +
+// phi/2), gamma_e = (1 - eta) (rho_w - rho_i) g; keel depth h_k below the consolidated layer's
+// bottom, structure width w, keel cohesion c (Pa), friction angle phi, macro-porosity eta.
+double ridge_keel(double width, double keel_depth, double cohesion, double friction_deg, double porosity,
+                  double water_density, double ice_density);
+
 }  // namespace icedem::iso

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "sim/core/material.h"
+#include "sim/core/ridge.h"
 #include "sim/core/sheet_builder.h"
 #include "sim/core/floe_field.h"
 #include "sim/core/iso19906.h"
@@ -16,6 +17,13 @@ struct SheetDesc {
   SheetSpec spec;  // origin.z is placed at the floating draft
   physics::Vec3 initial_velocity{0, 0, 0};
   FloeFieldSpec floes;  // [sheet.floes]: a region of the sheet broken into floes (enabled when present)
+};
+
+// [ridge]: a first-year ridge in the sheet, and the keel's strength for the ISO 19906 estimate.
+struct RidgeDesc {
+  RidgeSpec spec;
+  double keel_cohesion = 0.0;             // Pa, c of the keel for ISO 19906 A.8.2.4.5 (the DEM keel is cohesionless)
+  double keel_friction_angle_deg = 35.0;  // phi of the keel for ISO 19906
 };
 
 struct DriveDesc {
@@ -91,6 +99,7 @@ struct SceneDesc {
   NumericsSettings numerics;
   WaterSettings water;
   SheetDesc sheet;
+  RidgeDesc ridge;
   DriveDesc drive;
   BoundaryDesc boundaries;
   Iso19906Desc iso19906;

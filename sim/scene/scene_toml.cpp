@@ -444,6 +444,44 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     }
     s.finish();
   }
+  if (const toml::table* rt = top.sub("ridge")) {
+    Section s(rt, "ridge", file);
+    auto& r = d.ridge.spec;
+    const auto& sp = d.sheet.spec;
+    r.enabled = s.boolean("enabled", true);
+    r.distance = s.num(
+        "distance", 0.5 * sp.length, [&](double v) { return v > 0 && v < sp.length; },
+        "inside the sheet: 0 < distance < sheet.length (m)");
+    r.angle_deg = s.num(
+        "angle_deg", 0.0, [](double v) { return std::abs(v) < 60; }, "within +-60 degrees");
+    r.consolidated_thickness = s.num(
+        "consolidated_thickness", sp.thickness, [&](double v) { return v >= sp.thickness && v <= 20; },
+        "at least sheet.thickness and at most 20 m");
+    r.keel_depth = s.num(
+        "keel_depth", 4.0, [&](double v) { return v > sp.thickness && v <= 50; },
+        "deeper than sheet.thickness and at most 50 m");
+    r.keel_slope_deg = s.num(
+        "keel_slope_deg", 30.0, [](double v) { return v > 5 && v <= 90; }, "in (5, 90] degrees");
+    r.keel_bottom_width = s.num(
+        "keel_bottom_width", 2.0, [](double v) { return v >= 0 && v <= 1000; }, "in [0, 1000] m");
+    r.sail_height = s.num(
+        "sail_height", 0.0, [](double v) { return v >= 0 && v <= 20; }, "in [0, 20] m");
+    r.sail_slope_deg = s.num(
+        "sail_slope_deg", 25.0, [](double v) { return v > 5 && v <= 90; }, "in (5, 90] degrees");
+    r.porosity = s.num(
+        "porosity", 0.3, [](double v) { return v > 0 && v < 1; }, "in (0, 1)");
+    r.block_size = s.num(
+        "block_size", sp.thickness, [&](double v) { return v >= 2 * sp.diameter && v <= 20; },
+        "at least two particle diameters and at most 20 m");
+    r.seed = static_cast<std::uint64_t>(s.integer("seed", 1, 0, 2147483647));
+    d.ridge.keel_cohesion = s.num(
+        "keel_cohesion", 0.0, [](double v) { return v >= 0 && v <= 1e6; }, "in [0, 1e6] Pa");
+    d.ridge.keel_friction_angle_deg = s.num(
+        "keel_friction_angle_deg", 35.0, [](double v) { return v > 0 && v < 90; }, "in (0, 90) degrees");
+    if (r.enabled && d.sheet.floes.enabled)
+      s.fail(s.node("enabled"), "enabled", "a ridge and [sheet.floes] cannot be combined in one scene");
+    s.finish();
+  }
   {
     Section s(top.sub("water"), "water", file);
     auto& w = d.water;
@@ -664,6 +702,20 @@ std::string scene_to_toml(const SceneDesc& d) {
                                                        {"to", fl.to},
                                                        {"channel_width", fl.channel_width},
                                                        {"seed", static_cast<std::int64_t>(fl.seed)}});
+  if (const auto& r = d.ridge.spec; r.enabled)
+    t.insert("ridge", toml::table{{"distance", r.distance},
+                                  {"angle_deg", r.angle_deg},
+                                  {"consolidated_thickness", r.consolidated_thickness},
+                                  {"keel_depth", r.keel_depth},
+                                  {"keel_slope_deg", r.keel_slope_deg},
+                                  {"keel_bottom_width", r.keel_bottom_width},
+                                  {"sail_height", r.sail_height},
+                                  {"sail_slope_deg", r.sail_slope_deg},
+                                  {"porosity", r.porosity},
+                                  {"block_size", r.block_size},
+                                  {"seed", static_cast<std::int64_t>(r.seed)},
+                                  {"keel_cohesion", d.ridge.keel_cohesion},
+                                  {"keel_friction_angle_deg", d.ridge.keel_friction_angle_deg}});
   const auto& w = d.water;
   t.insert("water", toml::table{{"enabled", w.enabled},
                                 {"level", w.level},

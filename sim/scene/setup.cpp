@@ -106,12 +106,16 @@ Simulation build_simulation_checked(const SceneDesc& d) {
   spec.origin.z = 0.0;
   build_sheet(spec, sim.state);
   if (d.sheet.floes.enabled) sim.floes = break_into_floes(spec, d.sheet.floes, 0, sim.state);
-  if (d.water.enabled) {
+  if (d.water.enabled)
     sim.draft = d.water.model == physics::kBuoyancyPlate
                     ? ratio * spec.thickness
                     : sphere_sheet_draft(sim.state, 0.5 * spec.diameter, ratio) +
                           (0.5 * (spec.thickness - (sim.layout.layers - 1) * spec.diameter * std::sqrt(2.0 / 3.0)) -
                            0.5 * spec.diameter);
+  if (d.ridge.spec.enabled)
+    sim.ridge = add_ridge(spec, d.ridge.spec, d.water.enabled ? sim.draft : ratio * spec.thickness,
+                          !d.water.enabled || d.water.model == physics::kBuoyancyPlate, sim.state);
+  if (d.water.enabled) {
     const double shift = d.water.level - sim.draft;
     for (auto& x : sim.state.x) x.z += shift;
     // A floe thinner than the sheet floats higher by its missing draft (ratio x the missing layers).

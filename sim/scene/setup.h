@@ -16,6 +16,7 @@ struct Simulation {
   std::vector<std::string> warnings;  // what the log and the summary should say (a leg the ice never reaches)
   // The broken region's floes ([sheet.floes]); floes = 0 when the sheet is level ice only.
   FloeFieldResult floes;
+  RidgeResult ridge;  // the ridge's particles ([ridge]); all zero without one
 };
 
 Simulation build_simulation(const SceneDesc& d);

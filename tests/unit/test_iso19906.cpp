@@ -78,3 +78,17 @@ TEST(Iso19906, Jz20BreakingTermBracketsFieldLoad) {
   EXPECT_NEAR(lo / 89e3, 1.0, 0.03);
   EXPECT_NEAR(hi / 157e3, 1.0, 0.03);
 }
+
+TEST(Iso19906, RidgeKeelPassiveFailure) {
+  // Hand-computed from A.8.2.4.5: w = 10 m, h_k = 5 m, c = 10 kPa, phi = 35 deg, eta = 0.3,
+  // rho_w = 1025, rho_i = 910: mu_phi = tan 62.5 deg = 1.920982, gamma_e = 789.705 N/m^3,
+  // F_K = 1.920982 x 5 x 10 x (5 x 1.920982 x 789.705 / 2 + 20000) x (1 + 5/60) = 2.475688 MN.
+  EXPECT_NEAR(ridge_keel(10.0, 5.0, 10e3, 35.0, 0.3, 1025.0, 910.0) / 2.475688e6, 1.0, 1e-6);
+  // A cohesionless keel on a 4 m leg, 3 m deep: 59.011 kN (the buoyancy term alone).
+  EXPECT_NEAR(ridge_keel(4.0, 3.0, 0.0, 35.0, 0.3, 1025.0, 910.0) / 59011.49, 1.0, 1e-6);
+  // It grows with depth faster than linearly and with cohesion linearly.
+  EXPECT_GT(ridge_keel(10, 6, 0, 35, 0.3, 1025, 910) / ridge_keel(10, 3, 0, 35, 0.3, 1025, 910), 4.0);
+  const double c0 = ridge_keel(10, 5, 0, 35, 0.3, 1025, 910), c1 = ridge_keel(10, 5, 1e4, 35, 0.3, 1025, 910),
+               c2 = ridge_keel(10, 5, 2e4, 35, 0.3, 1025, 910);
+  EXPECT_NEAR(c2 - c1, c1 - c0, 1e-6 * c2);
+}

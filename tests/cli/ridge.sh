@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Claims: the CPU-sized ridge scene (scenes/ridge-small.toml) loads its cylinder more than the
+# same level ice (the scene with ridge.enabled = false): once the keel has arrived (1-2 s) the
+# mean Fx is at least 20% higher; its summary describes the ridge (keel porosity within 2% of
+# the key) and gives the ISO 19906 ridge action (keel passive failure plus the consolidated
+# layer's crushing) beside the leg's level-ice references.
+set -u
+icedem=$1
+scene=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+common=(--backend cpu --duration 2.0 --set render.enabled=false --set output.snapshot_interval=0 --set output.checkpoint_interval=0)
+"$icedem" run "$scene" "${common[@]}" --out "$tmp/ridge" >"$tmp/r.txt" 2>&1 || { cat "$tmp/r.txt"; fail "the ridge run failed"; }
+"$icedem" run "$scene" "${common[@]}" --set ridge.enabled=false --out "$tmp/level" >"$tmp/l.txt" 2>&1 ||
+  { cat "$tmp/l.txt"; fail "the level-ice run failed"; }
+grep -q "^ridge: keel " "$tmp/ridge/log.txt" || fail "log.txt does not describe the ridge"
+python3 - "$tmp" <<'PY' || exit 1
+import csv, json, sys
+d = sys.argv[1]
+def window_mean(run):
+    rows = [r for r in csv.DictReader(open(f"{d}/{run}/loads.csv")) if 1.0 <= float(r["time_s"]) < 2.0]
+    return sum(float(r["cylinder_Fx_mean_N"]) for r in rows) / len(rows)
+ridge, level = window_mean("ridge"), window_mean("level")
+assert ridge > 1.2 * level, f"mean Fx over 1-2 s: ridge {ridge/1e3:.1f} kN, level ice {level/1e3:.1f} kN"
+s = json.load(open(f"{d}/ridge/summary.json"))
+r = s["ridge"]
+assert abs(r["keel_porosity"] / r["keel_porosity_asked"] - 1) < 0.02, r
+assert r["keel_blocks"] > 50 and r["consolidated_particles_added"] > 0, r
+iso = s["legs"][0]["iso19906"]["ridge"]
+assert iso["keel_N"] > 0 and iso["total_sub_arctic_CR_2.4MPa_N"] > iso["keel_N"], iso
+lv = json.load(open(f"{d}/level/summary.json"))
+assert "ridge" not in lv and "ridge" not in lv["legs"][0]["iso19906"], "the level-ice run reports a ridge"
+print(f"ok   mean Fx over 1-2 s: ridge {ridge/1e3:.0f} kN against level ice {level/1e3:.0f} kN; keel porosity {r['keel_porosity']:.3f}; ISO keel {iso['keel_N']/1e3:.1f} kN")
+PY

@@ -1,0 +1,180 @@
+// Claims: a generated first-year ridge has the asked keel depth, keel flank slope and
+// macro-porosity (measured from the particles against the shape the keys describe, within
+// 2%), and the asked sail height; its rubble blocks are bonded inside (at most 2% of them cut
+// in two by the keel's flank) and touch each other
+// and the consolidated layer through contacts only; the consolidated layer is one body with
+// the sheet; every particle's buoyancy slab is its share of the plate's mass.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <set>
+#include <vector>
+
+#include "sim/core/ridge.h"
+#include "sim/core/sheet_builder.h"
+
+using namespace icedem;
+
+namespace {
+
+struct Built {
+  SheetSpec sheet;
+  RidgeSpec ridge;
+  HostState s;
+  RidgeResult r;
+  int sheet_n = 0;
+  double draft = 0;
+};
+
+Built build(double porosity = 0.3) {
+  Built b;
+  b.sheet.length = 24;
+  b.sheet.width = 4;
+  b.sheet.thickness = 0.5;
+  b.sheet.diameter = 0.25;
+  build_sheet(b.sheet, b.s);
+  b.sheet_n = static_cast<int>(b.s.size());
+  b.draft = 930.0 / 1035.0 * 0.5;
+  b.ridge.enabled = true;
+  b.ridge.distance = 12;
+  b.ridge.consolidated_thickness = 0.75;
+  b.ridge.keel_depth = 6.0;
+  b.ridge.keel_slope_deg = 40.0;
+  b.ridge.keel_bottom_width = 2.0;
+  b.ridge.sail_height = 1.0;
+  b.ridge.sail_slope_deg = 30.0;
+  b.ridge.porosity = porosity;
+  b.ridge.block_size = 0.5;
+  b.r = add_ridge(b.sheet, b.ridge, b.draft, true, b.s);
+  return b;
+}
+
+std::vector<int> pieces(const HostState& s) {
+  std::vector<int> parent(s.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  for (const auto& b : s.bonds) parent[find(b.i)] = find(b.j);
+  std::vector<int> root(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) root[i] = find(static_cast<int>(i));
+  return root;
+}
+
+}  // namespace
+
+TEST(Ridge, KeelDepthSlopeAndPorosityAsAsked) {
+  const Built b = build();
+  const double layer = 0.25 * std::sqrt(2.0 / 3.0);
+  const double z_ctop = 0.5 - 0.75;  // the consolidated layer's bottom in the sheet's frame
+  // Keel particles: below the consolidated layer. Each stands for a cell a layer high.
+  std::map<long, double> widest;  // per lattice level: the largest distance from the axis
+  double bottom = 1e300;
+  long keel = 0;
+  for (std::size_t i = b.sheet_n; i < b.s.size(); ++i) {
+    const auto& x = b.s.x[i];
+    if (x.z >= z_ctop) continue;
+    ++keel;
+    bottom = std::min(bottom, x.z - 0.5 * layer);
+    const long level = std::lround(x.z / layer * 8);
+    widest[level] = std::max(widest[level], std::abs(x.x - 12.0));
+  }
+  ASSERT_GT(keel, 1000);
+  const double depth = b.draft - bottom;
+  EXPECT_NEAR(depth / 6.0, 1.0, 0.02) << "keel bottom " << depth << " m below the waterline";
+  // The flank: least squares of z against the widest |s| of each level (the blocks removed for
+  // the porosity leave the outermost cells of most levels in place).
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int n = 0;
+  for (const auto& [level, w] : widest) {
+    const double z = level * layer / 8;
+    if (z < b.draft - 6.0 + 0.5 || z > z_ctop - 0.5) continue;  // the flank, away from its ends
+    sx += w, sy += z, sxx += w * w, sxy += w * z, ++n;
+  }
+  ASSERT_GT(n, 10);
+  const double slope = std::atan((n * sxy - sx * sy) / (n * sxx - sx * sx)) * 180.0 / M_PI;
+  EXPECT_NEAR(slope / 40.0, 1.0, 0.02) << "flank at " << slope << " deg";
+  // Porosity against the trapezoid the keys describe (its area x the sheet's width): each
+  // particle carries h / L of a column of sqrt(3)/2 D^2.
+  const double hk = z_ctop - (b.draft - 6.0);
+  const double top = 2.0 + 2.0 * hk / std::tan(40.0 * M_PI / 180.0);
+  const double volume = 0.5 * (top + 2.0) * hk * 4.0;
+  const double solid = keel * (std::sqrt(3.0) / 2.0 * 0.25 * 0.25) * 0.25;
+  EXPECT_NEAR((1.0 - solid / volume) / 0.3, 1.0, 0.02) << "porosity " << 1.0 - solid / volume;
+  EXPECT_NEAR(b.r.keel_porosity / 0.3, 1.0, 0.02);
+  // The sail: its highest particle's cell reaches the asked height above the sheet.
+  double sail_top = -1e300;
+  for (std::size_t i = b.sheet_n; i < b.s.size(); ++i)
+    if (b.s.x[i].z > 0.5) sail_top = std::max(sail_top, b.s.x[i].z + 0.5 * layer);
+  EXPECT_NEAR(sail_top - 0.5, 1.0, 0.5 * layer);
+  EXPECT_GT(b.r.sail, 0);
+}
+
+TEST(Ridge, BlocksTouchThroughContactsOnly) {
+  const Built b = build();
+  const double z_ctop = 0.5 - 0.75;
+  // Group of each particle: the sheet with the consolidated layer (bonded to it), or a block.
+  const auto root = pieces(b.s);
+  std::set<int> sheet_roots;
+  for (int i = 0; i < b.sheet_n; ++i) sheet_roots.insert(root[i]);
+  EXPECT_EQ(sheet_roots.size(), 1u) << "the sheet is one body";
+  long consolidated = 0, rubble_pieces_in_sheet = 0;
+  for (std::size_t i = b.sheet_n; i < b.s.size(); ++i) {
+    const double z = b.s.x[i].z;
+    const bool in_layer = z >= z_ctop && z < 0.0;
+    if (in_layer) {
+      ++consolidated;
+      EXPECT_TRUE(sheet_roots.count(root[i])) << "consolidated particle " << i << " is not bonded to the sheet";
+    } else {
+      rubble_pieces_in_sheet += sheet_roots.count(root[i]);
+    }
+  }
+  EXPECT_EQ(consolidated, b.r.consolidated);
+  EXPECT_EQ(rubble_pieces_in_sheet, 0) << "rubble bonded to the sheet or the consolidated layer";
+  // Rubble pieces: many, each no larger than a few blocks' volume (a Voronoi cell of the
+  // 0.5 m cubes holds about 11 lattice sites).
+  std::map<int, int> size;
+  for (std::size_t i = b.sheet_n; i < b.s.size(); ++i)
+    if (!sheet_roots.count(root[i])) ++size[root[i]];
+  EXPECT_GT(static_cast<int>(size.size()), b.r.keel_blocks / 2);
+  // A block's cell cut by the keel's flank may fall apart on the lattice: at most 2% do.
+  EXPECT_LE(static_cast<double>(size.size()), 1.02 * (b.r.keel_blocks + b.r.sail_blocks));
+  int largest = 0;
+  for (const auto& [r, n] : size) largest = std::max(largest, n);
+  EXPECT_LT(largest, 60) << "a rubble piece larger than a few blocks: blocks bonded to each other";
+  // Every particle's buoyancy slab is its mass share, h / L = 0.25 m.
+  for (std::size_t i = 0; i < b.s.size(); ++i) ASSERT_NEAR(b.s.slab_lo[i] + b.s.slab_hi[i], 0.25, 1e-6) << i;
+  // Nothing overlaps: the ridge continues the sheet's lattice.
+  for (const auto& bond : b.s.bonds) ASSERT_GT(bond.rest, 0.25 * (1 - 1e-6));
+}
+
+TEST(Ridge, ImpossibleRidgesNameTheirKey) {
+  SheetSpec sheet;
+  sheet.length = 10;
+  sheet.width = 3;
+  auto message = [&](RidgeSpec r, bool plate = true) {
+    if (r.distance == RidgeSpec{}.distance) r.distance = 5.0;
+    HostState s;
+    build_sheet(sheet, s);
+    r.enabled = true;
+    try {
+      add_ridge(sheet, r, 0.45, plate, s);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  RidgeSpec shallow;
+  shallow.keel_depth = 0.5;  // hardly below the sheet
+  EXPECT_NE(message(shallow).find("ridge.keel_depth"), std::string::npos) << message(shallow);
+  RidgeSpec dense;
+  dense.porosity = 0.1;  // the sphere model's lattice is 74% ice: 10% voids cannot be had
+  EXPECT_NE(message(dense, false).find("ridge.porosity"), std::string::npos) << message(dense, false);
+  RidgeSpec outside;
+  outside.distance = 12;
+  EXPECT_NE(message(outside).find("ridge.distance"), std::string::npos) << message(outside);
+}
