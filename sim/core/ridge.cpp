@@ -27,9 +27,9 @@ struct BlockSeeds {
   double b;
   std::uint64_t seed;
   std::uint64_t cube_key(long long i, long long j, long long k) const {
-    return mix(seed * 0x9E3779B97F4A7C15ull ^ mix(static_cast<std::uint64_t>(i) * 0x632BE59BD9B4E019ull ^
-                                                   static_cast<std::uint64_t>(j) * 0x85157AF5ull ^
-                                                   static_cast<std::uint64_t>(k) * 0x1F1F1F1Full));
+    return mix(seed * 0x9E3779B97F4A7C15ull ^
+               mix(static_cast<std::uint64_t>(i) * 0x632BE59BD9B4E019ull ^
+                   static_cast<std::uint64_t>(j) * 0x85157AF5ull ^ static_cast<std::uint64_t>(k) * 0x1F1F1F1Full));
   }
   void seed_of(long long i, long long j, long long k, double& x, double& y, double& z) const {
     const std::uint64_t h = cube_key(i, j, k);
@@ -56,6 +56,32 @@ struct BlockSeeds {
 
 }  // namespace
 
+std::uint64_t rubble_block(double x, double y, double z, double block_size, std::uint64_t seed) {
+  return BlockSeeds{block_size, seed}.nearest(x, y, z);
+}
+
+std::vector<std::uint64_t> blocks_to_remove(const std::vector<std::uint64_t>& site_blocks, double keep_share,
+                                            std::uint64_t seed) {
+  std::unordered_map<std::uint64_t, long long> block_sites;
+  for (std::uint64_t b : site_blocks) ++block_sites[b];
+  std::vector<std::uint64_t> order;
+  for (const auto& [id, n] : block_sites) order.push_back(id);
+  std::sort(order.begin(), order.end(), [&](std::uint64_t x, std::uint64_t y) {
+    const std::uint64_t hx = mix(x ^ seed), hy = mix(y ^ seed);
+    return hx != hy ? hx < hy : x < y;
+  });
+  const double total = static_cast<double>(site_blocks.size());
+  double removed = 0;
+  std::vector<std::uint64_t> gone;
+  for (std::uint64_t id : order) {
+    const double n = static_cast<double>(block_sites[id]);
+    if (std::abs(total - removed - n - keep_share * total) > std::abs(total - removed - keep_share * total)) break;
+    removed += n;
+    gone.push_back(id);
+  }
+  return gone;
+}
+
 double lattice_solid_fraction(const SheetSpec& sheet, bool plate_model) {
   if (!plate_model) return M_PI / (3.0 * std::sqrt(2.0));
   const SheetLayout l = sheet_layout(sheet);
@@ -67,19 +93,24 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
   const double hc = r.consolidated_thickness > 0 ? r.consolidated_thickness : h;
   const double b = r.block_size > 0 ? r.block_size : h;
   if (!(r.distance > 0 && r.distance < sheet.length))
-    throw std::invalid_argument(key("distance") + "the ridge's axis must cross the sheet (0 < distance < sheet.length)");
+    throw std::invalid_argument(key("distance") +
+                                "the ridge's axis must cross the sheet (0 < distance < sheet.length)");
   if (!(std::abs(r.angle_deg) < 60)) throw std::invalid_argument(key("angle_deg") + "within +-60 degrees");
   if (!(hc >= h)) throw std::invalid_argument(key("consolidated_thickness") + "at least the sheet's thickness");
-  const double z_water = draft;          // the waterline in the sheet's frame (bottom face at 0)
-  const double z_ctop = h - hc;          // the consolidated layer's bottom
+  const double z_water = draft;                // the waterline in the sheet's frame (bottom face at 0)
+  const double z_ctop = h - hc;                // the consolidated layer's bottom
   const double z_kb = z_water - r.keel_depth;  // the keel's bottom
   if (!(z_kb < z_ctop - d))
-    throw std::invalid_argument(key("keel_depth") + "the keel must reach at least a particle diameter below the "
-                                "consolidated layer (" + std::to_string(z_water - z_ctop + d) + " m below the waterline)");
-  if (!(r.keel_slope_deg > 5 && r.keel_slope_deg <= 90)) throw std::invalid_argument(key("keel_slope_deg") + "in (5, 90]");
+    throw std::invalid_argument(key("keel_depth") +
+                                "the keel must reach at least a particle diameter below the "
+                                "consolidated layer (" +
+                                std::to_string(z_water - z_ctop + d) + " m below the waterline)");
+  if (!(r.keel_slope_deg > 5 && r.keel_slope_deg <= 90))
+    throw std::invalid_argument(key("keel_slope_deg") + "in (5, 90]");
   if (!(r.keel_bottom_width >= 0)) throw std::invalid_argument(key("keel_bottom_width") + "non-negative");
   if (!(r.sail_height >= 0)) throw std::invalid_argument(key("sail_height") + "non-negative");
-  if (!(r.sail_slope_deg > 5 && r.sail_slope_deg <= 90)) throw std::invalid_argument(key("sail_slope_deg") + "in (5, 90]");
+  if (!(r.sail_slope_deg > 5 && r.sail_slope_deg <= 90))
+    throw std::invalid_argument(key("sail_slope_deg") + "in (5, 90]");
   if (!(b >= 2 * d)) throw std::invalid_argument(key("block_size") + "at least two particle diameters");
   const double phi = lattice_solid_fraction(sheet, plate_model);
   const double keep_share = (1.0 - r.porosity) / phi;
@@ -147,26 +178,11 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
   if (rubble_keel == 0) throw std::invalid_argument(key("keel_depth") + "the keel holds no particle");
 
   // Porosity: whole blocks removed in a random order until the rubble keeps its share.
-  std::unordered_map<std::uint64_t, long long> block_sites;
+  std::vector<std::uint64_t> rubble_blocks;
   for (const Site& st : sites)
-    if (st.part != kConsolidated) ++block_sites[st.block];
-  std::vector<std::uint64_t> order;
-  for (const auto& [id, n] : block_sites) order.push_back(id);
-  std::sort(order.begin(), order.end());
-  std::sort(order.begin(), order.end(), [&](std::uint64_t x, std::uint64_t y) {
-    const std::uint64_t hx = mix(x ^ r.seed), hy = mix(y ^ r.seed);
-    return hx != hy ? hx < hy : x < y;
-  });
-  const double rubble = static_cast<double>(rubble_keel + rubble_sail);
-  double removed = 0;
+    if (st.part != kConsolidated) rubble_blocks.push_back(st.block);
   std::unordered_map<std::uint64_t, bool> gone;
-  for (std::uint64_t id : order) {
-    const double n = static_cast<double>(block_sites[id]);
-    // Stop at the count nearest to the share kept.
-    if (std::abs(rubble - removed - n - keep_share * rubble) > std::abs(rubble - removed - keep_share * rubble)) break;
-    removed += n;
-    gone[id] = true;
-  }
+  for (std::uint64_t id : blocks_to_remove(rubble_blocks, keep_share, r.seed)) gone[id] = true;
 
   // Append the kept sites; the sheet and the consolidated layer are one body (group -1), each
   // block its own.
@@ -200,7 +216,8 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
   {
     std::unordered_map<std::uint64_t, bool> keel_block, sail_block;
     for (const Site& st : sites)
-      if (st.part != kConsolidated && !gone.count(st.block)) (st.part == kKeel ? keel_block : sail_block)[st.block] = true;
+      if (st.part != kConsolidated && !gone.count(st.block))
+        (st.part == kKeel ? keel_block : sail_block)[st.block] = true;
     out.keel_blocks = static_cast<int>(keel_block.size());
     out.sail_blocks = static_cast<int>(sail_block.size());
   }

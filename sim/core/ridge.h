@@ -9,6 +9,7 @@
 // until the keel holds the asked macro-porosity.
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "sim/core/host_state.h"
 #include "sim/core/sheet_builder.h"
@@ -17,34 +18,43 @@ namespace icedem {
 
 struct RidgeSpec {
   bool enabled = false;
-  double distance = 10.0;     // m from the sheet's upstream edge to the ridge's axis, along the sheet
-  double angle_deg = 0.0;     // the axis turned from the sheet's across direction (0: square to the drift)
+  double distance = 10.0;               // m from the sheet's upstream edge to the ridge's axis, along the sheet
+  double angle_deg = 0.0;               // the axis turned from the sheet's across direction (0: square to the drift)
   double consolidated_thickness = 0.0;  // m, the consolidated layer (0: the sheet's thickness)
-  double keel_depth = 4.0;    // m below the waterline to the keel's bottom
-  double keel_slope_deg = 30.0;   // the keel's flanks from the horizontal
-  double keel_bottom_width = 2.0; // m, the keel's flat bottom
-  double sail_height = 0.0;   // m above the sheet's top face (0: no sail)
+  double keel_depth = 4.0;              // m below the waterline to the keel's bottom
+  double keel_slope_deg = 30.0;         // the keel's flanks from the horizontal
+  double keel_bottom_width = 2.0;       // m, the keel's flat bottom
+  double sail_height = 0.0;             // m above the sheet's top face (0: no sail)
   double sail_slope_deg = 25.0;
-  double porosity = 0.3;      // macro-porosity of the keel and the sail (voids between blocks)
-  double block_size = 0.0;    // m, rubble block edge (0: the sheet's thickness)
+  double porosity = 0.3;    // macro-porosity of the keel and the sail (voids between blocks)
+  double block_size = 0.0;  // m, rubble block edge (0: the sheet's thickness)
   std::uint64_t seed = 1;
 };
 
 struct RidgeResult {
-  int consolidated = 0;  // particles added to the consolidated layer below the sheet
-  int keel = 0, sail = 0;                  // rubble particles kept
-  int keel_blocks = 0, sail_blocks = 0;    // blocks kept
-  double keel_porosity = 0;                // realised: 1 - ice volume / keel volume
-  double keel_volume_per_m = 0;            // m^3 per m of ridge (the cross-section's area)
-  double keel_top_width = 0;               // m, at the consolidated layer's bottom
-  double keel_depth = 0;                   // m below the waterline, as asked
-  double consolidated_draft_bottom = 0;    // m below the waterline
+  int consolidated = 0;                  // particles added to the consolidated layer below the sheet
+  int keel = 0, sail = 0;                // rubble particles kept
+  int keel_blocks = 0, sail_blocks = 0;  // blocks kept
+  double keel_porosity = 0;              // realised: 1 - ice volume / keel volume
+  double keel_volume_per_m = 0;          // m^3 per m of ridge (the cross-section's area)
+  double keel_top_width = 0;             // m, at the consolidated layer's bottom
+  double keel_depth = 0;                 // m below the waterline, as asked
+  double consolidated_draft_bottom = 0;  // m below the waterline
 };
 
 // Solid ice fraction of the intact lattice in the buoyancy model: the plate model's particle
 // carries h / L of a column of plan area sqrt(3)/2 D^2 in a layer spacing of D sqrt(2/3); the
 // sphere model's is the packing fraction pi / (3 sqrt 2).
 double lattice_solid_fraction(const SheetSpec& sheet, bool plate_model);
+
+// The rubble block of a point (the Voronoi cell of the jittered cubic seed lattice of edge
+// `block_size`, docs/model.md "First-year ridges"), as a 64-bit id.
+std::uint64_t rubble_block(double x, double y, double z, double block_size, std::uint64_t seed);
+
+// The blocks removed so that the sites (one block id each) keep `keep_share` of their count:
+// whole blocks in a random order (from `seed`), stopping at the count nearest the share.
+std::vector<std::uint64_t> blocks_to_remove(const std::vector<std::uint64_t>& site_blocks, double keep_share,
+                                            std::uint64_t seed);
 
 // Adds the ridge to the sheet that build_sheet made in `s` (from particle 0, before the water
 // shift, its bottom face at z = 0), with `draft` the sheet's floating draft; rebuilds the bonds
