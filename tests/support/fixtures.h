@@ -3,7 +3,9 @@
 // and settings without gravity.
 #include <gtest/gtest.h>
 
+#include <numeric>
 #include <string>
+#include <vector>
 
 #include "sim/backend/stepper.h"
 #include "sim/core/material.h"
@@ -20,6 +22,21 @@ class BackendSuite : public ::testing::TestWithParam<std::string> {
   }
   Backend backend_{};
 };
+
+// The bonded pieces of a state: per particle, a representative of its piece (union-find over
+// the bonds), independent of how a builder labelled them.
+inline std::vector<int> bonded_pieces(const HostState& s) {
+  std::vector<int> parent(s.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  for (const auto& b : s.bonds) parent[find(b.i)] = find(b.j);
+  std::vector<int> root(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) root[i] = find(static_cast<int>(i));
+  return root;
+}
 
 // An HCP sheet of spheres of `diameter`, `length` x `width` x `thickness` from `origin` (its
 // low corner); its spec in `spec` when given.

@@ -15,6 +15,7 @@
 
 #include "sim/core/floe_field.h"
 #include "sim/core/sheet_builder.h"
+#include "tests/support/fixtures.h"
 
 using namespace icedem;
 
@@ -27,20 +28,6 @@ SheetSpec big_sheet() {
   spec.thickness = 0.5;
   spec.diameter = 0.25;
   return spec;
-}
-
-// Bonded pieces (union-find over the bonds).
-std::vector<int> pieces(const HostState& s) {
-  std::vector<int> parent(s.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](int i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
-  };
-  for (const auto& b : s.bonds) parent[find(b.i)] = find(b.j);
-  std::vector<int> root(s.size());
-  for (std::size_t i = 0; i < s.size(); ++i) root[i] = find(static_cast<int>(i));
-  return root;
 }
 
 // Particles of the bottom layer (the sheet's lowest centres).
@@ -71,7 +58,7 @@ TEST(FloeField, ConcentrationAndMeanFloeAreaAsAsked) {
     EXPECT_NEAR(cover / c, 1.0, 0.02) << "concentration " << c;
     EXPECT_NEAR(r.concentration, cover, 1e-12);
     // Mean floe area from the bonded pieces whose particles all lie 5 m inside the sheet.
-    const auto root = pieces(s);
+    const auto root = test_support::bonded_pieces(s);
     std::map<int, double> area;
     std::set<int> at_edge;
     const double column = std::sqrt(3.0) / 2.0 * spec.diameter * spec.diameter;
@@ -105,7 +92,7 @@ TEST(FloeField, NoBondAcrossFloesAndEachFloeOnePiece) {
   EXPECT_LT(s.bonds.size(), bonds_before);
   for (const auto& b : s.bonds) ASSERT_EQ(r.floe_of[b.i], r.floe_of[b.j]) << "bond " << b.i << "-" << b.j;
   // Each floe is one bonded piece, and the pieces are the floes.
-  const auto root = pieces(s);
+  const auto root = test_support::bonded_pieces(s);
   std::map<int, std::set<int>> roots_of_floe;
   std::set<int> all_roots;
   for (std::size_t i = 0; i < s.size(); ++i) {

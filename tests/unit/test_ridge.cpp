@@ -15,6 +15,7 @@
 
 #include "sim/core/ridge.h"
 #include "sim/core/sheet_builder.h"
+#include "tests/support/fixtures.h"
 
 using namespace icedem;
 
@@ -50,19 +51,6 @@ Built build(double porosity = 0.3) {
   b.ridge.block_size = 0.5;
   b.r = add_ridge(b.sheet, b.ridge, b.draft, true, b.s);
   return b;
-}
-
-std::vector<int> pieces(const HostState& s) {
-  std::vector<int> parent(s.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](int i) {
-    while (parent[i] != i) i = parent[i] = parent[parent[i]];
-    return i;
-  };
-  for (const auto& b : s.bonds) parent[find(b.i)] = find(b.j);
-  std::vector<int> root(s.size());
-  for (std::size_t i = 0; i < s.size(); ++i) root[i] = find(static_cast<int>(i));
-  return root;
 }
 
 }  // namespace
@@ -118,7 +106,7 @@ TEST(Ridge, BlocksTouchThroughContactsOnly) {
   const Built b = build();
   const double z_ctop = 0.5 - 0.75;
   // Group of each particle: the sheet with the consolidated layer (bonded to it), or a block.
-  const auto root = pieces(b.s);
+  const auto root = test_support::bonded_pieces(b.s);
   std::set<int> sheet_roots;
   for (int i = 0; i < b.sheet_n; ++i) sheet_roots.insert(root[i]);
   EXPECT_EQ(sheet_roots.size(), 1u) << "the sheet is one body";
