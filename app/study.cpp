@@ -39,15 +39,10 @@ bool as_number(const std::string& s, double& v) {
   return end != s.c_str() && *end == '\0' && std::isfinite(v);
 }
 
-// A string inside single quotes in a gnuplot script ('' is a quote), and a shell word.
+// A string inside single quotes in a gnuplot script ('' is a quote).
 std::string gq(const std::string& s) {
   std::string q = "'";
   for (char c : s) q += c == '\'' ? std::string("''") : std::string(1, c);
-  return q + "'";
-}
-std::string sh(const std::string& w) {
-  std::string q = "'";
-  for (char c : w) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return q + "'";
 }
 
@@ -79,6 +74,19 @@ struct Chart {
 };
 
 }  // namespace
+
+std::string shell_word(const std::string& w) {
+  std::string q = "'";
+  for (char c : w) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string csv_cell(const std::string& v) {
+  if (v.find_first_of(",\"") == std::string::npos) return v;
+  std::string q = "\"";
+  for (char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
 
 bool changes_calibration(const std::string& key) {
   static const std::set<std::string> keys = {
@@ -157,12 +165,6 @@ int write_study(const fs::path& out, const std::vector<std::string>& keys, const
   for (const auto& q : quantities) csv << "," << q << "_mean," << q << "_ci95_lo," << q << "_ci95_hi," << q << "_std";
   for (const auto& n : iso_names) csv << "," << n;
   csv << "\n";
-  auto csv_cell = [](std::string v) {
-    if (v.find_first_of(",\"") == std::string::npos) return v;
-    std::string q = "\"";
-    for (char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-    return q + "\"";
-  };
   json jcases = json::array();
   for (std::size_t c = 0; c < cases.size(); ++c) {
     const CaseResult& r = results[c];
@@ -326,7 +328,7 @@ int write_study(const fs::path& out, const std::vector<std::string>& keys, const
     g << "\n";
     const std::string script = png.string() + ".gp";
     io::write_file_atomic(script, g.str());
-    const int rc = std::system(("gnuplot " + sh(script) + " 2>" + sh(png.string() + ".err")).c_str());
+    const int rc = std::system(("gnuplot " + shell_word(script) + " 2>" + shell_word(png.string() + ".err")).c_str());
     if (rc != 0) {
       std::ifstream e(png.string() + ".err");
       std::stringstream ss;

@@ -21,6 +21,11 @@ int write_study(const std::filesystem::path& out, const std::vector<std::string>
                 const std::vector<StudyCase>& cases, const std::vector<std::string>& legs,
                 std::vector<std::string>& not_ok, std::vector<std::string>& notes);
 
+// A word for a POSIX shell, single-quoted; a CSV cell, in double quotes where it holds a comma
+// or a quote (sweep.csv, study.csv).
+std::string shell_word(const std::string& w);
+std::string csv_cell(const std::string& v);
+
 // The keys whose change moves the bond strengths away from the scene's calibration (the
 // factors are calibrated for one particle diameter, thickness, modulus and strengths).
 bool changes_calibration(const std::string& key);

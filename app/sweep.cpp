@@ -71,13 +71,6 @@ std::string case_name(std::size_t i) {
   return b;
 }
 
-// A word for a POSIX shell, single-quoted.
-std::string sh(const std::string& w) {
-  std::string q = "'";
-  for (char c : w) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
 // A number of summary.json for a CSV cell: empty when absent or null.
 std::string cell(const nlohmann::json& j) { return j.is_null() ? "" : j.dump(); }
 
@@ -153,7 +146,7 @@ int run_sweep(const SweepOptions& o) {
     std::ostringstream cases_txt;
     for (const auto& sets : cases) {
       for (std::size_t k = o.sets.size(); k < sets.size(); ++k)
-        cases_txt << (k > o.sets.size() ? " " : "") << "--set " << sh(sets[k]);
+        cases_txt << (k > o.sets.size() ? " " : "") << "--set " << shell_word(sets[k]);
       cases_txt << "\n";
     }
     io::write_file_atomic(out / "cases.txt", cases_txt.str());
@@ -161,10 +154,10 @@ int run_sweep(const SweepOptions& o) {
     for (std::size_t i = 0; i < total; ++i)
       if (!fs::exists(aout / case_name(i) / io::marker_name(io::FolderKind::kRun)))
         io::create_folder(aout / case_name(i), io::FolderKind::kRun, ascene);
-    std::string collect = sh(icedem_path()) + " sweep " + sh(ascene);
-    for (const auto& v : o.vary) collect += " --vary " + sh(v);
-    for (const auto& st : o.sets) collect += " --set " + sh(st);
-    collect += " --collect --out " + sh(aout.string());
+    std::string collect = shell_word(icedem_path()) + " sweep " + shell_word(ascene);
+    for (const auto& v : o.vary) collect += " --vary " + shell_word(v);
+    for (const auto& st : o.sets) collect += " --set " + shell_word(st);
+    collect += " --collect --out " + shell_word(aout.string());
     std::ostringstream s;
     s << "#!/bin/bash\n#SBATCH --job-name=" << base.name << "-sweep\n#SBATCH --array=0-" << total - 1
       << "\n#SBATCH --gres=gpu:1\n#SBATCH --requeue\n#SBATCH --signal=B:TERM@120\n"
@@ -174,14 +167,14 @@ int run_sweep(const SweepOptions& o) {
       << "# before the time limit); a requeued task resumes from its checkpoint.\n"
       << "# Afterwards, gather the table with:\n#   " << collect << "\n"
       << "set -euo pipefail\n"
-      << "icedem=" << sh(icedem_path()) << "\n"
-      << "scene=" << sh(ascene) << "\n"
+      << "icedem=" << shell_word(icedem_path()) << "\n"
+      << "scene=" << shell_word(ascene) << "\n"
       << "task=${SLURM_ARRAY_TASK_ID:?not run as a Slurm array task}\n"
-      << "dir=" << sh(aout.string()) << "/$(printf %03d \"$task\")\n"
+      << "dir=" << shell_word(aout.string()) << "/$(printf %03d \"$task\")\n"
       << "case \"$task\" in\n";
     for (std::size_t i = 0; i < total; ++i) {
       s << "  " << i << ") set --";
-      for (std::size_t k = 0; k < cases[i].size(); ++k) s << " --set " << sh(cases[i][k]);
+      for (std::size_t k = 0; k < cases[i].size(); ++k) s << " --set " << shell_word(cases[i][k]);
       s << " ;;\n";
     }
     s << "  *) echo \"sweep.slurm: no case $task (0-" << total - 1 << ")\" >&2; exit 2 ;;\nesac\n"
@@ -271,13 +264,7 @@ int run_sweep(const SweepOptions& o) {
   for (std::size_t i = 0; i < total; ++i) {
     csv << case_name(i);
     for (std::size_t k = o.sets.size(); k < cases[i].size(); ++k) {
-      std::string v = cases[i][k].substr(cases[i][k].find('=') + 1);
-      if (v.find_first_of(",\"") != std::string::npos) {  // a CSV cell in quotes
-        std::string q = "\"";
-        for (char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-        v = q + "\"";
-      }
-      csv << "," << v;
+      csv << "," << csv_cell(cases[i][k].substr(cases[i][k].find('=') + 1));
     }
     const fs::path dir = out / case_name(i);
     const std::string status = case_status(dir);
