@@ -147,7 +147,7 @@ FloeFieldResult break_into_floes(const SheetSpec& sheet, const FloeFieldSpec& f,
 
   // The gap: the edge distance that keeps the concentration's share of the region's particles.
   FloeFieldResult r;
-  std::vector<double> sorted = region_edges;
+  std::vector<double>& sorted = region_edges;
   std::sort(sorted.begin(), sorted.end(), std::greater<double>());
   const std::size_t keep_n = std::clamp<std::size_t>(
       static_cast<std::size_t>(std::llround(f.concentration * sorted.size())), 1, sorted.size());

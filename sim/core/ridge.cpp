@@ -186,7 +186,6 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
 
   // Append the kept sites; the sheet and the consolidated layer are one body (group -1), each
   // block its own.
-  const int first = static_cast<int>(s.size());
   std::vector<long long> group(s.size(), -1);
   std::unordered_map<std::uint64_t, long long> block_number;
   long long keel_kept = 0;
@@ -212,7 +211,6 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
       }
     }
   }
-  (void)first;
   {
     std::unordered_map<std::uint64_t, bool> keel_block, sail_block;
     for (const Site& st : sites)
