@@ -3,7 +3,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
+#include <algorithm>
+#include <cmath>
 
 #include "sim/calibration/calibration.h"
 #include "sim/io/run_folder.h"
@@ -61,6 +64,92 @@ int calibrate_scene(const std::string& path, const std::vector<std::string>& set
       "compressive_factor = %.4f\n",
       r.material.tensile_factor, r.material.shear_factor, r.material.compressive_factor);
   return 0;
+}
+
+int calibrate_keel(const std::string& path, const std::vector<std::string>& sets, const std::string& backend,
+                   const std::string& json, bool force) {
+  if (!json.empty())
+    if (const std::string why = why_not_replace(json, force); !why.empty()) {
+      std::fprintf(stderr, "icedem calibrate: %s\n", why.c_str());
+      return 2;
+    }
+  const scene::SceneDesc d = scene::load_scene(path, sets);
+  if (!d.ridge.spec.enabled) {
+    std::fprintf(stderr, "icedem calibrate: %s: --keel needs a [ridge] table (the keel's rubble to shear)\n",
+                 path.c_str());
+    return 2;
+  }
+  const RidgeSpec& r = d.ridge.spec;
+  const double D = d.sheet.spec.diameter, h = d.sheet.spec.thickness;
+  const double block = r.block_size > 0 ? r.block_size : h;
+  const bool plate = d.water.model == physics::kBuoyancyPlate;
+  const double phi_l = lattice_solid_fraction(d.sheet.spec, plate);
+  // The keel's buoyant overburden at its bottom, (1 - n)(rho_w - rho_i) g (keel depth -
+  // consolidated layer's draft), sets the normal stresses: half, once and twice it, at least
+  // 1 kPa apart.
+  const double hc = r.consolidated_thickness > 0 ? r.consolidated_thickness : h;
+  const double below = std::max(D, r.keel_depth - hc * d.ice.density / d.water.density);
+  const double overburden = std::max(2e3, (1.0 - r.porosity) * (d.water.density - d.ice.density) * 9.81 * below);
+  ShearBoxSetup setup;
+  setup.normal_stresses = {0.5 * overburden, overburden, 2.0 * overburden};
+  std::printf(
+      "keel rubble of %s: blocks %g m (D = %g m), tilt %g deg, porosity %g, freeze bonds %s; direct shear of a "
+      "%d x %d x %d block box at %.3g, %.3g and %.3g kPa (about the keel's overburden, %.3g kPa)\n",
+      path.c_str(), block, D, r.block_tilt_deg, r.porosity,
+      r.freeze_bond_strength > 0 ? ("at " + std::to_string(r.freeze_bond_strength) + " of the ice's strength").c_str()
+                                 : "none",
+      setup.blocks_long, setup.blocks_wide, setup.blocks_high, setup.normal_stresses[0] / 1e3,
+      setup.normal_stresses[1] / 1e3, setup.normal_stresses[2] / 1e3, overburden / 1e3);
+  const Backend b = parse_backend(backend);
+  const KeelStrength k = keel_direct_shear(d.ice, D, r, block, phi_l, b, setup);
+  std::printf("box %.2f x %.2f x %.2f m: %d particles in %d blocks, porosity %.3f, %d freeze bonds\n", k.box_length,
+              k.box_width, k.box_height, k.particles, k.blocks, k.porosity, k.freeze_bonds);
+  std::printf("%14s %14s %16s %14s %18s\n", "sigma_n kPa", "tau_peak kPa", "travel at peak m", "dilation m",
+              "consolidation m");
+  for (const ShearPoint& q : k.points)
+    std::printf("%14.3f %14.3f %16.4f %14.4f %18.4f\n", q.normal_stress / 1e3, q.peak_shear / 1e3, q.travel_at_peak,
+                q.dilation, q.consolidation);
+  const double c_target = d.ridge.keel_cohesion, phi_target = d.ridge.keel_friction_angle_deg;
+  const bool c_ok = std::abs(k.cohesion - c_target) <= std::max(2e3, 0.2 * c_target);
+  const bool phi_ok = std::abs(k.friction_angle_deg - phi_target) <= 3.0;
+  std::printf(
+      "Mohr-Coulomb fit: c = %.3g kPa (scene's keel_cohesion %.3g kPa: %s), phi = %.1f deg (scene's "
+      "keel_friction_angle_deg %.1f: %s)\n",
+      k.cohesion / 1e3, c_target / 1e3, c_ok ? "within 20% or 2 kPa" : "outside 20% or 2 kPa", k.friction_angle_deg,
+      phi_target, phi_ok ? "within 3 deg" : "outside 3 deg");
+  if (!json.empty()) {
+    nlohmann::json pts = nlohmann::json::array();
+    for (const ShearPoint& q : k.points)
+      pts.push_back({{"normal_stress_pa", q.normal_stress},
+                     {"peak_shear_pa", q.peak_shear},
+                     {"travel_at_peak_m", q.travel_at_peak},
+                     {"dilation_m", q.dilation},
+                     {"consolidation_m", q.consolidation}});
+    const nlohmann::json j{{"icedem_calibration", 1},
+                           {"test", "keel_direct_shear"},
+                           {"scene", path},
+                           {"backend", b == Backend::kCuda ? "cuda" : "cpu"},
+                           {"particle_diameter_m", D},
+                           {"block_size_m", block},
+                           {"block_tilt_deg", r.block_tilt_deg},
+                           {"porosity_asked", r.porosity},
+                           {"porosity", k.porosity},
+                           {"freeze_bond_strength", r.freeze_bond_strength},
+                           {"freeze_gap_m", r.freeze_gap},
+                           {"ice_friction", d.ice.friction},
+                           {"box_m", {k.box_length, k.box_width, k.box_height}},
+                           {"particles", k.particles},
+                           {"blocks", k.blocks},
+                           {"freeze_bonds", k.freeze_bonds},
+                           {"points", pts},
+                           {"cohesion_pa", k.cohesion},
+                           {"friction_angle_deg", k.friction_angle_deg},
+                           {"targets", {{"keel_cohesion_pa", c_target}, {"keel_friction_angle_deg", phi_target}}},
+                           {"within_tolerance", c_ok && phi_ok}};
+    io::write_file_atomic(json, j.dump(2) + "\n");
+    std::printf("keel calibration written to %s\n", json.c_str());
+  }
+  return c_ok && phi_ok ? 0 : 1;
 }
 
 }  // namespace icedem::app

@@ -10,4 +10,14 @@ namespace icedem::app {
 // one is refused unless `force` and it is an icedem calibration).
 int calibrate_scene(const std::string& scene, const std::vector<std::string>& sets, const std::string& backend,
                     const std::string& json = "", bool force = false);
+
+// `icedem calibrate SCENE --keel [--json FILE]`: the direct shear test of the scene's ridge
+// keel rubble (keel_direct_shear with the [ridge] table's blocks, tilt, porosity and freeze
+// bonds) at normal stresses about the keel's own overburden; prints each test, the fitted
+// cohesion and friction angle beside the scene's keel_cohesion and keel_friction_angle_deg (the
+// ISO 19906 inputs), and writes them as JSON with `json`. Exit 0 when both lie within the
+// tolerance of the targets (cohesion: 20% or 2 kPa, friction angle: 3 degrees), 1 when not, 2
+// on bad input.
+int calibrate_keel(const std::string& scene, const std::vector<std::string>& sets, const std::string& backend,
+                   const std::string& json = "", bool force = false);
 }  // namespace icedem::app

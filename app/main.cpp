@@ -164,13 +164,15 @@ int main(int argc, char** argv) {
 
   std::string cal_scene, cal_backend = "cpu", cal_json;
   std::vector<std::string> cal_sets;
-  bool cal_force = false;
+  bool cal_force = false, cal_keel = false;
   auto* cal =
       app.add_subcommand("calibrate", "Virtual bending and compression tests; bond strengths for the scene's targets");
   cal->add_option("scene", cal_scene, "Scene file (TOML)")->required();
   cal->add_option("--set", cal_sets, "Override a scene key")->expected(1)->take_all();
   cal->add_option("--json", cal_json, "Write the calibration (JSON) to this new file");
   cal->add_flag("--force", cal_force, "With --json: replace an earlier calibration file");
+  cal->add_flag("--keel", cal_keel,
+                "Direct shear of the scene's ridge keel rubble: cohesion and friction angle against its targets");
   cal->add_option("--backend", cal_backend, "cpu (default), cuda or auto")
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
 
@@ -263,7 +265,9 @@ int main(int argc, char** argv) {
       return icedem::app::summarise_run(sum_dir, sum_force, sum_window);
     }
     if (*sh) return icedem::app::shielding(sh_rig, sh_refs, sh_window, sh_from);
-    if (*cal) return icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
+    if (*cal)
+      return cal_keel ? icedem::app::calibrate_keel(cal_scene, cal_sets, cal_backend, cal_json, cal_force)
+                      : icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
     if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);
     if (*val) {

@@ -214,7 +214,8 @@ class RunSession {
       log_->line("ridge: keel ", rg.keel, " particles in ", rg.keel_blocks, " blocks to ", rg.keel_depth,
                  " m below the waterline (", rg.keel_top_width, " m wide under the consolidated layer, porosity ",
                  rg.keel_porosity, "), consolidated layer +", rg.consolidated, " particles to ",
-                 rg.consolidated_draft_bottom, " m, sail ", rg.sail, " particles in ", rg.sail_blocks, " blocks");
+                 rg.consolidated_draft_bottom, " m, sail ", rg.sail, " particles in ", rg.sail_blocks, " blocks; ",
+                 rg.freeze_bonds, " freeze bonds, ", rg.overlap_removed, " particles left out where turned blocks met");
     if (const FloeFieldResult& f = sim_.floes; f.floes > 0)
       log_->line("broken ice: ", f.floes, " floes, concentration ", f.concentration, ", mean floe area ", f.mean_area,
                  " m^2 away from the region's edges, thickness ", f.thickness_mean, " m on average (", f.layers_min,
@@ -454,7 +455,11 @@ class RunSession {
                           {"consolidated_particles_added", rg.consolidated},
                           {"consolidated_bottom_below_waterline_m", rg.consolidated_draft_bottom},
                           {"sail_particles", rg.sail},
-                          {"sail_blocks", rg.sail_blocks}};
+                          {"sail_blocks", rg.sail_blocks},
+                          {"block_tilt_deg", d_.ridge.spec.block_tilt_deg},
+                          {"freeze_bonds", rg.freeze_bonds},
+                          {"freeze_bond_strength", d_.ridge.spec.freeze_bond_strength},
+                          {"particles_left_out_by_overlap", rg.overlap_removed}};
     if (const FloeFieldResult& f = sim_.floes; f.floes > 0) {
       const FloeFieldSpec& fs = d_.sheet.floes;
       summary["ice_field"] = {{"floes_at_start", f.floes},

@@ -69,6 +69,7 @@ Unpacked unpack(std::span<const ParticlePacket> packets) {
   struct Bond {
     int i, j;
     double rest;
+    float strength;
     physics::BondState state;
   };
   std::vector<Bond> bonds;
@@ -86,7 +87,7 @@ Unpacked unpack(std::span<const ParticlePacket> packets) {
         st.shear = physics::Vec3f{-st.shear.x, -st.shear.y, -st.shear.z};
         st.bend = physics::Vec3f{-st.bend.x, -st.bend.y, -st.bend.z};
       }
-      bonds.push_back({i, j, p.bonds[b].rest, st});
+      bonds.push_back({i, j, p.bonds[b].rest, p.bonds[b].strength, st});
     }
     for (std::size_t c = 0; c < p.contacts.size(); ++c) {
       int i = to_new(p.contacts[c].first), j = to_new(p.contacts[c].second);
@@ -105,7 +106,7 @@ Unpacked unpack(std::span<const ParticlePacket> packets) {
       std::unique(bonds.begin(), bonds.end(), [](const Bond& a, const Bond& b) { return a.i == b.i && a.j == b.j; }),
       bonds.end());
   for (const Bond& b : bonds) {
-    u.state.bonds.push_back({b.i, b.j, b.rest});
+    u.state.bonds.push_back({b.i, b.j, b.rest, b.strength});
     u.state.bond_state.push_back(b.state);
   }
   std::stable_sort(contacts.begin(), contacts.end(), [](const auto& a, const auto& b) { return a.first < b.first; });

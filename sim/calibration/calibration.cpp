@@ -4,6 +4,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "sim/core/sheet_builder.h"
 #include "sim/core/structure.h"
@@ -23,8 +24,9 @@ NumericsSettings lab_numerics() {
   return n;
 }
 
-constexpr double kGap = 1e-7;  // m between a roller or platen and the specimen at the start
-constexpr int kChunk = 10;     // steps between readings
+constexpr double kGap = 1e-7;               // m between a roller or platen and the specimen at the start
+constexpr int kChunk = 10;                  // steps between readings
+constexpr double kConsolidationTime = 8.0;  // s, the longest the shear box's platen presses before shearing
 
 // A rigid, frictionless lab fixture: one cylinder member (radius r from a to b) as a leg of
 // its own, fixed or moved at `velocity`.
@@ -298,6 +300,182 @@ CalibrationResult calibrate(const IceMaterial& target, double D, double h, Backe
     }
   }
   return r;
+}
+
+namespace {
+// A rigid frictionless member of leg `leg` (a fixture made of several members).
+void add_member(Structure& st, int leg, physics::Vec3 a, physics::Vec3 b, double r) {
+  st.members.push_back(physics::Member{a, b, r, r, physics::kMemberCylinder, leg});
+}
+int add_fixture_leg(Structure& st, const std::string& name) {
+  LegSpec leg;
+  leg.name = name;
+  st.legs.push_back(leg);
+  return static_cast<int>(st.legs.size()) - 1;
+}
+}  // namespace
+
+KeelStrength keel_direct_shear(const IceMaterial& m, double D, const RidgeSpec& ridge, double bsize, double phi,
+                               Backend backend, const ShearBoxSetup& setup) {
+  if (!(bsize >= 2 * D)) throw std::invalid_argument("shear box: blocks of at least two particle diameters");
+  if (setup.normal_stresses.size() < 2) throw std::invalid_argument("shear box: at least two normal stresses");
+  const double R = 0.5 * D;
+  SheetSpec spec;
+  spec.diameter = D;
+  spec.length = setup.blocks_long * bsize;
+  spec.width = setup.blocks_wide * bsize;
+  spec.thickness = setup.blocks_high * bsize;
+  HostState lattice;
+  build_sheet(spec, lattice);
+  physics::Vec3 lo{1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9};
+  std::vector<RubbleSite> sites;
+  for (const auto& x : lattice.x) {
+    lo = {std::min(lo.x, x.x), std::min(lo.y, x.y), std::min(lo.z, x.z)};
+    hi = {std::max(hi.x, x.x), std::max(hi.y, x.y), std::max(hi.z, x.z)};
+    sites.push_back({x, 1, rubble_block(x.x, x.y, x.z, bsize, ridge.seed)});
+  }
+  const double reference = static_cast<double>(sites.size());
+  auto inside = [&](int, const physics::Vec3& q) {
+    return q.x >= lo.x && q.x <= hi.x && q.y >= lo.y && q.y <= hi.y && q.z >= lo.z && q.z <= hi.z;
+  };
+  loosen_blocks(sites, {}, D, ridge.block_tilt_deg, ridge.seed, inside);
+  keep_rubble_share(sites, reference, (1.0 - ridge.porosity) / phi, phi, ridge.seed);
+  HostState s;
+  std::vector<long long> group;
+  std::unordered_map<std::uint64_t, long long> block_number;
+  for (const RubbleSite& st : sites) {
+    s.add_particle(st.x);
+    group.push_back(block_number.emplace(st.block, static_cast<long long>(block_number.size())).first->second);
+  }
+  KeelStrength out;
+  out.freeze_bonds = bond_bodies(s, group, D, ridge.freeze_bond_strength, ridge.freeze_gap);
+  out.particles = static_cast<int>(s.size());
+  out.blocks = static_cast<int>(block_number.size());
+  out.porosity = 1.0 - phi * static_cast<double>(s.size()) / reference;
+
+  // The box inside its walls, and the walls: rods of radius D along y stacked in each half's
+  // end walls (the upper half's moving), flat faces of wide cylinders under the box, on its
+  // sides and, as the servo platen, on top.
+  const double xl = lo.x - R - kGap, xh = hi.x + R + kGap, yl = lo.y - R - kGap, yh = hi.y + R + kGap;
+  const double zb = lo.z - R - kGap, zt = hi.z + R + kGap;
+  out.box_length = xh - xl, out.box_width = yh - yl, out.box_height = zt - zb;
+  const double travel = setup.travel_fraction * out.box_length;
+  const double rr = D, settle_time = 0.2;
+  const double approach = setup.speed * settle_time;  // the upper half's trailing wall starts this far back
+  const double xc = 0.5 * (xl + xh), yc = 0.5 * (yl + yh), zc = 0.5 * (zb + zt), depth = 4 * D;
+  const double wide = 0.5 * std::hypot(out.box_length + 2 * (travel + approach) + 4 * D, out.box_height) + D;
+  const double wide_plan = 0.5 * std::hypot(out.box_length + 2 * (travel + approach) + 4 * D, out.box_width) + D;
+  const int rods = std::max(1, static_cast<int>(std::ceil(0.5 * out.box_height / (2 * rr))));
+  const double pitch = 0.5 * out.box_height / rods;
+  double specimen_mass = 0;
+  {
+    const physics::SimParams probe = lab_params(m, D, s);
+    specimen_mass = probe.particle.mass * static_cast<double>(s.size());
+  }
+  for (std::size_t k = 0; k < setup.normal_stresses.size(); ++k) {
+    const double sigma = setup.normal_stresses[k];
+    if (!(sigma > 0)) throw std::invalid_argument("shear box: normal stresses must be positive");
+    const double N = sigma * out.box_length * out.box_width;
+    // The box with its platen's face at z_platen; the upper half fixed (consolidation) or
+    // moving (shear).
+    auto box = [&](double z_platen, bool shearing) {
+      Structure st;
+      const int lower = add_fixture_leg(st, "lower_half"), upper = add_fixture_leg(st, "upper_half");
+      const int platen = add_fixture_leg(st, "platen");
+      st.legs[upper].prescribed.enabled = shearing;
+      st.legs[upper].prescribed.velocity = {setup.speed, 0, 0};
+      // The servo: a preload N downwards, a soft spring (N per 10 m, so the normal force drifts
+      // by 1% per 0.1 m of dilation), a dashpot that carries 5% of N when the platen moves at
+      // the shear speed (a dilating specimen feels little more than N), and the specimen's mass.
+      auto& c = st.legs[platen].compliant;
+      c.enabled = true;
+      c.direction = {0, 0, -1};
+      c.preload = N;
+      c.mass = specimen_mass;
+      c.stiffness = N / 10.0;
+      c.damping_ratio = (0.05 * N / setup.speed) / (2.0 * std::sqrt(c.stiffness * c.mass));
+      for (int h = 0; h < 2; ++h)
+        for (int q = 0; q < rods; ++q) {
+          const double z = zb + h * 0.5 * out.box_height + (q + 0.5) * pitch;
+          const int leg = h ? upper : lower;
+          const double back = h && shearing ? approach : 0.0;
+          add_member(st, leg, {xl - rr - back, yl - D, z}, {xl - rr - back, yh + D, z}, rr);
+          add_member(st, leg, {xh + rr, yl - D, z}, {xh + rr, yh + D, z}, rr);
+        }
+      add_member(st, lower, {xc, yc, zb - depth}, {xc, yc, zb}, wide_plan);
+      add_member(st, lower, {xc, yl - depth, zc}, {xc, yl, zc}, wide);
+      add_member(st, lower, {xc, yh, zc}, {xc, yh + depth, zc}, wide);
+      add_member(st, platen, {xc, yc, z_platen}, {xc, yc, z_platen + depth}, wide_plan);
+      return st;
+    };
+    const physics::SimParams p = lab_params(m, D, s);
+    const double dt = p.step.dt;
+    // Consolidation: the platen presses the rubble under the normal load until it has stopped
+    // (its mean speed over 0.05 s below 2% of the shear speed), at most kConsolidationTime.
+    HostState settled = s;
+    double z_platen = zt;
+    {
+      auto stp = lab_stepper(backend, s, p, box(zt, false));
+      const long long window = std::max<long long>(kChunk, static_cast<long long>(0.05 / dt));
+      double last = 0;
+      for (long long n = 0; n * dt < kConsolidationTime; n += window) {
+        stp->step(static_cast<int>(window));
+        const std::vector<LoadSample> samples = stp->take_load_samples();
+        const double now = samples.back().legs[2].offset.z;
+        if (n > 0 && std::abs(now - last) < 0.02 * setup.speed * window * dt) {
+          last = now;
+          break;
+        }
+        last = now;
+      }
+      stp->download(settled);
+      // The platen again just above the rubble's top (no overlap at the start).
+      double top = -1e300;
+      for (const auto& x : settled.x) top = std::max(top, x.z);
+      z_platen = std::min(zt, top + R + kGap);
+    }
+    const Structure shear_box = box(z_platen, true);
+    const int upper = 1, platen = 2;
+    auto stp = lab_stepper(backend, settled, p, shear_box);
+    const long long steps = static_cast<long long>((travel + approach) / (setup.speed * dt)) + 1;
+    ShearPoint pt;
+    pt.consolidation = zt - z_platen;
+    double sum_sigma = 0;
+    int readings = 0;
+    for (long long n = 0; n < steps; n += kChunk) {
+      stp->step(kChunk);
+      const std::vector<LoadSample> samples = stp->take_load_samples();
+      if (samples.empty()) throw std::logic_error("shear box: no load sample");
+      double T = 0, Nz = 0;
+      for (const LoadSample& q : samples) T -= q.legs[upper].force.x, Nz += q.legs[platen].force.z;
+      T /= static_cast<double>(samples.size());
+      Nz /= static_cast<double>(samples.size());
+      const double moved = setup.speed * stp->time() - approach;  // the upper half's travel past the specimen
+      if (moved <= 0) continue;
+      const double area = out.box_width * (out.box_length - moved);
+      const double tau = T / area;
+      sum_sigma += Nz / area;
+      ++readings;
+      if (tau > pt.peak_shear) {
+        pt.peak_shear = tau;
+        pt.normal_stress = Nz / area;
+        pt.travel_at_peak = moved;
+        pt.dilation = samples.back().legs[platen].offset.z;  // the offset is along -z: a rise is positive
+      }
+    }
+    pt.mean_normal_stress = readings ? sum_sigma / readings : 0.0;
+    out.points.push_back(pt);
+  }
+  // tau = c + sigma tan(phi), least squares.
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  const double n = static_cast<double>(out.points.size());
+  for (const ShearPoint& q : out.points)
+    sx += q.normal_stress, sy += q.peak_shear, sxx += q.normal_stress * q.normal_stress,
+        sxy += q.normal_stress * q.peak_shear;
+  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  out.cohesion = (sy - slope * sx) / n;
+  out.friction_angle_deg = std::atan(slope) * 180.0 / M_PI;
+  return out;
 }
 
 std::string calibration_json(const CalibrationResult& r, const std::string& scene, double D, double h, Backend b) {

@@ -6,6 +6,7 @@
 
 #include "sim/backend/stepper.h"
 #include "sim/core/material.h"
+#include "sim/core/ridge.h"
 
 namespace icedem {
 
@@ -70,6 +71,44 @@ struct CalibrationResult {
 // m.compressive_strength, both within `tolerance`, by steps factor <- factor target/measured.
 CalibrationResult calibrate(const IceMaterial& m, double diameter, double thickness, Backend b, double tolerance = 0.05,
                             int max_iterations = 12);
+
+// Direct shear of ridge keel rubble (docs/calibration.md, "Keel rubble"): a box of blocks made
+// as the ridge makes its keel (rubble_block cells of the ridge's block size, turned by
+// block_tilt_deg, thinned to the porosity, freeze bonds where asked), split at mid-height into
+// two halves of rigid frictionless walls (stacks of rods). A servo platen on top holds the
+// normal stress (a compliant fixture with a preload); the upper half moves along x at `speed`.
+// The shear stress is the upper walls' push over the halves' shared area; each test's peak
+// over the travel gives one point of the Mohr-Coulomb line tau = c + sigma tan(phi), fitted by
+// least squares over the normal stresses.
+struct ShearBoxSetup {
+  int blocks_long = 8, blocks_wide = 4, blocks_high = 4;  // the box, in block sizes
+  std::vector<double> normal_stresses{5e3, 10e3, 20e3};   // Pa
+  double speed = 0.05;                                    // m/s, the upper half
+  double travel_fraction = 0.1;                           // of the box's length
+};
+
+struct ShearPoint {
+  double normal_stress = 0;       // Pa, on the halves' shared area at the peak (the fit's sigma)
+  double mean_normal_stress = 0;  // Pa, over the travel (the servo's hold of the asked stress)
+  double peak_shear = 0;          // Pa
+  double travel_at_peak = 0;      // m
+  double dilation = 0;            // m: the platen's rise at the peak, from the consolidated height
+  double consolidation = 0;       // m: how far the platen pressed the rubble down before shearing
+};
+
+struct KeelStrength {
+  std::vector<ShearPoint> points;
+  double cohesion = 0;            // Pa, the fit's intercept
+  double friction_angle_deg = 0;  // the fit's slope, atan
+  int particles = 0, blocks = 0, freeze_bonds = 0;
+  double porosity = 0;                                   // realised in the box
+  double box_length = 0, box_width = 0, box_height = 0;  // m, inside the walls
+};
+
+// `solid_fraction`: the lattice's (lattice_solid_fraction of the scene's sheet), so that the
+// box holds the keel's porosity in the scene's own measure.
+KeelStrength keel_direct_shear(const IceMaterial& m, double diameter, const RidgeSpec& ridge, double block_size,
+                               double solid_fraction, Backend b, const ShearBoxSetup& setup = {});
 
 // The calibration as JSON (docs/calibration.md, "Stored calibrations"): resolution, targets,
 // every iteration's factors and measured strengths, moduli and Poisson's ratio, and the

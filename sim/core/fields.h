@@ -135,6 +135,8 @@ inline constexpr Row kRows[] = {
     Row{"bond_i", kPerBond, sizeof(int), 1, 1, 0, kHost | kSnapshot | kVtk | kMigrate, 0, "lower particle"},
     Row{"bond_j", kPerBond, sizeof(int), 1, 1, 0, kHost | kSnapshot | kVtk | kMigrate, 1, "higher particle"},
     Row{"bond_rest", kPerBond, sizeof(double), 1, 1, 0, kHost | kSnapshot | kMigrate, 1, "rest length L0, m"},
+    Row{"bond_strength", kPerBond, sizeof(float), 1, 1, 0, kHost | kMigrate, 1,
+        "strengths over the ice's (freeze bonds)"},
     Row{"bond_state", kPerBond, sizeof(float), kBondStateFloats, 1, 0, kHost | kSnapshot | kVtk | kRender | kMigrate, 2,
         "eq. (1) history: shear, bend, twist, peak ratios"},
     Row{"bond_status", kPerBond, sizeof(unsigned char), 1, 1, 0, kHost | kSnapshot | kVtk | kRender | kMigrate, 2,

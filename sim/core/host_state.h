@@ -19,6 +19,9 @@ using physics::ParticleFlag;
 struct BondPair {
   int i, j;     // i < j
   double rest;  // rest length L0, m
+  // The bond's strengths over the ice's (docs/model.md, "Freeze bonds"): 1 for intact ice, a
+  // ridge keel's freeze bonds between rubble blocks their own share.
+  float strength = 1.0f;
 };
 
 struct HostState {

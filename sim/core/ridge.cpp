@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numeric>
 #include <stdexcept>
 #include <unordered_map>
@@ -54,6 +55,73 @@ struct BlockSeeds {
   }
 };
 
+enum Part { kConsolidated = 0, kKeel = 1, kSail = 2 };  // RubbleSite::part
+
+constexpr double kRelaxTolerance = 1e-3;  // of a diameter: the overlap left to the strict removal
+constexpr int kRelaxSweeps = 200;
+constexpr double kRelaxGain = 0.5;
+
+// Points hashed into cubes of edge d: every pair closer than d lies in neighbouring cubes.
+struct PointGrid {
+  double d;
+  std::unordered_map<std::uint64_t, std::vector<int>> cells;
+  std::uint64_t key(const physics::Vec3& x, long long di, long long dj, long long dk) const {
+    return mix(static_cast<std::uint64_t>(static_cast<long long>(std::floor(x.x / d)) + di) * 0x9E3779B97F4A7C15ull ^
+               static_cast<std::uint64_t>(static_cast<long long>(std::floor(x.y / d)) + dj) * 0xC2B2AE3D27D4EB4Full ^
+               static_cast<std::uint64_t>(static_cast<long long>(std::floor(x.z / d)) + dk) * 0x165667B19E3779F9ull);
+  }
+  void add(const physics::Vec3& x, int id) { cells[key(x, 0, 0, 0)].push_back(id); }
+  template <class F>
+  void near(const physics::Vec3& x, F f) const {
+    for (long long di = -1; di <= 1; ++di)
+      for (long long dj = -1; dj <= 1; ++dj)
+        for (long long dk = -1; dk <= 1; ++dk)
+          if (const auto it = cells.find(key(x, di, dj, dk)); it != cells.end())
+            for (int id : it->second) f(id);
+  }
+};
+
+// Moves the rubble blocks of `sites` (rigidly, each by one shift) until no two bodies overlap
+// by more than kRelaxTolerance d: each sweep moves a block by the mean of the pushes that would
+// part its overlapping pairs (half of the overlap against another block, all of it against a
+// `fixed` point: the sheet and the consolidated layer).
+void relax_blocks(std::vector<RubbleSite>& sites, const std::vector<physics::Vec3>& fixed, double d) {
+  PointGrid still{d, {}};
+  for (std::size_t k = 0; k < fixed.size(); ++k) still.add(fixed[k], static_cast<int>(k));
+  std::vector<std::size_t> rubble;
+  for (std::size_t k = 0; k < sites.size(); ++k)
+    if (sites[k].part != kConsolidated) rubble.push_back(k);
+  const double d2 = d * d, tol = kRelaxTolerance * d;
+  for (int sweep = 0; sweep < kRelaxSweeps; ++sweep) {
+    PointGrid moving{d, {}};
+    for (std::size_t m = 0; m < rubble.size(); ++m) moving.add(sites[rubble[m]].x, static_cast<int>(m));
+    std::unordered_map<std::uint64_t, std::pair<physics::Vec3, int>> push;
+    double worst = 0;
+    for (std::size_t m = 0; m < rubble.size(); ++m) {
+      const RubbleSite& a = sites[rubble[m]];
+      auto part = [&](const physics::Vec3& y, double share) {
+        const physics::Vec3 dx = a.x - y;
+        const double r2 = physics::norm2(dx);
+        if (!(r2 < d2) || r2 == 0) return;
+        const double r = std::sqrt(r2), o = d - r;
+        worst = std::max(worst, o);
+        auto& p = push[a.block];
+        p.first = p.first + (share * o / r) * dx;
+        ++p.second;
+      };
+      still.near(a.x, [&](int id) { part(fixed[static_cast<std::size_t>(id)], 1.0); });
+      moving.near(a.x, [&](int id) {
+        const RubbleSite& b = sites[rubble[static_cast<std::size_t>(id)]];
+        if (b.block != a.block) part(b.x, 0.5);
+      });
+    }
+    if (worst <= tol) return;
+    for (std::size_t k : rubble)
+      if (const auto it = push.find(sites[k].block); it != push.end())
+        sites[k].x = sites[k].x + (kRelaxGain / std::sqrt(static_cast<double>(it->second.second))) * it->second.first;
+  }
+}
+
 }  // namespace
 
 std::uint64_t rubble_block(double x, double y, double z, double block_size, std::uint64_t seed) {
@@ -80,6 +148,138 @@ std::vector<std::uint64_t> blocks_to_remove(const std::vector<std::uint64_t>& si
     gone.push_back(id);
   }
   return gone;
+}
+
+std::array<double, 9> block_rotation(std::uint64_t block, double tilt_deg, std::uint64_t seed) {
+  const std::uint64_t hb = mix(block ^ mix(seed + 0x51ED27ull));
+  // Axis uniform on the sphere (Archimedes: z uniform in [-1, 1], longitude uniform).
+  const double z = 2.0 * unit(mix(hb + 1)) - 1.0, lon = 2.0 * M_PI * unit(mix(hb + 2));
+  const double rho = std::sqrt(std::max(0.0, 1.0 - z * z));
+  const double ax = rho * std::cos(lon), ay = rho * std::sin(lon), az = z;
+  const double th = (2.0 * unit(mix(hb + 3)) - 1.0) * tilt_deg * M_PI / 180.0;
+  const double c = std::cos(th), sn = std::sin(th), k = 1.0 - c;                // Rodrigues' formula
+  return {c + ax * ax * k,       ax * ay * k - az * sn, ax * az * k + ay * sn,  //
+          ay * ax * k + az * sn, c + ay * ay * k,       ay * az * k - ax * sn,  //
+          az * ax * k - ay * sn, az * ay * k + ax * sn, c + az * az * k};
+}
+
+int loosen_blocks(std::vector<RubbleSite>& sites, const std::vector<physics::Vec3>& fixed, double d, double tilt_deg,
+                  std::uint64_t seed, const std::function<bool(int, const physics::Vec3&)>& inside) {
+  if (tilt_deg > 0) {
+    std::unordered_map<std::uint64_t, std::pair<physics::Vec3, long long>> centre;
+    for (const RubbleSite& st : sites)
+      if (st.part != 0) {
+        auto& c = centre[st.block];
+        c.first = c.first + st.x;
+        ++c.second;
+      }
+    std::unordered_map<std::uint64_t, std::array<double, 9>> turn;
+    for (auto& [id, c] : centre) {
+      c.first = (1.0 / static_cast<double>(c.second)) * c.first;
+      turn[id] = block_rotation(id, tilt_deg, seed);
+    }
+    for (RubbleSite& st : sites) {
+      if (st.part == 0) continue;
+      const physics::Vec3 c = centre[st.block].first, q = st.x - c;
+      const auto& m = turn[st.block];
+      st.x = c + physics::Vec3{m[0] * q.x + m[1] * q.y + m[2] * q.z, m[3] * q.x + m[4] * q.y + m[5] * q.z,
+                               m[6] * q.x + m[7] * q.y + m[8] * q.z};
+    }
+    std::vector<physics::Vec3> still = fixed;
+    for (const RubbleSite& st : sites)
+      if (st.part == 0) still.push_back(st.x);
+    relax_blocks(sites, still, d);
+    std::vector<RubbleSite> shaped;
+    for (const RubbleSite& st : sites)
+      if (st.part == 0 || inside(st.part, st.x)) shaped.push_back(st);
+    sites.swap(shaped);
+  }
+  // No overlap between bodies: a rubble particle closer than a diameter to a fixed point, a
+  // particle of the body (part 0) or one of another block is left out (blocks in a random
+  // order, so that no block is favoured).
+  PointGrid grid{d, {}};
+  std::vector<std::pair<physics::Vec3, std::uint64_t>> placed;
+  constexpr std::uint64_t kBody = ~0ull;
+  auto place = [&](const physics::Vec3& x, std::uint64_t body) {
+    grid.add(x, static_cast<int>(placed.size()));
+    placed.push_back({x, body});
+  };
+  for (const physics::Vec3& x : fixed) place(x, kBody);
+  for (const RubbleSite& st : sites)
+    if (st.part == 0) place(st.x, kBody);
+  std::vector<std::size_t> order;
+  for (std::size_t k = 0; k < sites.size(); ++k)
+    if (sites[k].part != 0) order.push_back(k);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+    return mix(sites[x].block ^ seed) < mix(sites[y].block ^ seed);
+  });
+  const double clear2 = d * d * (1.0 - 1e-9);
+  std::vector<bool> drop(sites.size(), false);
+  int removed = 0;
+  for (std::size_t k : order) {
+    const physics::Vec3 x = sites[k].x;
+    bool overlaps = false;
+    grid.near(x, [&](int id) {
+      const auto& [y, body] = placed[static_cast<std::size_t>(id)];
+      overlaps = overlaps || (body != sites[k].block && physics::norm2(y - x) < clear2);
+    });
+    if (overlaps) {
+      drop[k] = true;
+      ++removed;
+    } else {
+      place(x, sites[k].block);
+    }
+  }
+  std::vector<RubbleSite> kept;
+  for (std::size_t k = 0; k < sites.size(); ++k)
+    if (!drop[k]) kept.push_back(sites[k]);
+  sites.swap(kept);
+  return removed;
+}
+
+void keep_rubble_share(std::vector<RubbleSite>& sites, double reference, double keep_share, double solid_fraction,
+                       std::uint64_t seed) {
+  std::vector<std::uint64_t> rubble;
+  for (const RubbleSite& st : sites)
+    if (st.part != 0) rubble.push_back(st.block);
+  if (rubble.empty()) return;
+  const double have = static_cast<double>(rubble.size()), keep = keep_share * reference;
+  if (have < keep)
+    throw std::invalid_argument("key 'ridge.porosity': the turned blocks already leave a porosity of " +
+                                std::to_string(1.0 - solid_fraction * have / reference) +
+                                " (ask for at least that, or a smaller ridge.block_tilt_deg)");
+  std::unordered_map<std::uint64_t, bool> gone;
+  for (std::uint64_t id : blocks_to_remove(rubble, keep / have, seed)) gone[id] = true;
+  std::vector<RubbleSite> kept;
+  for (const RubbleSite& st : sites)
+    if (st.part == 0 || !gone.count(st.block)) kept.push_back(st);
+  sites.swap(kept);
+}
+
+int bond_bodies(HostState& s, const std::vector<long long>& group, double d, double freeze_strength,
+                double freeze_gap) {
+  const bool freeze = freeze_strength > 0;
+  s.bonds.clear();
+  s.bond_state.clear();
+  bond_touching(s, 0, freeze ? d + freeze_gap : d * (1.0 + 1e-6));
+  std::vector<BondPair> kept;
+  std::vector<physics::BondState> kept_state;
+  int freezes = 0;
+  for (std::size_t k = 0; k < s.bonds.size(); ++k) {
+    BondPair b = s.bonds[k];
+    const bool same = group[static_cast<std::size_t>(b.i)] == group[static_cast<std::size_t>(b.j)];
+    if (same && b.rest > d * (1.0 + 1e-6)) continue;  // a body's pairs beyond touching are no bonds
+    if (!same) {
+      if (!freeze) continue;
+      b.strength = static_cast<float>(freeze_strength);
+      ++freezes;
+    }
+    kept.push_back(b);
+    kept_state.push_back(s.bond_state[k]);
+  }
+  s.bonds.swap(kept);
+  s.bond_state.swap(kept_state);
+  return freezes;
 }
 
 double lattice_solid_fraction(const SheetSpec& sheet, bool plate_model) {
@@ -134,13 +334,7 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
   // The cross-section's area (trapezoid), per metre along the axis.
   out.keel_volume_per_m = 0.5 * (w_top + r.keel_bottom_width) * (z_ctop - z_kb);
 
-  enum Part { kConsolidated, kKeel, kSail };
-  struct Site {
-    physics::Vec3 local;  // (along, across, z) in the sheet's frame
-    Part part;
-    std::uint64_t block;
-  };
-  std::vector<Site> sites;
+  std::vector<RubbleSite> sites;
   const int k_lo = static_cast<int>(std::floor((z_kb - e) / layer)) - 1;
   const int k_hi = lay.layers - 1 + (r.sail_height > 0 ? static_cast<int>(std::ceil(r.sail_height / layer)) + 1 : 0);
   const BlockSeeds seeds{b, r.seed};
@@ -156,7 +350,7 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
       for (int i = 0; i < count; ++i) {
         const double u = sheet.offset_along + rad + shift + i * d, v = sheet.offset_across + rad + oy + j * row;
         const double sn = std::abs((u - r.distance) * ca + (v - 0.5 * sheet.width) * sa);  // from the axis
-        Part part;
+        int part;
         // A site stands for its lattice cell (a layer high): it belongs to the part that holds
         // its centre, so that the parts' cells tile the asked shapes without bias.
         if (k < 0 && z >= z_ctop) {
@@ -177,23 +371,37 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
   }
   if (rubble_keel == 0) throw std::invalid_argument(key("keel_depth") + "the keel holds no particle");
 
-  // Porosity: whole blocks removed in a random order until the rubble keeps its share.
-  std::vector<std::uint64_t> rubble_blocks;
-  for (const Site& st : sites)
-    if (st.part != kConsolidated) rubble_blocks.push_back(st.block);
-  std::unordered_map<std::uint64_t, bool> gone;
-  for (std::uint64_t id : blocks_to_remove(rubble_blocks, keep_share, r.seed)) gone[id] = true;
+  auto inside = [&](int part, const physics::Vec3& q) {
+    const double sn = std::abs((q.x - r.distance) * ca + (q.y - 0.5 * sheet.width) * sa);
+    if (part == kKeel) return q.z >= z_kb && q.z < z_ctop && sn <= 0.5 * r.keel_bottom_width + (q.z - z_kb) / ta;
+    return q.z > h - e && q.z <= h + r.sail_height && sn <= (h + r.sail_height - q.z) / tb;
+  };
+  // The sheet's particles near the ridge and the consolidated layer: the body the blocks meet.
+  std::vector<physics::Vec3> fixed;
+  {
+    const double reach = 0.5 * w_top + 2.0 * d + (r.sail_height > 0 ? (r.sail_height + h) / tb : 0.0);
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const physics::Vec3 l = frame.to_local(sheet, s.x[i]);
+      if (std::abs((l.x - r.distance) * ca + (l.y - 0.5 * sheet.width) * sa) <= reach) fixed.push_back(l);
+    }
+    for (const RubbleSite& st : sites)
+      if (st.part == kConsolidated) fixed.push_back(st.x);
+  }
+  out.overlap_removed = loosen_blocks(sites, fixed, d, r.block_tilt_deg, r.seed, inside);
+
+  // Porosity: whole blocks removed in a random order until the rubble keeps its share of the
+  // lattice's sites in the keel's and the sail's outlines.
+  keep_rubble_share(sites, static_cast<double>(rubble_keel + rubble_sail), keep_share, phi, r.seed);
 
   // Append the kept sites; the sheet and the consolidated layer are one body (group -1), each
   // block its own.
   std::vector<long long> group(s.size(), -1);
   std::unordered_map<std::uint64_t, long long> block_number;
   long long keel_kept = 0;
-  for (const Site& st : sites) {
-    if (st.part != kConsolidated && gone.count(st.block)) continue;
-    const double u = st.local.x, v = st.local.y;
-    const physics::Vec3 x{sheet.origin.x + u * frame.along.x + v * frame.across.x,
-                          sheet.origin.y + u * frame.along.y + v * frame.across.y, sheet.origin.z + st.local.z};
+  std::unordered_map<std::uint64_t, bool> keel_block, sail_block;
+  for (const RubbleSite& st : sites) {
+    const physics::Vec3 x{sheet.origin.x + st.x.x * frame.along.x + st.x.y * frame.across.x,
+                          sheet.origin.y + st.x.x * frame.along.y + st.x.y * frame.across.y, sheet.origin.z + st.x.z};
     const int idx = s.add_particle(x);
     // Buoyancy slab of the particle's mass share (plate model): h / L, centred.
     s.slab_lo[idx] = s.slab_hi[idx] = static_cast<float>(0.5 * per_layer);
@@ -206,33 +414,17 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
       if (st.part == kKeel) {
         ++out.keel;
         ++keel_kept;
+        keel_block[st.block] = true;
       } else {
         ++out.sail;
+        sail_block[st.block] = true;
       }
     }
   }
-  {
-    std::unordered_map<std::uint64_t, bool> keel_block, sail_block;
-    for (const Site& st : sites)
-      if (st.part != kConsolidated && !gone.count(st.block))
-        (st.part == kKeel ? keel_block : sail_block)[st.block] = true;
-    out.keel_blocks = static_cast<int>(keel_block.size());
-    out.sail_blocks = static_cast<int>(sail_block.size());
-  }
+  out.keel_blocks = static_cast<int>(keel_block.size());
+  out.sail_blocks = static_cast<int>(sail_block.size());
   out.keel_porosity = 1.0 - phi * static_cast<double>(keel_kept) / static_cast<double>(rubble_keel);
-
-  s.bonds.clear();
-  s.bond_state.clear();
-  bond_touching(s, 0, d * (1.0 + 1e-6));
-  std::vector<BondPair> kept;
-  std::vector<physics::BondState> kept_state;
-  for (std::size_t k = 0; k < s.bonds.size(); ++k)
-    if (group[s.bonds[k].i] == group[s.bonds[k].j]) {
-      kept.push_back(s.bonds[k]);
-      kept_state.push_back(s.bond_state[k]);
-    }
-  s.bonds.swap(kept);
-  s.bond_state.swap(kept_state);
+  out.freeze_bonds = bond_bodies(s, group, d, r.freeze_bond_strength, r.freeze_gap);
   return out;
 }
 

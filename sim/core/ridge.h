@@ -4,10 +4,15 @@
 // along an axis across the sheet. The ridge's particles continue the sheet's hexagonal
 // lattice (its layers downwards and upwards), so that nothing overlaps. The rubble is cut into
 // blocks by a 3-D Voronoi tessellation (seeds on a jittered cubic lattice of the block size);
-// each block is bonded inside (intact ice), blocks touch each other and the consolidated layer
-// only through frictional contacts (a cohesionless keel); whole blocks are removed at random
-// until the keel holds the asked macro-porosity.
+// each block is bonded inside (intact ice) and turned about its centre by a random small
+// rotation, so that blocks do not sit in each other's lattice hollows (a particle that would
+// overlap another body is left out); blocks touch each other and the consolidated layer
+// through frictional contacts, and, where asked, through freeze bonds of their own strength
+// across gaps narrower than `freeze_gap`; whole blocks are removed at random until the keel
+// holds the asked macro-porosity.
+#include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -26,8 +31,11 @@ struct RidgeSpec {
   double keel_bottom_width = 2.0;       // m, the keel's flat bottom
   double sail_height = 0.0;             // m above the sheet's top face (0: no sail)
   double sail_slope_deg = 25.0;
-  double porosity = 0.3;    // macro-porosity of the keel and the sail (voids between blocks)
-  double block_size = 0.0;  // m, rubble block edge (0: the sheet's thickness)
+  double porosity = 0.3;              // macro-porosity of the keel and the sail (voids between blocks)
+  double block_size = 0.0;            // m, rubble block edge (0: the sheet's thickness)
+  double block_tilt_deg = 0.0;        // each block turned by up to this angle about a random axis (0: in registry)
+  double freeze_bond_strength = 0.0;  // freeze bonds' strengths over the ice's, (0, 1]; 0: no freeze bonds
+  double freeze_gap = 0.02;           // m: surfaces closer than this freeze together
   std::uint64_t seed = 1;
 };
 
@@ -35,6 +43,8 @@ struct RidgeResult {
   int consolidated = 0;                  // particles added to the consolidated layer below the sheet
   int keel = 0, sail = 0;                // rubble particles kept
   int keel_blocks = 0, sail_blocks = 0;  // blocks kept
+  int freeze_bonds = 0;                  // bonds between blocks, and between blocks and the layer
+  int overlap_removed = 0;               // rubble particles left out where a turned block met another body
   double keel_porosity = 0;              // realised: 1 - ice volume / keel volume
   double keel_volume_per_m = 0;          // m^3 per m of ridge (the cross-section's area)
   double keel_top_width = 0;             // m, at the consolidated layer's bottom
@@ -56,10 +66,43 @@ std::uint64_t rubble_block(double x, double y, double z, double block_size, std:
 std::vector<std::uint64_t> blocks_to_remove(const std::vector<std::uint64_t>& site_blocks, double keep_share,
                                             std::uint64_t seed);
 
+// A block's rotation (row-major 3x3) about its centre: an axis uniform on the sphere and an
+// angle uniform in +-tilt_deg, both from a hash of the block id and the seed.
+std::array<double, 9> block_rotation(std::uint64_t block, double tilt_deg, std::uint64_t seed);
+
+// The rubble pipeline, shared by the ridge and the virtual shear box (sim/calibration): lattice
+// sites, each of a rubble block (`block`, a rubble_block id) or, with part 0, of the body the
+// blocks meet (the consolidated layer, a fixture).
+struct RubbleSite {
+  physics::Vec3 x;
+  int part;  // 0: the body; > 0: rubble of that part (inside() decides by part)
+  std::uint64_t block;
+};
+
+// Turns every block by block_rotation about its centre, moves the blocks as rigid bodies until
+// they hardly overlap, leaves out what then lies outside its part's outline (`inside`), and
+// leaves out every rubble site still closer than a diameter to another body or to a `fixed`
+// point (nothing overlaps). tilt_deg 0: the sites stay on the lattice (in registry). Returns
+// the number of sites left out for overlap.
+int loosen_blocks(std::vector<RubbleSite>& sites, const std::vector<physics::Vec3>& fixed, double d, double tilt_deg,
+                  std::uint64_t seed, const std::function<bool(int, const physics::Vec3&)>& inside);
+
+// Removes whole blocks (blocks_to_remove) so that the rubble keeps keep_share of `reference`
+// lattice sites; throws std::invalid_argument (key ridge.porosity) when it holds fewer already.
+void keep_rubble_share(std::vector<RubbleSite>& sites, double reference, double keep_share, double solid_fraction,
+                       std::uint64_t seed);
+
+// Rebuilds the bonds of `s`: every touching pair of one body (`group` per particle) as intact
+// ice; with freeze_strength > 0, every pair of two bodies whose surfaces lie within freeze_gap
+// as a freeze bond of that strength share (its rest length the pair's distance). Returns the
+// freeze bonds made.
+int bond_bodies(HostState& s, const std::vector<long long>& group, double d, double freeze_strength, double freeze_gap);
+
 // Adds the ridge to the sheet that build_sheet made in `s` (from particle 0, before the water
 // shift, its bottom face at z = 0), with `draft` the sheet's floating draft; rebuilds the bonds
-// (the sheet and the consolidated layer one body, each block its own). Throws
-// std::invalid_argument naming the key for an impossible ridge.
+// (the sheet and the consolidated layer one body, each block its own; freeze bonds between
+// bodies of strength share freeze_bond_strength). Throws std::invalid_argument naming the key
+// for an impossible ridge.
 RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, bool plate_model, HostState& s);
 
 }  // namespace icedem

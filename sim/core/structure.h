@@ -45,6 +45,7 @@ struct CompliantSpec {
   double stiffness = 2.0e7;  // N/m
   double damping_ratio = 0.05;
   physics::Vec3 direction{1, 0, 0};  // the one degree of freedom
+  double preload = 0.0;              // N, a constant force along direction (the virtual shear box's platen)
 };
 
 // A leg moved at a set velocity whatever the ice does (the virtual laboratory's loading

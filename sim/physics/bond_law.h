@@ -119,7 +119,9 @@ ICEDEM_HD ICEDEM_INLINE float larger(float a, float b) { return a > b ? a : b; }
 // One step of a bond that holds at its start (status intact or softening): the forces it
 // applies (units: N, N m) and its new history `next`, status included.
 // rest: rest length L0 (m); a, b: particles i and j with half-step velocities; dt: s;
-// crushed: the sum of the two particles' crushed depths (m), for the contact law's floor.
+// crushed: the sum of the two particles' crushed depths (m), for the contact law's floor;
+// strength: the bond's strengths over the ice's, in (0, 1] (a freeze bond between rubble
+// blocks holds its share of sigma_t, sigma_c and tau; its springs are the ice's).
 // Normal displacement is total, |x_j - x_i| - L0 in double (it is a small difference of
 // lengths); shear, bending and twist are incremental and rotated into the current bond plane
 // every step. The differences of positions and velocities are taken in double; the rest of
@@ -131,7 +133,7 @@ ICEDEM_HD ICEDEM_INLINE float larger(float a, float b) { return a > b ? a : b; }
 // (kernels::ParticleStep::block); the selected arithmetic is that of the case alone.
 ICEDEM_HD ICEDEM_INLINE BondForce bond_law_holding(const BondParams& p, double rest, const BondState& s,
                                                    BondState& next, const Kin& a, const Kin& b, double dt,
-                                                   float crushed) {
+                                                   float crushed, float strength = 1.f) {
   const Vec3 dd = b.x - a.x;
   const double len = norm(dd);
   const float dn = static_cast<float>(len - rest);
@@ -165,9 +167,9 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_law_holding(const BondParams& p, double r
   // Mode ratios: peak fibre stress over strength (tension, compression, shear).
   const float R = static_cast<float>(p.radius), kn = static_cast<float>(p.kn), ks = static_cast<float>(p.ks);
   const float tbn = norm(tb), usn = norm(us);
-  const float rt = (dn + R * tbn) * kn / static_cast<float>(p.sigma_t);
-  const float rc = (-dn + R * tbn) * kn / static_cast<float>(p.sigma_c);
-  const float rs = (usn + R * fabsf(tw)) * ks / static_cast<float>(p.tau);
+  const float rt = (dn + R * tbn) * kn / (strength * static_cast<float>(p.sigma_t));
+  const float rc = (-dn + R * tbn) * kn / (strength * static_cast<float>(p.sigma_c));
+  const float rs = (usn + R * fabsf(tw)) * ks / (strength * static_cast<float>(p.tau));
   const float rn_max = larger(s.rn_max, larger(rt, rc));
   const float rs_max = larger(s.rs_max, rs);
   // At delta_f the pair goes on as a contact from the next step; this step it already pushes
@@ -211,10 +213,10 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_law_holding(const BondParams& p, double r
 // Advance bond history by one step and return the forces: bond_law_holding for a bond that
 // holds; a bond already broken gets no force and keeps its state.
 ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, BondState& s, const Kin& a,
-                                              const Kin& b, double dt, float crushed = 0.f) {
+                                              const Kin& b, double dt, float crushed = 0.f, float strength = 1.f) {
   if (s.status == kBondBroken) return BondForce{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, 0.f};
   BondState next;
-  const BondForce out = bond_law_holding(p, rest, s, next, a, b, dt, crushed);
+  const BondForce out = bond_law_holding(p, rest, s, next, a, b, dt, crushed, strength);
   s = next;
   return out;
 }

@@ -13,9 +13,11 @@ struct LegDynamics {
   Vec3 dir;                         // unit direction of motion
   int compliant;                    // LegMotion
   Vec3 drive;                       // m/s, the velocity of a prescribed leg
+  double preload;                   // N along dir on a compliant leg (the shear box's normal load)
 };
 
-// One step of semi-implicit Euler under the ice force F (N) on the leg: the velocity first,
+// One step of semi-implicit Euler under the ice force F (N) on the leg and the constant
+// preload P along dir (m u'' + c u' + k u = F . dir + P): the velocity first,
 // then the offset with the new velocity. Both stay along dir. Rigid legs do not move; a
 // prescribed leg moves at its set velocity.
 ICEDEM_HD ICEDEM_INLINE void advance_leg(const LegDynamics& d, const double* F, Vec3& offset, Vec3& velocity,
@@ -29,7 +31,7 @@ ICEDEM_HD ICEDEM_INLINE void advance_leg(const LegDynamics& d, const double* F, 
   const Vec3 e = d.dir;
   const double u = dot(offset, e), ud = dot(velocity, e);
   const double fd = F[0] * e.x + F[1] * e.y + F[2] * e.z;
-  const double a = (fd - d.damping * ud - d.stiffness * u) / d.mass;
+  const double a = (fd + d.preload - d.damping * ud - d.stiffness * u) / d.mass;
   const double ud1 = ud + dt * a;
   velocity = ud1 * e;
   offset = (u + dt * ud1) * e;

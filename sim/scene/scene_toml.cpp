@@ -473,6 +473,14 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     r.block_size = s.num(
         "block_size", sp.thickness, [&](double v) { return v >= 2 * sp.diameter && v <= 20; },
         "at least two particle diameters and at most 20 m");
+    r.block_tilt_deg = s.num(
+        "block_tilt_deg", 0.0, [](double v) { return v >= 0 && v <= 45; }, "in [0, 45] degrees");
+    r.freeze_bond_strength = s.num(
+        "freeze_bond_strength", 0.0, [](double v) { return v >= 0 && v <= 1; },
+        "in [0, 1]: the freeze bonds' strengths over the ice's (0: no freeze bonds)");
+    r.freeze_gap = s.num(
+        "freeze_gap", 0.02, [&](double v) { return v >= 0 && v <= 0.5 * sp.diameter; },
+        "in [0, half a particle diameter] (m)");
     r.seed = static_cast<std::uint64_t>(s.integer("seed", 1, 0, 2147483647));
     d.ridge.keel_cohesion = s.num(
         "keel_cohesion", 0.0, [](double v) { return v >= 0 && v <= 1e6; }, "in [0, 1e6] Pa");
@@ -713,6 +721,9 @@ std::string scene_to_toml(const SceneDesc& d) {
                                   {"sail_slope_deg", r.sail_slope_deg},
                                   {"porosity", r.porosity},
                                   {"block_size", r.block_size},
+                                  {"block_tilt_deg", r.block_tilt_deg},
+                                  {"freeze_bond_strength", r.freeze_bond_strength},
+                                  {"freeze_gap", r.freeze_gap},
                                   {"seed", static_cast<std::int64_t>(r.seed)},
                                   {"keel_cohesion", d.ridge.keel_cohesion},
                                   {"keel_friction_angle_deg", d.ridge.keel_friction_angle_deg}});

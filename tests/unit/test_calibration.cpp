@@ -8,7 +8,11 @@
 // - the compression specimen is unconfined: its lateral faces move out as it shortens
 //   (Poisson's ratio measured above 0.05; a confined block's faces would not move);
 // - every scene's bond strength factors are those of its stored calibration in
-//   docs/validation/ (same resolution, same targets).
+//   docs/validation/ (same resolution, same targets);
+// - the keel rubble's direct shear box holds the asked normal stress with its servo platen
+//   (mean over the travel within 15%), the rubble dilates as it shears (the platen rises),
+//   and freeze bonds at the ice's strength make the same rubble carry more
+//   shear than without them (the cohesion they add).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -96,4 +100,32 @@ TEST(Calibration, EveryScenesFactorsAreItsStoredCalibration) {
     ++checked;
   }
   EXPECT_GE(checked, 6);
+}
+
+TEST(KeelShear, ServoHoldsTheNormalStressAndFreezeBondsAddStrength) {
+  IceMaterial m = ice();
+  m.tensile_factor = 1.1232, m.shear_factor = 0.8104, m.compressive_factor = 1.6208;  // ridge-small's
+  RidgeSpec r;
+  r.porosity = 0.3;
+  ShearBoxSetup box;
+  box.blocks_long = 6, box.blocks_wide = 3, box.blocks_high = 4;
+  box.normal_stresses = {4e3, 12e3};
+  box.speed = 0.1;
+  box.travel_fraction = 0.05;
+  const double phi = 1.2247;  // the plate model's lattice at h = 0.5 m, D = 0.25 m
+  const KeelStrength loose = keel_direct_shear(m, 0.25, r, 0.5, phi, Backend::kCpu, box);
+  r.freeze_bond_strength = 1.0;
+  const KeelStrength frozen = keel_direct_shear(m, 0.25, r, 0.5, phi, Backend::kCpu, box);
+  ASSERT_EQ(loose.points.size(), 2u);
+  EXPECT_EQ(loose.freeze_bonds, 0);
+  EXPECT_GT(frozen.freeze_bonds, 100);
+  EXPECT_EQ(loose.particles, frozen.particles);  // the same rubble
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_NEAR(loose.points[k].mean_normal_stress / box.normal_stresses[k], 1.0, 0.15) << k;
+    EXPECT_GT(loose.points[k].peak_shear, 0.0);
+    EXPECT_GT(frozen.points[k].peak_shear, loose.points[k].peak_shear)
+        << "freeze bonds did not strengthen the rubble at " << box.normal_stresses[k] << " Pa";
+  }
+  // Dense rubble dilates as it shears: the platen rises from where the consolidation left it.
+  for (const auto& q : loose.points) EXPECT_GT(q.dilation, 0.0);
 }

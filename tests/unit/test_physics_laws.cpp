@@ -13,7 +13,10 @@
 //   held-z particles obey their flags;
 // - a float is held to a double bound in single precision without changing a verdict:
 //   x >= t exactly when x >= float_at_least(t), for bounds that are and are not floats and
-//   for the floats next to them (the bond law's break test and the pulverised test use it).
+//   for the floats next to them (the bond law's break test and the pulverised test use it);
+// - a bond of strength share s (a freeze bond) reaches its critical opening at s of the
+//   intact bond's, with the same stiffness: same force at the same opening, its mode ratio
+//   1/s of the intact one's.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -74,6 +77,26 @@ TEST(BondLaw, TwistStiffnessOfOneBondIsKsJ) {
   EXPECT_FLOAT_EQ(f.torque_j.x, -f.torque_i.x);
   EXPECT_EQ(f.torque_i.y, 0.f);
   EXPECT_EQ(f.torque_i.z, 0.f);
+}
+
+TEST(BondLaw, StrengthShareScalesTheCriticalOpeningNotTheStiffness) {
+  physics::BondParams p = strong_bond();
+  p.sigma_t = 1e6;                                                     // Pa: delta_crit = sigma_t / kn = 0.25 mm
+  const double L = 0.25, dt = 1e-3, opening = 0.5 * p.sigma_t / p.kn;  // half the intact bond's critical opening
+  const Kin a{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, b{{L + opening, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+  physics::BondState intact{}, freeze{};
+  const physics::BondForce fi = physics::bond_update(p, L, intact, a, b, dt, 0.f, 1.f);
+  const physics::BondForce ff = physics::bond_update(p, L, freeze, a, b, dt, 0.f, 0.75f);
+  EXPECT_NEAR(intact.rn_max, 0.5, 1e-4);
+  EXPECT_NEAR(freeze.rn_max, 0.5 / 0.75, 1e-4);
+  EXPECT_EQ(intact.status, physics::kBondIntact);
+  EXPECT_EQ(freeze.status, physics::kBondIntact);
+  EXPECT_FLOAT_EQ(ff.force_i.x, fi.force_i.x);  // the same spring below either strength
+  // At a share of 0.25 the same opening is twice the freeze bond's critical one: past delta_f
+  // = 1.5 delta_crit, it breaks, where the intact bond holds.
+  physics::BondState weak{};
+  physics::bond_update(p, L, weak, a, b, dt, 0.f, 0.25f);
+  EXPECT_EQ(weak.status, physics::kBondBroken);
 }
 
 namespace {
@@ -329,10 +352,17 @@ TEST(BodyForces, EdgeSpringAndCompliantLeg) {
   EXPECT_FALSE(physics::has_edge_spring({0, 0, 0}));
   // A leg released from rest under a constant force settles at F/k (critically damped).
   const double k = 1e6, mass = 1e4;
-  const physics::LegDynamics d{mass, k, 2.0 * std::sqrt(k * mass), {1, 0, 0}, physics::kLegCompliant, {0, 0, 0}};
+  const physics::LegDynamics d{mass, k, 2.0 * std::sqrt(k * mass), {1, 0, 0}, physics::kLegCompliant, {0, 0, 0}, 0.0};
   Vec3 u{0, 0, 0}, ud{0, 0, 0};
   const double F[3] = {1e4, 5e3, 0};
   for (int s = 0; s < 20000; ++s) physics::advance_leg(d, F, u, ud, 1e-4);
   EXPECT_NEAR(u.x, F[0] / k, 1e-6);
   EXPECT_EQ(u.y, 0.0);  // motion only along its direction
+  // With a preload P along its direction it settles where the spring holds F + P (the shear
+  // box's platen: a preload that the ice's push balances).
+  physics::LegDynamics p = d;
+  p.preload = 3e4;
+  Vec3 up{0, 0, 0}, udp{0, 0, 0};
+  for (int s = 0; s < 20000; ++s) physics::advance_leg(p, F, up, udp, 1e-4);
+  EXPECT_NEAR(up.x, (F[0] + p.preload) / k, 1e-6);
 }

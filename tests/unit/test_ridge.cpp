@@ -3,7 +3,11 @@
 // 2%), and the asked sail height; its rubble blocks are bonded inside (at most 2% of them cut
 // in two by the keel's flank) and touch each other
 // and the consolidated layer through contacts only; the consolidated layer is one body with
-// the sheet; every particle's buoyancy slab is its share of the plate's mass.
+// the sheet; every particle's buoyancy slab is its share of the plate's mass. With
+// block_tilt_deg, the blocks leave the lattice's registry (pairs of two bodies meet at spread
+// distances, not the lattice's diameter) and still nothing overlaps and every rubble particle
+// lies inside the keel's or the sail's outline; with freeze_bond_strength, the only bonds
+// between bodies are freeze bonds of that share across gaps below freeze_gap.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -30,7 +34,7 @@ struct Built {
   double draft = 0;
 };
 
-Built build(double porosity = 0.3) {
+Built build(double porosity = 0.3, double tilt = 0.0, double freeze = 0.0) {
   Built b;
   b.sheet.length = 24;
   b.sheet.width = 4;
@@ -49,6 +53,8 @@ Built build(double porosity = 0.3) {
   b.ridge.sail_slope_deg = 30.0;
   b.ridge.porosity = porosity;
   b.ridge.block_size = 0.5;
+  b.ridge.block_tilt_deg = tilt;
+  b.ridge.freeze_bond_strength = freeze;
   b.r = add_ridge(b.sheet, b.ridge, b.draft, true, b.s);
   return b;
 }
@@ -165,4 +171,61 @@ TEST(Ridge, ImpossibleRidgesNameTheirKey) {
   RidgeSpec outside;
   outside.distance = 12;
   EXPECT_NE(message(outside).find("ridge.distance"), std::string::npos) << message(outside);
+}
+
+TEST(Ridge, TurnedBlocksLeaveTheLatticeWithoutOverlapAndFreezeBondsJoinThem) {
+  const Built b = build(0.45, 15.0, 0.2);
+  ASSERT_GT(b.r.keel, 1000);
+  const std::vector<int> body = [&] {
+    // Bodies from the intact bonds alone (strength 1): the sheet with its layer, each block.
+    HostState intact = b.s;
+    intact.bonds.clear();
+    intact.bond_state.clear();
+    for (std::size_t k = 0; k < b.s.bonds.size(); ++k)
+      if (b.s.bonds[k].strength == 1.0f) {
+        intact.bonds.push_back(b.s.bonds[k]);
+        intact.bond_state.push_back(b.s.bond_state[k]);
+      }
+    return test_support::bonded_pieces(intact);
+  }();
+  // Every pair of particles of two bodies: at least a diameter apart; their distances spread
+  // (out of registry): fewer than a tenth sit at the lattice's diameter.
+  const double D = 0.25;
+  long between = 0, at_lattice = 0;
+  double closest = 1e300;
+  for (std::size_t i = b.sheet_n; i < b.s.size(); ++i)
+    for (std::size_t j = 0; j < b.s.size(); ++j) {
+      if (j == i || body[i] == body[j]) continue;
+      const double r = physics::norm(b.s.x[j] - b.s.x[i]);
+      if (r > 1.1 * D) continue;
+      closest = std::min(closest, r);
+      ++between;
+      at_lattice += std::abs(r - D) < 1e-6 * D;
+    }
+  ASSERT_GT(between, 100);
+  EXPECT_GE(closest, D * (1 - 1e-6)) << "bodies overlap";
+  EXPECT_LT(static_cast<double>(at_lattice), 0.1 * between)
+      << at_lattice << " of " << between << " pairs on the lattice";
+  // Inside the outlines: no rubble below the keel's bottom or beyond its flanks.
+  const double z_kb = b.draft - 6.0, z_ctop = 0.5 - 0.75, ta = std::tan(40.0 * M_PI / 180.0);
+  for (std::size_t i = b.sheet_n; i < b.s.size(); ++i) {
+    const auto& x = b.s.x[i];
+    if (x.z >= z_ctop) continue;
+    ASSERT_GE(x.z, z_kb - 1e-9) << i;
+    ASSERT_LE(std::abs(x.x - 12.0), 1.0 + (x.z - z_kb) / ta + 1e-9) << i;
+  }
+  // Bonds between bodies: freeze bonds only, of the asked share, across gaps below 2 cm.
+  int freeze = 0;
+  for (const auto& bond : b.s.bonds) {
+    if (body[bond.i] == body[bond.j]) {
+      EXPECT_EQ(bond.strength, 1.0f);
+      continue;
+    }
+    ++freeze;
+    EXPECT_FLOAT_EQ(bond.strength, 0.2f);
+    EXPECT_LE(bond.rest, D + 0.02 + 1e-9);
+  }
+  EXPECT_EQ(freeze, b.r.freeze_bonds);
+  EXPECT_GT(freeze, 100);
+  EXPECT_NEAR(b.r.keel_porosity / 0.45, 1.0, 0.02);
 }

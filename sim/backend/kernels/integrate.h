@@ -125,7 +125,7 @@ struct ParticleStep {
   }
   ICEDEM_HD ICEDEM_INLINE BondForce bond_law(int k, int i, int j, const Kin& self, const Kin& other,
                                              const BondState& st, BondState& next) const {
-    return physics::bond_law_holding(bp, b.rest[k], st, next, self, other, dt, crushed(i, j));
+    return physics::bond_law_holding(bp, b.rest[k], st, next, self, other, dt, crushed(i, j), b.strength[k]);
   }
   ICEDEM_HD static PartnerLoad partner_share(const BondForce& out) {
     return PartnerLoad{Vec3f{-out.force_i.x, -out.force_i.y, -out.force_i.z}, out.torque_j, out.crush};

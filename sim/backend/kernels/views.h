@@ -68,6 +68,7 @@ struct BondView {
   const int* bi;
   const int* bj;
   const double* rest;
+  const float* strength;  // the bond's strengths over the ice's (BondPair::strength)
   float* state;           // kBondStateFloats x n (ICEDEM_BOND_STATE_FLOATS)
   unsigned char* status;  // BondStatus per bond
   float* partner;         // kPartnerFloats x n

@@ -87,8 +87,8 @@ class Particles {
     return v;
   }
   kernels::BondView bond_view() {
-    return {bi_.data(),      bj_.data(),        rest_.data(),     bstate_.data(),  bstatus_.data(),
-            partner_.data(), own_start_.data(), in_start_.data(), in_bond_.data(), nbonds_};
+    return {bi_.data(),      bj_.data(),        rest_.data(),     strength_.data(), bstate_.data(), bstatus_.data(),
+            partner_.data(), own_start_.data(), in_start_.data(), in_bond_.data(),  nbonds_};
   }
 
   std::size_t device_bytes() const {
@@ -97,7 +97,7 @@ class Particles {
     ICEDEM_PARTICLE_FIELDS(ICEDEM_BYTES)
 #undef ICEDEM_BYTES
     auto add = [&b](const auto&... bufs) { ((b += bufs.bytes()), ...); };
-    add(x_ref_, bi_, bj_, own_start_, in_start_, in_bond_, rest_, bstate_, bstatus_, partner_);
+    add(x_ref_, bi_, bj_, own_start_, in_start_, in_bond_, rest_, strength_, bstate_, bstatus_, partner_);
     return b;
   }
 
@@ -108,10 +108,14 @@ class Particles {
     const int nb = static_cast<int>(s.bonds.size());
     std::vector<int> bi(nb), bj(nb), own(n_ + 1, 0), in(n_ + 1, 0);
     std::vector<double> rest(nb);
+    std::vector<float> strength(nb);
     for (int k = 0; k < nb; ++k) {
       bi[k] = s.bonds[k].i;
       bj[k] = s.bonds[k].j;
       rest[k] = s.bonds[k].rest;
+      strength[k] = s.bonds[k].strength;
+      if (!(strength[k] > 0.f && strength[k] <= 1.f))
+        throw std::invalid_argument("bond strength share must be in (0, 1]");
       if (bi[k] < 0 || bj[k] >= n_ || bi[k] >= bj[k] || (k && bi[k] < bi[k - 1]))
         throw std::invalid_argument("bonds must have 0 <= i < j < n, sorted by i");
       ++own[bi[k] + 1];
@@ -127,6 +131,7 @@ class Particles {
     bi_.upload(bi);
     bj_.upload(bj);
     rest_.upload(rest);
+    strength_.upload(strength);
     upload_bond_states(s.bond_state);
     partner_.resize(static_cast<std::size_t>(fields::kPartnerFloats) * nb);
     own_start_.upload(own);
@@ -181,7 +186,8 @@ class Particles {
   Buf<physics::Vec3f> x_ref_;
   Buf<int> bi_, bj_, own_start_, in_start_, in_bond_;
   Buf<double> rest_;
-  Buf<float> bstate_;  // kBondStateFloats x bonds (BondView)
+  Buf<float> strength_;  // BondPair::strength
+  Buf<float> bstate_;    // kBondStateFloats x bonds (BondView)
   Buf<unsigned char> bstatus_;
   Buf<float> partner_;  // kPartnerFloats x bonds
 };

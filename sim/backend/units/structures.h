@@ -160,7 +160,7 @@ class Structures {
       const int motion = leg.prescribed.enabled ? physics::kLegPrescribed
                          : c.enabled            ? physics::kLegCompliant
                                                 : physics::kLegRigid;
-      dyn.push_back({c.mass, c.stiffness, damping, dir, motion, leg.prescribed.velocity});
+      dyn.push_back({c.mass, c.stiffness, damping, dir, motion, leg.prescribed.velocity, c.preload});
     }
     leg_dyn_.upload(dyn);
     leg_offset_.resize(n_legs_);
