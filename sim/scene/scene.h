@@ -22,8 +22,8 @@ struct SheetDesc {
 // [ridge]: a first-year ridge in the sheet, and the keel's strength for the ISO 19906 estimate.
 struct RidgeDesc {
   RidgeSpec spec;
-  double keel_cohesion = 0.0;             // Pa, c of the keel for ISO 19906 A.8.2.4.5 (the DEM keel is cohesionless)
-  double keel_friction_angle_deg = 35.0;  // phi of the keel for ISO 19906
+  double keel_cohesion = 0.0;             // Pa, c of the keel for ISO 19906 A.8.2.4.5 and icedem calibrate --keel
+  double keel_friction_angle_deg = 35.0;  // phi of the keel for ISO 19906 and icedem calibrate --keel
 };
 
 struct DriveDesc {

@@ -3,7 +3,8 @@
 # same level ice (the scene with ridge.enabled = false): once the keel has arrived (1-2 s) the
 # mean Fx is at least 20% higher; its summary describes the ridge (keel porosity within 2% of
 # the key) and gives the ISO 19906 ridge action (keel passive failure plus the consolidated
-# layer's crushing) beside the leg's level-ice references.
+# layer's crushing) beside the leg's level-ice references; `calibrate --keel` refuses a scene
+# without a ridge and never replaces a file it did not write.
 set -u
 icedem=$1
 scene=$2
@@ -33,3 +34,14 @@ lv = json.load(open(f"{d}/level/summary.json"))
 assert "ridge" not in lv and "ridge" not in lv["legs"][0]["iso19906"], "the level-ice run reports a ridge"
 print(f"ok   mean Fx over 1-2 s: ridge {ridge/1e3:.0f} kN against level ice {level/1e3:.0f} kN; keel porosity {r['keel_porosity']:.3f}; ISO keel {iso['keel_N']/1e3:.1f} kN")
 PY
+# calibrate --keel: a scene without a ridge is refused (exit 2, naming the table), and an
+# existing file that icedem did not write is never replaced.
+"$icedem" calibrate "$scene" --keel --set ridge.enabled=false >"$tmp/k.txt" 2>&1
+rc=$?
+[ $rc -eq 2 ] || { cat "$tmp/k.txt"; fail "calibrate --keel without a ridge: exit $rc, not 2"; }
+grep -q "\[ridge\]" "$tmp/k.txt" || { cat "$tmp/k.txt"; fail "the refusal does not name the [ridge] table"; }
+echo "mine" >"$tmp/mine.json"
+"$icedem" calibrate "$scene" --keel --json "$tmp/mine.json" --force >"$tmp/k2.txt" 2>&1
+rc=$?
+[ $rc -eq 2 ] && [ "$(cat "$tmp/mine.json")" = mine ] || { cat "$tmp/k2.txt"; fail "calibrate --keel replaced a file it did not write (exit $rc)"; }
+echo "ok   calibrate --keel refuses a scene without a ridge and a file it did not write"
