@@ -26,15 +26,17 @@ std::string why_not_replace(const std::string& json, bool force) {
     return json + " exists and is not an icedem calibration: not replaced";
   return "";
 }
+// True (and says why) when `json` is asked for and may not be written.
+bool json_refused(const std::string& json, bool force) {
+  const std::string why = json.empty() ? "" : why_not_replace(json, force);
+  if (!why.empty()) std::fprintf(stderr, "icedem calibrate: %s\n", why.c_str());
+  return !why.empty();
+}
 }  // namespace
 
 int calibrate_scene(const std::string& path, const std::vector<std::string>& sets, const std::string& backend,
                     const std::string& json, bool force) {
-  if (!json.empty())
-    if (const std::string why = why_not_replace(json, force); !why.empty()) {
-      std::fprintf(stderr, "icedem calibrate: %s\n", why.c_str());
-      return 2;
-    }
+  if (json_refused(json, force)) return 2;
   const scene::SceneDesc d = scene::load_scene(path, sets);
   const double D = d.sheet.spec.diameter, h = d.sheet.spec.thickness;
   std::printf("calibrating %s: h = %g m, D = %g m (h/D = %.2f); targets sigma_f = %.3g MPa, sigma_c = %.3g MPa\n",
@@ -68,11 +70,7 @@ int calibrate_scene(const std::string& path, const std::vector<std::string>& set
 
 int calibrate_keel(const std::string& path, const std::vector<std::string>& sets, const std::string& backend,
                    const std::string& json, bool force) {
-  if (!json.empty())
-    if (const std::string why = why_not_replace(json, force); !why.empty()) {
-      std::fprintf(stderr, "icedem calibrate: %s\n", why.c_str());
-      return 2;
-    }
+  if (json_refused(json, force)) return 2;
   const scene::SceneDesc d = scene::load_scene(path, sets);
   if (!d.ridge.spec.enabled) {
     std::fprintf(stderr, "icedem calibrate: %s: --keel needs a [ridge] table (the keel's rubble to shear)\n",
