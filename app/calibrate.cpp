@@ -6,8 +6,10 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <algorithm>
+#include <array>
 #include <cmath>
 
+#include "app/ensemble.h"
 #include "sim/calibration/calibration.h"
 #include "sim/io/run_folder.h"
 #include "sim/scene/scene_toml.h"
@@ -69,8 +71,12 @@ int calibrate_scene(const std::string& path, const std::vector<std::string>& set
 }
 
 int calibrate_keel(const std::string& path, const std::vector<std::string>& sets, const std::string& backend,
-                   const std::string& json, bool force) {
+                   const std::string& json, bool force, int specimens) {
   if (json_refused(json, force)) return 2;
+  if (specimens < 1 || specimens > 100) {
+    std::fprintf(stderr, "icedem calibrate: --specimens must be in [1, 100] (is %d)\n", specimens);
+    return 2;
+  }
   const scene::SceneDesc d = scene::load_scene(path, sets);
   if (!d.ridge.spec.enabled) {
     std::fprintf(stderr, "icedem calibrate: %s: --keel needs a [ridge] table (the keel's rubble to shear)\n",
@@ -99,30 +105,66 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
       setup.blocks_long, setup.blocks_wide, setup.blocks_high, setup.normal_stresses[0] / 1e3,
       setup.normal_stresses[1] / 1e3, setup.normal_stresses[2] / 1e3, overburden / 1e3);
   const Backend b = parse_backend(backend);
-  const KeelStrength k = keel_direct_shear(d.ice, D, r, block, phi_l, b, setup);
-  std::printf("box %.2f x %.2f x %.2f m: %d particles in %d blocks, porosity %.3f, %d freeze bonds\n", k.box_length,
-              k.box_width, k.box_height, k.particles, k.blocks, k.porosity, k.freeze_bonds);
-  std::printf("%14s %14s %16s %14s %18s\n", "sigma_n kPa", "tau_peak kPa", "travel at peak m", "dilation m",
-              "consolidation m");
-  for (const ShearPoint& q : k.points)
-    std::printf("%14.3f %14.3f %16.4f %14.4f %18.4f\n", q.normal_stress / 1e3, q.peak_shear / 1e3, q.travel_at_peak,
-                q.dilation, q.consolidation);
-  const double c_target = d.ridge.keel_cohesion, phi_target = d.ridge.keel_friction_angle_deg;
-  const bool c_ok = std::abs(k.cohesion - c_target) <= std::max(2e3, 0.2 * c_target);
-  const bool phi_ok = std::abs(k.friction_angle_deg - phi_target) <= 3.0;
-  std::printf(
-      "Mohr-Coulomb fit: c = %.3g kPa (scene's keel_cohesion %.3g kPa: %s), phi = %.1f deg (scene's "
-      "keel_friction_angle_deg %.1f: %s)\n",
-      k.cohesion / 1e3, c_target / 1e3, c_ok ? "within 20% or 2 kPa" : "outside 20% or 2 kPa", k.friction_angle_deg,
-      phi_target, phi_ok ? "within 3 deg" : "outside 3 deg");
-  if (!json.empty()) {
+  // One specimen a seed (the ridge's seed, then seed + 1, ...): blocks, turns and removals
+  // differ, the rubble's description does not.
+  std::vector<KeelStrength> runs;
+  nlohmann::json specimens_json = nlohmann::json::array();
+  for (int n = 0; n < specimens; ++n) {
+    RidgeSpec rs = r;
+    rs.seed = r.seed + static_cast<std::uint64_t>(n);
+    const KeelStrength k = keel_direct_shear(d.ice, D, rs, block, phi_l, b, setup);
+    std::printf(
+        "specimen %d (seed %llu): box %.2f x %.2f x %.2f m, %d particles in %d blocks, porosity %.3f, %d freeze "
+        "bonds\n",
+        n + 1, static_cast<unsigned long long>(rs.seed), k.box_length, k.box_width, k.box_height, k.particles, k.blocks,
+        k.porosity, k.freeze_bonds);
+    std::printf("%14s %14s %16s %14s %18s\n", "sigma_n kPa", "tau_peak kPa", "travel at peak m", "dilation m",
+                "consolidation m");
     nlohmann::json pts = nlohmann::json::array();
-    for (const ShearPoint& q : k.points)
+    for (const ShearPoint& q : k.points) {
+      std::printf("%14.3f %14.3f %16.4f %14.4f %18.4f\n", q.normal_stress / 1e3, q.peak_shear / 1e3, q.travel_at_peak,
+                  q.dilation, q.consolidation);
       pts.push_back({{"normal_stress_pa", q.normal_stress},
                      {"peak_shear_pa", q.peak_shear},
                      {"travel_at_peak_m", q.travel_at_peak},
                      {"dilation_m", q.dilation},
                      {"consolidation_m", q.consolidation}});
+    }
+    std::printf("  fit: c = %.3g kPa, phi = %.1f deg\n", k.cohesion / 1e3, k.friction_angle_deg);
+    specimens_json.push_back({{"seed", rs.seed},
+                              {"particles", k.particles},
+                              {"blocks", k.blocks},
+                              {"porosity", k.porosity},
+                              {"freeze_bonds", k.freeze_bonds},
+                              {"points", pts},
+                              {"cohesion_pa", k.cohesion},
+                              {"friction_angle_deg", k.friction_angle_deg}});
+    runs.push_back(k);
+  }
+  // Mean, standard deviation and 95% interval (Student's t) of c and phi over the specimens.
+  auto spread = [&](auto of) {
+    double m = 0, v = 0;
+    for (const KeelStrength& k : runs) m += of(k);
+    m /= static_cast<double>(runs.size());
+    for (const KeelStrength& k : runs) v += (of(k) - m) * (of(k) - m);
+    const double sd = runs.size() > 1 ? std::sqrt(v / static_cast<double>(runs.size() - 1)) : 0.0;
+    const double half =
+        runs.size() > 1 ? student_t975(static_cast<int>(runs.size()) - 1) * sd / std::sqrt(double(runs.size())) : 0.0;
+    return std::array<double, 3>{m, sd, half};
+  };
+  const auto c = spread([](const KeelStrength& k) { return k.cohesion; });
+  const auto phi = spread([](const KeelStrength& k) { return k.friction_angle_deg; });
+  const double c_target = d.ridge.keel_cohesion, phi_target = d.ridge.keel_friction_angle_deg;
+  const bool c_ok = std::abs(c[0] - c_target) <= std::max(2e3, 0.2 * c_target);
+  const bool phi_ok = std::abs(phi[0] - phi_target) <= 3.0;
+  std::printf(
+      "Mohr-Coulomb fit over %d specimen%s: c = %.3g kPa (std %.2g, 95%% interval +-%.2g; scene's keel_cohesion %.3g "
+      "kPa: %s), phi = %.1f deg (std %.1f, 95%% interval +-%.1f; scene's keel_friction_angle_deg %.1f: %s)\n",
+      specimens, specimens == 1 ? "" : "s", c[0] / 1e3, c[1] / 1e3, c[2] / 1e3, c_target / 1e3,
+      c_ok ? "within 20% or 2 kPa" : "outside 20% or 2 kPa", phi[0], phi[1], phi[2], phi_target,
+      phi_ok ? "within 3 deg" : "outside 3 deg");
+  if (!json.empty()) {
+    const KeelStrength& k = runs.front();
     const nlohmann::json j{{"icedem_calibration", 1},
                            {"test", "keel_direct_shear"},
                            {"scene", path},
@@ -131,17 +173,14 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
                            {"block_size_m", block},
                            {"block_tilt_deg", r.block_tilt_deg},
                            {"porosity_asked", r.porosity},
-                           {"porosity", k.porosity},
                            {"freeze_bond_strength", r.freeze_bond_strength},
                            {"freeze_gap_m", r.freeze_gap},
                            {"ice_friction", d.ice.friction},
                            {"box_m", {k.box_length, k.box_width, k.box_height}},
-                           {"particles", k.particles},
-                           {"blocks", k.blocks},
-                           {"freeze_bonds", k.freeze_bonds},
-                           {"points", pts},
-                           {"cohesion_pa", k.cohesion},
-                           {"friction_angle_deg", k.friction_angle_deg},
+                           {"normal_stresses_asked_pa", setup.normal_stresses},
+                           {"specimens", specimens_json},
+                           {"cohesion_pa", {{"mean", c[0]}, {"std", c[1]}, {"ci95_half", c[2]}}},
+                           {"friction_angle_deg", {{"mean", phi[0]}, {"std", phi[1]}, {"ci95_half", phi[2]}}},
                            {"targets", {{"keel_cohesion_pa", c_target}, {"keel_friction_angle_deg", phi_target}}},
                            {"within_tolerance", c_ok && phi_ok}};
     io::write_file_atomic(json, j.dump(2) + "\n");

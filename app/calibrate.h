@@ -17,7 +17,9 @@ int calibrate_scene(const std::string& scene, const std::vector<std::string>& se
 // cohesion and friction angle beside the scene's keel_cohesion and keel_friction_angle_deg (the
 // ISO 19906 inputs), and writes them as JSON with `json`. Exit 0 when both lie within the
 // tolerance of the targets (cohesion: 20% or 2 kPa, friction angle: 3 degrees), 1 when not, 2
-// on bad input.
+// on bad input. `specimens` > 1: as many specimens (the ridge's seed, seed + 1, ...), each
+// fitted, and the mean, standard deviation and 95% interval of c and phi over them (the mean
+// is held to the targets).
 int calibrate_keel(const std::string& scene, const std::vector<std::string>& sets, const std::string& backend,
-                   const std::string& json = "", bool force = false);
+                   const std::string& json = "", bool force = false, int specimens = 1);
 }  // namespace icedem::app

@@ -165,6 +165,7 @@ int main(int argc, char** argv) {
   std::string cal_scene, cal_backend = "cpu", cal_json;
   std::vector<std::string> cal_sets;
   bool cal_force = false, cal_keel = false;
+  int cal_specimens = 1;
   auto* cal =
       app.add_subcommand("calibrate", "Virtual bending and compression tests; bond strengths for the scene's targets");
   cal->add_option("scene", cal_scene, "Scene file (TOML)")->required();
@@ -173,6 +174,8 @@ int main(int argc, char** argv) {
   cal->add_flag("--force", cal_force, "With --json: replace an earlier calibration file");
   cal->add_flag("--keel", cal_keel,
                 "Direct shear of the scene's ridge keel rubble: cohesion and friction angle against its targets");
+  cal->add_option("--specimens", cal_specimens, "With --keel: specimens (seeds) to fit, for the spread of c and phi")
+      ->check(CLI::Range(1, 100));
   cal->add_option("--backend", cal_backend, "cpu (default), cuda or auto")
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
 
@@ -266,8 +269,9 @@ int main(int argc, char** argv) {
     }
     if (*sh) return icedem::app::shielding(sh_rig, sh_refs, sh_window, sh_from);
     if (*cal)
-      return cal_keel ? icedem::app::calibrate_keel(cal_scene, cal_sets, cal_backend, cal_json, cal_force)
-                      : icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
+      return cal_keel
+                 ? icedem::app::calibrate_keel(cal_scene, cal_sets, cal_backend, cal_json, cal_force, cal_specimens)
+                 : icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
     if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);
     if (*val) {
