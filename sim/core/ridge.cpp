@@ -58,8 +58,11 @@ struct BlockSeeds {
 enum Part { kConsolidated = 0, kKeel = 1, kSail = 2 };  // RubbleSite::part
 
 constexpr double kRelaxTolerance = 1e-3;  // of a diameter: the overlap left to the strict removal
-constexpr int kRelaxSweeps = 200;
-constexpr double kRelaxGain = 0.5;
+constexpr int kRelaxSweeps = 400;
+// A sweep moves a block by kRelaxGain times the sum of its n pushes over sqrt(n). On
+// ridge-small's keel (10 deg tilt) 2.0 converges in 294 sweeps, 0.5-1.5 leave overlaps after
+// 200 (so more particles are removed), 2.5 oscillates and 3 parts the blocks too far.
+constexpr double kRelaxGain = 2.0;
 
 // Points hashed into cubes of edge d: every pair closer than d lies in neighbouring cubes.
 struct PointGrid {
@@ -82,9 +85,10 @@ struct PointGrid {
 };
 
 // Moves the rubble blocks of `sites` (rigidly, each by one shift) until no two bodies overlap
-// by more than kRelaxTolerance d: each sweep moves a block by the mean of the pushes that would
-// part its overlapping pairs (half of the overlap against another block, all of it against a
-// `fixed` point: the sheet and the consolidated layer).
+// by more than kRelaxTolerance d: each sweep moves a block by kRelaxGain times the sum of the
+// pushes that would part its n overlapping pairs over sqrt(n) (a push: half of the overlap
+// against another block, all of it against a `fixed` point: the sheet and the consolidated
+// layer).
 void relax_blocks(std::vector<RubbleSite>& sites, const std::vector<physics::Vec3>& fixed, double d) {
   PointGrid still{d, {}};
   for (std::size_t k = 0; k < fixed.size(); ++k) still.add(fixed[k], static_cast<int>(k));
