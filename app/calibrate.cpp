@@ -107,28 +107,43 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
   const Backend b = parse_backend(backend);
   // One specimen a seed (the ridge's seed, then seed + 1, ...): blocks, turns and removals
   // differ, the rubble's description does not.
+  // Every specimen is built before the first is sheared, so that an impossible one (turned
+  // blocks that leave more voids than asked) stops the command at once.
+  std::vector<KeelSpecimen> built;
+  for (int n = 0; n < specimens; ++n) {
+    RidgeSpec rs = r;
+    rs.seed = r.seed + static_cast<std::uint64_t>(n);
+    try {
+      built.push_back(keel_specimen(D, rs, block, phi_l, setup));
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "icedem calibrate: %s: specimen %d (seed %llu): %s\n", path.c_str(), n + 1,
+                   static_cast<unsigned long long>(rs.seed), e.what());
+      return 2;
+    }
+  }
   std::vector<KeelStrength> runs;
   nlohmann::json specimens_json = nlohmann::json::array();
   for (int n = 0; n < specimens; ++n) {
     RidgeSpec rs = r;
     rs.seed = r.seed + static_cast<std::uint64_t>(n);
-    const KeelStrength k = keel_direct_shear(d.ice, D, rs, block, phi_l, b, setup);
+    const KeelStrength k = keel_direct_shear(d.ice, D, built[static_cast<std::size_t>(n)], b, setup);
     std::printf(
         "specimen %d (seed %llu): box %.2f x %.2f x %.2f m, %d particles in %d blocks, porosity %.3f, %d freeze "
         "bonds\n",
         n + 1, static_cast<unsigned long long>(rs.seed), k.box_length, k.box_width, k.box_height, k.particles, k.blocks,
         k.porosity, k.freeze_bonds);
-    std::printf("%14s %14s %16s %14s %18s\n", "sigma_n kPa", "tau_peak kPa", "travel at peak m", "dilation m",
-                "consolidation m");
+    std::printf("%14s %14s %16s %14s %18s %22s\n", "sigma_n kPa", "tau_peak kPa", "travel at peak m", "dilation m",
+                "consolidation m", "porosity consolidated");
     nlohmann::json pts = nlohmann::json::array();
     for (const ShearPoint& q : k.points) {
-      std::printf("%14.3f %14.3f %16.4f %14.4f %18.4f\n", q.normal_stress / 1e3, q.peak_shear / 1e3, q.travel_at_peak,
-                  q.dilation, q.consolidation);
+      std::printf("%14.3f %14.3f %16.4f %14.4f %18.4f %22.3f\n", q.normal_stress / 1e3, q.peak_shear / 1e3,
+                  q.travel_at_peak, q.dilation, q.consolidation, q.porosity_consolidated);
       pts.push_back({{"normal_stress_pa", q.normal_stress},
                      {"peak_shear_pa", q.peak_shear},
                      {"travel_at_peak_m", q.travel_at_peak},
                      {"dilation_m", q.dilation},
-                     {"consolidation_m", q.consolidation}});
+                     {"consolidation_m", q.consolidation},
+                     {"porosity_consolidated", q.porosity_consolidated}});
     }
     std::printf("  fit: c = %.3g kPa, phi = %.1f deg\n", k.cohesion / 1e3, k.friction_angle_deg);
     specimens_json.push_back({{"seed", rs.seed},

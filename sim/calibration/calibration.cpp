@@ -315,11 +315,8 @@ int add_fixture_leg(Structure& st, const std::string& name) {
 }
 }  // namespace
 
-KeelStrength keel_direct_shear(const IceMaterial& m, double D, const RidgeSpec& ridge, double bsize, double phi,
-                               Backend backend, const ShearBoxSetup& setup) {
+KeelSpecimen keel_specimen(double D, const RidgeSpec& ridge, double bsize, double phi, const ShearBoxSetup& setup) {
   if (!(bsize >= 2 * D)) throw std::invalid_argument("shear box: blocks of at least two particle diameters");
-  if (setup.normal_stresses.size() < 2) throw std::invalid_argument("shear box: at least two normal stresses");
-  const double R = 0.5 * D;
   SheetSpec spec;
   spec.diameter = D;
   spec.length = setup.blocks_long * bsize;
@@ -327,31 +324,49 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const RidgeSpec& 
   spec.thickness = setup.blocks_high * bsize;
   HostState lattice;
   build_sheet(spec, lattice);
-  physics::Vec3 lo{1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9};
+  KeelSpecimen k;
+  k.lo = {1e9, 1e9, 1e9}, k.hi = {-1e9, -1e9, -1e9};
   std::vector<RubbleSite> sites;
   for (const auto& x : lattice.x) {
-    lo = {std::min(lo.x, x.x), std::min(lo.y, x.y), std::min(lo.z, x.z)};
-    hi = {std::max(hi.x, x.x), std::max(hi.y, x.y), std::max(hi.z, x.z)};
+    k.lo = {std::min(k.lo.x, x.x), std::min(k.lo.y, x.y), std::min(k.lo.z, x.z)};
+    k.hi = {std::max(k.hi.x, x.x), std::max(k.hi.y, x.y), std::max(k.hi.z, x.z)};
     sites.push_back({x, 1, rubble_block(x.x, x.y, x.z, bsize, ridge.seed)});
   }
   const double reference = static_cast<double>(sites.size());
+  const physics::Vec3 lo = k.lo, hi = k.hi;
   auto inside = [&](int, const physics::Vec3& q) {
     return q.x >= lo.x && q.x <= hi.x && q.y >= lo.y && q.y <= hi.y && q.z >= lo.z && q.z <= hi.z;
   };
   loosen_blocks(sites, {}, D, ridge.block_tilt_deg, ridge.seed, inside);
   keep_rubble_share(sites, reference, (1.0 - ridge.porosity) / phi, phi, ridge.seed);
-  HostState s;
   std::vector<long long> group;
   std::unordered_map<std::uint64_t, long long> block_number;
   for (const RubbleSite& st : sites) {
-    s.add_particle(st.x);
+    k.state.add_particle(st.x);
     group.push_back(block_number.emplace(st.block, static_cast<long long>(block_number.size())).first->second);
   }
+  k.freeze_bonds = bond_bodies(k.state, group, D, ridge.freeze_bond_strength, ridge.freeze_gap);
+  k.blocks = static_cast<int>(block_number.size());
+  k.porosity = 1.0 - phi * static_cast<double>(k.state.size()) / reference;
+  return k;
+}
+
+KeelStrength keel_direct_shear(const IceMaterial& m, double D, const RidgeSpec& ridge, double bsize, double phi,
+                               Backend backend, const ShearBoxSetup& setup) {
+  return keel_direct_shear(m, D, keel_specimen(D, ridge, bsize, phi, setup), backend, setup);
+}
+
+KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecimen& specimen, Backend backend,
+                               const ShearBoxSetup& setup) {
+  if (setup.normal_stresses.size() < 2) throw std::invalid_argument("shear box: at least two normal stresses");
+  const double R = 0.5 * D;
+  const HostState& s = specimen.state;
+  const physics::Vec3 lo = specimen.lo, hi = specimen.hi;
   KeelStrength out;
-  out.freeze_bonds = bond_bodies(s, group, D, ridge.freeze_bond_strength, ridge.freeze_gap);
+  out.freeze_bonds = specimen.freeze_bonds;
   out.particles = static_cast<int>(s.size());
-  out.blocks = static_cast<int>(block_number.size());
-  out.porosity = 1.0 - phi * static_cast<double>(s.size()) / reference;
+  out.blocks = specimen.blocks;
+  out.porosity = specimen.porosity;
 
   // The box inside its walls, and the walls: rods of radius D along y stacked in each half's
   // end walls (the upper half's moving), flat faces of wide cylinders under the box, on its
@@ -440,6 +455,8 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const RidgeSpec& 
     const long long steps = static_cast<long long>((travel + approach) / (setup.speed * dt)) + 1;
     ShearPoint pt;
     pt.consolidation = zt - z_platen;
+    // The rubble's mass stays; its height shrinks by the consolidation.
+    pt.porosity_consolidated = 1.0 - (1.0 - out.porosity) * out.box_height / (out.box_height - pt.consolidation);
     double sum_sigma = 0;
     int readings = 0;
     for (long long n = 0; n < steps; n += kChunk) {

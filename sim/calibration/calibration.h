@@ -88,12 +88,13 @@ struct ShearBoxSetup {
 };
 
 struct ShearPoint {
-  double normal_stress = 0;       // Pa, on the halves' shared area at the peak (the fit's sigma)
-  double mean_normal_stress = 0;  // Pa, over the travel (the servo's hold of the asked stress)
-  double peak_shear = 0;          // Pa
-  double travel_at_peak = 0;      // m
-  double dilation = 0;            // m: the platen's rise at the peak, from the consolidated height
-  double consolidation = 0;       // m: how far the platen pressed the rubble down before shearing
+  double normal_stress = 0;          // Pa, on the halves' shared area at the peak (the fit's sigma)
+  double mean_normal_stress = 0;     // Pa, over the travel (the servo's hold of the asked stress)
+  double peak_shear = 0;             // Pa
+  double travel_at_peak = 0;         // m
+  double dilation = 0;               // m: the platen's rise at the peak, from the consolidated height
+  double consolidation = 0;          // m: how far the platen pressed the rubble down before shearing
+  double porosity_consolidated = 0;  // the rubble's porosity at the consolidated height
 };
 
 struct KeelStrength {
@@ -105,8 +106,21 @@ struct KeelStrength {
   double box_length = 0, box_width = 0, box_height = 0;  // m, inside the walls
 };
 
-// `solid_fraction`: the lattice's (lattice_solid_fraction of the scene's sheet), so that the
-// box holds the keel's porosity in the scene's own measure.
+// The box's rubble, as the ridge makes its keel. `solid_fraction`: the lattice's
+// (lattice_solid_fraction of the scene's sheet), so that the box holds the keel's porosity in
+// the scene's own measure. Throws std::invalid_argument (key ridge.porosity) where the turned
+// blocks leave more voids than asked.
+struct KeelSpecimen {
+  HostState state;
+  physics::Vec3 lo, hi;  // the lattice's extent before the rubble steps (the box's inside, less R)
+  int blocks = 0, freeze_bonds = 0;
+  double porosity = 0;
+};
+KeelSpecimen keel_specimen(double diameter, const RidgeSpec& ridge, double block_size, double solid_fraction,
+                           const ShearBoxSetup& setup = {});
+
+KeelStrength keel_direct_shear(const IceMaterial& m, double diameter, const KeelSpecimen& specimen, Backend b,
+                               const ShearBoxSetup& setup = {});
 KeelStrength keel_direct_shear(const IceMaterial& m, double diameter, const RidgeSpec& ridge, double block_size,
                                double solid_fraction, Backend b, const ShearBoxSetup& setup = {});
 
