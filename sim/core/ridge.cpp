@@ -60,7 +60,7 @@ enum Part { kConsolidated = 0, kKeel = 1, kSail = 2 };  // RubbleSite::part
 constexpr double kRelaxTolerance = 1e-3;  // of a diameter: the overlap left to the strict removal
 constexpr int kRelaxSweeps = 400;
 // A sweep moves a block by kRelaxGain times the sum of its n pushes over sqrt(n). On
-// ridge-small's keel (10 deg tilt) 2.0 converges in 294 sweeps, 0.5-1.5 leave overlaps after
+// ridge-small's keel (10 deg tilt) 2.0 converges in 229 sweeps, 0.5-1.5 leave overlaps after
 // 200 (so more particles are removed), 2.5 oscillates and 3 parts the blocks too far.
 constexpr double kRelaxGain = 2.0;
 
@@ -380,7 +380,8 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
     if (part == kKeel) return q.z >= z_kb && q.z < z_ctop && sn <= 0.5 * r.keel_bottom_width + (q.z - z_kb) / ta;
     return q.z > h - e && q.z <= h + r.sail_height && sn <= (h + r.sail_height - q.z) / tb;
   };
-  // The sheet's particles near the ridge and the consolidated layer: the body the blocks meet.
+  // The sheet's particles near the ridge: with the consolidated layer's sites (part 0, which
+  // loosen_blocks takes from `sites`), the body the blocks meet.
   std::vector<physics::Vec3> fixed;
   {
     const double reach = 0.5 * w_top + 2.0 * d + (r.sail_height > 0 ? (r.sail_height + h) / tb : 0.0);
@@ -388,8 +389,6 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
       const physics::Vec3 l = frame.to_local(sheet, s.x[i]);
       if (std::abs((l.x - r.distance) * ca + (l.y - 0.5 * sheet.width) * sa) <= reach) fixed.push_back(l);
     }
-    for (const RubbleSite& st : sites)
-      if (st.part == kConsolidated) fixed.push_back(st.x);
   }
   out.overlap_removed = loosen_blocks(sites, fixed, d, r.block_tilt_deg, r.seed, inside);
 
