@@ -71,8 +71,13 @@ int calibrate_scene(const std::string& path, const std::vector<std::string>& set
 }
 
 int calibrate_keel(const std::string& path, const std::vector<std::string>& sets, const std::string& backend,
-                   const std::string& json, bool force, int specimens) {
+                   const std::string& json, bool force, int specimens, const std::vector<int>& box, bool round_trip) {
   if (json_refused(json, force)) return 2;
+  if (box.size() != 3 || *std::min_element(box.begin(), box.end()) < 2 ||
+      *std::max_element(box.begin(), box.end()) > 64) {
+    std::fprintf(stderr, "icedem calibrate: --box must be three block counts LxWxH, each in [2, 64]\n");
+    return 2;
+  }
   if (specimens < 1 || specimens > 100) {
     std::fprintf(stderr, "icedem calibrate: --specimens must be in [1, 100] (is %d)\n", specimens);
     return 2;
@@ -95,6 +100,12 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
   const double below = std::max(D, r.keel_depth - hc * d.ice.density / d.water.density);
   const double overburden = std::max(2e3, (1.0 - r.porosity) * (d.water.density - d.ice.density) * 9.81 * below);
   ShearBoxSetup setup;
+  setup.blocks_long = box[0], setup.blocks_wide = box[1], setup.blocks_high = box[2];
+  setup.progress = [](std::size_t test, std::size_t tests, const ShearPoint& q, double wall) {
+    std::printf("  test %zu of %zu: sigma %.3g kPa, peak %.3g kPa at %.3f m of travel (%.0f s)\n", test + 1, tests,
+                q.normal_stress / 1e3, q.peak_shear / 1e3, q.travel_at_peak, wall);
+    std::fflush(stdout);
+  };
   setup.normal_stresses = {0.5 * overburden, overburden, 2.0 * overburden};
   std::printf(
       "keel rubble of %s: blocks %g m (D = %g m), tilt %g deg, porosity %g, freeze bonds %s; direct shear of a "
@@ -146,6 +157,34 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
                      {"porosity_consolidated", q.porosity_consolidated}});
     }
     std::printf("  fit: c = %.3g kPa, phi = %.1f deg\n", k.cohesion / 1e3, k.friction_angle_deg);
+    nlohmann::json trip = nlohmann::json::array();
+    if (round_trip) {
+      // The same specimen compressed in plane strain: a second test of another path, read
+      // through the shear fit's Mohr-Coulomb line (docs/calibration.md, "the round trip").
+      BiaxialSetup bx;
+      bx.confining_stresses = {0.5 * overburden, 2.0 * overburden};
+      bx.progress = [](std::size_t t, std::size_t n, const BiaxialPoint& q, double wall) {
+        std::printf(
+            "  compression %zu of %zu: consolidated by %.3f m, sigma_3 %.3g kPa, peak sigma_1 %.3g kPa at strain %.3f "
+            "(%.0f s)\n",
+            t + 1, n, q.consolidation, q.confining_stress / 1e3, q.peak_axial_stress / 1e3, q.strain_at_peak, wall);
+        std::fflush(stdout);
+      };
+      const KeelBiaxial kb = keel_biaxial(d.ice, D, built[static_cast<std::size_t>(n)], b, bx);
+      for (const BiaxialPoint& q : kb.points) {
+        const double predicted = mohr_coulomb_major_stress(k.cohesion, k.friction_angle_deg, q.confining_stress);
+        std::printf(
+            "  round trip: sigma_3 %.3g kPa: sigma_1 %.3g kPa measured, %.3g kPa from the shear fit (ratio %.2f)\n",
+            q.confining_stress / 1e3, q.peak_axial_stress / 1e3, predicted / 1e3, q.peak_axial_stress / predicted);
+        trip.push_back({{"confining_stress_pa", q.confining_stress},
+                        {"peak_axial_stress_pa", q.peak_axial_stress},
+                        {"strain_at_peak", q.strain_at_peak},
+                        {"consolidation_m", q.consolidation},
+                        {"consolidated_confining_stress_pa", q.consolidated_confining_stress},
+                        {"predicted_by_shear_fit_pa", predicted}});
+      }
+      std::printf("  compression fit: c = %.3g kPa, phi = %.1f deg\n", kb.cohesion / 1e3, kb.friction_angle_deg);
+    }
     specimens_json.push_back({{"seed", rs.seed},
                               {"particles", k.particles},
                               {"blocks", k.blocks},
@@ -153,7 +192,8 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
                               {"freeze_bonds", k.freeze_bonds},
                               {"points", pts},
                               {"cohesion_pa", k.cohesion},
-                              {"friction_angle_deg", k.friction_angle_deg}});
+                              {"friction_angle_deg", k.friction_angle_deg},
+                              {"plane_strain_compression", trip}});
     runs.push_back(k);
   }
   // Mean, standard deviation and 95% interval (Student's t) of c and phi over the specimens.
@@ -192,6 +232,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
                            {"freeze_gap_m", r.freeze_gap},
                            {"ice_friction", d.ice.friction},
                            {"box_m", {k.box_length, k.box_width, k.box_height}},
+                           {"box_blocks", box},
                            {"normal_stresses_asked_pa", setup.normal_stresses},
                            {"specimens", specimens_json},
                            {"cohesion_pa", {{"mean", c[0]}, {"std", c[1]}, {"ci95_half", c[2]}}},

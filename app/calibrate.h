@@ -19,7 +19,10 @@ int calibrate_scene(const std::string& scene, const std::vector<std::string>& se
 // tolerance of the targets (cohesion: 20% or 2 kPa, friction angle: 3 degrees), 1 when not, 2
 // on bad input. `specimens` > 1: as many specimens (the ridge's seed, seed + 1, ...), each
 // fitted, and the mean, standard deviation and 95% interval of c and phi over them (the mean
-// is held to the targets).
+// is held to the targets). `box`: the box's length, width and height in blocks (each 2 to 64).
+// `round_trip`: each specimen is also compressed in plane strain (keel_biaxial) at half and
+// twice the overburden, its peaks set beside the shear fit's Mohr-Coulomb prediction.
 int calibrate_keel(const std::string& scene, const std::vector<std::string>& sets, const std::string& backend,
-                   const std::string& json = "", bool force = false, int specimens = 1);
+                   const std::string& json = "", bool force = false, int specimens = 1,
+                   const std::vector<int>& box = {8, 4, 4}, bool round_trip = false);
 }  // namespace icedem::app

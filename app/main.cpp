@@ -166,6 +166,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> cal_sets;
   bool cal_force = false, cal_keel = false;
   int cal_specimens = 1;
+  std::vector<int> cal_box{8, 4, 4};
+  bool cal_round_trip = false;
   auto* cal =
       app.add_subcommand("calibrate", "Virtual bending and compression tests; bond strengths for the scene's targets");
   cal->add_option("scene", cal_scene, "Scene file (TOML)")->required();
@@ -176,6 +178,14 @@ int main(int argc, char** argv) {
                 "Direct shear of the scene's ridge keel rubble: cohesion and friction angle against its targets");
   cal->add_option("--specimens", cal_specimens, "With --keel: specimens (seeds) to fit, for the spread of c and phi")
       ->check(CLI::Range(1, 100));
+  cal->add_option("--box", cal_box, "With --keel: the shear box's length x width x height in blocks")
+      ->delimiter('x')
+      ->expected(3)
+      ->check(CLI::Range(2, 64))
+      ->default_str("8x4x4");
+  cal->add_flag("--round-trip", cal_round_trip,
+                "With --keel: compress each specimen in plane strain and set its peaks beside the Mohr-Coulomb "
+                "prediction of the shear fit");
   cal->add_option("--backend", cal_backend, "cpu (default), cuda or auto")
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
 
@@ -269,9 +279,9 @@ int main(int argc, char** argv) {
     }
     if (*sh) return icedem::app::shielding(sh_rig, sh_refs, sh_window, sh_from);
     if (*cal)
-      return cal_keel
-                 ? icedem::app::calibrate_keel(cal_scene, cal_sets, cal_backend, cal_json, cal_force, cal_specimens)
-                 : icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
+      return cal_keel ? icedem::app::calibrate_keel(cal_scene, cal_sets, cal_backend, cal_json, cal_force,
+                                                    cal_specimens, cal_box, cal_round_trip)
+                      : icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
     if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);
     if (*val) {

@@ -1,5 +1,6 @@
 #include "sim/calibration/calibration.h"
 
+#include <chrono>
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -362,6 +363,7 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
   const double R = 0.5 * D;
   const HostState& s = specimen.state;
   const physics::Vec3 lo = specimen.lo, hi = specimen.hi;
+  const auto started = std::chrono::steady_clock::now();
   KeelStrength out;
   out.freeze_bonds = specimen.freeze_bonds;
   out.particles = static_cast<int>(s.size());
@@ -482,6 +484,9 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
     }
     pt.mean_normal_stress = readings ? sum_sigma / readings : 0.0;
     out.points.push_back(pt);
+    if (setup.progress)
+      setup.progress(k, setup.normal_stresses.size(), pt,
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
   }
   // tau = c + sigma tan(phi), least squares.
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
@@ -492,6 +497,139 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
   const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
   out.cohesion = (sy - slope * sx) / n;
   out.friction_angle_deg = std::atan(slope) * 180.0 / M_PI;
+  return out;
+}
+
+void fit_compression_line(KeelBiaxial& k) {
+  k.cohesion = k.friction_angle_deg = std::nan("");
+  if (k.points.size() < 2) return;
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  const double n = static_cast<double>(k.points.size());
+  for (const BiaxialPoint& q : k.points)
+    sx += q.confining_stress, sy += q.peak_axial_stress, sxx += q.confining_stress * q.confining_stress,
+        sxy += q.confining_stress * q.peak_axial_stress;
+  const double det = n * sxx - sx * sx;
+  if (!(det > 0)) return;  // one confining stress twice: no line
+  const double b = (n * sxy - sx * sy) / det, a = (sy - b * sx) / n;
+  if (!(b > 0)) return;  // a slope of zero or less is no Mohr-Coulomb material
+  k.friction_angle_deg = 2.0 * std::atan(std::sqrt(b)) * 180.0 / M_PI - 90.0;
+  k.cohesion = a / (2.0 * std::sqrt(b));
+}
+
+double mohr_coulomb_major_stress(double c, double phi_deg, double sigma_3) {
+  const double t = std::tan(M_PI / 4 + 0.5 * phi_deg * M_PI / 180.0);
+  return sigma_3 * t * t + 2.0 * c * t;
+}
+
+KeelBiaxial keel_biaxial(const IceMaterial& m, double D, const KeelSpecimen& specimen, Backend backend,
+                         const BiaxialSetup& setup) {
+  if (setup.confining_stresses.empty()) throw std::invalid_argument("biaxial test: at least one confining stress");
+  const auto started = std::chrono::steady_clock::now();
+  const double R = 0.5 * D;
+  const HostState& s = specimen.state;
+  const physics::Vec3 lo = specimen.lo, hi = specimen.hi;
+  const double xl = lo.x - R - kGap, xh = hi.x + R + kGap, yl = lo.y - R - kGap, yh = hi.y + R + kGap;
+  const double zb = lo.z - R - kGap, zt = hi.z + R + kGap;
+  const double L = xh - xl, W = yh - yl, H = zt - zb;
+  const double xc = 0.5 * (xl + xh), yc = 0.5 * (yl + yh), zc = 0.5 * (zb + zt), depth = 4 * D;
+  // Faces wide enough for the moving walls: the plan (L, W), the sides (L, H), the ends (W, H).
+  const double plan = 0.5 * std::hypot(L, W) + D, side = 0.5 * std::hypot(L, H) + D, end = 0.5 * std::hypot(W, H) + D;
+  const physics::SimParams p = lab_params(m, D, s);
+  const double dt = p.step.dt, mass = p.particle.mass * static_cast<double>(s.size());
+  KeelBiaxial out;
+  for (std::size_t k = 0; k < setup.confining_stresses.size(); ++k) {
+    const double sigma3 = setup.confining_stresses[k];
+    if (!(sigma3 > 0)) throw std::invalid_argument("biaxial test: confining stresses must be positive");
+    // The servos (as the shear box's platen): preload, the specimen's mass, a soft spring (the
+    // load per 10 m) and a dashpot that carries 5% of the load at the platen's speed.
+    auto servo = [&](LegSpec& leg, physics::Vec3 dir, double load) {
+      auto& c = leg.compliant;
+      c.enabled = true;
+      c.direction = dir;
+      c.preload = load;
+      c.mass = mass;
+      c.stiffness = load / 10.0;
+      c.damping_ratio = (0.05 * load / setup.speed) / (2.0 * std::sqrt(c.stiffness * c.mass));
+    };
+    // The box with its platen's face at z_top and the servo wall's at x_end; the platen a servo
+    // (consolidation) or driven down (compression).
+    auto box = [&](double z_top, double x_end, bool compressing) {
+      Structure st;
+      const int fixed = add_fixture_leg(st, "box"), wall = add_fixture_leg(st, "servo_wall");
+      const int platen = add_fixture_leg(st, "platen");
+      servo(st.legs[wall], {-1, 0, 0}, sigma3 * W * (z_top - zb));
+      if (compressing) {
+        st.legs[platen].prescribed.enabled = true;
+        st.legs[platen].prescribed.velocity = {0, 0, -setup.speed};
+      } else {
+        servo(st.legs[platen], {0, 0, -1}, sigma3 * (x_end - xl) * W);
+      }
+      add_member(st, fixed, {xc, yc, zb - depth}, {xc, yc, zb}, plan);
+      add_member(st, fixed, {xc, yl - depth, zc}, {xc, yl, zc}, side);
+      add_member(st, fixed, {xc, yh, zc}, {xc, yh + depth, zc}, side);
+      add_member(st, fixed, {xl - depth, yc, zc}, {xl, yc, zc}, end);
+      add_member(st, wall, {x_end, yc, zc}, {x_end + depth, yc, zc}, end);
+      add_member(st, platen, {xc, yc, z_top}, {xc, yc, z_top + depth}, plan);
+      return st;
+    };
+    constexpr int kWall = 1, kPlaten = 2;
+    // Consolidation at sigma_3 on every moving face, until the platen has stopped (as the
+    // shear box's).
+    HostState settled = s;
+    double z_top = zt, x_end = xh, consolidated_sigma3 = 0;
+    {
+      auto stp = lab_stepper(backend, s, p, box(zt, xh, false));
+      const long long window = std::max<long long>(kChunk, static_cast<long long>(0.05 / dt));
+      double last = 0;
+      for (long long n = 0; n * dt < kConsolidationTime; n += window) {
+        stp->step(static_cast<int>(window));
+        const std::vector<LoadSample> samples = stp->take_load_samples();
+        const double now = samples.back().legs[kPlaten].offset.z;
+        x_end = xh + samples.back().legs[kWall].offset.x;
+        double Fx = 0;
+        for (const LoadSample& q : samples) Fx += q.legs[kWall].force.x;
+        consolidated_sigma3 = Fx / static_cast<double>(samples.size()) / (W * (zt + now - zb));
+        const bool still = n > 0 && std::abs(now - last) < 0.02 * setup.speed * window * dt;
+        last = now;
+        if (still) break;
+      }
+      stp->download(settled);
+      double top = -1e300, right = -1e300;
+      for (const auto& x : settled.x) top = std::max(top, x.z), right = std::max(right, x.x);
+      z_top = std::min(zt, top + R + kGap);
+      x_end = std::max(x_end, right + R + kGap);
+    }
+    BiaxialPoint pt;
+    pt.consolidation = zt - z_top;
+    pt.consolidated_confining_stress = consolidated_sigma3;
+    const double h0 = z_top - zb;
+    auto stp = lab_stepper(backend, settled, p, box(z_top, x_end, true));
+    const long long steps = static_cast<long long>(setup.strain * h0 / (setup.speed * dt)) + 1;
+    double best = -1e300;
+    for (long long n = 0; n < steps; n += kChunk) {
+      stp->step(kChunk);
+      const std::vector<LoadSample> samples = stp->take_load_samples();
+      if (samples.empty()) throw std::logic_error("biaxial test: no load sample");
+      double Fz = 0, Fx = 0;
+      for (const LoadSample& q : samples) Fz += q.legs[kPlaten].force.z, Fx += q.legs[kWall].force.x;
+      Fz /= static_cast<double>(samples.size());
+      Fx /= static_cast<double>(samples.size());
+      const double squeezed = setup.speed * stp->time();
+      const double length = x_end + samples.back().legs[kWall].offset.x - xl, height = h0 - squeezed;
+      const double s1 = Fz / (length * W), s3 = Fx / (height * W);
+      if (s1 - s3 > best) {  // the peak of the deviator
+        best = s1 - s3;
+        pt.peak_axial_stress = s1;
+        pt.confining_stress = s3;
+        pt.strain_at_peak = squeezed / h0;
+      }
+    }
+    out.points.push_back(pt);
+    if (setup.progress)
+      setup.progress(k, setup.confining_stresses.size(), pt,
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+  }
+  fit_compression_line(out);
   return out;
 }
 

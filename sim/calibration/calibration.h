@@ -1,6 +1,8 @@
 #pragma once
 // Virtual laboratory tests on bonded specimens at a scene's resolution, and the calibration
 // of bond strengths against target macro strengths (docs/calibration.md).
+#include <cmath>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -80,13 +82,6 @@ CalibrationResult calibrate(const IceMaterial& m, double diameter, double thickn
 // The shear stress is the upper walls' push over the halves' shared area; each test's peak
 // over the travel gives one point of the Mohr-Coulomb line tau = c + sigma tan(phi), fitted by
 // least squares over the normal stresses.
-struct ShearBoxSetup {
-  int blocks_long = 8, blocks_wide = 4, blocks_high = 4;  // the box, in block sizes
-  std::vector<double> normal_stresses{5e3, 10e3, 20e3};   // Pa
-  double speed = 0.05;                                    // m/s, the upper half
-  double travel_fraction = 0.1;                           // of the box's length
-};
-
 struct ShearPoint {
   double normal_stress = 0;          // Pa, on the halves' shared area at the peak (the fit's sigma)
   double mean_normal_stress = 0;     // Pa, over the travel (the servo's hold of the asked stress)
@@ -95,6 +90,15 @@ struct ShearPoint {
   double dilation = 0;               // m: the platen's rise at the peak, from the consolidated height
   double consolidation = 0;          // m: how far the platen pressed the rubble down before shearing
   double porosity_consolidated = 0;  // the rubble's porosity at the consolidated height
+};
+
+struct ShearBoxSetup {
+  int blocks_long = 8, blocks_wide = 4, blocks_high = 4;  // the box, in block sizes
+  std::vector<double> normal_stresses{5e3, 10e3, 20e3};   // Pa
+  double speed = 0.05;                                    // m/s, the upper half
+  double travel_fraction = 0.1;                           // of the box's length
+  // Called after each test (its index, the tests' count, its point, wall seconds so far).
+  std::function<void(std::size_t, std::size_t, const ShearPoint&, double)> progress;
 };
 
 struct KeelStrength {
@@ -123,6 +127,40 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double diameter, const Keel
                                const ShearBoxSetup& setup = {});
 KeelStrength keel_direct_shear(const IceMaterial& m, double diameter, const RidgeSpec& ridge, double block_size,
                                double solid_fraction, Backend b, const ShearBoxSetup& setup = {});
+
+// Plane-strain (biaxial) compression of the same rubble (docs/calibration.md, "Keel rubble:
+// the round trip"): the box's floor, its side walls (y) and one end wall (x low) are rigid
+// and frictionless; the other end wall is a servo (a compliant fixture with a preload) that
+// holds the confining stress sigma_3, and the platen, after consolidating the rubble at
+// sigma_3, moves down at `speed` to `strain` of the height. Each test's peak axial stress
+// sigma_1, with the confining stress measured at that moment, is a point that a Mohr-Coulomb
+// material of cohesion c and friction angle phi reaches at
+// sigma_1 = sigma_3 K_p + 2 c sqrt(K_p), K_p = tan^2(45 deg + phi / 2) (mohr_coulomb_major_stress).
+struct BiaxialPoint {
+  double confining_stress = 0;               // Pa, sigma_3 on the servo wall at the peak
+  double peak_axial_stress = 0;              // Pa, sigma_1 on the platen
+  double strain_at_peak = 0;                 // axial
+  double consolidation = 0;                  // m: how far the platen pressed the rubble down at sigma_3
+  double consolidated_confining_stress = 0;  // Pa, on the servo wall over the consolidation's last 0.05 s
+};
+struct BiaxialSetup {
+  std::vector<double> confining_stresses{5e3, 10e3};  // Pa
+  double speed = 0.05;                                // m/s, the platen
+  double strain = 0.1;                                // the axial strain the test runs to
+  std::function<void(std::size_t, std::size_t, const BiaxialPoint&, double)> progress;  // as ShearBoxSetup's
+};
+struct KeelBiaxial {
+  std::vector<BiaxialPoint> points;
+  // sigma_1 = a + b sigma_3 fitted by least squares (two or more points): K_p = b,
+  // phi = 2 atan(sqrt(K_p)) - 90 deg, c = a / (2 sqrt(K_p)); NaN for one point or b <= 0.
+  double cohesion = std::nan(""), friction_angle_deg = std::nan("");
+};
+KeelBiaxial keel_biaxial(const IceMaterial& m, double diameter, const KeelSpecimen& specimen, Backend b,
+                         const BiaxialSetup& setup = {});
+// The line sigma_1 = a + b sigma_3 through k.points (least squares) as c and phi (above).
+void fit_compression_line(KeelBiaxial& k);
+// sigma_1 at failure of a Mohr-Coulomb material under the confining stress sigma_3 (Pa).
+double mohr_coulomb_major_stress(double cohesion, double friction_angle_deg, double sigma_3);
 
 // The calibration as JSON (docs/calibration.md, "Stored calibrations"): resolution, targets,
 // every iteration's factors and measured strengths, moduli and Poisson's ratio, and the

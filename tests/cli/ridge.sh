@@ -4,7 +4,8 @@
 # mean Fx is at least 20% higher; its summary describes the ridge (keel porosity within 2% of
 # the key) and gives the ISO 19906 ridge action (keel passive failure plus the consolidated
 # layer's crushing) beside the leg's level-ice references; `calibrate --keel` refuses a scene
-# without a ridge and never replaces a file it did not write.
+# without a ridge, never replaces a file it did not write, and refuses a box of other than three
+# block counts in [2, 64].
 set -u
 icedem=$1
 scene=$2
@@ -45,3 +46,10 @@ echo "mine" >"$tmp/mine.json"
 rc=$?
 [ $rc -eq 2 ] && [ "$(cat "$tmp/mine.json")" = mine ] || { cat "$tmp/k2.txt"; fail "calibrate --keel replaced a file it did not write (exit $rc)"; }
 echo "ok   calibrate --keel refuses a scene without a ridge and a file it did not write"
+# --box takes three block counts, each in [2, 64]; anything else is refused before any work.
+for bad in 4x4 4x4x1 4x65x4; do
+  "$icedem" calibrate "$scene" --keel --box "$bad" >"$tmp/k3.txt" 2>&1
+  rc=$?
+  [ $rc -ne 0 ] && grep -q -- "--box" "$tmp/k3.txt" || { cat "$tmp/k3.txt"; fail "calibrate --keel --box $bad: exit $rc without naming --box"; }
+done
+echo "ok   calibrate --keel refuses a box of other than three block counts in [2, 64]"

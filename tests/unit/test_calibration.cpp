@@ -12,7 +12,12 @@
 // - the keel rubble's direct shear box holds the asked normal stress with its servo platen
 //   (mean over the travel within 15%), the rubble dilates as it shears (the platen rises),
 //   and freeze bonds at the ice's strength make the same rubble carry more
-//   shear than without them (the cohesion they add).
+//   shear than without them (the cohesion they add);
+// - the plane-strain compression of the same rubble: Mohr-Coulomb's sigma_1 against hand
+//   values, its fitted line recovering the c and phi a set of points was made from, and on
+//   rubble: the platen carries more than the confining stress, freeze bonds at the ice's
+//   strength raise the peak, and the servo wall holds the confining stress within 15% as
+//   the rubble consolidates.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -128,4 +133,47 @@ TEST(KeelShear, ServoHoldsTheNormalStressAndFreezeBondsAddStrength) {
   }
   // Dense rubble dilates as it shears: the platen rises from where the consolidation left it.
   for (const auto& q : loose.points) EXPECT_GT(q.dilation, 0.0);
+}
+
+TEST(KeelCompression, MohrCoulombLineAndPlaneStrainPeaks) {
+  // K_p = tan^2(45 + phi/2): phi = 30 deg gives 3, so sigma_1 = 3 sigma_3 + 2 sqrt(3) c.
+  EXPECT_NEAR(mohr_coulomb_major_stress(0.0, 30.0, 4e3), 12e3, 1e-6);
+  EXPECT_NEAR(mohr_coulomb_major_stress(10e3, 30.0, 4e3), 12e3 + 2.0 * std::sqrt(3.0) * 10e3, 1e-6);
+  EXPECT_NEAR(mohr_coulomb_major_stress(10e3, 0.0, 4e3), 24e3, 1e-6);  // K_p = 1: sigma_1 = sigma_3 + 2c
+  // The fit recovers the material its points were made from.
+  KeelBiaxial made;
+  for (double s3 : {2e3, 5e3, 11e3}) made.points.push_back({s3, mohr_coulomb_major_stress(7e3, 38.0, s3), 0.01, 0, s3});
+  fit_compression_line(made);
+  EXPECT_NEAR(made.cohesion, 7e3, 1e-6);
+  EXPECT_NEAR(made.friction_angle_deg, 38.0, 1e-9);
+  KeelBiaxial flat;  // sigma_1 falling with sigma_3: no Mohr-Coulomb material
+  flat.points = {{2e3, 50e3, 0, 0, 2e3}, {8e3, 40e3, 0, 0, 8e3}};
+  fit_compression_line(flat);
+  EXPECT_TRUE(std::isnan(flat.cohesion) && std::isnan(flat.friction_angle_deg));
+
+  IceMaterial m = ice();
+  m.tensile_factor = 1.1232, m.shear_factor = 0.8104, m.compressive_factor = 1.6208;  // ridge-small's
+  RidgeSpec r;
+  r.porosity = 0.3;
+  ShearBoxSetup box;
+  box.blocks_long = 6, box.blocks_wide = 3, box.blocks_high = 4;
+  BiaxialSetup bx;
+  bx.confining_stresses = {4e3};
+  bx.speed = 0.1;
+  bx.strain = 0.03;
+  const double phi = 1.2247;  // the plate model's lattice at h = 0.5 m, D = 0.25 m
+  const KeelBiaxial loose = keel_biaxial(m, 0.25, keel_specimen(0.25, r, 0.5, phi, box), Backend::kCpu, bx);
+  r.freeze_bond_strength = 1.0;
+  const KeelBiaxial frozen = keel_biaxial(m, 0.25, keel_specimen(0.25, r, 0.5, phi, box), Backend::kCpu, bx);
+  ASSERT_EQ(loose.points.size(), 1u);
+  EXPECT_TRUE(std::isnan(loose.cohesion));  // one point: no line
+  for (const KeelBiaxial* k : {&loose, &frozen}) {
+    const BiaxialPoint& q = k->points[0];
+    EXPECT_GT(q.peak_axial_stress, q.confining_stress) << "the platen carried no more than the confinement";
+    EXPECT_GE(q.consolidation, 0.0);
+    EXPECT_NEAR(q.consolidated_confining_stress / bx.confining_stresses[0], 1.0, 0.15);
+    EXPECT_GT(q.strain_at_peak, 0.0);
+  }
+  EXPECT_GT(frozen.points[0].peak_axial_stress, loose.points[0].peak_axial_stress)
+      << "freeze bonds did not strengthen the rubble in compression";
 }
