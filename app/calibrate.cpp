@@ -171,17 +171,44 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
         std::fflush(stdout);
       };
       const KeelBiaxial kb = keel_biaxial(d.ice, D, built[static_cast<std::size_t>(n)], b, bx);
+      // The shear tests' secant angle atan(tau / sigma) at a normal stress: linear between the
+      // tests, the nearest test's beyond them.
+      std::vector<ShearPoint> by_sigma = k.points;
+      std::sort(by_sigma.begin(), by_sigma.end(),
+                [](const ShearPoint& a, const ShearPoint& c) { return a.normal_stress < c.normal_stress; });
+      auto shear_secant = [&](double sn) {
+        auto ratio = [](const ShearPoint& q) { return q.peak_shear / q.normal_stress; };
+        double t = ratio(sn <= by_sigma.front().normal_stress ? by_sigma.front() : by_sigma.back());
+        for (std::size_t i = 1; i < by_sigma.size(); ++i)
+          if (sn >= by_sigma[i - 1].normal_stress && sn <= by_sigma[i].normal_stress) {
+            const double w =
+                (sn - by_sigma[i - 1].normal_stress) / (by_sigma[i].normal_stress - by_sigma[i - 1].normal_stress);
+            t = (1 - w) * ratio(by_sigma[i - 1]) + w * ratio(by_sigma[i]);
+          }
+        return std::atan(t) * 180.0 / M_PI;
+      };
       for (const BiaxialPoint& q : kb.points) {
         const double predicted = mohr_coulomb_major_stress(k.cohesion, k.friction_angle_deg, q.confining_stress);
+        const double phi_c = secant_friction_angle_deg(q.peak_axial_stress, q.confining_stress);
+        const double sn = failure_plane_normal_stress(q.peak_axial_stress, q.confining_stress);
+        const bool inside = sn >= by_sigma.front().normal_stress && sn <= by_sigma.back().normal_stress;
+        const double phi_s = shear_secant(sn);
         std::printf(
-            "  round trip: sigma_3 %.3g kPa: sigma_1 %.3g kPa measured, %.3g kPa from the shear fit (ratio %.2f)\n",
-            q.confining_stress / 1e3, q.peak_axial_stress / 1e3, predicted / 1e3, q.peak_axial_stress / predicted);
+            "  round trip: sigma_3 %.3g kPa: sigma_1 %.3g kPa measured, %.3g kPa from the shear fit (ratio %.2f); "
+            "cohesionless: %.1f deg on its failure plane at sigma_n %.3g kPa, the shear tests' atan(tau / sigma) "
+            "%.1f deg there%s\n",
+            q.confining_stress / 1e3, q.peak_axial_stress / 1e3, predicted / 1e3, q.peak_axial_stress / predicted,
+            phi_c, sn / 1e3, phi_s, inside ? "" : " (the nearest test's: outside their stresses)");
         trip.push_back({{"confining_stress_pa", q.confining_stress},
                         {"peak_axial_stress_pa", q.peak_axial_stress},
                         {"strain_at_peak", q.strain_at_peak},
                         {"consolidation_m", q.consolidation},
                         {"consolidated_confining_stress_pa", q.consolidated_confining_stress},
-                        {"predicted_by_shear_fit_pa", predicted}});
+                        {"predicted_by_shear_fit_pa", predicted},
+                        {"secant_friction_angle_deg", phi_c},
+                        {"failure_plane_normal_stress_pa", sn},
+                        {"shear_secant_friction_angle_deg", phi_s},
+                        {"within_shear_stresses", inside}});
       }
       std::printf("  compression fit: c = %.3g kPa, phi = %.1f deg\n", kb.cohesion / 1e3, kb.friction_angle_deg);
     }

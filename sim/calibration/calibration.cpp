@@ -516,6 +516,12 @@ void fit_compression_line(KeelBiaxial& k) {
   k.cohesion = a / (2.0 * std::sqrt(b));
 }
 
+double secant_friction_angle_deg(double s1, double s3) { return std::asin((s1 - s3) / (s1 + s3)) * 180.0 / M_PI; }
+
+double failure_plane_normal_stress(double s1, double s3) {
+  return 0.5 * (s1 + s3) - 0.5 * (s1 - s3) * (s1 - s3) / (s1 + s3);
+}
+
 double mohr_coulomb_major_stress(double c, double phi_deg, double sigma_3) {
   const double t = std::tan(M_PI / 4 + 0.5 * phi_deg * M_PI / 180.0);
   return sigma_3 * t * t + 2.0 * c * t;
@@ -540,14 +546,17 @@ KeelBiaxial keel_biaxial(const IceMaterial& m, double D, const KeelSpecimen& spe
   for (std::size_t k = 0; k < setup.confining_stresses.size(); ++k) {
     const double sigma3 = setup.confining_stresses[k];
     if (!(sigma3 > 0)) throw std::invalid_argument("biaxial test: confining stresses must be positive");
-    // The servos (as the shear box's platen): preload, the specimen's mass, a soft spring (the
-    // load per 10 m) and a dashpot that carries 5% of the load at the platen's speed.
+    // The servos (as the shear box's platen): a preload, a soft spring (the load per 10 m), a
+    // dashpot that carries 5% of the load at the platen's speed, and 2% of the specimen's mass:
+    // the peak comes within a few millimetres of strain, and a wall of the specimen's mass let
+    // sigma_3 rise six to eight times before it moved (measured on ridge-small's rubble); 2% is
+    // still a dozen particles' mass, so its contacts ring slower than the particles' that set dt.
     auto servo = [&](LegSpec& leg, physics::Vec3 dir, double load) {
       auto& c = leg.compliant;
       c.enabled = true;
       c.direction = dir;
       c.preload = load;
-      c.mass = mass;
+      c.mass = 0.02 * mass;
       c.stiffness = load / 10.0;
       c.damping_ratio = (0.05 * load / setup.speed) / (2.0 * std::sqrt(c.stiffness * c.mass));
     };

@@ -157,6 +157,12 @@ struct KeelBiaxial {
 };
 KeelBiaxial keel_biaxial(const IceMaterial& m, double diameter, const KeelSpecimen& specimen, Backend b,
                          const BiaxialSetup& setup = {});
+// The cohesionless reading of one compression peak: the secant friction angle,
+// asin((sigma_1 - sigma_3) / (sigma_1 + sigma_3)), and the normal stress on the failure plane
+// it gives, (sigma_1 + sigma_3) / 2 - (sigma_1 - sigma_3) / 2 sin(phi_s) (Mohr's circle
+// touching the line tau = sigma tan(phi_s)); both Pa and degrees.
+double secant_friction_angle_deg(double sigma_1, double sigma_3);
+double failure_plane_normal_stress(double sigma_1, double sigma_3);
 // The line sigma_1 = a + b sigma_3 through k.points (least squares) as c and phi (above).
 void fit_compression_line(KeelBiaxial& k);
 // sigma_1 at failure of a Mohr-Coulomb material under the confining stress sigma_3 (Pa).

@@ -140,6 +140,10 @@ TEST(KeelCompression, MohrCoulombLineAndPlaneStrainPeaks) {
   EXPECT_NEAR(mohr_coulomb_major_stress(0.0, 30.0, 4e3), 12e3, 1e-6);
   EXPECT_NEAR(mohr_coulomb_major_stress(10e3, 30.0, 4e3), 12e3 + 2.0 * std::sqrt(3.0) * 10e3, 1e-6);
   EXPECT_NEAR(mohr_coulomb_major_stress(10e3, 0.0, 4e3), 24e3, 1e-6);  // K_p = 1: sigma_1 = sigma_3 + 2c
+  // The cohesionless reading: sigma_1 = 3 sigma_3 is phi_s = 30 deg (sin = 1/2), and the circle
+  // (centre 2 sigma_3, radius sigma_3) touches tau = sigma tan(30 deg) at sigma = 1.5 sigma_3.
+  EXPECT_NEAR(secant_friction_angle_deg(12e3, 4e3), 30.0, 1e-9);
+  EXPECT_NEAR(failure_plane_normal_stress(12e3, 4e3), 6e3, 1e-6);
   // The fit recovers the material its points were made from.
   KeelBiaxial made;
   for (double s3 : {2e3, 5e3, 11e3}) made.points.push_back({s3, mohr_coulomb_major_stress(7e3, 38.0, s3), 0.01, 0, s3});
