@@ -382,8 +382,11 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
   const double xc = 0.5 * (xl + xh), yc = 0.5 * (yl + yh), zc = 0.5 * (zb + zt), depth = 4 * D;
   const double wide = 0.5 * std::hypot(out.box_length + 2 * (travel + approach) + 4 * D, out.box_height) + D;
   const double wide_plan = 0.5 * std::hypot(out.box_length + 2 * (travel + approach) + 4 * D, out.box_width) + D;
+  // Each half's rods touch one another and stay on their side of the halves' plane: the
+  // nearest touches it from its side, the others stack outwards past the floor or the lid
+  // (rods that crossed the plane would drag the other half's rubble with them).
   const int rods = std::max(1, static_cast<int>(std::ceil(0.5 * out.box_height / (2 * rr))));
-  const double pitch = 0.5 * out.box_height / rods;
+  const double z_mid = zb + 0.5 * out.box_height;
   double specimen_mass = 0;
   {
     const physics::SimParams probe = lab_params(m, D, s);
@@ -413,7 +416,7 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
       c.damping_ratio = (0.05 * N / setup.speed) / (2.0 * std::sqrt(c.stiffness * c.mass));
       for (int h = 0; h < 2; ++h)
         for (int q = 0; q < rods; ++q) {
-          const double z = zb + h * 0.5 * out.box_height + (q + 0.5) * pitch;
+          const double z = h ? z_mid + rr + 2 * rr * q : z_mid - rr - 2 * rr * q;
           const int leg = h ? upper : lower;
           const double back = h && shearing ? approach : 0.0;
           add_member(st, leg, {xl - rr - back, yl - D, z}, {xl - rr - back, yh + D, z}, rr);
