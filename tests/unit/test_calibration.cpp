@@ -38,6 +38,18 @@ IceMaterial ice() {
   m.compressive_strength = 2.0e6;
   return m;
 }
+// ridge-small's ice and rubble in a small shear box (6 x 3 x 4 blocks of 0.5 m, D = 0.25 m).
+IceMaterial ridge_small_ice() {
+  IceMaterial m = ice();
+  m.tensile_factor = 1.1232, m.shear_factor = 0.8104, m.compressive_factor = 1.6208;  // ridge-small's
+  return m;
+}
+ShearBoxSetup small_box() {
+  ShearBoxSetup box;
+  box.blocks_long = 6, box.blocks_wide = 3, box.blocks_high = 4;
+  return box;
+}
+constexpr double kLatticeFraction = 1.2247;  // the plate model's lattice at h = 0.5 m, D = 0.25 m
 }  // namespace
 
 TEST(Calibration, SpecimenStrengthScalesWithBondStrength) {
@@ -108,16 +120,14 @@ TEST(Calibration, EveryScenesFactorsAreItsStoredCalibration) {
 }
 
 TEST(KeelShear, ServoHoldsTheNormalStressAndFreezeBondsAddStrength) {
-  IceMaterial m = ice();
-  m.tensile_factor = 1.1232, m.shear_factor = 0.8104, m.compressive_factor = 1.6208;  // ridge-small's
+  const IceMaterial m = ridge_small_ice();
   RidgeSpec r;
   r.porosity = 0.3;
-  ShearBoxSetup box;
-  box.blocks_long = 6, box.blocks_wide = 3, box.blocks_high = 4;
+  ShearBoxSetup box = small_box();
   box.normal_stresses = {4e3, 12e3};
   box.speed = 0.1;
   box.travel_fraction = 0.05;
-  const double phi = 1.2247;  // the plate model's lattice at h = 0.5 m, D = 0.25 m
+  const double phi = kLatticeFraction;
   const KeelStrength loose = keel_direct_shear(m, 0.25, r, 0.5, phi, Backend::kCpu, box);
   r.freeze_bond_strength = 1.0;
   const KeelStrength frozen = keel_direct_shear(m, 0.25, r, 0.5, phi, Backend::kCpu, box);
@@ -155,17 +165,15 @@ TEST(KeelCompression, MohrCoulombLineAndPlaneStrainPeaks) {
   fit_compression_line(flat);
   EXPECT_TRUE(std::isnan(flat.cohesion) && std::isnan(flat.friction_angle_deg));
 
-  IceMaterial m = ice();
-  m.tensile_factor = 1.1232, m.shear_factor = 0.8104, m.compressive_factor = 1.6208;  // ridge-small's
+  const IceMaterial m = ridge_small_ice();
   RidgeSpec r;
   r.porosity = 0.3;
-  ShearBoxSetup box;
-  box.blocks_long = 6, box.blocks_wide = 3, box.blocks_high = 4;
+  ShearBoxSetup box = small_box();
   BiaxialSetup bx;
   bx.confining_stresses = {4e3};
   bx.speed = 0.1;
   bx.strain = 0.03;
-  const double phi = 1.2247;  // the plate model's lattice at h = 0.5 m, D = 0.25 m
+  const double phi = kLatticeFraction;
   const KeelBiaxial loose = keel_biaxial(m, 0.25, keel_specimen(0.25, r, 0.5, phi, box), Backend::kCpu, bx);
   r.freeze_bond_strength = 1.0;
   const KeelBiaxial frozen = keel_biaxial(m, 0.25, keel_specimen(0.25, r, 0.5, phi, box), Backend::kCpu, bx);
