@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -28,6 +29,20 @@ NumericsSettings lab_numerics() {
 constexpr double kGap = 1e-7;               // m between a roller or platen and the specimen at the start
 constexpr int kChunk = 10;                  // steps between readings
 constexpr double kConsolidationTime = 8.0;  // s, the longest the shear box's platen presses before shearing
+
+// The least-squares line y = intercept + slope x through (x, y) points; NaN for fewer than two
+// points or a single x.
+struct Line {
+  double intercept, slope;
+};
+Line least_squares_line(const std::vector<std::array<double, 2>>& xy) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (const auto& [x, y] : xy) sx += x, sy += y, sxx += x * x, sxy += x * y;
+  const double n = static_cast<double>(xy.size()), det = n * sxx - sx * sx;
+  if (xy.size() < 2 || !(det > 0)) return {std::nan(""), std::nan("")};
+  const double slope = (n * sxy - sx * sy) / det;
+  return {(sy - slope * sx) / n, slope};
+}
 
 // A rigid, frictionless lab fixture: one cylinder member (radius r from a to b) as a leg of
 // its own, fixed or moved at `velocity`.
@@ -88,15 +103,10 @@ Curve load(Stepper& st, HostState& s, double speed, double max_travel, double se
     if (c.peak > 0 && r.back().force < 0.8 * c.peak && st.broken_bonds() > 0) break;
   }
   auto slope = [&](auto x_of, auto y_of) {
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
-    int n = 0;
+    std::vector<std::array<double, 2>> xy;
     for (std::size_t k = 0; k <= at_peak && k < r.size(); ++k)
-      if (r[k].force < 0.5 * c.peak) {
-        const double x = x_of(r[k]), y = y_of(r[k]);
-        sx += x, sy += y, sxx += x * x, sxy += x * y;
-        ++n;
-      }
-    return n >= 3 ? (n * sxy - sx * sy) / (n * sxx - sx * sx) : 0.0;
+      if (r[k].force < 0.5 * c.peak) xy.push_back({x_of(r[k]), y_of(r[k])});
+    return xy.size() >= 3 ? least_squares_line(xy).slope : 0.0;
   };
   c.stiffness = slope([](const Reading& q) { return q.deformation; }, [](const Reading& q) { return q.force; });
   c.lateral_slope = slope([](const Reading& q) { return q.deformation; }, [](const Reading& q) { return q.lateral; });
@@ -492,29 +502,22 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
   }
   // tau = c + sigma tan(phi), least squares.
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  const double n = static_cast<double>(out.points.size());
-  for (const ShearPoint& q : out.points)
-    sx += q.normal_stress, sy += q.peak_shear, sxx += q.normal_stress * q.normal_stress,
-        sxy += q.normal_stress * q.peak_shear;
-  const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
-  out.cohesion = (sy - slope * sx) / n;
-  out.friction_angle_deg = std::atan(slope) * 180.0 / M_PI;
+  std::vector<std::array<double, 2>> xy;
+  for (const ShearPoint& q : out.points) xy.push_back({q.normal_stress, q.peak_shear});
+  const Line line = least_squares_line(xy);
+  out.cohesion = line.intercept;
+  out.friction_angle_deg = std::atan(line.slope) * 180.0 / M_PI;
   return out;
 }
 
 void fit_compression_line(KeelBiaxial& k) {
   k.cohesion = k.friction_angle_deg = std::nan("");
-  if (k.points.size() < 2) return;
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  const double n = static_cast<double>(k.points.size());
-  for (const BiaxialPoint& q : k.points)
-    sx += q.confining_stress, sy += q.peak_axial_stress, sxx += q.confining_stress * q.confining_stress,
-        sxy += q.confining_stress * q.peak_axial_stress;
-  const double det = n * sxx - sx * sx;
-  if (!(det > 0)) return;  // one confining stress twice: no line
-  const double b = (n * sxy - sx * sy) / det, a = (sy - b * sx) / n;
-  if (!(b > 0)) return;  // a slope of zero or less is no Mohr-Coulomb material
+  std::vector<std::array<double, 2>> xy;
+  for (const BiaxialPoint& q : k.points) xy.push_back({q.confining_stress, q.peak_axial_stress});
+  const Line line = least_squares_line(xy);
+  const double a = line.intercept, b = line.slope;
+  // No line (one point, one confining stress), or a slope of zero or less: no Mohr-Coulomb material.
+  if (!(b > 0)) return;
   k.friction_angle_deg = 2.0 * std::atan(std::sqrt(b)) * 180.0 / M_PI - 90.0;
   k.cohesion = a / (2.0 * std::sqrt(b));
 }
