@@ -1,6 +1,7 @@
 #include "sim/core/ridge.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <functional>
 #include <numeric>
@@ -84,45 +85,121 @@ struct PointGrid {
   }
 };
 
+// Points sorted into cubes of edge d (cube (i, j, k) holds floor(x / d) = (i, j, k)) over the
+// cubes the points occupy, by a counting sort: each cube lists its points in increasing
+// index, and near() visits the 27 cubes around x in the order PointGrid does, so that both
+// grids meet the same points in the same order.
+struct CubeGrid {
+  double d = 1;
+  long long lo[3] = {0, 0, 0}, n[3] = {0, 0, 0};
+  std::vector<long long> start;
+  std::vector<int> members;
+  static long long cube(double v, double d) { return static_cast<long long>(std::floor(v / d)); }
+  void build(const std::vector<physics::Vec3>& pts, double edge) {
+    d = edge;
+    start.assign(1, 0);
+    members.clear();
+    if (pts.empty()) return;
+    long long hi[3];
+    for (int a = 0; a < 3; ++a) lo[a] = LLONG_MAX, hi[a] = LLONG_MIN;
+    std::vector<long long> cell(pts.size());
+    for (const physics::Vec3& x : pts) {
+      const long long c[3] = {cube(x.x, d), cube(x.y, d), cube(x.z, d)};
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]);
+    }
+    for (int a = 0; a < 3; ++a) n[a] = hi[a] - lo[a] + 1;
+    for (std::size_t m = 0; m < pts.size(); ++m)
+      cell[m] = index(cube(pts[m].x, d), cube(pts[m].y, d), cube(pts[m].z, d));
+    start.assign(static_cast<std::size_t>(n[0] * n[1] * n[2]) + 1, 0);
+    for (long long c : cell) ++start[static_cast<std::size_t>(c) + 1];
+    std::partial_sum(start.begin(), start.end(), start.begin());
+    members.resize(pts.size());
+    std::vector<long long> fill(start.begin(), start.end() - 1);
+    for (std::size_t m = 0; m < pts.size(); ++m)
+      members[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell[m])]++)] = static_cast<int>(m);
+  }
+  long long index(long long i, long long j, long long k) const {
+    return ((k - lo[2]) * n[1] + (j - lo[1])) * n[0] + (i - lo[0]);
+  }
+  template <class F>
+  void near(const physics::Vec3& x, F f) const {
+    if (members.empty()) return;
+    const long long c[3] = {cube(x.x, d), cube(x.y, d), cube(x.z, d)};
+    for (long long i = c[0] - 1; i <= c[0] + 1; ++i)
+      for (long long j = c[1] - 1; j <= c[1] + 1; ++j)
+        for (long long k = c[2] - 1; k <= c[2] + 1; ++k) {
+          if (i < lo[0] || i >= lo[0] + n[0] || j < lo[1] || j >= lo[1] + n[1] || k < lo[2] || k >= lo[2] + n[2])
+            continue;
+          const std::size_t q = static_cast<std::size_t>(index(i, j, k));
+          for (long long e = start[q]; e < start[q + 1]; ++e) f(members[static_cast<std::size_t>(e)]);
+        }
+  }
+};
+
 // Moves the rubble blocks of `sites` (rigidly, each by one shift) until no two bodies overlap
 // by more than kRelaxTolerance d: each sweep moves a block by kRelaxGain times the sum of the
 // pushes that would part its n overlapping pairs over sqrt(n) (a push: half of the overlap
 // against another block, all of it against a `fixed` point: the sheet and the consolidated
-// layer).
+// layer). The sweeps are Jacobi steps (every push from the positions at the sweep's start),
+// parallel over the blocks; each block sums its pushes in its particles' order, so that the
+// result does not depend on the threads.
 void relax_blocks(std::vector<RubbleSite>& sites, const std::vector<physics::Vec3>& fixed, double d) {
-  PointGrid still{d, {}};
-  for (std::size_t k = 0; k < fixed.size(); ++k) still.add(fixed[k], static_cast<int>(k));
+  CubeGrid still;
+  still.build(fixed, d);
   std::vector<std::size_t> rubble;
   for (std::size_t k = 0; k < sites.size(); ++k)
     if (sites[k].part != kConsolidated) rubble.push_back(k);
+  // Blocks numbered by first appearance; each block's rubble particles in increasing order.
+  std::unordered_map<std::uint64_t, int> number;
+  std::vector<int> block_of(rubble.size());
+  for (std::size_t m = 0; m < rubble.size(); ++m)
+    block_of[m] = number.emplace(sites[rubble[m]].block, static_cast<int>(number.size())).first->second;
+  const int blocks = static_cast<int>(number.size());
+  std::vector<int> first(static_cast<std::size_t>(blocks) + 1, 0), members(rubble.size());
+  for (int b : block_of) ++first[static_cast<std::size_t>(b) + 1];
+  std::partial_sum(first.begin(), first.end(), first.begin());
+  {
+    std::vector<int> fill(first.begin(), first.end() - 1);
+    for (std::size_t m = 0; m < rubble.size(); ++m)
+      members[static_cast<std::size_t>(fill[static_cast<std::size_t>(block_of[m])]++)] = static_cast<int>(m);
+  }
   const double d2 = d * d, tol = kRelaxTolerance * d;
+  std::vector<physics::Vec3> x(rubble.size()), push(static_cast<std::size_t>(blocks));
+  std::vector<int> pushes(static_cast<std::size_t>(blocks));
+  CubeGrid moving;
   for (int sweep = 0; sweep < kRelaxSweeps; ++sweep) {
-    PointGrid moving{d, {}};
-    for (std::size_t m = 0; m < rubble.size(); ++m) moving.add(sites[rubble[m]].x, static_cast<int>(m));
-    std::unordered_map<std::uint64_t, std::pair<physics::Vec3, int>> push;
+    for (std::size_t m = 0; m < rubble.size(); ++m) x[m] = sites[rubble[m]].x;
+    moving.build(x, d);
     double worst = 0;
-    for (std::size_t m = 0; m < rubble.size(); ++m) {
-      const RubbleSite& a = sites[rubble[m]];
-      auto part = [&](const physics::Vec3& y, double share) {
-        const physics::Vec3 dx = a.x - y;
-        const double r2 = physics::norm2(dx);
-        if (!(r2 < d2) || r2 == 0) return;
-        const double r = std::sqrt(r2), o = d - r;
-        worst = std::max(worst, o);
-        auto& p = push[a.block];
-        p.first = p.first + (share * o / r) * dx;
-        ++p.second;
-      };
-      still.near(a.x, [&](int id) { part(fixed[static_cast<std::size_t>(id)], 1.0); });
-      moving.near(a.x, [&](int id) {
-        const RubbleSite& b = sites[rubble[static_cast<std::size_t>(id)]];
-        if (b.block != a.block) part(b.x, 0.5);
-      });
+#pragma omp parallel for schedule(dynamic, 64) reduction(max : worst)
+    for (int b = 0; b < blocks; ++b) {
+      physics::Vec3 sum{0, 0, 0};
+      int count = 0;
+      for (int e = first[static_cast<std::size_t>(b)]; e < first[static_cast<std::size_t>(b) + 1]; ++e) {
+        const physics::Vec3 a = x[static_cast<std::size_t>(members[static_cast<std::size_t>(e)])];
+        auto part = [&](const physics::Vec3& y, double share) {
+          const physics::Vec3 dx = a - y;
+          const double r2 = physics::norm2(dx);
+          if (!(r2 < d2) || r2 == 0) return;
+          const double r = std::sqrt(r2), o = d - r;
+          worst = std::max(worst, o);
+          sum = sum + (share * o / r) * dx;
+          ++count;
+        };
+        still.near(a, [&](int id) { part(fixed[static_cast<std::size_t>(id)], 1.0); });
+        moving.near(a, [&](int id) {
+          if (block_of[static_cast<std::size_t>(id)] != b) part(x[static_cast<std::size_t>(id)], 0.5);
+        });
+      }
+      push[static_cast<std::size_t>(b)] = sum;
+      pushes[static_cast<std::size_t>(b)] = count;
     }
     if (worst <= tol) return;
-    for (std::size_t k : rubble)
-      if (const auto it = push.find(sites[k].block); it != push.end())
-        sites[k].x = sites[k].x + (kRelaxGain / std::sqrt(static_cast<double>(it->second.second))) * it->second.first;
+#pragma omp parallel for schedule(static)
+    for (std::size_t m = 0; m < rubble.size(); ++m) {
+      const std::size_t b = static_cast<std::size_t>(block_of[m]);
+      if (pushes[b] > 0) sites[rubble[m]].x = x[m] + (kRelaxGain / std::sqrt(static_cast<double>(pushes[b]))) * push[b];
+    }
   }
 }
 

@@ -7,8 +7,10 @@
 // block_tilt_deg, the blocks leave the lattice's registry (pairs of two bodies meet at spread
 // distances, not the lattice's diameter) and still nothing overlaps and every rubble particle
 // lies inside the keel's or the sail's outline; with freeze_bond_strength, the only bonds
-// between bodies are freeze bonds of that share across gaps below freeze_gap.
+// between bodies are freeze bonds of that share across gaps below freeze_gap. The turned keel
+// does not depend on the number of threads that built it.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -228,4 +230,24 @@ TEST(Ridge, TurnedBlocksLeaveTheLatticeWithoutOverlapAndFreezeBondsJoinThem) {
   EXPECT_EQ(freeze, b.r.freeze_bonds);
   EXPECT_GT(freeze, 100);
   EXPECT_NEAR(b.r.keel_porosity / 0.45, 1.0, 0.02);
+}
+
+// The blocks' relaxation runs in parallel over the blocks (OpenMP); each block sums its
+// pushes in its own particles' order, so one thread and three give the same keel, bit for bit.
+TEST(Ridge, TurnedKeelIsTheSameOnAnyNumberOfThreads) {
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const Built one = build(0.4, 10.0);
+  omp_set_num_threads(3);
+  const Built three = build(0.4, 10.0);
+  omp_set_num_threads(threads);
+  ASSERT_GT(one.r.keel, 1000);
+  ASSERT_GT(one.r.overlap_removed, 0);  // the turns moved blocks into each other: the relaxation had work
+  ASSERT_EQ(one.s.size(), three.s.size());
+  for (std::size_t i = 0; i < one.s.size(); ++i) {
+    ASSERT_EQ(one.s.x[i].x, three.s.x[i].x) << i;
+    ASSERT_EQ(one.s.x[i].y, three.s.x[i].y) << i;
+    ASSERT_EQ(one.s.x[i].z, three.s.x[i].z) << i;
+  }
+  EXPECT_EQ(one.r.overlap_removed, three.r.overlap_removed);
 }
