@@ -144,10 +144,14 @@ physics::SimParams lab_params(const IceMaterial& m, double D, const HostState& s
   return p;
 }
 
-std::unique_ptr<Stepper> lab_stepper(Backend backend, const HostState& s, const physics::SimParams& p, Structure st) {
+// `continuing`: the fixture the specimen has just been consolidated in, rebuilt for the next
+// stage; its walls carry the consolidation's contacts (overlaps of F / k), which are no setup
+// fault, so they are not checked against the ice.
+std::unique_ptr<Stepper> lab_stepper(Backend backend, const HostState& s, const physics::SimParams& p, Structure st,
+                                     bool continuing = false) {
   st.friction = 0.0;
   st.search_margin = 0.25;
-  check_legs_clear_of_ice(st, s, p.particle.radius);
+  if (!continuing) check_legs_clear_of_ice(st, s, p.particle.radius);
   StepperOptions o;
   o.structure = std::move(st);
   o.sample_every = 1;
@@ -466,7 +470,7 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
     }
     const Structure shear_box = box(z_platen, true);
     const int upper = 1, platen = 2;
-    auto stp = lab_stepper(backend, settled, p, shear_box);
+    auto stp = lab_stepper(backend, settled, p, shear_box, true);
     const long long steps = static_cast<long long>((travel + approach) / (setup.speed * dt)) + 1;
     ShearPoint pt;
     pt.consolidation = zt - z_platen;
@@ -618,7 +622,7 @@ KeelBiaxial keel_biaxial(const IceMaterial& m, double D, const KeelSpecimen& spe
     pt.consolidation = zt - z_top;
     pt.consolidated_confining_stress = consolidated_sigma3;
     const double h0 = z_top - zb;
-    auto stp = lab_stepper(backend, settled, p, box(z_top, x_end, true));
+    auto stp = lab_stepper(backend, settled, p, box(z_top, x_end, true), true);
     const long long steps = static_cast<long long>(setup.strain * h0 / (setup.speed * dt)) + 1;
     double best = -1e300;
     for (long long n = 0; n < steps; n += kChunk) {

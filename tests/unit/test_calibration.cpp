@@ -12,7 +12,8 @@
 // - the keel rubble's direct shear box holds the asked normal stress with its servo platen
 //   (mean over the travel within 15%), the rubble dilates as it shears (the platen rises),
 //   and freeze bonds at the ice's strength make the same rubble carry more
-//   shear than without them (the cohesion they add);
+//   shear than without them (the cohesion they add); a specimen its consolidation pressed
+//   against the walls is sheared (the rebuilt box keeps those contacts);
 // - the plane-strain compression of the same rubble: Mohr-Coulomb's sigma_1 against hand
 //   values, its fitted line recovering the c and phi a set of points was made from, and on
 //   rubble: the platen carries more than the confining stress, freeze bonds at the ice's
@@ -188,4 +189,26 @@ TEST(KeelCompression, MohrCoulombLineAndPlaneStrainPeaks) {
   }
   EXPECT_GT(frozen.points[0].peak_axial_stress, loose.points[0].peak_axial_stress)
       << "freeze bonds did not strengthen the rubble in compression";
+}
+
+// A specimen that its consolidation pressed against the walls (overlaps of F / k) is sheared:
+// the box rebuilt around it for the shear keeps those contacts instead of refusing them as a
+// wall that starts inside the ice (turned rubble with freeze bonds at the ice's strength was
+// refused so before 2026-12-18).
+TEST(KeelShear, RubblePressedAgainstTheWallsByItsConsolidationIsSheared) {
+  RidgeSpec r;
+  r.porosity = 0.4;
+  r.block_tilt_deg = 10;
+  r.freeze_bond_strength = 1.0;
+  ShearBoxSetup box = small_box();
+  box.normal_stresses = {4e3, 12e3};
+  box.speed = 0.1;
+  box.travel_fraction = 0.05;
+  const KeelStrength k = keel_direct_shear(ridge_small_ice(), 0.25, r, 0.5, kLatticeFraction, Backend::kCpu, box);
+  ASSERT_EQ(k.points.size(), 2u);
+  EXPECT_GT(k.freeze_bonds, 0);
+  for (const ShearPoint& q : k.points) {
+    EXPECT_GT(q.consolidation, 0.0) << "turned rubble is loose as built: the platen presses it first";
+    EXPECT_GT(q.peak_shear, 0.0);
+  }
 }
