@@ -111,7 +111,9 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
       "keel rubble of %s: blocks %g m (D = %g m), tilt %g deg, porosity %g, freeze bonds %s; direct shear of a "
       "%d x %d x %d block box at %.3g, %.3g and %.3g kPa (about the keel's overburden, %.3g kPa)\n",
       path.c_str(), block, D, r.block_tilt_deg, r.porosity,
-      r.freeze_bond_strength > 0 ? ("at " + std::to_string(r.freeze_bond_strength) + " of the ice's strength").c_str()
+      r.freeze_bond_strength > 0 ? ("at " + std::to_string(r.freeze_bond_strength) + " of the ice's strength" +
+                                    (r.freeze_settled ? ", formed after each test's consolidation" : ", as built"))
+                                       .c_str()
                                  : "none",
       setup.blocks_long, setup.blocks_wide, setup.blocks_high, setup.normal_stresses[0] / 1e3,
       setup.normal_stresses[1] / 1e3, setup.normal_stresses[2] / 1e3, overburden / 1e3);
@@ -143,18 +145,19 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
         "bonds\n",
         n + 1, static_cast<unsigned long long>(rs.seed), k.box_length, k.box_width, k.box_height, k.particles, k.blocks,
         k.porosity, k.freeze_bonds);
-    std::printf("%14s %14s %16s %14s %18s %22s\n", "sigma_n kPa", "tau_peak kPa", "travel at peak m", "dilation m",
-                "consolidation m", "porosity consolidated");
+    std::printf("%14s %14s %16s %14s %18s %22s %14s\n", "sigma_n kPa", "tau_peak kPa", "travel at peak m", "dilation m",
+                "consolidation m", "porosity consolidated", "settled bonds");
     nlohmann::json pts = nlohmann::json::array();
     for (const ShearPoint& q : k.points) {
-      std::printf("%14.3f %14.3f %16.4f %14.4f %18.4f %22.3f\n", q.normal_stress / 1e3, q.peak_shear / 1e3,
-                  q.travel_at_peak, q.dilation, q.consolidation, q.porosity_consolidated);
+      std::printf("%14.3f %14.3f %16.4f %14.4f %18.4f %22.3f %14d\n", q.normal_stress / 1e3, q.peak_shear / 1e3,
+                  q.travel_at_peak, q.dilation, q.consolidation, q.porosity_consolidated, q.settled_freeze_bonds);
       pts.push_back({{"normal_stress_pa", q.normal_stress},
                      {"peak_shear_pa", q.peak_shear},
                      {"travel_at_peak_m", q.travel_at_peak},
                      {"dilation_m", q.dilation},
                      {"consolidation_m", q.consolidation},
-                     {"porosity_consolidated", q.porosity_consolidated}});
+                     {"porosity_consolidated", q.porosity_consolidated},
+                     {"settled_freeze_bonds", q.settled_freeze_bonds}});
     }
     std::printf("  fit: c = %.3g kPa, phi = %.1f deg\n", k.cohesion / 1e3, k.friction_angle_deg);
     nlohmann::json trip = nlohmann::json::array();
@@ -204,6 +207,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
                         {"strain_at_peak", q.strain_at_peak},
                         {"consolidation_m", q.consolidation},
                         {"consolidated_confining_stress_pa", q.consolidated_confining_stress},
+                        {"settled_freeze_bonds", q.settled_freeze_bonds},
                         {"predicted_by_shear_fit_pa", predicted},
                         {"secant_friction_angle_deg", phi_c},
                         {"failure_plane_normal_stress_pa", sn},
@@ -257,6 +261,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
                            {"porosity_asked", r.porosity},
                            {"freeze_bond_strength", r.freeze_bond_strength},
                            {"freeze_gap_m", r.freeze_gap},
+                           {"freeze", r.freeze_settled ? "settled" : "as_built"},
                            {"ice_friction", d.ice.friction},
                            {"box_m", {k.box_length, k.box_width, k.box_height}},
                            {"box_blocks", box},

@@ -235,12 +235,31 @@ std::string load_checkpointed_run(const std::string& dir, CheckpointedRun& r) {
   if (r.snap.state.x.size() != r.sim.state.size())
     return "checkpoint has " + std::to_string(r.snap.state.x.size()) + " particles, the scene " +
            std::to_string(r.sim.state.size());
-  if (r.snap.state.bond_state.size() != r.sim.state.bonds.size())
-    return "checkpoint has " + std::to_string(r.snap.state.bond_state.size()) + " bonds, the scene " +
+  // The run's bonds are its scene's, and, where the keel froze where it settled
+  // (ridge.freeze = "settled"), those freeze bonds besides: every scene bond must be among
+  // them, joining the same particles at the same rest length and strength.
+  const std::vector<BondPair>& run_bonds = r.snap.state.bonds;
+  if (r.snap.state.bond_state.size() != run_bonds.size()) return "checkpoint's bond states and pairs differ in number";
+  const bool freezes = r.scene.ridge.spec.enabled && r.scene.ridge.spec.freeze_settled;
+  if (run_bonds.size() != r.sim.state.bonds.size() && !(freezes && run_bonds.size() > r.sim.state.bonds.size()))
+    return "checkpoint has " + std::to_string(run_bonds.size()) + " bonds, the scene " +
            std::to_string(r.sim.state.bonds.size());
+  {
+    std::size_t k = 0;
+    for (const BondPair& b : r.sim.state.bonds) {
+      while (k < run_bonds.size() && (run_bonds[k].i < b.i || (run_bonds[k].i == b.i && run_bonds[k].j < b.j))) ++k;
+      if (k == run_bonds.size() || run_bonds[k].i != b.i || run_bonds[k].j != b.j || run_bonds[k].rest != b.rest ||
+          run_bonds[k].strength != b.strength)
+        return "checkpoint's bonds are not the scene's: bond " + std::to_string(b.i) + "-" + std::to_string(b.j) +
+               " differs or is missing";
+    }
+  }
 #define ICEDEM_TAKE(name, T, init, use, rw, doc) r.sim.state.name = r.snap.state.name;
   ICEDEM_PARTICLE_FIELDS(ICEDEM_TAKE)
 #undef ICEDEM_TAKE
+  r.sim.ridge.settled_freeze_bonds = static_cast<int>(run_bonds.size() - r.sim.state.bonds.size());
+  r.sim.ridge.freeze_bonds += r.sim.ridge.settled_freeze_bonds;
+  r.sim.state.bonds = run_bonds;
   r.sim.state.bond_state = r.snap.state.bond_state;
   r.sim.options.resume = &r.snap;
   return "";

@@ -29,6 +29,7 @@
 #include "sim/io/run_folder.h"
 #include "sim/io/run_output.h"
 #include "sim/io/vtk_writer.h"
+#include "sim/scene/keel_settle.h"
 #include "sim/scene/scene_toml.h"
 
 namespace icedem::app {
@@ -216,6 +217,11 @@ class RunSession {
                  rg.keel_porosity, "), consolidated layer +", rg.consolidated, " particles to ",
                  rg.consolidated_draft_bottom, " m, sail ", rg.sail, " particles in ", rg.sail_blocks, " blocks; ",
                  rg.freeze_bonds, " freeze bonds, ", rg.overlap_removed, " particles left out where turned blocks met");
+    if (const RidgeSpec& rs = d_.ridge.spec; rs.enabled && rs.freeze_settled && !r_.resuming)
+      log_->line("ridge: the ice settled for ", rs.freeze_time,
+                 " s (no legs, drive or current), then froze where it lay: ", sim_.ridge.settled_freeze_bonds,
+                 " freeze bonds at ", rs.freeze_bond_strength,
+                 " of the ice's strength; the run starts at t = 0 from there");
     if (const FloeFieldResult& f = sim_.floes; f.floes > 0)
       log_->line("broken ice: ", f.floes, " floes, concentration ", f.concentration, ", mean floe area ", f.mean_area,
                  " m^2 away from the region's edges, thickness ", f.thickness_mean, " m on average (", f.layers_min,
@@ -459,6 +465,8 @@ class RunSession {
                           {"block_tilt_deg", d_.ridge.spec.block_tilt_deg},
                           {"freeze_bonds", rg.freeze_bonds},
                           {"freeze_bond_strength", d_.ridge.spec.freeze_bond_strength},
+                          {"freeze", d_.ridge.spec.freeze_settled ? "settled" : "as_built"},
+                          {"settled_freeze_bonds", rg.settled_freeze_bonds},
                           {"particles_left_out_by_overlap", rg.overlap_removed}};
     if (const FloeFieldResult& f = sim_.floes; f.floes > 0) {
       const FloeFieldSpec& fs = d_.sheet.floes;
@@ -575,6 +583,21 @@ int run_scene(const RunOptions& o) {
   if (const std::string no = gpu_memory_refusal(o, plan, sim, backend); !no.empty()) {
     std::cerr << "icedem: " << no << "\n";
     return 2;
+  }
+  if (!plan.resuming && plan.d.ridge.spec.enabled && plan.d.ridge.spec.freeze_settled) {
+    // Before the folder is touched: a keel that cannot settle leaves the earlier results as they are.
+    const bool tty = isatty(STDOUT_FILENO);
+    const auto started = std::chrono::steady_clock::now();
+    double last = -1;
+    scene::settle_and_freeze_keel(sim, plan.d, backend, [&](double t, double t_end) {
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      if (wall - last < 2.0 && t < t_end) return;
+      last = wall;
+      std::printf("%ssettling the keel before it freezes: t = %.3f / %.3f s, ETA %s%s", tty ? "\r" : "", t, t_end,
+                  io::format_duration(t > 0 ? wall * (t_end - t) / t : 0.0).c_str(), tty ? "\033[K" : "\n");
+      std::fflush(stdout);
+    });
+    if (tty) std::printf("\n");
   }
   RunSession session(plan, sim, make_stepper(backend, sim.state, sim.params, sim.options), crc);
   return session.run();

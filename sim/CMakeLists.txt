@@ -10,6 +10,7 @@ add_library(icedem_sim STATIC
   io/load_stats.cpp
   scene/scene_toml.cpp
   scene/setup.cpp
+  scene/keel_settle.cpp
   io/run_output.cpp
   io/jam_output.cpp
   io/floe_sizes.cpp

@@ -21,7 +21,7 @@ struct ParticlePacket {
   std::vector<physics::Vec3f> springs;        // their tangential histories
 };
 
-// `bonds`: the source's bond pairs (the snapshot holds their states only). Throws
+// `bonds`: the source's bond pairs (a snapshot's state.bonds, or the HostState's). Throws
 // std::invalid_argument on an index out of range or given twice.
 ParticlePacket pack(const StepperSnapshot& s, const std::vector<BondPair>& bonds, std::span<const int> ids);
 

@@ -55,7 +55,8 @@ struct LoadSample {
   int steps = 1;
 };
 
-// Everything a stepper needs to continue exactly where it stopped: particle and bond state,
+// Everything a stepper needs to continue exactly where it stopped: particle and bond state
+// (state.bonds holds the stepper's bond pairs, which a new stepper takes from its HostState),
 // the neighbour list with its contact histories, the pending status check, leg states.
 struct StepperSnapshot {
   HostState state;

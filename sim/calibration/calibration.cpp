@@ -330,6 +330,14 @@ int add_fixture_leg(Structure& st, const std::string& name) {
 }
 }  // namespace
 
+namespace {
+// ridge.freeze = "settled": the consolidated rubble freezes where it lies, before the test.
+int freeze_after_consolidation(const KeelSpecimen& k, double D, HostState& settled) {
+  if (!k.freeze_settled) return 0;
+  return freeze_settled_bonds(settled, k.body, D, k.freeze_strength, k.freeze_gap);
+}
+}  // namespace
+
 KeelSpecimen keel_specimen(double D, const RidgeSpec& ridge, double bsize, double phi, const ShearBoxSetup& setup) {
   if (!(bsize >= 2 * D)) throw std::invalid_argument("shear box: blocks of at least two particle diameters");
   SheetSpec spec;
@@ -360,7 +368,12 @@ KeelSpecimen keel_specimen(double D, const RidgeSpec& ridge, double bsize, doubl
     k.state.add_particle(st.x);
     group.push_back(block_number.emplace(st.block, static_cast<long long>(block_number.size())).first->second);
   }
-  k.freeze_bonds = bond_bodies(k.state, group, D, ridge.freeze_bond_strength, ridge.freeze_gap);
+  k.freeze_bonds =
+      bond_bodies(k.state, group, D, ridge.freeze_settled ? 0.0 : ridge.freeze_bond_strength, ridge.freeze_gap);
+  k.freeze_settled = ridge.freeze_settled;
+  k.freeze_strength = ridge.freeze_bond_strength;
+  k.freeze_gap = ridge.freeze_gap;
+  k.body = std::move(group);
   k.blocks = static_cast<int>(block_number.size());
   k.porosity = 1.0 - phi * static_cast<double>(k.state.size()) / reference;
   return k;
@@ -447,6 +460,7 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
     // Consolidation: the platen presses the rubble under the normal load until it has stopped
     // (its mean speed over 0.05 s below 2% of the shear speed), at most kConsolidationTime.
     HostState settled = s;
+    int settled_bonds = 0;
     double z_platen = zt;
     {
       auto stp = lab_stepper(backend, s, p, box(zt, false));
@@ -463,6 +477,7 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
         last = now;
       }
       stp->download(settled);
+      settled_bonds = freeze_after_consolidation(specimen, D, settled);
       // The platen again just above the rubble's top (no overlap at the start).
       double top = -1e300;
       for (const auto& x : settled.x) top = std::max(top, x.z);
@@ -473,6 +488,7 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
     auto stp = lab_stepper(backend, settled, p, shear_box, true);
     const long long steps = static_cast<long long>((travel + approach) / (setup.speed * dt)) + 1;
     ShearPoint pt;
+    pt.settled_freeze_bonds = settled_bonds;
     pt.consolidation = zt - z_platen;
     // The rubble's mass stays; its height shrinks by the consolidation.
     pt.porosity_consolidated = 1.0 - (1.0 - out.porosity) * out.box_height / (out.box_height - pt.consolidation);
@@ -596,6 +612,7 @@ KeelBiaxial keel_biaxial(const IceMaterial& m, double D, const KeelSpecimen& spe
     // shear box's).
     HostState settled = s;
     double z_top = zt, x_end = xh, consolidated_sigma3 = 0;
+    int settled_bonds = 0;
     {
       auto stp = lab_stepper(backend, s, p, box(zt, xh, false));
       const long long window = std::max<long long>(kChunk, static_cast<long long>(0.05 / dt));
@@ -613,12 +630,14 @@ KeelBiaxial keel_biaxial(const IceMaterial& m, double D, const KeelSpecimen& spe
         if (still) break;
       }
       stp->download(settled);
+      settled_bonds = freeze_after_consolidation(specimen, D, settled);
       double top = -1e300, right = -1e300;
       for (const auto& x : settled.x) top = std::max(top, x.z), right = std::max(right, x.x);
       z_top = std::min(zt, top + R + kGap);
       x_end = std::max(x_end, right + R + kGap);
     }
     BiaxialPoint pt;
+    pt.settled_freeze_bonds = settled_bonds;
     pt.consolidation = zt - z_top;
     pt.consolidated_confining_stress = consolidated_sigma3;
     const double h0 = z_top - zb;

@@ -90,6 +90,7 @@ struct ShearPoint {
   double dilation = 0;               // m: the platen's rise at the peak, from the consolidated height
   double consolidation = 0;          // m: how far the platen pressed the rubble down before shearing
   double porosity_consolidated = 0;  // the rubble's porosity at the consolidated height
+  int settled_freeze_bonds = 0;      // freeze bonds made after the consolidation (ridge.freeze = "settled")
 };
 
 struct ShearBoxSetup {
@@ -119,6 +120,11 @@ struct KeelSpecimen {
   physics::Vec3 lo, hi;  // the lattice's extent before the rubble steps (the box's inside, less R)
   int blocks = 0, freeze_bonds = 0;
   double porosity = 0;
+  // ridge.freeze = "settled": each test freezes the rubble after its consolidation
+  // (freeze_settled_bonds over `body`, each particle's block).
+  bool freeze_settled = false;
+  double freeze_strength = 0, freeze_gap = 0;
+  std::vector<long long> body;
 };
 KeelSpecimen keel_specimen(double diameter, const RidgeSpec& ridge, double block_size, double solid_fraction,
                            const ShearBoxSetup& setup = {});
@@ -142,6 +148,7 @@ struct BiaxialPoint {
   double strain_at_peak = 0;                 // axial
   double consolidation = 0;                  // m: how far the platen pressed the rubble down at sigma_3
   double consolidated_confining_stress = 0;  // Pa, on the servo wall over the consolidation's last 0.05 s
+  int settled_freeze_bonds = 0;              // as ShearPoint's
 };
 struct BiaxialSetup {
   std::vector<double> confining_stresses{5e3, 10e3};  // Pa

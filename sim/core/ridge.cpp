@@ -318,6 +318,43 @@ int loosen_blocks(std::vector<RubbleSite>& sites, const std::vector<physics::Vec
   return removed;
 }
 
+int freeze_settled_bonds(HostState& s, const std::vector<long long>& group, double d, double strength,
+                         double freeze_gap) {
+  if (!(strength > 0)) return 0;
+  if (group.size() != s.size()) throw std::invalid_argument("freeze_settled_bonds: one body per particle");
+  HostState probe;
+  probe.x = s.x;
+  bond_touching(probe, 0, d + freeze_gap);
+  std::vector<BondPair> merged;
+  std::vector<physics::BondState> merged_state;
+  merged.reserve(s.bonds.size() + probe.bonds.size() / 4);
+  merged_state.reserve(merged.capacity());
+  auto before = [](const BondPair& a, const BondPair& b) { return a.i < b.i || (a.i == b.i && a.j < b.j); };
+  std::size_t k = 0;
+  int made = 0;
+  for (const BondPair& c : probe.bonds) {
+    if (group[static_cast<std::size_t>(c.i)] == group[static_cast<std::size_t>(c.j)]) continue;
+    while (k < s.bonds.size() && before(s.bonds[k], c)) {
+      merged.push_back(s.bonds[k]);
+      merged_state.push_back(s.bond_state[k++]);
+    }
+    if (k < s.bonds.size() && s.bonds[k].i == c.i && s.bonds[k].j == c.j) continue;  // bonded already
+    BondPair b = c;
+    b.rest = std::max(c.rest, d);  // an overlapping pair's bond carries the contact's compression on
+    b.strength = static_cast<float>(strength);
+    merged.push_back(b);
+    merged_state.push_back(physics::BondState{});
+    ++made;
+  }
+  for (; k < s.bonds.size(); ++k) {
+    merged.push_back(s.bonds[k]);
+    merged_state.push_back(s.bond_state[k]);
+  }
+  s.bonds.swap(merged);
+  s.bond_state.swap(merged_state);
+  return made;
+}
+
 void keep_rubble_share(std::vector<RubbleSite>& sites, double reference, double keep_share, double solid_fraction,
                        std::uint64_t seed) {
   std::vector<std::uint64_t> rubble;
@@ -504,7 +541,8 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
   out.keel_blocks = static_cast<int>(keel_block.size());
   out.sail_blocks = static_cast<int>(sail_block.size());
   out.keel_porosity = 1.0 - phi * static_cast<double>(keel_kept) / static_cast<double>(rubble_keel);
-  out.freeze_bonds = bond_bodies(s, group, d, r.freeze_bond_strength, r.freeze_gap);
+  out.freeze_bonds = bond_bodies(s, group, d, r.freeze_settled ? 0.0 : r.freeze_bond_strength, r.freeze_gap);
+  out.body = std::move(group);
   return out;
 }
 

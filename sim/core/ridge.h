@@ -36,6 +36,10 @@ struct RidgeSpec {
   double block_tilt_deg = 0.0;        // each block turned by up to this angle about a random axis (0: in registry)
   double freeze_bond_strength = 0.0;  // freeze bonds' strengths over the ice's, (0, 1]; 0: no freeze bonds
   double freeze_gap = 0.02;           // m: surfaces closer than this freeze together
+  // When the freeze bonds form: false, as the generator places the blocks; true, where the
+  // rubble has settled (a run at freeze_time, the calibration box after its consolidation).
+  bool freeze_settled = false;
+  double freeze_time = 2.0;  // s of simulated time (freeze_settled)
   std::uint64_t seed = 1;
 };
 
@@ -44,11 +48,15 @@ struct RidgeResult {
   int keel = 0, sail = 0;                // rubble particles kept
   int keel_blocks = 0, sail_blocks = 0;  // blocks kept
   int freeze_bonds = 0;                  // bonds between blocks, and between blocks and the layer
-  int overlap_removed = 0;               // rubble particles left out where a turned block met another body
-  double keel_porosity = 0;              // realised: 1 - ice volume / keel volume
-  double keel_volume_per_m = 0;          // m^3 per m of ridge (the cross-section's area)
-  double keel_top_width = 0;             // m, at the consolidated layer's bottom
-  double keel_depth = 0;                 // m below the waterline, as asked
+  // Each particle's body: -1 the sheet and the consolidated layer, 0, 1, ... the blocks (for
+  // freeze_settled_bonds).
+  std::vector<long long> body;
+  int settled_freeze_bonds = 0;  // of freeze_bonds, those made where the keel settled (scene::settle_and_freeze_keel)
+  int overlap_removed = 0;       // rubble particles left out where a turned block met another body
+  double keel_porosity = 0;      // realised: 1 - ice volume / keel volume
+  double keel_volume_per_m = 0;  // m^3 per m of ridge (the cross-section's area)
+  double keel_top_width = 0;     // m, at the consolidated layer's bottom
+  double keel_depth = 0;         // m below the waterline, as asked
   double consolidated_draft_bottom = 0;  // m below the waterline
 };
 
@@ -97,6 +105,15 @@ void keep_rubble_share(std::vector<RubbleSite>& sites, double reference, double 
 // as a freeze bond of that strength share (its rest length the pair's distance). Returns the
 // freeze bonds made.
 int bond_bodies(HostState& s, const std::vector<long long>& group, double d, double freeze_strength, double freeze_gap);
+
+// The rubble freezes where it has settled (ridge.freeze = "settled"): every pair of two bodies
+// whose surfaces now lie within freeze_gap, and that no bond joins yet, becomes a freeze bond
+// of strength share `strength`, its rest length the pair's present distance, or d where the
+// two overlap (so that the bond, whose normal spring is the contact's, takes over the
+// contact's push unchanged); the bonds already there keep their states. s.bonds stays sorted.
+// Returns the bonds made.
+int freeze_settled_bonds(HostState& s, const std::vector<long long>& group, double d, double strength,
+                         double freeze_gap);
 
 // Adds the ridge to the sheet that build_sheet made in `s` (from particle 0, before the water
 // shift, its bottom face at z = 0), with `draft` the sheet's floating draft; rebuilds the bonds

@@ -53,6 +53,9 @@ class Reader {
     at_ += n * sizeof(T);
   }
   bool done() const { return at_ == n_; }
+  [[noreturn]] void corrupt(const std::string& what) const {
+    throw CheckpointError(file_ + ": corrupt checkpoint (" + what + ")");
+  }
 
  private:
   void need(std::size_t k) {
@@ -63,6 +66,31 @@ class Reader {
   std::string file_;
 };
 
+// The bond pairs field by field (a BondPair's padding is no part of the file).
+void bond_pairs(Writer& w, const std::vector<BondPair>& b) {
+  std::vector<int> i(b.size()), j(b.size());
+  std::vector<double> rest(b.size());
+  std::vector<float> strength(b.size());
+  for (std::size_t k = 0; k < b.size(); ++k)
+    i[k] = b[k].i, j[k] = b[k].j, rest[k] = b[k].rest, strength[k] = b[k].strength;
+  w.vec(i);
+  w.vec(j);
+  w.vec(rest);
+  w.vec(strength);
+}
+void bond_pairs(Reader& r, std::vector<BondPair>& b) {
+  std::vector<int> i, j;
+  std::vector<double> rest;
+  std::vector<float> strength;
+  r.vec(i);
+  r.vec(j);
+  r.vec(rest);
+  r.vec(strength);
+  if (j.size() != i.size() || rest.size() != i.size() || strength.size() != i.size()) r.corrupt("bond pairs");
+  b.resize(i.size());
+  for (std::size_t k = 0; k < b.size(); ++k) b[k] = {i[k], j[k], rest[k], strength[k]};
+}
+
 template <class IO, class S>
 void fields(IO& io, S& s) {
   // The particle arrays in the order of sim/core/fields.h, then the bond states.
@@ -70,6 +98,7 @@ void fields(IO& io, S& s) {
   ICEDEM_PARTICLE_FIELDS(ICEDEM_CHECKPOINT_FIELD)
 #undef ICEDEM_CHECKPOINT_FIELD
   io.vec(s.state.bond_state);
+  bond_pairs(io, s.state.bonds);
   io.vec(s.x_ref);
   io.vec(s.leg_offset);
   io.vec(s.leg_velocity);

@@ -481,6 +481,12 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     r.freeze_gap = s.num(
         "freeze_gap", 0.02, [&](double v) { return v >= 0 && v <= 0.5 * sp.diameter; },
         "in [0, half a particle diameter] (m)");
+    {
+      const std::string when = s.text("freeze", "as_built", {"as_built", "settled"});
+      r.freeze_settled = when == "settled";
+    }
+    r.freeze_time = s.num(
+        "freeze_time", 2.0, [](double v) { return v > 0 && v <= 1e4; }, "in (0, 1e4] s");
     r.seed = static_cast<std::uint64_t>(s.integer("seed", 1, 0, 2147483647));
     d.ridge.keel_cohesion = s.num(
         "keel_cohesion", 0.0, [](double v) { return v >= 0 && v <= 1e6; }, "in [0, 1e6] Pa");
@@ -724,6 +730,8 @@ std::string scene_to_toml(const SceneDesc& d) {
                                   {"block_tilt_deg", r.block_tilt_deg},
                                   {"freeze_bond_strength", r.freeze_bond_strength},
                                   {"freeze_gap", r.freeze_gap},
+                                  {"freeze", r.freeze_settled ? "settled" : "as_built"},
+                                  {"freeze_time", r.freeze_time},
                                   {"seed", static_cast<std::int64_t>(r.seed)},
                                   {"keel_cohesion", d.ridge.keel_cohesion},
                                   {"keel_friction_angle_deg", d.ridge.keel_friction_angle_deg}});

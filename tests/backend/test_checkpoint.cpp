@@ -1,4 +1,5 @@
 // Claims: a run stopped at a checkpoint and resumed is bit-identical to an uninterrupted one;
+// the checkpoint holds the stepper's bond pairs as they are (particles, rest length, strength);
 // a corrupt, truncated or foreign checkpoint is refused with a message.
 #include <gtest/gtest.h>
 
@@ -62,6 +63,11 @@ TEST_P(CheckpointTest, ResumedRunIsBitIdentical) {
   first.reset();
 
   const StepperSnapshot snap = io::read_checkpoint(path, 1234u);
+  ASSERT_EQ(snap.state.bonds.size(), b.state.bonds.size());
+  for (std::size_t k = 0; k < b.state.bonds.size(); ++k) {
+    const BondPair &x = snap.state.bonds[k], &y = b.state.bonds[k];
+    ASSERT_TRUE(x.i == y.i && x.j == y.j && x.rest == y.rest && x.strength == y.strength) << "bond pair " << k;
+  }
   HostState s = b.state;  // bonds from the scene, state from the checkpoint
 #define ICEDEM_TAKE(name, T, init, use, rw, doc) s.name = snap.state.name;
   ICEDEM_PARTICLE_FIELDS(ICEDEM_TAKE)

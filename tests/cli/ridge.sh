@@ -5,7 +5,10 @@
 # the key) and gives the ISO 19906 ridge action (keel passive failure plus the consolidated
 # layer's crushing) beside the leg's level-ice references; `calibrate --keel` refuses a scene
 # without a ridge, never replaces a file it did not write, and refuses a box of other than three
-# block counts in [2, 64].
+# block counts in [2, 64]. With ridge.freeze = "settled" the keel freezes where it settled before
+# the run (the summary counts the freeze bonds, and the run's bonds are the scene's plus those),
+# and a run stopped at a checkpoint and resumed ends in the same state, bit for bit, as one
+# that ran through; a freeze key of another value is refused, naming it.
 set -u
 icedem=$1
 scene=$2
@@ -53,3 +56,27 @@ for bad in 4x4 4x4x1 4x65x4; do
   [ $rc -ne 0 ] && grep -q -- "--box" "$tmp/k3.txt" || { cat "$tmp/k3.txt"; fail "calibrate --keel --box $bad: exit $rc without naming --box"; }
 done
 echo "ok   calibrate --keel refuses a box of other than three block counts in [2, 64]"
+# ridge.freeze = "settled": the ice floats alone for freeze_time, then the keel freezes; the
+# checkpoint carries the freeze bonds, so a resumed run continues the same run.
+frozen=(--backend cpu --set render.enabled=false --set output.snapshot_interval=0 --set ridge.freeze=settled
+  --set ridge.freeze_bond_strength=0.05 --set ridge.freeze_time=0.3 --set output.checkpoint_interval=0.1)
+"$icedem" run "$scene" "${frozen[@]}" --duration 0.2 --out "$tmp/fz" >"$tmp/f1.txt" 2>&1 || { cat "$tmp/f1.txt"; fail "the settled-freeze run failed"; }
+"$icedem" run --resume "$tmp/fz" --duration 0.3 --backend cpu >"$tmp/f2.txt" 2>&1 || { cat "$tmp/f2.txt"; fail "resuming the settled-freeze run failed"; }
+"$icedem" run "$scene" "${frozen[@]}" --duration 0.3 --out "$tmp/fz-through" >"$tmp/f3.txt" 2>&1 || { cat "$tmp/f3.txt"; fail "the uninterrupted settled-freeze run failed"; }
+grep -q "froze where it lay" "$tmp/fz-through/log.txt" || fail "log.txt does not say the keel froze where it settled"
+cmp -s "$tmp/fz/checkpoint.bin" "$tmp/fz-through/checkpoint.bin" || fail "the resumed settled-freeze run ends elsewhere than the uninterrupted one"
+python3 - "$tmp" <<'PY' || exit 1
+import json, sys
+d = sys.argv[1]
+built = json.load(open(f"{d}/ridge/summary.json"))
+s = json.load(open(f"{d}/fz/summary.json"))
+r = s["ridge"]
+assert r["freeze"] == "settled" and r["settled_freeze_bonds"] > 100, r
+assert r["freeze_bonds"] == r["settled_freeze_bonds"], r
+assert s["bonds"] == built["bonds"] + r["settled_freeze_bonds"], (s["bonds"], built["bonds"], r)
+print(f"ok   the keel froze where it settled: {r['settled_freeze_bonds']} freeze bonds; the resumed run ends as the uninterrupted one")
+PY
+"$icedem" validate "$scene" --set ridge.freeze=later >"$tmp/f4.txt" 2>&1
+rc=$?
+[ $rc -ne 0 ] && grep -q "ridge.freeze" "$tmp/f4.txt" || { cat "$tmp/f4.txt"; fail "ridge.freeze = later: exit $rc without naming the key"; }
+echo "ok   ridge.freeze of another value is refused, naming the key"

@@ -195,6 +195,29 @@ TEST(KeelCompression, MohrCoulombLineAndPlaneStrainPeaks) {
 // the box rebuilt around it for the shear keeps those contacts instead of refusing them as a
 // wall that starts inside the ice (turned rubble with freeze bonds at the ice's strength was
 // refused so before 2026-12-18).
+// ridge.freeze = "settled": rubble pressed together by its consolidation touches at more
+// places than the generator left it, and each test freezes it there before it shears.
+TEST(KeelShear, RubbleFrozenWhereItSettledHoldsMoreFreezeBondsThanAsBuilt) {
+  RidgeSpec r;
+  r.porosity = 0.4;
+  r.block_tilt_deg = 10;
+  r.freeze_bond_strength = 1.0;
+  ShearBoxSetup box = small_box();
+  box.normal_stresses = {4e3, 12e3};
+  box.speed = 0.1;
+  box.travel_fraction = 0.05;
+  const int as_built = keel_specimen(0.25, r, 0.5, kLatticeFraction, box).freeze_bonds;
+  r.freeze_settled = true;
+  const KeelSpecimen settled = keel_specimen(0.25, r, 0.5, kLatticeFraction, box);
+  EXPECT_EQ(settled.freeze_bonds, 0) << "nothing freezes before the consolidation";
+  const KeelStrength k = keel_direct_shear(ridge_small_ice(), 0.25, settled, Backend::kCpu, box);
+  ASSERT_EQ(k.points.size(), 2u);
+  for (const ShearPoint& q : k.points) {
+    EXPECT_GT(q.settled_freeze_bonds, as_built + as_built / 2) << "as built: " << as_built;
+    EXPECT_GT(q.peak_shear, 0.0);
+  }
+}
+
 TEST(KeelShear, RubblePressedAgainstTheWallsByItsConsolidationIsSheared) {
   RidgeSpec r;
   r.porosity = 0.4;

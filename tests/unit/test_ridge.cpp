@@ -8,7 +8,10 @@
 // distances, not the lattice's diameter) and still nothing overlaps and every rubble particle
 // lies inside the keel's or the sail's outline; with freeze_bond_strength, the only bonds
 // between bodies are freeze bonds of that share across gaps below freeze_gap. The turned keel
-// does not depend on the number of threads that built it.
+// does not depend on the number of threads that built it. Freezing where the rubble settled
+// bonds exactly the pairs of two bodies within the gap that no bond joins yet (an overlapping
+// pair at the touching distance, a pair across a gap at its distance), keeps the bonds there
+// with their states, and leaves the list sorted.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -250,4 +253,38 @@ TEST(Ridge, TurnedKeelIsTheSameOnAnyNumberOfThreads) {
     ASSERT_EQ(one.s.x[i].z, three.s.x[i].z) << i;
   }
   EXPECT_EQ(one.r.overlap_removed, three.r.overlap_removed);
+}
+
+TEST(Ridge, SettledFreezeJoinsTouchingBodiesOnceAndKeepsTheBondsThere) {
+  const double D = 0.25, gap = 0.02;
+  HostState s;
+  // Body 0: particles 0 and 1, bonded. Body 1: particle 2 overlapping particle 1 by 1 cm, and
+  // particle 3 bonded to it. Body 2: particle 4, 1 cm beyond touching particle 3. Body 3:
+  // particle 5, 3 cm beyond touching particle 4 (wider than the gap).
+  for (double x : {0.0, D, 2 * D - 0.01, 3 * D - 0.01, 4 * D, 5 * D + 0.03}) s.add_particle({x, 0, 0});
+  s.add_bond(0, 1, D);
+  s.add_bond(2, 3, D);
+  s.finalize_bonds();
+  s.bond_state[1].rn_max = 0.5f;  // bond 2-3 has been loaded: the freeze must not reset it
+  const std::vector<long long> body{0, 0, 1, 1, 2, 3};
+  EXPECT_EQ(freeze_settled_bonds(s, body, D, 0.0, gap), 0) << "no share, no freeze bonds";
+  ASSERT_EQ(freeze_settled_bonds(s, body, D, 0.2, gap), 2);
+  ASSERT_EQ(s.bonds.size(), 4u);
+  ASSERT_EQ(s.bond_state.size(), 4u);
+  for (std::size_t k = 1; k < s.bonds.size(); ++k)
+    EXPECT_TRUE(s.bonds[k - 1].i < s.bonds[k].i ||
+                (s.bonds[k - 1].i == s.bonds[k].i && s.bonds[k - 1].j < s.bonds[k].j));
+  std::map<std::pair<int, int>, std::size_t> at;
+  for (std::size_t k = 0; k < s.bonds.size(); ++k) at[{s.bonds[k].i, s.bonds[k].j}] = k;
+  ASSERT_TRUE(at.count({1, 2}) && at.count({3, 4}));
+  EXPECT_FALSE(at.count({4, 5})) << "3 cm apart: beyond the freeze gap";
+  const std::size_t k01 = at[{0, 1}], k12 = at[{1, 2}], k23 = at[{2, 3}], k34 = at[{3, 4}];
+  const BondPair &over = s.bonds[k12], &across = s.bonds[k34];
+  EXPECT_DOUBLE_EQ(over.rest, D) << "an overlapping pair freezes at the touching distance";
+  EXPECT_NEAR(across.rest, D + 0.01, 1e-12) << "a pair across a gap freezes at its distance";
+  EXPECT_FLOAT_EQ(over.strength, 0.2f);
+  EXPECT_FLOAT_EQ(s.bonds[k01].strength, 1.0f);
+  EXPECT_FLOAT_EQ(s.bond_state[k23].rn_max, 0.5f);
+  EXPECT_EQ(s.bond_state[k12].status, physics::kBondIntact);
+  EXPECT_EQ(freeze_settled_bonds(s, body, D, 0.2, gap), 0) << "a second freeze finds every pair bonded";
 }

@@ -36,7 +36,7 @@ class Particles {
   int size() const { return n_; }
   int bonds() const { return nbonds_; }
 
-  // `bond_pairs`: s.bonds must hold the pairs (a snapshot's state holds only their states).
+  // `bond_pairs`: s.bonds must hold the pairs (restore() checks the states alone).
   void check_sizes(const HostState& s, bool bond_pairs = true) const {
     bool ok = static_cast<int>(s.size()) == n_ &&
               (bond_pairs ? s.bond_state.size() == s.bonds.size() : s.bond_state.size() == std::size_t(nbonds_));
@@ -51,12 +51,22 @@ class Particles {
     check_sizes(s);
     download_all(s);
   }
-  // The particle and bond state of a snapshot (no bond pairs) and the positions at the last
-  // list build; restore() puts them back.
+  // The particle and bond state of a snapshot, the bond pairs (a run's may differ from its
+  // scene's: a keel that froze where it settled) and the positions at the last list build;
+  // restore() puts the states back (the pairs are the constructor's).
   void save(StepperSnapshot& c) {
     c.state.resize(n_);
     download_all(c.state);
     x_ref_.download(c.x_ref);
+    std::vector<int> bi, bj;
+    std::vector<double> rest;
+    std::vector<float> strength;
+    bi_.download(bi);
+    bj_.download(bj);
+    rest_.download(rest);
+    strength_.download(strength);
+    c.state.bonds.resize(static_cast<std::size_t>(nbonds_));
+    for (std::size_t k = 0; k < c.state.bonds.size(); ++k) c.state.bonds[k] = {bi[k], bj[k], rest[k], strength[k]};
   }
   void restore(const StepperSnapshot& c) {
     if (c.x_ref.size() != static_cast<std::size_t>(n_))
