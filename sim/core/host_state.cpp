@@ -24,6 +24,25 @@ void HostState::add_bond(int i, int j, double rest) {
   bond_state.push_back(physics::BondState{});
 }
 
+BondColumns BondColumns::of(const std::vector<BondPair>& b) {
+  BondColumns c;
+  for (const BondPair& p : b) {
+    c.i.push_back(p.i);
+    c.j.push_back(p.j);
+    c.rest.push_back(p.rest);
+    c.strength.push_back(p.strength);
+  }
+  return c;
+}
+
+std::vector<BondPair> BondColumns::pairs() const {
+  if (j.size() != i.size() || rest.size() != i.size() || strength.size() != i.size())
+    throw std::invalid_argument("bond columns of unequal lengths");
+  std::vector<BondPair> b(i.size());
+  for (std::size_t k = 0; k < b.size(); ++k) b[k] = {i[k], j[k], rest[k], strength[k]};
+  return b;
+}
+
 void HostState::finalize_bonds() {
   std::vector<std::size_t> order(bonds.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;

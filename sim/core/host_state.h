@@ -24,6 +24,16 @@ struct BondPair {
   float strength = 1.0f;
 };
 
+// Bond pairs column by column: the layout of the device's bond arrays and of checkpoints.
+struct BondColumns {
+  std::vector<int> i, j;
+  std::vector<double> rest;
+  std::vector<float> strength;
+  static BondColumns of(const std::vector<BondPair>& b);
+  // Throws std::invalid_argument when the columns differ in length.
+  std::vector<BondPair> pairs() const;
+};
+
 struct HostState {
   // One array per row of ICEDEM_PARTICLE_FIELDS (sim/core/fields.h): x, v, w, q, f_ext, flags,
   // slab_lo, slab_hi, anchor, edge_normal, force, torque.

@@ -66,29 +66,25 @@ class Reader {
   std::string file_;
 };
 
-// The bond pairs field by field (a BondPair's padding is no part of the file).
+// The bond pairs column by column (a BondPair's padding is no part of the file).
 void bond_pairs(Writer& w, const std::vector<BondPair>& b) {
-  std::vector<int> i(b.size()), j(b.size());
-  std::vector<double> rest(b.size());
-  std::vector<float> strength(b.size());
-  for (std::size_t k = 0; k < b.size(); ++k)
-    i[k] = b[k].i, j[k] = b[k].j, rest[k] = b[k].rest, strength[k] = b[k].strength;
-  w.vec(i);
-  w.vec(j);
-  w.vec(rest);
-  w.vec(strength);
+  const BondColumns c = BondColumns::of(b);
+  w.vec(c.i);
+  w.vec(c.j);
+  w.vec(c.rest);
+  w.vec(c.strength);
 }
 void bond_pairs(Reader& r, std::vector<BondPair>& b) {
-  std::vector<int> i, j;
-  std::vector<double> rest;
-  std::vector<float> strength;
-  r.vec(i);
-  r.vec(j);
-  r.vec(rest);
-  r.vec(strength);
-  if (j.size() != i.size() || rest.size() != i.size() || strength.size() != i.size()) r.corrupt("bond pairs");
-  b.resize(i.size());
-  for (std::size_t k = 0; k < b.size(); ++k) b[k] = {i[k], j[k], rest[k], strength[k]};
+  BondColumns c;
+  r.vec(c.i);
+  r.vec(c.j);
+  r.vec(c.rest);
+  r.vec(c.strength);
+  try {
+    b = c.pairs();
+  } catch (const std::invalid_argument&) {
+    r.corrupt("bond pairs");
+  }
 }
 
 template <class IO, class S>

@@ -10,7 +10,8 @@ namespace icedem::scene {
 int settle_and_freeze_keel(Simulation& sim, const SceneDesc& d, Backend b,
                            const std::function<void(double, double)>& progress) {
   const RidgeSpec& r = d.ridge.spec;
-  if (!r.enabled || !r.freeze_settled || !(r.freeze_bond_strength > 0) || sim.ridge.keel + sim.ridge.sail == 0) return 0;
+  if (!r.enabled || !r.freeze_settled || !(r.freeze_bond_strength > 0) || sim.ridge.keel + sim.ridge.sail == 0)
+    return 0;
   physics::SimParams p = sim.params;
   p.step.drive_velocity = {0, 0, 0};
   p.water.current = {0, 0, 0};

@@ -51,6 +51,22 @@ ShearBoxSetup small_box() {
   return box;
 }
 constexpr double kLatticeFraction = 1.2247;  // the plate model's lattice at h = 0.5 m, D = 0.25 m
+// Blocks turned by up to 10 deg at porosity 0.4, freeze bonds at the ice's strength.
+RidgeSpec turned_frozen_rubble() {
+  RidgeSpec r;
+  r.porosity = 0.4;
+  r.block_tilt_deg = 10;
+  r.freeze_bond_strength = 1.0;
+  return r;
+}
+// The small box, two tests, a short fast travel.
+ShearBoxSetup short_shear_box() {
+  ShearBoxSetup box = small_box();
+  box.normal_stresses = {4e3, 12e3};
+  box.speed = 0.1;
+  box.travel_fraction = 0.05;
+  return box;
+}
 }  // namespace
 
 TEST(Calibration, SpecimenStrengthScalesWithBondStrength) {
@@ -195,17 +211,23 @@ TEST(KeelCompression, MohrCoulombLineAndPlaneStrainPeaks) {
 // the box rebuilt around it for the shear keeps those contacts instead of refusing them as a
 // wall that starts inside the ice (turned rubble with freeze bonds at the ice's strength was
 // refused so before 2026-12-18).
+TEST(KeelShear, RubblePressedAgainstTheWallsByItsConsolidationIsSheared) {
+  RidgeSpec r = turned_frozen_rubble();
+  const ShearBoxSetup box = short_shear_box();
+  const KeelStrength k = keel_direct_shear(ridge_small_ice(), 0.25, r, 0.5, kLatticeFraction, Backend::kCpu, box);
+  ASSERT_EQ(k.points.size(), 2u);
+  EXPECT_GT(k.freeze_bonds, 0);
+  for (const ShearPoint& q : k.points) {
+    EXPECT_GT(q.consolidation, 0.0) << "turned rubble is loose as built: the platen presses it first";
+    EXPECT_GT(q.peak_shear, 0.0);
+  }
+}
+
 // ridge.freeze = "settled": rubble pressed together by its consolidation touches at more
 // places than the generator left it, and each test freezes it there before it shears.
 TEST(KeelShear, RubbleFrozenWhereItSettledHoldsMoreFreezeBondsThanAsBuilt) {
-  RidgeSpec r;
-  r.porosity = 0.4;
-  r.block_tilt_deg = 10;
-  r.freeze_bond_strength = 1.0;
-  ShearBoxSetup box = small_box();
-  box.normal_stresses = {4e3, 12e3};
-  box.speed = 0.1;
-  box.travel_fraction = 0.05;
+  RidgeSpec r = turned_frozen_rubble();
+  const ShearBoxSetup box = short_shear_box();
   const int as_built = keel_specimen(0.25, r, 0.5, kLatticeFraction, box).freeze_bonds;
   r.freeze_settled = true;
   const KeelSpecimen settled = keel_specimen(0.25, r, 0.5, kLatticeFraction, box);
@@ -214,24 +236,6 @@ TEST(KeelShear, RubbleFrozenWhereItSettledHoldsMoreFreezeBondsThanAsBuilt) {
   ASSERT_EQ(k.points.size(), 2u);
   for (const ShearPoint& q : k.points) {
     EXPECT_GT(q.settled_freeze_bonds, as_built + as_built / 2) << "as built: " << as_built;
-    EXPECT_GT(q.peak_shear, 0.0);
-  }
-}
-
-TEST(KeelShear, RubblePressedAgainstTheWallsByItsConsolidationIsSheared) {
-  RidgeSpec r;
-  r.porosity = 0.4;
-  r.block_tilt_deg = 10;
-  r.freeze_bond_strength = 1.0;
-  ShearBoxSetup box = small_box();
-  box.normal_stresses = {4e3, 12e3};
-  box.speed = 0.1;
-  box.travel_fraction = 0.05;
-  const KeelStrength k = keel_direct_shear(ridge_small_ice(), 0.25, r, 0.5, kLatticeFraction, Backend::kCpu, box);
-  ASSERT_EQ(k.points.size(), 2u);
-  EXPECT_GT(k.freeze_bonds, 0);
-  for (const ShearPoint& q : k.points) {
-    EXPECT_GT(q.consolidation, 0.0) << "turned rubble is loose as built: the platen presses it first";
     EXPECT_GT(q.peak_shear, 0.0);
   }
 }

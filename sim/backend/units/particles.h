@@ -58,15 +58,12 @@ class Particles {
     c.state.resize(n_);
     download_all(c.state);
     x_ref_.download(c.x_ref);
-    std::vector<int> bi, bj;
-    std::vector<double> rest;
-    std::vector<float> strength;
-    bi_.download(bi);
-    bj_.download(bj);
-    rest_.download(rest);
-    strength_.download(strength);
-    c.state.bonds.resize(static_cast<std::size_t>(nbonds_));
-    for (std::size_t k = 0; k < c.state.bonds.size(); ++k) c.state.bonds[k] = {bi[k], bj[k], rest[k], strength[k]};
+    BondColumns b;
+    bi_.download(b.i);
+    bj_.download(b.j);
+    rest_.download(b.rest);
+    strength_.download(b.strength);
+    c.state.bonds = b.pairs();
   }
   void restore(const StepperSnapshot& c) {
     if (c.x_ref.size() != static_cast<std::size_t>(n_))
