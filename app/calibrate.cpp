@@ -71,7 +71,8 @@ int calibrate_scene(const std::string& path, const std::vector<std::string>& set
 }
 
 int calibrate_keel(const std::string& path, const std::vector<std::string>& sets, const std::string& backend,
-                   const std::string& json, bool force, int specimens, const std::vector<int>& box, bool round_trip) {
+                   const std::string& json, bool force, int specimens, const std::vector<int>& box, bool round_trip,
+                   bool solve_share, int max_trials) {
   if (json_refused(json, force)) return 2;
   if (box.size() != 3 || *std::min_element(box.begin(), box.end()) < 2 ||
       *std::max_element(box.begin(), box.end()) > 64) {
@@ -87,6 +88,17 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
     std::fprintf(stderr, "icedem calibrate: %s: --keel needs a [ridge] table (the keel's rubble to shear)\n",
                  path.c_str());
     return 2;
+  }
+  if (solve_share) {
+    const char* why = !d.ridge.spec.freeze_settled
+                          ? "needs ridge.freeze = \"settled\" (as built, the share sets no cohesion)"
+                      : !(d.ridge.keel_cohesion > 0) ? "needs a target ridge.keel_cohesion above 0 Pa"
+                      : round_trip ? "and --round-trip do not go together (run --round-trip at the solved share)"
+                                   : nullptr;
+    if (why) {
+      std::fprintf(stderr, "icedem calibrate: %s: --solve-share %s\n", path.c_str(), why);
+      return 2;
+    }
   }
   const RidgeSpec& r = d.ridge.spec;
   const double D = d.sheet.spec.diameter, h = d.sheet.spec.thickness;
@@ -136,97 +148,103 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
   }
   std::vector<KeelStrength> runs;
   nlohmann::json specimens_json = nlohmann::json::array();
-  for (int n = 0; n < specimens; ++n) {
-    RidgeSpec rs = r;
-    rs.seed = r.seed + static_cast<std::uint64_t>(n);
-    const KeelStrength k = keel_direct_shear(d.ice, D, built[static_cast<std::size_t>(n)], b, setup);
-    std::printf(
-        "specimen %d (seed %llu): box %.2f x %.2f x %.2f m, %d particles in %d blocks, porosity %.3f, %d freeze "
-        "bonds\n",
-        n + 1, static_cast<unsigned long long>(rs.seed), k.box_length, k.box_width, k.box_height, k.particles, k.blocks,
-        k.porosity, k.freeze_bonds);
-    std::printf("%14s %14s %16s %14s %18s %22s %14s\n", "sigma_n kPa", "tau_peak kPa", "travel at peak m", "dilation m",
-                "consolidation m", "porosity consolidated", "settled bonds");
-    nlohmann::json pts = nlohmann::json::array();
-    for (const ShearPoint& q : k.points) {
-      std::printf("%14.3f %14.3f %16.4f %14.4f %18.4f %22.3f %14d\n", q.normal_stress / 1e3, q.peak_shear / 1e3,
-                  q.travel_at_peak, q.dilation, q.consolidation, q.porosity_consolidated, q.settled_freeze_bonds);
-      pts.push_back({{"normal_stress_pa", q.normal_stress},
-                     {"peak_shear_pa", q.peak_shear},
-                     {"travel_at_peak_m", q.travel_at_peak},
-                     {"dilation_m", q.dilation},
-                     {"consolidation_m", q.consolidation},
-                     {"porosity_consolidated", q.porosity_consolidated},
-                     {"settled_freeze_bonds", q.settled_freeze_bonds}});
-    }
-    std::printf("  fit: c = %.3g kPa, phi = %.1f deg\n", k.cohesion / 1e3, k.friction_angle_deg);
-    nlohmann::json trip = nlohmann::json::array();
-    if (round_trip) {
-      // The same specimen compressed in plane strain: a second test of another path, read
-      // through the shear fit's Mohr-Coulomb line (docs/calibration.md, "the round trip").
-      BiaxialSetup bx;
-      bx.confining_stresses = {0.5 * overburden, 2.0 * overburden};
-      bx.progress = [](std::size_t t, std::size_t n, const BiaxialPoint& q, double wall) {
-        std::printf(
-            "  compression %zu of %zu: consolidated by %.3f m, sigma_3 %.3g kPa, peak sigma_1 %.3g kPa at strain %.3f "
-            "(%.0f s)\n",
-            t + 1, n, q.consolidation, q.confining_stress / 1e3, q.peak_axial_stress / 1e3, q.strain_at_peak, wall);
-        std::fflush(stdout);
-      };
-      const KeelBiaxial kb = keel_biaxial(d.ice, D, built[static_cast<std::size_t>(n)], b, bx);
-      // The shear tests' secant angle atan(tau / sigma) at a normal stress: linear between the
-      // tests, the nearest test's beyond them.
-      std::vector<ShearPoint> by_sigma = k.points;
-      std::sort(by_sigma.begin(), by_sigma.end(),
-                [](const ShearPoint& a, const ShearPoint& c) { return a.normal_stress < c.normal_stress; });
-      auto shear_secant = [&](double sn) {
-        auto ratio = [](const ShearPoint& q) { return q.peak_shear / q.normal_stress; };
-        double t = ratio(sn <= by_sigma.front().normal_stress ? by_sigma.front() : by_sigma.back());
-        for (std::size_t i = 1; i < by_sigma.size(); ++i)
-          if (sn >= by_sigma[i - 1].normal_stress && sn <= by_sigma[i].normal_stress) {
-            const double w =
-                (sn - by_sigma[i - 1].normal_stress) / (by_sigma[i].normal_stress - by_sigma[i - 1].normal_stress);
-            t = (1 - w) * ratio(by_sigma[i - 1]) + w * ratio(by_sigma[i]);
-          }
-        return std::atan(t) * 180.0 / M_PI;
-      };
-      for (const BiaxialPoint& q : kb.points) {
-        const double predicted = mohr_coulomb_major_stress(k.cohesion, k.friction_angle_deg, q.confining_stress);
-        const double phi_c = secant_friction_angle_deg(q.peak_axial_stress, q.confining_stress);
-        const double sn = failure_plane_normal_stress(q.peak_axial_stress, q.confining_stress);
-        const bool inside = sn >= by_sigma.front().normal_stress && sn <= by_sigma.back().normal_stress;
-        const double phi_s = shear_secant(sn);
-        std::printf(
-            "  round trip: sigma_3 %.3g kPa: sigma_1 %.3g kPa measured, %.3g kPa from the shear fit (ratio %.2f); "
-            "cohesionless: %.1f deg on its failure plane at sigma_n %.3g kPa, the shear tests' atan(tau / sigma) "
-            "%.1f deg there%s\n",
-            q.confining_stress / 1e3, q.peak_axial_stress / 1e3, predicted / 1e3, q.peak_axial_stress / predicted,
-            phi_c, sn / 1e3, phi_s, inside ? "" : " (the nearest test's: outside their stresses)");
-        trip.push_back({{"confining_stress_pa", q.confining_stress},
-                        {"peak_axial_stress_pa", q.peak_axial_stress},
-                        {"strain_at_peak", q.strain_at_peak},
-                        {"consolidation_m", q.consolidation},
-                        {"consolidated_confining_stress_pa", q.consolidated_confining_stress},
-                        {"settled_freeze_bonds", q.settled_freeze_bonds},
-                        {"predicted_by_shear_fit_pa", predicted},
-                        {"secant_friction_angle_deg", phi_c},
-                        {"failure_plane_normal_stress_pa", sn},
-                        {"shear_secant_friction_angle_deg", phi_s},
-                        {"within_shear_stresses", inside}});
+  // Every specimen sheared (and compressed, with the round trip): runs and specimens_json.
+  auto shear_all = [&] {
+    runs.clear();
+    specimens_json = nlohmann::json::array();
+    for (int n = 0; n < specimens; ++n) {
+      RidgeSpec rs = r;
+      rs.seed = r.seed + static_cast<std::uint64_t>(n);
+      const KeelStrength k = keel_direct_shear(d.ice, D, built[static_cast<std::size_t>(n)], b, setup);
+      std::printf(
+          "specimen %d (seed %llu): box %.2f x %.2f x %.2f m, %d particles in %d blocks, porosity %.3f, %d freeze "
+          "bonds\n",
+          n + 1, static_cast<unsigned long long>(rs.seed), k.box_length, k.box_width, k.box_height, k.particles,
+          k.blocks, k.porosity, k.freeze_bonds);
+      std::printf("%14s %14s %16s %14s %18s %22s %14s\n", "sigma_n kPa", "tau_peak kPa", "travel at peak m",
+                  "dilation m", "consolidation m", "porosity consolidated", "settled bonds");
+      nlohmann::json pts = nlohmann::json::array();
+      for (const ShearPoint& q : k.points) {
+        std::printf("%14.3f %14.3f %16.4f %14.4f %18.4f %22.3f %14d\n", q.normal_stress / 1e3, q.peak_shear / 1e3,
+                    q.travel_at_peak, q.dilation, q.consolidation, q.porosity_consolidated, q.settled_freeze_bonds);
+        pts.push_back({{"normal_stress_pa", q.normal_stress},
+                       {"peak_shear_pa", q.peak_shear},
+                       {"travel_at_peak_m", q.travel_at_peak},
+                       {"dilation_m", q.dilation},
+                       {"consolidation_m", q.consolidation},
+                       {"porosity_consolidated", q.porosity_consolidated},
+                       {"settled_freeze_bonds", q.settled_freeze_bonds}});
       }
-      std::printf("  compression fit: c = %.3g kPa, phi = %.1f deg\n", kb.cohesion / 1e3, kb.friction_angle_deg);
+      std::printf("  fit: c = %.3g kPa, phi = %.1f deg\n", k.cohesion / 1e3, k.friction_angle_deg);
+      nlohmann::json trip = nlohmann::json::array();
+      if (round_trip) {
+        // The same specimen compressed in plane strain: a second test of another path, read
+        // through the shear fit's Mohr-Coulomb line (docs/calibration.md, "the round trip").
+        BiaxialSetup bx;
+        bx.confining_stresses = {0.5 * overburden, 2.0 * overburden};
+        bx.progress = [](std::size_t t, std::size_t n, const BiaxialPoint& q, double wall) {
+          std::printf(
+              "  compression %zu of %zu: consolidated by %.3f m, sigma_3 %.3g kPa, peak sigma_1 %.3g kPa at strain "
+              "%.3f "
+              "(%.0f s)\n",
+              t + 1, n, q.consolidation, q.confining_stress / 1e3, q.peak_axial_stress / 1e3, q.strain_at_peak, wall);
+          std::fflush(stdout);
+        };
+        const KeelBiaxial kb = keel_biaxial(d.ice, D, built[static_cast<std::size_t>(n)], b, bx);
+        // The shear tests' secant angle atan(tau / sigma) at a normal stress: linear between the
+        // tests, the nearest test's beyond them.
+        std::vector<ShearPoint> by_sigma = k.points;
+        std::sort(by_sigma.begin(), by_sigma.end(),
+                  [](const ShearPoint& a, const ShearPoint& c) { return a.normal_stress < c.normal_stress; });
+        auto shear_secant = [&](double sn) {
+          auto ratio = [](const ShearPoint& q) { return q.peak_shear / q.normal_stress; };
+          double t = ratio(sn <= by_sigma.front().normal_stress ? by_sigma.front() : by_sigma.back());
+          for (std::size_t i = 1; i < by_sigma.size(); ++i)
+            if (sn >= by_sigma[i - 1].normal_stress && sn <= by_sigma[i].normal_stress) {
+              const double w =
+                  (sn - by_sigma[i - 1].normal_stress) / (by_sigma[i].normal_stress - by_sigma[i - 1].normal_stress);
+              t = (1 - w) * ratio(by_sigma[i - 1]) + w * ratio(by_sigma[i]);
+            }
+          return std::atan(t) * 180.0 / M_PI;
+        };
+        for (const BiaxialPoint& q : kb.points) {
+          const double predicted = mohr_coulomb_major_stress(k.cohesion, k.friction_angle_deg, q.confining_stress);
+          const double phi_c = secant_friction_angle_deg(q.peak_axial_stress, q.confining_stress);
+          const double sn = failure_plane_normal_stress(q.peak_axial_stress, q.confining_stress);
+          const bool inside = sn >= by_sigma.front().normal_stress && sn <= by_sigma.back().normal_stress;
+          const double phi_s = shear_secant(sn);
+          std::printf(
+              "  round trip: sigma_3 %.3g kPa: sigma_1 %.3g kPa measured, %.3g kPa from the shear fit (ratio %.2f); "
+              "cohesionless: %.1f deg on its failure plane at sigma_n %.3g kPa, the shear tests' atan(tau / sigma) "
+              "%.1f deg there%s\n",
+              q.confining_stress / 1e3, q.peak_axial_stress / 1e3, predicted / 1e3, q.peak_axial_stress / predicted,
+              phi_c, sn / 1e3, phi_s, inside ? "" : " (the nearest test's: outside their stresses)");
+          trip.push_back({{"confining_stress_pa", q.confining_stress},
+                          {"peak_axial_stress_pa", q.peak_axial_stress},
+                          {"strain_at_peak", q.strain_at_peak},
+                          {"consolidation_m", q.consolidation},
+                          {"consolidated_confining_stress_pa", q.consolidated_confining_stress},
+                          {"settled_freeze_bonds", q.settled_freeze_bonds},
+                          {"predicted_by_shear_fit_pa", predicted},
+                          {"secant_friction_angle_deg", phi_c},
+                          {"failure_plane_normal_stress_pa", sn},
+                          {"shear_secant_friction_angle_deg", phi_s},
+                          {"within_shear_stresses", inside}});
+        }
+        std::printf("  compression fit: c = %.3g kPa, phi = %.1f deg\n", kb.cohesion / 1e3, kb.friction_angle_deg);
+      }
+      specimens_json.push_back({{"seed", rs.seed},
+                                {"particles", k.particles},
+                                {"blocks", k.blocks},
+                                {"porosity", k.porosity},
+                                {"freeze_bonds", k.freeze_bonds},
+                                {"points", pts},
+                                {"cohesion_pa", k.cohesion},
+                                {"friction_angle_deg", k.friction_angle_deg},
+                                {"plane_strain_compression", trip}});
+      runs.push_back(k);
     }
-    specimens_json.push_back({{"seed", rs.seed},
-                              {"particles", k.particles},
-                              {"blocks", k.blocks},
-                              {"porosity", k.porosity},
-                              {"freeze_bonds", k.freeze_bonds},
-                              {"points", pts},
-                              {"cohesion_pa", k.cohesion},
-                              {"friction_angle_deg", k.friction_angle_deg},
-                              {"plane_strain_compression", trip}});
-    runs.push_back(k);
-  }
+  };
   // Mean, standard deviation and 95% interval (Student's t) of c and phi over the specimens.
   auto spread = [&](auto of) {
     double m = 0, v = 0;
@@ -238,10 +256,33 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
         runs.size() > 1 ? student_t975(static_cast<int>(runs.size()) - 1) * sd / std::sqrt(double(runs.size())) : 0.0;
     return std::array<double, 3>{m, sd, half};
   };
+  ShareSolve solve;
+  const double c_target = d.ridge.keel_cohesion;
+  if (solve_share) {
+    // The freeze share for the scene's keel_cohesion: each trial freezes every specimen at
+    // its share after the consolidation and fits them all (sim/calibration, solve_freeze_share).
+    const double start = r.freeze_bond_strength > 0 ? r.freeze_bond_strength : 0.1;
+    solve = solve_freeze_share(
+        [&](double share) {
+          std::printf("freeze share %.4g:\n", share);
+          for (KeelSpecimen& k : built) k.freeze_strength = share;
+          shear_all();
+          double m = 0;
+          for (const KeelStrength& k : runs) m += k.cohesion;
+          m /= static_cast<double>(runs.size());
+          std::printf("freeze share %.4g: c = %.3g kPa over %d specimen%s (target %.3g kPa)\n", share, m / 1e3,
+                      specimens, specimens == 1 ? "" : "s", c_target / 1e3);
+          std::fflush(stdout);
+          return m;
+        },
+        c_target, start, kKeelCohesionTolerance, kKeelCohesionRelTolerance, max_trials);
+  } else {
+    shear_all();
+  }
   const auto c = spread([](const KeelStrength& k) { return k.cohesion; });
   const auto phi = spread([](const KeelStrength& k) { return k.friction_angle_deg; });
-  const double c_target = d.ridge.keel_cohesion, phi_target = d.ridge.keel_friction_angle_deg;
-  const bool c_ok = std::abs(c[0] - c_target) <= std::max(2e3, 0.2 * c_target);
+  const double phi_target = d.ridge.keel_friction_angle_deg;
+  const bool c_ok = std::abs(c[0] - c_target) <= std::max(kKeelCohesionTolerance, kKeelCohesionRelTolerance * c_target);
   const bool phi_ok = std::abs(phi[0] - phi_target) <= 3.0;
   std::printf(
       "Mohr-Coulomb fit over %d specimen%s: c = %.3g kPa (std %.2g, 95%% interval +-%.2g; scene's keel_cohesion %.3g "
@@ -249,6 +290,19 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
       specimens, specimens == 1 ? "" : "s", c[0] / 1e3, c[1] / 1e3, c[2] / 1e3, c_target / 1e3,
       c_ok ? "within 20% or 2 kPa" : "outside 20% or 2 kPa", phi[0], phi[1], phi[2], phi_target,
       phi_ok ? "within 3 deg" : "outside 3 deg");
+  nlohmann::json trials = nlohmann::json::array();
+  if (solve_share) {
+    for (const ShareTrial& q : solve.trials)
+      trials.push_back({{"freeze_bond_strength", q.share}, {"cohesion_pa", q.cohesion}});
+    if (solve.converged)
+      std::printf(
+          "freeze share solved in %zu trial%s: put it in the scene's [ridge] table\n[ridge]\nfreeze = "
+          "\"settled\"\nfreeze_bond_strength = %.4g\n",
+          solve.trials.size(), solve.trials.size() == 1 ? "" : "s", solve.trials.back().share);
+    else
+      std::printf("freeze share not solved in %zu trials (last %.4g: c = %.3g kPa)\n", solve.trials.size(),
+                  solve.trials.back().share, solve.trials.back().cohesion / 1e3);
+  }
   if (!json.empty()) {
     const KeelStrength& k = runs.front();
     const nlohmann::json j{{"icedem_calibration", 1},
@@ -259,7 +313,8 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
                            {"block_size_m", block},
                            {"block_tilt_deg", r.block_tilt_deg},
                            {"porosity_asked", r.porosity},
-                           {"freeze_bond_strength", r.freeze_bond_strength},
+                           {"freeze_bond_strength", solve_share ? solve.trials.back().share : r.freeze_bond_strength},
+                           {"freeze_share_trials", trials},
                            {"freeze_gap_m", r.freeze_gap},
                            {"freeze", r.freeze_settled ? "settled" : "as_built"},
                            {"ice_friction", d.ice.friction},

@@ -22,7 +22,11 @@ int calibrate_scene(const std::string& scene, const std::vector<std::string>& se
 // is held to the targets). `box`: the box's length, width and height in blocks (each 2 to 64).
 // `round_trip`: each specimen is also compressed in plane strain (keel_biaxial) at half and
 // twice the overburden, its peaks set beside the shear fit's Mohr-Coulomb prediction.
+// `solve_share` (ridge.freeze = "settled", keel_cohesion > 0): the freeze bonds' strength
+// share that gives keel_cohesion (solve_freeze_share, at most `max_trials` trials of every
+// specimen), printed as a [ridge] table; the report and the JSON are the last trial's.
 int calibrate_keel(const std::string& scene, const std::vector<std::string>& sets, const std::string& backend,
                    const std::string& json = "", bool force = false, int specimens = 1,
-                   const std::vector<int>& box = {8, 4, 4}, bool round_trip = false);
+                   const std::vector<int>& box = {8, 4, 4}, bool round_trip = false, bool solve_share = false,
+                   int max_trials = 6);
 }  // namespace icedem::app

@@ -167,7 +167,8 @@ int main(int argc, char** argv) {
   bool cal_force = false, cal_keel = false;
   int cal_specimens = 1;
   std::vector<int> cal_box{8, 4, 4};
-  bool cal_round_trip = false;
+  bool cal_round_trip = false, cal_solve_share = false;
+  int cal_max_trials = 6;
   auto* cal =
       app.add_subcommand("calibrate", "Virtual bending and compression tests; bond strengths for the scene's targets");
   cal->add_option("scene", cal_scene, "Scene file (TOML)")->required();
@@ -186,6 +187,11 @@ int main(int argc, char** argv) {
   cal->add_flag("--round-trip", cal_round_trip,
                 "With --keel: compress each specimen in plane strain and set its peaks beside the Mohr-Coulomb "
                 "prediction of the shear fit");
+  cal->add_flag("--solve-share", cal_solve_share,
+                "With --keel and ridge.freeze = \"settled\": solve the freeze bonds' strength share for the scene's "
+                "keel_cohesion");
+  cal->add_option("--max-trials", cal_max_trials, "With --solve-share: trials of every specimen at most")
+      ->check(CLI::Range(1, 20));
   cal->add_option("--backend", cal_backend, "cpu (default), cuda or auto")
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
 
@@ -279,9 +285,10 @@ int main(int argc, char** argv) {
     }
     if (*sh) return icedem::app::shielding(sh_rig, sh_refs, sh_window, sh_from);
     if (*cal)
-      return cal_keel ? icedem::app::calibrate_keel(cal_scene, cal_sets, cal_backend, cal_json, cal_force,
-                                                    cal_specimens, cal_box, cal_round_trip)
-                      : icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
+      return cal_keel
+                 ? icedem::app::calibrate_keel(cal_scene, cal_sets, cal_backend, cal_json, cal_force, cal_specimens,
+                                               cal_box, cal_round_trip, cal_solve_share, cal_max_trials)
+                 : icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
     if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);
     if (*val) {

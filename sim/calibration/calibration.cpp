@@ -530,6 +530,36 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
   return out;
 }
 
+ShareSolve solve_freeze_share(const std::function<double(double)>& measure, double c_target, double start,
+                              double abs_tol, double rel_tol, int max_trials) {
+  if (!(c_target > 0) || !(start > 0 && start <= 1) || max_trials < 1)
+    throw std::invalid_argument("solve_freeze_share: a positive target, a start in (0, 1], one trial at least");
+  ShareSolve s;
+  double share = start;
+  const double tol = std::max(abs_tol, rel_tol * c_target);
+  for (int n = 0; n < max_trials; ++n) {
+    s.trials.push_back({share, measure(share)});
+    const ShareTrial& now = s.trials.back();
+    if (std::abs(now.cohesion - c_target) <= tol) {
+      s.converged = true;
+      break;
+    }
+    double next = now.cohesion > 0 ? share * c_target / now.cohesion : 4.0 * share;
+    if (s.trials.size() >= 2) {
+      const ShareTrial& before = s.trials[s.trials.size() - 2];
+      if (now.share != before.share) {
+        const double slope = (now.cohesion - before.cohesion) / (now.share - before.share);
+        if (slope > 0) next = now.share + (c_target - now.cohesion) / slope;
+      }
+    }
+    next = std::clamp(next, 0.25 * share, 4.0 * share);
+    next = std::min(next, 1.0);
+    if (next == share) break;  // at the cap of 1 and still short: no share gives the target
+    share = next;
+  }
+  return s;
+}
+
 void fit_compression_line(KeelBiaxial& k) {
   k.cohesion = k.friction_angle_deg = std::nan("");
   std::vector<std::array<double, 2>> xy;

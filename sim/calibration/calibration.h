@@ -175,6 +175,26 @@ void fit_compression_line(KeelBiaxial& k);
 // sigma_1 at failure of a Mohr-Coulomb material under the confining stress sigma_3 (Pa).
 double mohr_coulomb_major_stress(double cohesion, double friction_angle_deg, double sigma_3);
 
+// The acceptance of a keel's fitted cohesion against its target: within 2 kPa or 20%.
+constexpr double kKeelCohesionTolerance = 2e3, kKeelCohesionRelTolerance = 0.2;
+
+// The freeze bonds' strength share that gives a keel cohesion c_target (ridge.freeze =
+// "settled", docs/calibration.md, "Solving the freeze share"). measure(share) returns the
+// fitted c (Pa) of the rubble frozen at that share. From `start`, the share moves by the
+// secant through the last two trials, or by the proportional step share c_target / c from
+// the first trial (or where the secant does not rise, or c <= 0: then 4 share), kept within
+// a factor 4 of the last share and in (0, 1], until |c - c_target| <= max(abs_tol, rel_tol
+// c_target) or max_trials trials.
+struct ShareTrial {
+  double share = 0, cohesion = 0;
+};
+struct ShareSolve {
+  std::vector<ShareTrial> trials;
+  bool converged = false;
+};
+ShareSolve solve_freeze_share(const std::function<double(double)>& measure, double c_target, double start,
+                              double abs_tol, double rel_tol, int max_trials);
+
 // The calibration as JSON (docs/calibration.md, "Stored calibrations"): resolution, targets,
 // every iteration's factors and measured strengths, moduli and Poisson's ratio, and the
 // result.

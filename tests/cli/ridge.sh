@@ -8,7 +8,9 @@
 # block counts in [2, 64]. With ridge.freeze = "settled" the keel freezes where it settled before
 # the run (the summary counts the freeze bonds, and the run's bonds are the scene's plus those),
 # and a run stopped at a checkpoint and resumed ends in the same state, bit for bit, as one
-# that ran through; a freeze key of another value is refused, naming it.
+# that ran through; a freeze key of another value is refused, naming it. `calibrate --keel
+# --solve-share` refuses a keel frozen as built, and raises the share where the cohesion falls
+# short of the target, recording each trial.
 set -u
 icedem=$1
 scene=$2
@@ -80,3 +82,20 @@ PY
 rc=$?
 [ $rc -ne 0 ] && grep -q "ridge.freeze" "$tmp/f4.txt" || { cat "$tmp/f4.txt"; fail "ridge.freeze = later: exit $rc without naming the key"; }
 echo "ok   ridge.freeze of another value is refused, naming the key"
+# --solve-share: only where the keel freezes where it settled; a trial short of the target
+# raises the share (a 4 x 2 x 3 box, two trials, a target far above both).
+"$icedem" calibrate "$scene" --keel --solve-share --set ridge.keel_cohesion=5000 >"$tmp/s1.txt" 2>&1
+rc=$?
+[ $rc -eq 2 ] && grep -q "ridge.freeze" "$tmp/s1.txt" || { cat "$tmp/s1.txt"; fail "--solve-share as built: exit $rc without naming ridge.freeze"; }
+"$icedem" calibrate "$scene" --keel --solve-share --max-trials 2 --box 4x2x3 --set ridge.porosity=0.45 \
+  --set ridge.freeze=settled --set ridge.freeze_bond_strength=0.02 --set ridge.keel_cohesion=200000 \
+  --json "$tmp/share.json" >"$tmp/s2.txt" 2>&1
+rc=$?
+[ $rc -eq 1 ] || { cat "$tmp/s2.txt"; fail "--solve-share short of its target: exit $rc, not 1"; }
+python3 - "$tmp/share.json" <<'PY' || exit 1
+import json, sys
+t = json.load(open(sys.argv[1]))["freeze_share_trials"]
+assert len(t) == 2 and t[0]["freeze_bond_strength"] == 0.02, t
+assert t[1]["freeze_bond_strength"] > t[0]["freeze_bond_strength"] and t[0]["cohesion_pa"] < 200000, t
+print(f"ok   --solve-share: c {t[0]['cohesion_pa']/1e3:.1f} kPa at share 0.02 short of 200 kPa, next share {t[1]['freeze_bond_strength']:.3g}")
+PY

@@ -239,3 +239,29 @@ TEST(KeelShear, RubbleFrozenWhereItSettledHoldsMoreFreezeBondsThanAsBuilt) {
     EXPECT_GT(q.peak_shear, 0.0);
   }
 }
+
+// The freeze share's solve: it finds the share of a target cohesion where c rises with the
+// share (linearly with an offset, as the 12 x 6 x 6 box measured, or saturating), stops short
+// when even a share of 1 is too weak, and never leaves (0, 1].
+TEST(KeelFreezeShare, SecantFindsTheShareOfTheTargetCohesion) {
+  auto within = [](const ShareSolve& s) {
+    for (const ShareTrial& q : s.trials) EXPECT_TRUE(q.share > 0 && q.share <= 1) << q.share;
+  };
+  const ShareSolve linear = solve_freeze_share([](double s) { return 0.5e3 + 30e3 * s; }, 5e3, 0.01, 0.1e3, 0.0, 8);
+  EXPECT_TRUE(linear.converged);
+  EXPECT_NEAR(linear.trials.back().share, 0.15, 0.004);
+  EXPECT_LE(linear.trials.size(), 5u);
+  within(linear);
+  const ShareSolve saturating =
+      solve_freeze_share([](double s) { return 20e3 * s / (s + 0.2); }, 8e3, 0.5, 0.1e3, 0.0, 10);
+  EXPECT_TRUE(saturating.converged);
+  EXPECT_NEAR(saturating.trials.back().share, 0.4 / 3.0, 0.005);  // 20 s / (s + 0.2) = 8
+  within(saturating);
+  const ShareSolve weak = solve_freeze_share([](double s) { return 2e3 * s; }, 5e3, 0.1, 0.1e3, 0.0, 10);
+  EXPECT_FALSE(weak.converged);
+  EXPECT_DOUBLE_EQ(weak.trials.back().share, 1.0);
+  within(weak);
+  const ShareSolve none = solve_freeze_share([](double) { return -50.0; }, 5e3, 0.01, 0.1e3, 0.0, 10);
+  EXPECT_FALSE(none.converged);
+  within(none);
+}
