@@ -247,7 +247,7 @@ std::string load_checkpointed_run(const std::string& dir, CheckpointedRun& r) {
   {
     std::size_t k = 0;
     for (const BondPair& b : r.sim.state.bonds) {
-      while (k < run_bonds.size() && (run_bonds[k].i < b.i || (run_bonds[k].i == b.i && run_bonds[k].j < b.j))) ++k;
+      while (k < run_bonds.size() && bond_before(run_bonds[k], b)) ++k;
       if (k == run_bonds.size() || run_bonds[k].i != b.i || run_bonds[k].j != b.j || run_bonds[k].rest != b.rest ||
           run_bonds[k].strength != b.strength)
         return "checkpoint's bonds are not the scene's: bond " + std::to_string(b.i) + "-" + std::to_string(b.j) +

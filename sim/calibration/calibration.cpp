@@ -328,9 +328,7 @@ int add_fixture_leg(Structure& st, const std::string& name) {
   st.legs.push_back(leg);
   return static_cast<int>(st.legs.size()) - 1;
 }
-}  // namespace
 
-namespace {
 // ridge.freeze = "settled": the consolidated rubble freezes where it lies, before the test.
 int freeze_after_consolidation(const KeelSpecimen& k, double D, HostState& settled) {
   if (!k.freeze_settled) return 0;

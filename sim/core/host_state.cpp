@@ -46,9 +46,7 @@ std::vector<BondPair> BondColumns::pairs() const {
 void HostState::finalize_bonds() {
   std::vector<std::size_t> order(bonds.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return bonds[a].i != bonds[b].i ? bonds[a].i < bonds[b].i : bonds[a].j < bonds[b].j;
-  });
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return bond_before(bonds[a], bonds[b]); });
   std::vector<BondPair> b2;
   std::vector<physics::BondState> s2;
   b2.reserve(bonds.size());

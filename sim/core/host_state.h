@@ -24,6 +24,9 @@ struct BondPair {
   float strength = 1.0f;
 };
 
+// The order the backends keep bonds in: by i, then j.
+inline bool bond_before(const BondPair& a, const BondPair& b) { return a.i < b.i || (a.i == b.i && a.j < b.j); }
+
 // Bond pairs column by column: the layout of the device's bond arrays and of checkpoints.
 struct BondColumns {
   std::vector<int> i, j;

@@ -329,12 +329,11 @@ int freeze_settled_bonds(HostState& s, const std::vector<long long>& group, doub
   std::vector<physics::BondState> merged_state;
   merged.reserve(s.bonds.size() + probe.bonds.size() / 4);
   merged_state.reserve(merged.capacity());
-  auto before = [](const BondPair& a, const BondPair& b) { return a.i < b.i || (a.i == b.i && a.j < b.j); };
   std::size_t k = 0;
   int made = 0;
   for (const BondPair& c : probe.bonds) {
     if (group[static_cast<std::size_t>(c.i)] == group[static_cast<std::size_t>(c.j)]) continue;
-    while (k < s.bonds.size() && before(s.bonds[k], c)) {
+    while (k < s.bonds.size() && bond_before(s.bonds[k], c)) {
       merged.push_back(s.bonds[k]);
       merged_state.push_back(s.bond_state[k++]);
     }
