@@ -121,7 +121,13 @@ int main(int argc, char** argv) {
   icedem::app::SweepOptions sweep;
   auto* sw = app.add_subcommand("sweep", "Run every combination of varied scene keys; one row each in sweep.csv");
   sw->add_option("scene", sweep.scene, "Scene file (TOML)")->required();
-  sw->add_option("--vary", sweep.vary, "key=v1,v2,... (repeat for more keys)")->expected(1)->take_all()->required();
+  auto* sw_vary =
+      sw->add_option("--vary", sweep.vary, "key=v1,v2,... (repeat for more keys)")->expected(1)->take_all()->required();
+  auto* sw_link = sw->add_option("--link", sweep.link,
+                                 "key=v1,v2,...: moves with the --vary before it, one value for each of its values "
+                                 "(repeat for more keys)")
+                      ->expected(1)
+                      ->take_all();
   sw->add_option("--set", sweep.sets, "Fixed override for every case")->expected(1)->take_all();
   sw->add_option("--out", sweep.out, "Sweep folder (default out/<scene name>-sweep)");
   sw->add_option("--backend", sweep.backend, "auto, cpu or cuda")->check(CLI::IsMember({"auto", "cpu", "cuda"}));
@@ -276,7 +282,23 @@ int main(int argc, char** argv) {
       }
       return icedem::app::run_scene(run);
     }
-    if (*sw) return icedem::app::run_sweep(sweep);
+    if (*sw) {
+      // Each --link belongs to the --vary before it on the command line.
+      std::size_t varied = 0;
+      for (const CLI::Option* opt : sw->parse_order()) {
+        if (opt == sw_link) {
+          if (varied == 0) {
+            std::cerr << "icedem sweep: --link " << sweep.link[sweep.link_axis.size()]
+                      << ": a --link follows the --vary whose values it moves with\n";
+            return 2;
+          }
+          sweep.link_axis.push_back(varied - 1);
+        } else if (opt == sw_vary) {
+          ++varied;
+        }
+      }
+      return icedem::app::run_sweep(sweep);
+    }
     if (*sm) {
       if (std::filesystem::exists(std::filesystem::path(sum_dir) /
                                   icedem::io::marker_name(icedem::io::FolderKind::kEnsemble)))

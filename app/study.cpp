@@ -97,9 +97,18 @@ bool changes_calibration(const std::string& key) {
   return keys.count(key) > 0;
 }
 
-int write_study(const fs::path& out, const std::vector<std::string>& keys, const std::vector<StudyCase>& cases,
-                const std::vector<std::string>& legs, std::vector<std::string>& not_ok,
-                std::vector<std::string>& notes) {
+bool factors_follow(const std::vector<std::string>& keys, const std::vector<bool>& linked) {
+  int found = 0;
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    if (linked[k] &&
+        (keys[k] == "ice.tensile_factor" || keys[k] == "ice.shear_factor" || keys[k] == "ice.compressive_factor"))
+      ++found;
+  return found == 3;
+}
+
+int write_study(const fs::path& out, const std::vector<std::string>& keys, const std::vector<bool>& linked,
+                const std::vector<StudyCase>& cases, const std::vector<std::string>& legs,
+                std::vector<std::string>& not_ok, std::vector<std::string>& notes) {
   std::vector<std::string> quantities;
   for (const auto& l : legs)
     for (const char* s : {"_Fx_max_N", "_Fx_p99_N", "_Fx_mean_N"}) quantities.push_back(l + s);
@@ -206,11 +215,20 @@ int write_study(const fs::path& out, const std::vector<std::string>& keys, const
   }
   bool recalibrate = false;
   for (const auto& k : keys) recalibrate = recalibrate || changes_calibration(k);
+  const bool own_factors = factors_follow(keys, linked);
+  std::vector<std::string> link_keys;
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    if (linked[k]) link_keys.push_back(keys[k]);
   json j = {{"keys", keys},
             {"interval", "95% confidence interval of the ensemble mean of each case (ensemble.json)"},
             {"percentile", "p99: the 99th percentile of a member's load-interval means, averaged over the members"},
             {"cases", jcases}};
-  if (recalibrate)
+  if (!link_keys.empty()) j["linked_keys"] = link_keys;
+  if (own_factors)
+    j["calibration_note"] =
+        "the strength factors are linked to the varied keys: each case takes the factors given for it (from "
+        "icedem calibrate SCENE --set KEY=VALUE at its values, where the study's command took them from there)";
+  else if (recalibrate)
     j["calibration_note"] =
         "a varied key enters the bond calibration; every case keeps the scene's strength factors, so the cases "
         "differ from a calibrated material at that value (icedem calibrate SCENE --set KEY=VALUE gives its factors)";
@@ -243,7 +261,7 @@ int write_study(const fs::path& out, const std::vector<std::string>& keys, const
       x[c] = static_cast<double>(c);
     }
     for (std::size_t k = 1; k < keys.size(); ++k)
-      others[c] += (others[c].empty() ? "" : ", ") + keys[k] + " = " + cases[c].values[k];
+      if (!linked[k]) others[c] += (others[c].empty() ? "" : ", ") + keys[k] + " = " + cases[c].values[k];
     if (std::find(series_order.begin(), series_order.end(), others[c]) == series_order.end())
       series_order.push_back(others[c]);
   }

@@ -17,7 +17,9 @@ struct StudyCase {
 // Writes study.csv and study.json into `out` and draws the charts (gnuplot; a missing gnuplot
 // is reported in `notes`, never fatal). `not_ok` receives the cases without a complete
 // ensemble. Returns 0, or 2 when the tables cannot be written.
-int write_study(const std::filesystem::path& out, const std::vector<std::string>& keys,
+// `linked[k]` marks a key that moves with the varied key before it (--link): a column of the
+// tables, not a dimension of the charts.
+int write_study(const std::filesystem::path& out, const std::vector<std::string>& keys, const std::vector<bool>& linked,
                 const std::vector<StudyCase>& cases, const std::vector<std::string>& legs,
                 std::vector<std::string>& not_ok, std::vector<std::string>& notes);
 
@@ -29,5 +31,9 @@ std::string csv_cell(const std::string& v);
 // The keys whose change moves the bond strengths away from the scene's calibration (the
 // factors are calibrated for one particle diameter, thickness, modulus and strengths).
 bool changes_calibration(const std::string& key);
+
+// Whether the three bond strength factors (ice.tensile_factor, ice.shear_factor,
+// ice.compressive_factor) are all linked keys: the study then carries each case's own factors.
+bool factors_follow(const std::vector<std::string>& keys, const std::vector<bool>& linked);
 
 }  // namespace icedem::app

@@ -2,6 +2,7 @@
 // sweep.csv with one row of summary statistics per run.
 #include "app/sweep.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -20,9 +21,13 @@ namespace icedem::app {
 namespace fs = std::filesystem;
 
 namespace {
+// A varied key and the keys linked to it (--link): value k of each link goes with value k of
+// the key, so an axis is one dimension of the cases however many keys move along it.
 struct Axis {
   std::string key;
   std::vector<std::string> values;
+  std::vector<std::string> spelled;  // the --vary and its --link options as given (for --collect)
+  std::vector<std::pair<std::string, std::vector<std::string>>> links;
 };
 
 // Values of one --vary: separated by ',' or ';' outside brackets and quotes, so that arrays
@@ -52,15 +57,40 @@ std::vector<std::string> split_values(const std::string& list) {
   return out;
 }
 
-std::vector<Axis> parse_axes(const std::vector<std::string>& vary) {
+std::pair<std::string, std::vector<std::string>> parse_key_values(const std::string& option, const std::string& v) {
+  const auto eq = v.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == v.size())
+    throw scene::SceneError(option + " " + v + ": expected key=v1,v2,... e.g. " + option + " sheet.thickness=0.3,0.5");
+  auto values = split_values(v.substr(eq + 1));
+  if (values.empty()) throw scene::SceneError(option + " " + v + ": no values");
+  return {v.substr(0, eq), values};
+}
+
+std::vector<Axis> parse_axes(const SweepOptions& o) {
   std::vector<Axis> axes;
-  for (const auto& v : vary) {
-    const auto eq = v.find('=');
-    if (eq == std::string::npos || eq == 0 || eq + 1 == v.size())
-      throw scene::SceneError("--vary " + v + ": expected key=v1,v2,... e.g. --vary sheet.thickness=0.3,0.5");
-    Axis a{v.substr(0, eq), split_values(v.substr(eq + 1))};
-    if (a.values.empty()) throw scene::SceneError("--vary " + v + ": no values");
-    axes.push_back(a);
+  std::vector<std::string> seen;
+  const auto once = [&seen](const std::string& option, const std::string& key) {
+    if (std::find(seen.begin(), seen.end(), key) != seen.end())
+      throw scene::SceneError(option + " " + key + ": the key is varied twice (one --vary or --link a key)");
+    seen.push_back(key);
+  };
+  for (const auto& v : o.vary) {
+    auto [key, values] = parse_key_values("--vary", v);
+    once("--vary", key);
+    axes.push_back({key, values, {"--vary " + shell_word(v)}, {}});
+  }
+  if (o.link.size() != o.link_axis.size())
+    throw scene::SceneError("--link: every --link follows the --vary whose values it moves with");
+  for (std::size_t i = 0; i < o.link.size(); ++i) {
+    auto [key, values] = parse_key_values("--link", o.link[i]);
+    once("--link", key);
+    Axis& a = axes.at(o.link_axis[i]);
+    if (values.size() != a.values.size())
+      throw scene::SceneError("--link " + o.link[i] + ": " + std::to_string(values.size()) +
+                              " values, but the --vary before it (" + a.key + ") has " +
+                              std::to_string(a.values.size()) + ": one value for each of its values");
+    a.links.emplace_back(key, values);
+    a.spelled.push_back("--link " + shell_word(o.link[i]));
   }
   return axes;
 }
@@ -87,7 +117,7 @@ std::string case_status(const fs::path& dir) {
 }  // namespace
 
 int run_sweep(const SweepOptions& o) {
-  const auto axes = parse_axes(o.vary);
+  const auto axes = parse_axes(o);
   if (axes.empty()) throw scene::SceneError("icedem sweep needs at least one --vary key=v1,v2,...");
   std::size_t total = 1;
   for (const auto& a : axes) {
@@ -104,7 +134,10 @@ int run_sweep(const SweepOptions& o) {
       r /= axes[a].values.size();
     }
     std::vector<std::string> sets = o.sets;
-    for (std::size_t a = 0; a < axes.size(); ++a) sets.push_back(axes[a].key + "=" + axes[a].values[pick[a]]);
+    for (std::size_t a = 0; a < axes.size(); ++a) {
+      sets.push_back(axes[a].key + "=" + axes[a].values[pick[a]]);
+      for (const auto& [key, values] : axes[a].links) sets.push_back(key + "=" + values[pick[a]]);
+    }
     // Validate every case before running any, so a typo fails at once.
     const scene::SceneDesc d = scene::load_scene(o.scene, sets);
     (void)d;
@@ -116,13 +149,29 @@ int run_sweep(const SweepOptions& o) {
     throw scene::SceneError(
         "--emit-slurm with --members: a study's cases are ensembles; submit one `icedem run --members` job per case "
         "(each continues its own folder when requeued), then gather them with --collect");
-  if (study)
-    for (const auto& a : axes)
-      if (changes_calibration(a.key))
-        std::cout << "note: " << a.key
-                  << " enters the bond calibration; every case keeps the scene's strength factors (study.json says "
-                     "so; icedem calibrate SCENE --set "
-                  << a.key << "=VALUE gives each value's)\n";
+  // The columns: each axis' key, then its linked keys (the order of each case's sets).
+  std::vector<std::string> keys;
+  std::vector<bool> linked;
+  for (const auto& a : axes) {
+    keys.push_back(a.key);
+    linked.push_back(false);
+    for (const auto& l : a.links) {
+      keys.push_back(l.first);
+      linked.push_back(true);
+    }
+  }
+  if (study) {
+    if (factors_follow(keys, linked))
+      std::cout << "note: the strength factors are linked to the varied keys (--link): each case takes the "
+                   "factors given for it\n";
+    else
+      for (const auto& k : keys)
+        if (changes_calibration(k))
+          std::cout << "note: " << k
+                    << " enters the bond calibration; every case keeps the scene's strength factors (study.json "
+                       "says so; icedem calibrate SCENE --set "
+                    << k << "=VALUE gives each value's, which --link ice.tensile_factor=... and the others carry)\n";
+  }
   const fs::path out = o.out.empty() ? fs::path("out") / (base.name + "-sweep") : fs::path(o.out);
   if (o.collect) {
     if (!fs::is_directory(out) || !fs::exists(out / io::marker_name(io::FolderKind::kSweep))) {
@@ -155,7 +204,8 @@ int run_sweep(const SweepOptions& o) {
       if (!fs::exists(aout / case_name(i) / io::marker_name(io::FolderKind::kRun)))
         io::create_folder(aout / case_name(i), io::FolderKind::kRun, ascene);
     std::string collect = shell_word(icedem_path()) + " sweep " + shell_word(ascene);
-    for (const auto& v : o.vary) collect += " --vary " + shell_word(v);
+    for (const auto& a : axes)
+      for (const auto& w : a.spelled) collect += " " + w;
     for (const auto& st : o.sets) collect += " --set " + shell_word(st);
     collect += " --collect --out " + shell_word(aout.string());
     std::ostringstream s;
@@ -225,8 +275,6 @@ int run_sweep(const SweepOptions& o) {
     }
   }
   if (study) {
-    std::vector<std::string> keys;
-    for (const auto& a : axes) keys.push_back(a.key);
     std::vector<StudyCase> sc;
     for (std::size_t i = 0; i < total; ++i) {
       StudyCase c{(out / case_name(i)).string(), {}};
@@ -236,7 +284,7 @@ int run_sweep(const SweepOptions& o) {
     }
     std::vector<std::string> legs, not_ok, notes;
     for (const auto& l : base.structure.legs) legs.push_back(l.name);
-    if (const int rc = write_study(out, keys, sc, legs, not_ok, notes); rc != 0) return rc;
+    if (const int rc = write_study(out, keys, linked, sc, legs, not_ok, notes); rc != 0) return rc;
     for (const auto& n : notes) std::cout << "note: " << n << "\n";
     std::cout << "study: " << total << " cases of " << o.members << " members, " << total - not_ok.size()
               << " complete";
@@ -253,7 +301,7 @@ int run_sweep(const SweepOptions& o) {
   // sweep.csv: the varied values, then the summary statistics of each run.
   std::ostringstream csv;
   csv << "case";
-  for (const auto& a : axes) csv << "," << a.key;
+  for (const auto& k : keys) csv << "," << k;
   csv << ",status,particles,broken_bonds,wall_s,particle_steps_per_s,base_shear_max_N,base_shear_mean_N,"
          "overturning_max_Nm";
   for (const auto& l : base.structure.legs)

@@ -1,4 +1,5 @@
 #pragma once
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -7,6 +8,11 @@ namespace icedem::app {
 struct SweepOptions {
   std::string scene;
   std::vector<std::string> vary;  // "key=v1,v2,..."
+  // "key=v1,v2,...": keys that move with a varied key instead of multiplying the cases (a drift
+  // speed with its current, a thickness with its calibrated strength factors): link[i] takes
+  // value k wherever vary[link_axis[i]] takes its value k.
+  std::vector<std::string> link;
+  std::vector<std::size_t> link_axis;
   std::vector<std::string> sets;
   std::string out;  // default out/<scene name>-sweep
   std::string backend = "auto";

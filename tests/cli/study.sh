@@ -4,8 +4,9 @@
 # recomputed here from the members' own summary.json (t_0.975 with n - 1 degrees of
 # freedom), with each case's ISO 19906 crushing reference beside them (it grows with the
 # varied thickness), and draws the load charts; --collect rewrites the same table; a varied
-# key that enters the bond calibration is said so in study.json (and only then); a study
-# cannot be emitted as a Slurm array (exit 2, nothing written).
+# key that enters the bond calibration is said so in study.json (and only then, or that the
+# factors are linked); --link moves keys along a varied key; a study cannot be emitted as a
+# Slurm array (exit 2, nothing written).
 set -u
 icedem=$1
 scene=$2
@@ -65,6 +66,37 @@ cmp "$tmp/first.csv" "$tmp/s/study.csv" || fail "--collect wrote another study.c
   fail "the drive-speed study failed"
 python3 -c "import json,sys; sys.exit('calibration_note' in json.load(open(sys.argv[1])))" "$tmp/v/study.json" ||
   fail "drive.speed does not enter the calibration, yet study.json says it does"
+
+# --link: keys that move with a varied key (its calibrated factors, a current matching the
+# drift) add columns, not cases; a count that does not match is refused before anything runs.
+"$icedem" sweep "$scene" --vary sheet.thickness=0.4,0.5 --link ice.tensile_factor=1.0,1.1 --link ice.shear_factor=0.5,0.6 \
+  --link ice.compressive_factor=1.0,1.2 --link 'water.current=[0.8,0],[1.0,0]' --members 2 "${common[@]}" --out "$tmp/l" \
+  >"$tmp/link.txt" 2>&1 || { cat "$tmp/link.txt"; fail "the linked study failed"; }
+[ ! -e "$tmp/l/002" ] || fail "linked keys multiplied the cases (a case 002)"
+python3 - "$tmp/l" <<'PY' || exit 1
+import csv, json, sys, tomllib
+d = sys.argv[1]
+rows = list(csv.DictReader(open(f"{d}/study.csv")))
+assert len(rows) == 2, f"{len(rows)} cases, not 2"
+want = [("0.4", "1.0", "[0.8,0]"), ("0.5", "1.1", "[1.0,0]")]
+for r, c, (h, t, cur) in zip(rows, ("000", "001"), want):
+    assert (r["sheet.thickness"], r["ice.tensile_factor"], r["water.current"]) == (h, t, cur), r
+    for m in ("000", "001"):
+        res = tomllib.load(open(f"{d}/{c}/{m}/resolved.toml", "rb"))
+        got = (res["sheet"]["thickness"], res["ice"]["tensile_factor"], res["water"]["current"][:2])
+        assert got == (float(h), float(t), json.loads(cur)), (c, m, got)
+s = json.load(open(f"{d}/study.json"))
+assert s["linked_keys"] == ["ice.tensile_factor", "ice.shear_factor", "ice.compressive_factor", "water.current"], s.get("linked_keys")
+assert "linked" in s["calibration_note"], "linked factors, yet the note says the scene's factors were kept"
+print("ok   --link: 2 cases, not 32; each member runs its case's thickness, factors and current")
+PY
+set +e
+msg=$("$icedem" sweep "$scene" --vary drive.speed=0.8,1.0 --link 'water.current=[1,0]' --members 2 "${common[@]}" --out "$tmp/bad" 2>&1)
+rc=$?
+set -e
+[ $rc -eq 2 ] || fail "a --link of 1 value to a --vary of 2 gave exit $rc: $msg"
+[[ $msg == *"water.current"*"drive.speed"* ]] || fail "the refusal names neither key: $msg"
+[ ! -e "$tmp/bad" ] || fail "a refused study left $tmp/bad"
 
 set +e
 msg=$("$icedem" sweep "$scene" --vary drive.speed=0.8,1.0 --members 2 "${common[@]}" --out "$tmp/slurm" --emit-slurm 2>&1)
