@@ -4,12 +4,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <map>
 #include <set>
 #include <sstream>
+#include <utility>
 
 #include "sim/io/run_folder.h"
 
@@ -556,14 +558,33 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
       const toml::table* lt = (*a)[i].as_table();
       if (!lt) top.fail(&(*a)[i], "legs", "every entry must be a table");
       const LegSpec leg = read_leg(lt, "legs[" + std::to_string(i) + "]", file, static_cast<int>(i));
-      // The leg must stand in the ice's path: within the sheet's width, downstream of its edge.
+      // The leg must stand in the ice's path: within the band the sheet sweeps as it drifts
+      // (its corners projected across the drift), downstream of its upstream-most corner.
       const auto& sp = d.sheet.spec;
-      if (leg.y < sp.origin.y || leg.y > sp.origin.y + sp.width || leg.x < sp.origin.x)
+      const double drift = d.drive.direction_deg * M_PI / 180.0, turn = sp.orientation_deg * M_PI / 180.0;
+      const double ax = std::cos(drift), ay = std::sin(drift);  // along the drift; across: (-ay, ax)
+      double across_lo = 1e300, across_hi = -1e300, along_lo = 1e300;
+      const std::pair<double, double> corners[] = {
+          {0.0, 0.0}, {sp.length, 0.0}, {0.0, sp.width}, {sp.length, sp.width}};
+      for (const auto& [u, v] : corners) {
+        const double cx = u * std::cos(turn) - v * std::sin(turn), cy = u * std::sin(turn) + v * std::cos(turn);
+        across_lo = std::min(across_lo, -ay * cx + ax * cy);
+        across_hi = std::max(across_hi, -ay * cx + ax * cy);
+        along_lo = std::min(along_lo, ax * cx + ay * cy);
+      }
+      const double lx = leg.x - sp.origin.x, ly = leg.y - sp.origin.y;
+      const double leg_across = -ay * lx + ax * ly, leg_along = ax * lx + ay * ly;
+      if (leg_across < across_lo || leg_across > across_hi || leg_along < along_lo) {
+        char band[240];
+        std::snprintf(band, sizeof band,
+                      "the sheet spans %.3f .. %.3f m across its drift at %.1f deg and starts %.3f m along it, "
+                      "from its corner (%.3f, %.3f); the leg is %.3f m across and %.3f m along",
+                      across_lo, across_hi, d.drive.direction_deg, along_lo, sp.origin.x, sp.origin.y, leg_across,
+                      leg_along);
         throw SceneError(where(lt, file) + ": legs[" + std::to_string(i) + "] (" + leg.name + ") at (" +
-                         std::to_string(leg.x) + ", " + std::to_string(leg.y) +
-                         ") lies outside the ice's path (sheet spans y " + std::to_string(sp.origin.y) + " .. " +
-                         std::to_string(sp.origin.y + sp.width) +
-                         ", drifting in +x from x = " + std::to_string(sp.origin.x) + ")");
+                         std::to_string(leg.x) + ", " + std::to_string(leg.y) + ") lies outside the ice's path (" +
+                         band + ")");
+      }
       for (const auto& other : d.structure.legs)
         if (other.name == leg.name)
           throw SceneError(where(lt, file) + ": key 'legs[" + std::to_string(i) + "].name': '" + leg.name +

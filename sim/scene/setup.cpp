@@ -60,15 +60,18 @@ static void check_host_memory(const SheetSpec& spec) {
   }
 }
 
-// A leg the ice cannot meet in this run: above or below the ice, or further downstream than the
-// ice drifts in the scene's duration. Returns the warning ("" when the ice can reach it).
+// A leg the ice cannot meet in this run: above or below the ice, or further downstream (along
+// the drift, drive.direction_deg) than the ice drifts in the scene's duration. Returns the
+// warning ("" when the ice can reach it).
 static std::string unreachable_leg(const SceneDesc& d, const LegSpec& leg, const Structure& st, double draft) {
+  const double drift = d.drive.direction_deg * M_PI / 180.0, ax = std::cos(drift), ay = std::sin(drift);
+  const auto along = [&](const physics::Vec3& p) { return ax * p.x + ay * p.y; };
   double zlo = 1e300, zhi = -1e300, xlo = 1e300, rmax = 0;
   for (const auto& m : st.members) {
     if (st.legs[m.leg].name != leg.name) continue;
     zlo = std::min({zlo, m.a.z - m.r0, m.b.z - m.r1});
     zhi = std::max({zhi, m.a.z + m.r0, m.b.z + m.r1});
-    xlo = std::min({xlo, m.a.x - m.r0, m.b.x - m.r1});
+    xlo = std::min({xlo, along(m.a) - m.r0, along(m.b) - m.r1});
     rmax = std::max({rmax, m.r0, m.r1});
   }
   const double ice_lo = d.water.level - draft - 0.5 * d.sheet.spec.thickness;
@@ -86,12 +89,20 @@ static std::string unreachable_leg(const SceneDesc& d, const LegSpec& leg, const
     if (e.set_drive) speed = std::max(speed, e.drive_speed);
     if (e.set_current && d.water.enabled) speed = std::max(speed, physics::norm(e.current));
   }
-  const double front = d.sheet.spec.origin.x + d.sheet.spec.length + speed * d.time.duration;
+  // The sheet's downstream-most corner (turned by sheet.orientation_deg about its origin).
+  const auto& sp = d.sheet.spec;
+  const double turn = sp.orientation_deg * M_PI / 180.0;
+  double sheet_front = -1e300;
+  for (const double u : {0.0, sp.length})
+    for (const double v : {0.0, sp.width})
+      sheet_front = std::max(sheet_front, along(sp.origin + physics::Vec3{u * std::cos(turn) - v * std::sin(turn),
+                                                                          u * std::sin(turn) + v * std::cos(turn), 0}));
+  const double front = sheet_front + speed * d.time.duration;
   if (xlo > front + rmax) {
     std::snprintf(b, sizeof b,
-                  "leg '%s' starts at x = %.4g m; the ice front reaches at most x = %.4g m in %.4g s: no load will act "
-                  "on it",
-                  leg.name.c_str(), xlo, front, d.time.duration);
+                  "leg '%s' starts at x = %.4g m along the drift (%.4g deg); the ice front reaches at most x = %.4g m "
+                  "in %.4g s: no load will act on it",
+                  leg.name.c_str(), xlo, d.drive.direction_deg, front, d.time.duration);
     return b;
   }
   return "";

@@ -3,7 +3,8 @@
 # `icedem run` with exit code 2, a message naming the file and the key (the `# expect:` line),
 # and no run folder written; so is every bad command line below (paths that are no scene
 # file, NaN by --set, --set extends, bad numbers, wrong indices, an unwritable --out). A leg
-# the ice can never reach is run, and warned of in log.txt and summary.json.
+# the ice can never reach is run, and warned of in log.txt and summary.json; a leg on the
+# path of a turned drift is accepted.
 set -u
 icedem=$1
 dir=$2
@@ -66,6 +67,12 @@ CASES
   --set output.snapshot_interval=0 >/dev/null 2>&1 || { echo "FAIL: the far-leg run failed"; fail=1; }
 grep -q "warning: leg 'cylinder' starts at x = .*no load will act on it" "$tmp/far/log.txt" 2>/dev/null &&
   grep -q '"warnings"' "$tmp/far/summary.json" 2>/dev/null || { echo "FAIL: an unreachable leg is not warned of"; fail=1; }
+# The ice's path turns with the drift: the tiny sheet (4 m x 3 m from its corner (0, -1.5))
+# drifting at 30 degrees meets a leg 4.55 m along that drift and 1.5 m across it, at
+# (3.190, 2.074), which a path along +x (y -1.5 .. 1.5) would refuse
+# (bad_scenes/leg_outside_turned_path.toml is the converse).
+"$icedem" validate "$scene" --set drive.direction_deg=30 --set legs.0.x=3.190 --set legs.0.y=2.074 >/dev/null 2>&1 ||
+  { echo "FAIL: a leg on the path of a drift at 30 degrees is refused"; fail=1; }
 [ "$count" -ge 40 ] || { echo "FAIL: only $count bad inputs"; fail=1; }
 echo "bad inputs refused: $count (fail=$fail)"
 exit $fail
