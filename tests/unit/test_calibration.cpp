@@ -136,6 +136,54 @@ TEST(Calibration, EveryScenesFactorsAreItsStoredCalibration) {
   EXPECT_GE(checked, 6);
 }
 
+// The stored single-leg studies (docs/validation.md) link each thickness and flexural strength
+// to its factors: every case's factors are those of the stored calibration at its value (the
+// scene's own at the scene's value), so no case ran on factors calibrated for another ice.
+TEST(Calibration, EveryStudyCaseTakesTheFactorsCalibratedForItsValue) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(ICEDEM_SOURCE_DIR) / "docs/validation";
+  const auto read = [](const fs::path& p) {
+    std::ifstream f(p);
+    return nlohmann::json::parse(f);
+  };
+  struct Study {
+    const char* file;
+    const char* key;
+    const char* json_key;  // the calibration JSON's field for the varied value
+  };
+  int checked = 0;
+  for (const Study& st :
+       {Study{"quickstart-study-thickness-3x6s-cpu.study.json", "sheet.thickness", "thickness_m"},
+        Study{"quickstart-study-strength-3x6s-cpu.study.json", "ice.flexural_strength", "flexural_strength_pa"}}) {
+    SCOPED_TRACE(st.file);
+    const nlohmann::json study = read(dir / st.file);
+    for (const auto& c : study.at("cases")) {
+      const double value = c.at("values").at(st.key).get<double>();
+      // The calibration whose varied value is this case's.
+      nlohmann::json match;
+      for (const auto& e : fs::directory_iterator(dir)) {
+        const std::string n = e.path().filename().string();
+        if (n.rfind("calibration-quickstart", 0) != 0) continue;
+        const nlohmann::json cal = read(e.path());
+        const double v = std::string(st.json_key) == "thickness_m" ? cal.at("thickness_m").get<double>()
+                                                                   : cal.at("targets").at(st.json_key).get<double>();
+        const bool other_same = std::string(st.json_key) == "thickness_m"
+                                    ? cal.at("targets").at("flexural_strength_pa").get<double>() == 0.85e6
+                                    : cal.at("thickness_m").get<double>() == 0.5;
+        if (v == value && other_same) match = cal;
+      }
+      ASSERT_FALSE(match.is_null()) << "no stored calibration-quickstart*.json at " << st.key << " = " << value;
+      ASSERT_TRUE(match.at("converged").get<bool>());
+      for (const char* f : {"tensile_factor", "shear_factor", "compressive_factor"})
+        EXPECT_NEAR(c.at("values").at(std::string("ice.") + f).get<double>(), match.at("factors").at(f).get<double>(),
+                    5e-5)
+            << st.key << " = " << value << ": " << f;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 6);
+}
+
 TEST(KeelShear, ServoHoldsTheNormalStressAndFreezeBondsAddStrength) {
   const IceMaterial m = ridge_small_ice();
   RidgeSpec r;
