@@ -352,6 +352,32 @@ LegSpec read_leg(const toml::table* lt, const std::string& path, const std::stri
 
 }  // namespace
 
+// Why a leg stands outside the ice's path for a drift at `direction_deg` ("" when inside): the
+// path is the band the sheet sweeps as it drifts (its corners, turned by the sheet's
+// orientation about its origin, projected across the drift), downstream of its upstream-most
+// corner.
+static std::string outside_path(const SheetSpec& sp, const LegSpec& leg, double direction_deg) {
+  const double drift = direction_deg * M_PI / 180.0, turn = sp.orientation_deg * M_PI / 180.0;
+  const double ax = std::cos(drift), ay = std::sin(drift);  // along the drift; across: (-ay, ax)
+  double across_lo = 1e300, across_hi = -1e300, along_lo = 1e300;
+  const std::pair<double, double> corners[] = {{0.0, 0.0}, {sp.length, 0.0}, {0.0, sp.width}, {sp.length, sp.width}};
+  for (const auto& [u, v] : corners) {
+    const double cx = u * std::cos(turn) - v * std::sin(turn), cy = u * std::sin(turn) + v * std::cos(turn);
+    across_lo = std::min(across_lo, -ay * cx + ax * cy);
+    across_hi = std::max(across_hi, -ay * cx + ax * cy);
+    along_lo = std::min(along_lo, ax * cx + ay * cy);
+  }
+  const double lx = leg.x - sp.origin.x, ly = leg.y - sp.origin.y;
+  const double leg_across = -ay * lx + ax * ly, leg_along = ax * lx + ay * ly;
+  if (leg_across >= across_lo && leg_across <= across_hi && leg_along >= along_lo) return "";
+  char band[240];
+  std::snprintf(band, sizeof band,
+                "the sheet spans %.3f .. %.3f m across its drift at %.1f deg and starts %.3f m along it, from its "
+                "corner (%.3f, %.3f); the leg is %.3f m across and %.3f m along",
+                across_lo, across_hi, direction_deg, along_lo, sp.origin.x, sp.origin.y, leg_across, leg_along);
+  return band;
+}
+
 SceneDesc load_scene(const std::string& path, const std::vector<std::string>& overrides) {
   toml::table t = parse_file(fs::path(path), 0);
   for (const auto& o : overrides) apply_override(t, o);
@@ -551,6 +577,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
         "search_margin", 0.5, [](double v) { return v >= 0 && v <= 100; }, "in [0, 100] m");
     s.finish();
   }
+  std::vector<const toml::table*> leg_tables;  // for the path check, once the timeline is read
   if (const toml::node* legs = top.node("legs")) {
     const toml::array* a = legs->as_array();
     if (!a) top.fail(legs, "legs", "expected an array of tables ([[legs]])");
@@ -558,33 +585,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
       const toml::table* lt = (*a)[i].as_table();
       if (!lt) top.fail(&(*a)[i], "legs", "every entry must be a table");
       const LegSpec leg = read_leg(lt, "legs[" + std::to_string(i) + "]", file, static_cast<int>(i));
-      // The leg must stand in the ice's path: within the band the sheet sweeps as it drifts
-      // (its corners projected across the drift), downstream of its upstream-most corner.
-      const auto& sp = d.sheet.spec;
-      const double drift = d.drive.direction_deg * M_PI / 180.0, turn = sp.orientation_deg * M_PI / 180.0;
-      const double ax = std::cos(drift), ay = std::sin(drift);  // along the drift; across: (-ay, ax)
-      double across_lo = 1e300, across_hi = -1e300, along_lo = 1e300;
-      const std::pair<double, double> corners[] = {
-          {0.0, 0.0}, {sp.length, 0.0}, {0.0, sp.width}, {sp.length, sp.width}};
-      for (const auto& [u, v] : corners) {
-        const double cx = u * std::cos(turn) - v * std::sin(turn), cy = u * std::sin(turn) + v * std::cos(turn);
-        across_lo = std::min(across_lo, -ay * cx + ax * cy);
-        across_hi = std::max(across_hi, -ay * cx + ax * cy);
-        along_lo = std::min(along_lo, ax * cx + ay * cy);
-      }
-      const double lx = leg.x - sp.origin.x, ly = leg.y - sp.origin.y;
-      const double leg_across = -ay * lx + ax * ly, leg_along = ax * lx + ay * ly;
-      if (leg_across < across_lo || leg_across > across_hi || leg_along < along_lo) {
-        char band[240];
-        std::snprintf(band, sizeof band,
-                      "the sheet spans %.3f .. %.3f m across its drift at %.1f deg and starts %.3f m along it, "
-                      "from its corner (%.3f, %.3f); the leg is %.3f m across and %.3f m along",
-                      across_lo, across_hi, d.drive.direction_deg, along_lo, sp.origin.x, sp.origin.y, leg_across,
-                      leg_along);
-        throw SceneError(where(lt, file) + ": legs[" + std::to_string(i) + "] (" + leg.name + ") at (" +
-                         std::to_string(leg.x) + ", " + std::to_string(leg.y) + ") lies outside the ice's path (" +
-                         band + ")");
-      }
+      leg_tables.push_back(lt);
       for (const auto& other : d.structure.legs)
         if (other.name == leg.name)
           throw SceneError(where(lt, file) + ": key 'legs[" + std::to_string(i) + "].name': '" + leg.name +
@@ -615,6 +616,18 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
       s.finish();
       d.timeline.push_back(e);
     }
+  }
+  // Every leg must stand in the ice's path at one of the scene's drift directions at least
+  // (the drive's, or one a timeline event turns it to).
+  for (std::size_t i = 0; i < leg_tables.size(); ++i) {
+    const LegSpec& leg = d.structure.legs[i];
+    std::string why = outside_path(d.sheet.spec, leg, d.drive.direction_deg);
+    for (const auto& e : d.timeline)
+      if (!why.empty() && e.set_drive && outside_path(d.sheet.spec, leg, e.drive_direction_deg).empty()) why.clear();
+    if (!why.empty())
+      throw SceneError(where(leg_tables[i], file) + ": legs[" + std::to_string(i) + "] (" + leg.name + ") at (" +
+                       std::to_string(leg.x) + ", " + std::to_string(leg.y) + ") lies outside the ice's path (" + why +
+                       ")");
   }
   {
     Section s(top.sub("time"), "time", file);

@@ -73,6 +73,23 @@ grep -q "warning: leg 'cylinder' starts at x = .*no load will act on it" "$tmp/f
 # (bad_scenes/leg_outside_turned_path.toml is the converse).
 "$icedem" validate "$scene" --set drive.direction_deg=30 --set legs.0.x=3.190 --set legs.0.y=2.074 >/dev/null 2>&1 ||
   { echo "FAIL: a leg on the path of a drift at 30 degrees is refused"; fail=1; }
+# A drift that a timeline event turns onto the leg: the leg stands in the path of one of the
+# scene's drift directions, so the scene is accepted (the tiny leg at (4.6, 0) lies outside
+# the path at 90 degrees and inside it at 0).
+cat >"$tmp/turning.toml" <<EOT
+extends = "$(realpath "$scene")"
+[drive]
+direction_deg = 90.0
+[sheet]
+orientation_deg = 0.0
+[[timeline]]
+time = 0.2
+drive_direction_deg = 0.0
+EOT
+"$icedem" validate "$tmp/turning.toml" >/dev/null 2>&1 ||
+  { echo "FAIL: a leg that a timeline's turn of the drift reaches is refused"; fail=1; }
+"$icedem" validate "$scene" --set drive.direction_deg=90 --set sheet.orientation_deg=0 >/dev/null 2>&1 &&
+  { echo "FAIL: the same leg without the turn is accepted"; fail=1; }
 [ "$count" -ge 40 ] || { echo "FAIL: only $count bad inputs"; fail=1; }
 echo "bad inputs refused: $count (fail=$fail)"
 exit $fail
