@@ -116,6 +116,12 @@ SheetFrame sheet_frame(const SheetSpec& spec) {
   return {{std::cos(a), std::sin(a), 0.0}, {-std::sin(a), std::cos(a), 0.0}};
 }
 
+std::array<physics::Vec3, 4> sheet_corners(const SheetSpec& spec) {
+  const SheetFrame f = sheet_frame(spec);
+  const physics::Vec3 l = spec.length * f.along, w = spec.width * f.across;
+  return {spec.origin, spec.origin + l, spec.origin + w, spec.origin + l + w};
+}
+
 physics::Vec3 SheetFrame::to_local(const SheetSpec& spec, physics::Vec3 x) const {
   const physics::Vec3 d = x - spec.origin;
   return {physics::dot(d, along), physics::dot(d, across), d.z};

@@ -1,5 +1,7 @@
 #pragma once
 // Level-ice sheet as hexagonally close-packed equal spheres, every touching pair bonded.
+#include <array>
+
 #include "sim/core/host_state.h"
 
 namespace icedem {
@@ -27,6 +29,8 @@ struct SheetFrame {
   physics::Vec3 to_local(const SheetSpec& spec, physics::Vec3 x) const;  // (along, across, z) from the origin
 };
 SheetFrame sheet_frame(const SheetSpec& spec);
+// The sheet's four plan corners in the scene (its origin, then along, across, both; z of the origin).
+std::array<physics::Vec3, 4> sheet_corners(const SheetSpec& spec);
 
 // Marks the sheet's boundary bands after build_sheet (first = first particle of the sheet).
 struct SheetBoundaries {

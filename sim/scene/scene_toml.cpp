@@ -11,7 +11,6 @@
 #include <map>
 #include <set>
 #include <sstream>
-#include <utility>
 
 #include "sim/io/run_folder.h"
 
@@ -357,18 +356,16 @@ LegSpec read_leg(const toml::table* lt, const std::string& path, const std::stri
 // orientation about its origin, projected across the drift), downstream of its upstream-most
 // corner.
 static std::string outside_path(const SheetSpec& sp, const LegSpec& leg, double direction_deg) {
-  const double drift = direction_deg * M_PI / 180.0, turn = sp.orientation_deg * M_PI / 180.0;
-  const double ax = std::cos(drift), ay = std::sin(drift);  // along the drift; across: (-ay, ax)
+  const double drift = direction_deg * M_PI / 180.0;
+  const physics::Vec3 along{std::cos(drift), std::sin(drift), 0}, across{-along.y, along.x, 0};
   double across_lo = 1e300, across_hi = -1e300, along_lo = 1e300;
-  const std::pair<double, double> corners[] = {{0.0, 0.0}, {sp.length, 0.0}, {0.0, sp.width}, {sp.length, sp.width}};
-  for (const auto& [u, v] : corners) {
-    const double cx = u * std::cos(turn) - v * std::sin(turn), cy = u * std::sin(turn) + v * std::cos(turn);
-    across_lo = std::min(across_lo, -ay * cx + ax * cy);
-    across_hi = std::max(across_hi, -ay * cx + ax * cy);
-    along_lo = std::min(along_lo, ax * cx + ay * cy);
+  for (const physics::Vec3& c : sheet_corners(sp)) {
+    across_lo = std::min(across_lo, physics::dot(c - sp.origin, across));
+    across_hi = std::max(across_hi, physics::dot(c - sp.origin, across));
+    along_lo = std::min(along_lo, physics::dot(c - sp.origin, along));
   }
-  const double lx = leg.x - sp.origin.x, ly = leg.y - sp.origin.y;
-  const double leg_across = -ay * lx + ax * ly, leg_along = ax * lx + ay * ly;
+  const physics::Vec3 at{leg.x - sp.origin.x, leg.y - sp.origin.y, 0};
+  const double leg_across = physics::dot(at, across), leg_along = physics::dot(at, along);
   if (leg_across >= across_lo && leg_across <= across_hi && leg_along >= along_lo) return "";
   char band[240];
   std::snprintf(band, sizeof band,

@@ -89,14 +89,8 @@ static std::string unreachable_leg(const SceneDesc& d, const LegSpec& leg, const
     if (e.set_drive) speed = std::max(speed, e.drive_speed);
     if (e.set_current && d.water.enabled) speed = std::max(speed, physics::norm(e.current));
   }
-  // The sheet's downstream-most corner (turned by sheet.orientation_deg about its origin).
-  const auto& sp = d.sheet.spec;
-  const double turn = sp.orientation_deg * M_PI / 180.0;
-  double sheet_front = -1e300;
-  for (const double u : {0.0, sp.length})
-    for (const double v : {0.0, sp.width})
-      sheet_front = std::max(sheet_front, along(sp.origin + physics::Vec3{u * std::cos(turn) - v * std::sin(turn),
-                                                                          u * std::sin(turn) + v * std::cos(turn), 0}));
+  double sheet_front = -1e300;  // the sheet's downstream-most corner
+  for (const physics::Vec3& c : sheet_corners(d.sheet.spec)) sheet_front = std::max(sheet_front, along(c));
   const double front = sheet_front + speed * d.time.duration;
   if (xlo > front + rmax) {
     std::snprintf(b, sizeof b,
