@@ -161,21 +161,28 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
           "bonds\n",
           n + 1, static_cast<unsigned long long>(rs.seed), k.box_length, k.box_width, k.box_height, k.particles,
           k.blocks, k.porosity, k.freeze_bonds);
-      std::printf("%14s %14s %16s %14s %18s %22s %14s\n", "sigma_n kPa", "tau_peak kPa", "travel at peak m",
-                  "dilation m", "consolidation m", "porosity consolidated", "settled bonds");
+      std::printf("%14s %14s %16s %14s %18s %22s %14s %12s %14s\n", "sigma_n kPa", "tau_peak kPa", "travel at peak m",
+                  "dilation m", "consolidation m", "porosity consolidated", "settled bonds", "plane bonds",
+                  "plane c kPa");
       nlohmann::json pts = nlohmann::json::array();
       for (const ShearPoint& q : k.points) {
-        std::printf("%14.3f %14.3f %16.4f %14.4f %18.4f %22.3f %14d\n", q.normal_stress / 1e3, q.peak_shear / 1e3,
-                    q.travel_at_peak, q.dilation, q.consolidation, q.porosity_consolidated, q.settled_freeze_bonds);
+        std::printf("%14.3f %14.3f %16.4f %14.4f %18.4f %22.3f %14d %12d %14.3f\n", q.normal_stress / 1e3,
+                    q.peak_shear / 1e3, q.travel_at_peak, q.dilation, q.consolidation, q.porosity_consolidated,
+                    q.settled_freeze_bonds, q.plane_freeze_bonds, q.plane_bond_cohesion / 1e3);
         pts.push_back({{"normal_stress_pa", q.normal_stress},
                        {"peak_shear_pa", q.peak_shear},
                        {"travel_at_peak_m", q.travel_at_peak},
                        {"dilation_m", q.dilation},
                        {"consolidation_m", q.consolidation},
                        {"porosity_consolidated", q.porosity_consolidated},
-                       {"settled_freeze_bonds", q.settled_freeze_bonds}});
+                       {"settled_freeze_bonds", q.settled_freeze_bonds},
+                       {"plane_freeze_bonds", q.plane_freeze_bonds},
+                       {"plane_bond_cohesion_pa", q.plane_bond_cohesion}});
       }
       std::printf("  fit: c = %.3g kPa, phi = %.1f deg\n", k.cohesion / 1e3, k.friction_angle_deg);
+      if (k.plane_bond_cohesion > 0)
+        std::printf("  freeze bonds across the plane: c = %.3g kPa if all broke at once in shear (fit / bonds %.2f)\n",
+                    k.plane_bond_cohesion / 1e3, k.cohesion / k.plane_bond_cohesion);
       nlohmann::json trip = nlohmann::json::array();
       if (round_trip) {
         // The same specimen compressed in plane strain: a second test of another path, read
@@ -240,6 +247,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
                                 {"freeze_bonds", k.freeze_bonds},
                                 {"points", pts},
                                 {"cohesion_pa", k.cohesion},
+                                {"plane_bond_cohesion_pa", k.plane_bond_cohesion},
                                 {"friction_angle_deg", k.friction_angle_deg},
                                 {"plane_strain_compression", trip}});
       runs.push_back(k);
@@ -290,6 +298,12 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
       specimens, specimens == 1 ? "" : "s", c[0] / 1e3, c[1] / 1e3, c[2] / 1e3, c_target / 1e3,
       c_ok ? "within 20% or 2 kPa" : "outside 20% or 2 kPa", phi[0], phi[1], phi[2], phi_target,
       phi_ok ? "within 3 deg" : "outside 3 deg");
+  const auto plane = spread([](const KeelStrength& k) { return k.plane_bond_cohesion; });
+  if (plane[0] > 0)
+    std::printf(
+        "freeze bonds across the plane over %d specimen%s: c = %.3g kPa if all broke at once in shear (std %.2g, 95%% "
+        "interval +-%.2g); the fit's c is %.2f of it\n",
+        specimens, specimens == 1 ? "" : "s", plane[0] / 1e3, plane[1] / 1e3, plane[2] / 1e3, c[0] / plane[0]);
   nlohmann::json trials = nlohmann::json::array();
   if (solve_share) {
     for (const ShareTrial& q : solve.trials)
@@ -324,6 +338,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
                            {"specimens", specimens_json},
                            {"cohesion_pa", {{"mean", c[0]}, {"std", c[1]}, {"ci95_half", c[2]}}},
                            {"friction_angle_deg", {{"mean", phi[0]}, {"std", phi[1]}, {"ci95_half", phi[2]}}},
+                           {"plane_bond_cohesion_pa", {{"mean", plane[0]}, {"std", plane[1]}, {"ci95_half", plane[2]}}},
                            {"targets", {{"keel_cohesion_pa", c_target}, {"keel_friction_angle_deg", phi_target}}},
                            {"within_tolerance", c_ok && phi_ok}};
     io::write_file_atomic(json, j.dump(2) + "\n");

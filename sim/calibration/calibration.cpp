@@ -458,7 +458,8 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
     // Consolidation: the platen presses the rubble under the normal load until it has stopped
     // (its mean speed over 0.05 s below 2% of the shear speed), at most kConsolidationTime.
     HostState settled = s;
-    int settled_bonds = 0;
+    int settled_bonds = 0, plane_bonds = 0;
+    double plane_cohesion = 0;
     double z_platen = zt;
     {
       auto stp = lab_stepper(backend, s, p, box(zt, false));
@@ -476,6 +477,11 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
       }
       stp->download(settled);
       settled_bonds = freeze_after_consolidation(specimen, D, settled);
+      // The cohesion the freeze bonds across the halves' plane could carry: each breaks in
+      // shear at strength tau A_b (bond_law_holding's shear mode ratio reaching 1).
+      const PlaneBonds across = freeze_bonds_across(settled, specimen.body, z_mid);
+      plane_bonds = across.count;
+      plane_cohesion = across.strength * p.bond.tau * p.bond.area / (out.box_length * out.box_width);
       // The platen again just above the rubble's top (no overlap at the start).
       double top = -1e300;
       for (const auto& x : settled.x) top = std::max(top, x.z);
@@ -487,6 +493,8 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
     const long long steps = static_cast<long long>((travel + approach) / (setup.speed * dt)) + 1;
     ShearPoint pt;
     pt.settled_freeze_bonds = settled_bonds;
+    pt.plane_freeze_bonds = plane_bonds;
+    pt.plane_bond_cohesion = plane_cohesion;
     pt.consolidation = zt - z_platen;
     // The rubble's mass stays; its height shrinks by the consolidation.
     pt.porosity_consolidated = 1.0 - (1.0 - out.porosity) * out.box_height / (out.box_height - pt.consolidation);
@@ -525,6 +533,23 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
   const Line line = least_squares_line(xy);
   out.cohesion = line.intercept;
   out.friction_angle_deg = std::atan(line.slope) * 180.0 / M_PI;
+  for (const ShearPoint& q : out.points) out.plane_bond_cohesion += q.plane_bond_cohesion;
+  out.plane_bond_cohesion /= static_cast<double>(out.points.size());
+  return out;
+}
+
+PlaneBonds freeze_bonds_across(const HostState& s, const std::vector<long long>& body, double z_plane) {
+  if (body.size() != s.size()) throw std::invalid_argument("freeze_bonds_across: one body per particle");
+  PlaneBonds out;
+  for (std::size_t k = 0; k < s.bonds.size(); ++k) {
+    const BondPair& b = s.bonds[k];
+    if (s.bond_state[k].status == physics::kBondBroken) continue;
+    if (body[static_cast<std::size_t>(b.i)] == body[static_cast<std::size_t>(b.j)]) continue;  // inside a block
+    const double zi = s.x[static_cast<std::size_t>(b.i)].z, zj = s.x[static_cast<std::size_t>(b.j)].z;
+    if ((zi < z_plane) == (zj < z_plane)) continue;
+    ++out.count;
+    out.strength += b.strength;
+  }
   return out;
 }
 

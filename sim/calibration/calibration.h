@@ -91,7 +91,20 @@ struct ShearPoint {
   double consolidation = 0;          // m: how far the platen pressed the rubble down before shearing
   double porosity_consolidated = 0;  // the rubble's porosity at the consolidated height
   int settled_freeze_bonds = 0;      // freeze bonds made after the consolidation (ridge.freeze = "settled")
+  // The estimate of c that shears nothing (docs/calibration.md, "The freeze bonds across the
+  // plane"): the freeze bonds that hold across the halves' plane when the shear starts, each
+  // at its shear strength share tau A_b, over the plane's area.
+  int plane_freeze_bonds = 0;
+  double plane_bond_cohesion = 0;  // Pa
 };
+
+// Freeze bonds (bonds joining two bodies) that hold and cross the plane z = z_plane: their
+// count and the sum of their strengths (their shares of the ice's). `body`: each particle's.
+struct PlaneBonds {
+  int count = 0;
+  double strength = 0;
+};
+PlaneBonds freeze_bonds_across(const HostState& s, const std::vector<long long>& body, double z_plane);
 
 struct ShearBoxSetup {
   int blocks_long = 8, blocks_wide = 4, blocks_high = 4;  // the box, in block sizes
@@ -104,8 +117,9 @@ struct ShearBoxSetup {
 
 struct KeelStrength {
   std::vector<ShearPoint> points;
-  double cohesion = 0;            // Pa, the fit's intercept
-  double friction_angle_deg = 0;  // the fit's slope, atan
+  double cohesion = 0;             // Pa, the fit's intercept
+  double plane_bond_cohesion = 0;  // Pa, the tests' mean of ShearPoint::plane_bond_cohesion
+  double friction_angle_deg = 0;   // the fit's slope, atan
   int particles = 0, blocks = 0, freeze_bonds = 0;
   double porosity = 0;                                   // realised in the box
   double box_length = 0, box_width = 0, box_height = 0;  // m, inside the walls

@@ -285,7 +285,34 @@ TEST(KeelShear, RubbleFrozenWhereItSettledHoldsMoreFreezeBondsThanAsBuilt) {
   for (const ShearPoint& q : k.points) {
     EXPECT_GT(q.settled_freeze_bonds, as_built + as_built / 2) << "as built: " << as_built;
     EXPECT_GT(q.peak_shear, 0.0);
+    // Some of them join the two halves' rubble through the plane the box shears along.
+    EXPECT_GT(q.plane_freeze_bonds, 0);
+    EXPECT_LT(q.plane_freeze_bonds, q.settled_freeze_bonds);
+    EXPECT_GT(q.plane_bond_cohesion, 0.0);
   }
+}
+
+// The freeze bonds across the shear box's plane, the estimate of c that shears nothing: a
+// bond counts when it joins two bodies, holds, and has its ends on the two sides of the
+// plane; its strength share adds up.
+TEST(KeelShear, FreezeBondsAcrossThePlaneAreThoseJoiningTwoBlocksThroughIt) {
+  HostState s;
+  for (const physics::Vec3 x : {physics::Vec3{0, 0, -0.1}, {0, 0, 0.1}, {0.3, 0, -0.1}, {0.3, 0, 0.1}, {0.6, 0, -0.1}})
+    s.add_particle(x);
+  const std::vector<long long> body{0, 1, 0, 1, 2};
+  s.add_bond(0, 1, 0.2);   // blocks 0 and 1 through the plane: counts
+  s.add_bond(2, 3, 0.2);   // the same, broken: does not
+  s.add_bond(0, 2, 0.3);   // inside block 0: does not
+  s.add_bond(1, 2, 0.36);  // blocks 1 and 0 through the plane: counts
+  s.add_bond(2, 4, 0.3);   // blocks 0 and 2, both below: does not
+  s.bonds[0].strength = 0.2f;
+  s.bonds[3].strength = 0.3f;
+  s.bond_state[1].status = physics::kBondBroken;
+  const PlaneBonds p = freeze_bonds_across(s, body, 0.0);
+  EXPECT_EQ(p.count, 2);
+  EXPECT_NEAR(p.strength, 0.5, 1e-6);
+  EXPECT_EQ(freeze_bonds_across(s, body, 0.2).count, 0) << "no bond reaches above z = 0.1";
+  EXPECT_THROW(freeze_bonds_across(s, {0, 1}, 0.0), std::invalid_argument);
 }
 
 // The freeze share's solve: it finds the share of a target cohesion where c rises with the
