@@ -154,7 +154,10 @@ TEST(Calibration, EveryStudyCaseTakesTheFactorsCalibratedForItsValue) {
   int checked = 0;
   for (const Study& st :
        {Study{"quickstart-study-thickness-3x6s-cpu.study.json", "sheet.thickness", "thickness_m"},
-        Study{"quickstart-study-strength-3x6s-cpu.study.json", "ice.flexural_strength", "flexural_strength_pa"}}) {
+        Study{"quickstart-study-strength-3x6s-cpu.study.json", "ice.flexural_strength", "flexural_strength_pa"},
+        // truss-leg-small: the same ice and resolution, so the quickstart's calibrations.
+        Study{"truss-leg-small-study-thickness-3x6s-cpu.study.json", "sheet.thickness", "thickness_m"},
+        Study{"truss-leg-small-study-strength-3x6s-cpu.study.json", "ice.flexural_strength", "flexural_strength_pa"}}) {
     SCOPED_TRACE(st.file);
     const nlohmann::json study = read(dir / st.file);
     for (const auto& c : study.at("cases")) {
@@ -181,7 +184,7 @@ TEST(Calibration, EveryStudyCaseTakesTheFactorsCalibratedForItsValue) {
       ++checked;
     }
   }
-  EXPECT_EQ(checked, 6);
+  EXPECT_EQ(checked, 12);
 }
 
 TEST(KeelShear, ServoHoldsTheNormalStressAndFreezeBondsAddStrength) {
