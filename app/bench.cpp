@@ -116,6 +116,10 @@ std::string json_row(const Measured& m) {
 int run_bench(const BenchOptions& o) {
   // A run folder is checked before anything is timed, so that a bad one costs nothing.
   CheckpointedRun cr;
+  if (!o.skins.empty() && o.run.empty()) {
+    std::cerr << "icedem bench: --skin times the state of a run: give --run DIR\n";
+    return 2;
+  }
   if (!o.run.empty()) {
     const std::string why = load_checkpointed_run(o.run, cr);
     if (!why.empty()) {
@@ -192,6 +196,7 @@ int run_bench(const BenchOptions& o) {
                   static_cast<double>(cr.snap.steps) * cr.sim.params.step.dt);
     all.push_back(measure(label, b, cr.sim.state, cr.sim.params, cr.sim.options, o, bw(b)));
     print_row(all.back());
+    const std::size_t run_row = all.size() - 1;
     // The same state on a grid fitted to the initial sheet only, without the ice's drift: drifted
     // ice then piles into the clamped cells at the grid's edge.
     physics::SimParams initial_box = cr.sim.params;
@@ -208,6 +213,28 @@ int run_bench(const BenchOptions& o) {
           "throughput ratio %.3f\n",
           cr.sim.params.grid.nx, cr.sim.params.grid.ny, cr.sim.params.grid.nz, initial_box.grid.nx, initial_box.grid.ny,
           initial_box.grid.nz, swept / all.back().rate);
+    }
+    // The same state with other Verlet skins: a wider skin means fewer list rebuilds but more
+    // pairs in the list and larger search cells (the grid is refitted for each).
+    for (const double f : o.skins) {
+      scene::SceneDesc ds = cr.scene;
+      ds.numerics.skin_fraction = f;
+      physics::SimParams skinned = cr.sim.params;  // the run's parameters, with the skin and its grid
+      const physics::SimParams fitted = scene::build_simulation(ds).params;
+      skinned.step.skin = fitted.step.skin;
+      skinned.grid = fitted.grid;
+      char sl[96];
+      std::snprintf(sl, sizeof sl, "%s, skin %.3g D", label, f);
+      all.push_back(measure(sl, b, cr.sim.state, skinned, cr.sim.options, o, bw(b)));
+      print_row(all.back());
+      const Measured& m = all.back();
+      std::printf(
+          "skin %.3g D (%.4g m, %d x %d x %d cells): %lld rebuilds, %.2f list slots a particle; throughput against "
+          "the run's skin (%.3g D, %lld rebuilds) %.3f\n",
+          f, skinned.step.skin, skinned.grid.nx, skinned.grid.ny, skinned.grid.nz,
+          static_cast<long long>(m.lists.rebuilds), static_cast<double>(m.lists.list_slots) / m.particles,
+          cr.scene.numerics.skin_fraction, static_cast<long long>(all[run_row].lists.rebuilds),
+          m.rate / all[run_row].rate);
     }
   }
   for (const auto& [k, v] : bandwidth) std::printf("copy bandwidth (%s, measured): %.1f GB/s\n", k.c_str(), v / 1e9);

@@ -16,6 +16,7 @@ struct BenchOptions {
   int phase_steps = 20;
   int render_width = 0, render_height = 0;  // > 0: also time the frames of --scene at this size
   int render_frames = 20;
+  std::vector<double> skins;  // also time the --run state with these skin fractions (of the diameter)
 };
 
 int run_bench(const BenchOptions& o);

@@ -68,6 +68,10 @@ int main(int argc, char** argv) {
   b->add_option("--json", bench.json, "Write the results as JSON to this file");
   b->add_option("--scene", bench.scene, "Also time this scene's first steps with and without its legs");
   b->add_option("--run", bench.run, "Also time the state of this run folder's last checkpoint (later, broken ice)");
+  b->add_option("--skin", bench.skins,
+                "Also time the --run state with each of these Verlet skins (fractions of the diameter, in (0, 1])")
+      ->expected(1, -1)
+      ->check(CLI::Range(1e-6, 1.0));
   std::string render_size;
   b->add_option("--render", render_size,
                 "Also time the frames of --scene at WIDTHxHEIGHT: without and with antialiasing and depth cues");

@@ -296,7 +296,6 @@ class StepperCore final : public Stepper {
     check_pending_ = false;
     const kernels::StepStatus st = status_host_;
     if (st.error) raise(st, check_step_);
-    list_.note_slots_used(st.list_total);
     if (st.rebuild) {
       reset_status();
       list_.build(false, particles_.view(), particles_.bond_view(), status_.data());
@@ -339,9 +338,9 @@ class StepperCore final : public Stepper {
           << "; raise numerics.max_neighbors";
         break;
       case kernels::kErrorListSlots:
+        // Each build grows the list to its count before the fill: this would be an internal error.
         m << "the neighbour list build needed " << st.list_total << " slots, more than the " << list_.capacity()
-          << " held (the ice compacted faster than the list grows between two status checks); raise "
-             "numerics.max_neighbors or shorten numerics.dt";
+          << " held";
         break;
       default:
         m << "unknown device error code " << st.error;

@@ -307,6 +307,44 @@ TEST_P(BackendTest, NeighborListEqualsBruteForceLattice) {
   expect_list_matches(*st, s);
 }
 
+// A list that must more than double between two builds: a lattice with no pair inside the
+// cut-off is snapshotted, then resumed with its particles packed to 1.02 D (six neighbours
+// each, about three slots a particle against the one held). The next build must size the
+// list from its own count before filling it: the list equals the brute-force search and
+// the run goes on.
+TEST_P(BackendTest, NeighborListGrowsWhenTheIceCompactsBetweenBuilds) {
+  const double d = 0.25;
+  const int side = 16;
+  auto lattice = [&](double a) {
+    HostState s;
+    for (int i = 0; i < side; ++i)
+      for (int j = 0; j < side; ++j)
+        for (int k = 0; k < side; ++k) s.add_particle({a * i, a * j, a * k});
+    return s;
+  };
+  HostState sparse = lattice(2.0 * d);
+  const auto p = make_params(test_ice(), d, no_gravity(), lattice(1.02 * d));
+  ASSERT_LT(p.step.skin, d) << "the sparse lattice must hold no pair";
+  auto st = make(sparse, p);
+  st->step(1);
+  StepperSnapshot snap = st->snapshot();
+  ASSERT_TRUE(snap.l_p.empty()) << "the sparse lattice must hold no pair";
+  const std::size_t held = st->list_stats().list_capacity;
+  const HostState dense = lattice(1.02 * d);
+  snap.state.x = dense.x;  // x_ref stays at the sparse lattice: the first check asks for a build
+  StepperOptions o;
+  o.resume = &snap;
+  auto resumed = make_stepper(backend_, snap.state, p, o);
+  resumed->step(30);
+  const ListStats ls = resumed->list_stats();
+  ASSERT_GE(ls.rebuilds, 1);
+  EXPECT_GT(static_cast<std::size_t>(ls.list_slots), held) << "the list had to grow past what it held";
+  EXPECT_GE(ls.list_capacity, static_cast<std::size_t>(ls.list_slots));
+  HostState now = snap.state;
+  resumed->download(now);
+  expect_list_matches(*resumed, now);
+}
+
 // A NaN or blow-up stops the run with the step, the particle and a smaller time step.
 TEST_P(BackendTest, BlowUpStopsWithMessage) {
   HostState s;

@@ -31,6 +31,7 @@ class HostBuffer {
     std::copy(src.begin(), src.end(), v_.begin());
   }
   void download(std::vector<T>& dst) const { dst = v_; }
+  T read(std::size_t i) const { return v_.at(i); }
   void zero() { std::memset(static_cast<void*>(v_.data()), 0, v_.size() * sizeof(T)); }
   void fill_bytes(unsigned char b) { std::memset(static_cast<void*>(v_.data()), b, v_.size() * sizeof(T)); }
   T* data() { return v_.data(); }

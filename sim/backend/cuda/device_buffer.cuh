@@ -47,6 +47,13 @@ class DeviceBuffer {
     dst.resize(n_);
     if (n_) ICEDEM_CUDA_CHECK(cudaMemcpy(dst.data(), p_, n_ * sizeof(T), cudaMemcpyDeviceToHost));
   }
+  // One element, after the work queued before it (a wait for the device).
+  T read(std::size_t i) const {
+    if (i >= n_) throw std::out_of_range("DeviceBuffer::read past the end");
+    T v;
+    ICEDEM_CUDA_CHECK(cudaMemcpy(&v, p_ + i, sizeof(T), cudaMemcpyDeviceToHost));
+    return v;
+  }
   void zero() { fill_bytes(0); }
   void fill_bytes(unsigned char b) {
     if (n_) ICEDEM_CUDA_CHECK(cudaMemsetAsync(p_, b, n_ * sizeof(T)));

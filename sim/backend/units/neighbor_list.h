@@ -59,7 +59,9 @@ class NeighborList {
   // After a force pass: the springs it wrote are current.
   void swap_springs() { sp_cur_ ^= 1; }
 
-  // `first`: the build at set-up, which reads its slot count back to size the list.
+  // `first`: the build at set-up. Every build reads its slot count back after the prefix sum
+  // (one wait for the device a rebuild) and grows the list before the fill, so that no build
+  // writes past the slots held however fast the ice compacts between two builds.
   void build(bool first, kernels::ParticleView pv, const kernels::BondView& bv, kernels::StepStatus* status) {
     const int old = cur_;
     cur_ ^= 1;
@@ -71,18 +73,19 @@ class NeighborList {
     exec_.for_each(n_, kernels::CellRanges{key_sorted_.data(), nb, n_});
     exec_.for_each(n_, kernels::CountNeighbors{pv.x, nb, bv, p_.grid, cutoff * cutoff, status});
     exec_.inclusive_scan(n_jgi_.data(), s_jgi_[cur_].data() + 1, n_);
+    const std::size_t need = static_cast<std::size_t>(s_jgi_[cur_].read(n_));
+    list_total_ = static_cast<int>(need);
     if (first) {
-      std::vector<int> s;
-      s_jgi_[cur_].download(s);
-      reserve(std::max<std::size_t>(2 * static_cast<std::size_t>(s[n_]), n_));
-    } else if (grow_to_ > capacity_) {
-      // Growing: the old list and its springs must survive until the fill has read them.
+      reserve(std::max<std::size_t>(2 * need, n_));
+    } else if (need > capacity_) {
+      // Growing to twice the need: the old list and its springs must survive until the fill
+      // has read them.
       Buf<int> keep_l_n;
       Buf<physics::Vec3f> keep_spring;
       std::swap(keep_l_n, l_n_[old]);
       std::swap(keep_spring, spring_[sp_cur_]);
       l_n_[old].resize(0);
-      const std::size_t cap = grow_to_;
+      const std::size_t cap = 2 * need;
       capacity_ = cap;
       l_p_.resize(cap);
       l_n_[cur_].resize(cap);
@@ -95,13 +98,6 @@ class NeighborList {
     }
     l_n_[cur_].resize(std::max(l_n_[cur_].size(), capacity_));
     fill(old, l_n_[old].data(), spring_[sp_cur_].data(), cutoff, pv, bv, status);
-  }
-
-  // What the host learnt from a status check: the slots the last build used. The list keeps
-  // at least twice those, so that the next build (launched before the host sees its count) fits.
-  void note_slots_used(int total) {
-    list_total_ = total;
-    if (2 * static_cast<std::size_t>(total) > capacity_) grow_to_ = 4 * static_cast<std::size_t>(total);
   }
 
   // The used slots of the current list, for a snapshot.
@@ -191,8 +187,8 @@ class NeighborList {
   int n_;
   int cur_ = 0;     // list buffers (s_jgi_, l_n_) of the current neighbour list
   int sp_cur_ = 0;  // spring buffer holding the current contact histories
-  std::size_t capacity_ = 0, grow_to_ = 0;
-  int list_total_ = 0;  // slots used at the last build the host has seen
+  std::size_t capacity_ = 0;
+  int list_total_ = 0;  // slots used by the last build
   Buf<unsigned> key_, key_sorted_;
   Buf<int> id_, id_sorted_, cell_start_, cell_end_, n_jgi_, l_p_;
   Buf<int> s_jgi_[2], l_n_[2];
