@@ -42,7 +42,7 @@ Measured measure(const std::string& label, Backend b, const HostState& state, co
   auto st = make_stepper(b, state, params, opt);
   st->step(o.warmup);
   st->finish();
-  const long long rebuilds0 = st->list_stats().rebuilds;
+  const ListStats lists0 = st->list_stats();
   // Timed: the steps and a wait for the device, not the copy of the state back.
   const auto t0 = std::chrono::steady_clock::now();
   st->step(o.steps);
@@ -60,7 +60,9 @@ Measured measure(const std::string& label, Backend b, const HostState& state, co
   m.dt = params.step.dt;
   m.broken = probe.count_bonds(physics::kBondBroken);
   m.lists = st->list_stats();
-  m.lists.rebuilds -= rebuilds0;
+  m.lists.rebuilds -= lists0.rebuilds;
+  m.lists.timed_rebuilds -= lists0.timed_rebuilds;
+  m.lists.rebuild_ms -= lists0.rebuild_ms;
   m.lists.steps = o.steps;
   m.bytes =
       step_traffic(static_cast<double>(m.bonds) / m.particles, static_cast<double>(m.lists.list_slots) / m.particles);
@@ -76,6 +78,9 @@ void print_row(const Measured& m) {
               m.bytes_per_particle, m.bytes.total, moved / 1e9, 100.0 * moved / m.bandwidth);
 }
 
+// The share of the timed steps' wall time that went into their list builds, %.
+double build_wall_share(const Measured& m) { return m.wall > 0 ? 100.0 * 1e-3 * m.lists.rebuild_ms / m.wall : 0.0; }
+
 void print_phases(const Measured& m) {
   const PhaseTimes& p = m.phases;
   const double per_build = p.neighbor_build_ms;
@@ -84,10 +89,11 @@ void print_phases(const Measured& m) {
   std::printf(
       "  %s: ms per step %.4f = kick-drift %.4f + particle step %.4f [bonds %.4f, contacts %.4f, legs %.4f, "
       "water+rest %.4f] + load record %.4f + check/10 %.4f + list build %.3f x %lld/%lld steps = %.4f; render pack "
-      "%.4f ms a frame\n",
+      "%.4f ms a frame; the timed steps' own builds took %.3f ms each, %.1f%% of their wall\n",
       m.label.c_str(), step, p.kick_drift_ms, p.particle_step_ms, p.bonds_ms, p.contacts_ms, p.structure_ms,
       p.water_kick_ms, p.load_record_ms, p.check_ms / 10, per_build, static_cast<long long>(m.lists.rebuilds),
-      static_cast<long long>(m.lists.steps), build_share, p.render_pack_ms);
+      static_cast<long long>(m.lists.steps), build_share, p.render_pack_ms,
+      m.lists.timed_rebuilds > 0 ? m.lists.rebuild_ms / m.lists.timed_rebuilds : 0.0, build_wall_share(m));
 }
 
 std::string json_row(const Measured& m) {
@@ -97,7 +103,8 @@ std::string json_row(const Measured& m) {
     << "\", \"particles\": " << m.particles << ", \"bonds\": " << m.bonds << ", \"steps\": " << m.steps
     << ", \"wall_s\": " << m.wall << ", \"ms_per_step\": " << 1e3 * m.wall / m.steps
     << ", \"particle_steps_per_s\": " << m.rate << ", \"device_bytes_per_particle\": " << m.bytes_per_particle
-    << ", \"dt\": " << m.dt << ", \"rebuilds\": " << m.lists.rebuilds << ", \"list_slots\": " << m.lists.list_slots
+    << ", \"dt\": " << m.dt << ", \"rebuilds\": " << m.lists.rebuilds
+    << ", \"rebuild_ms_in_timed_steps\": " << m.lists.rebuild_ms << ", \"list_slots\": " << m.lists.list_slots
     << ", \"list_capacity\": " << m.lists.list_capacity << ", \"broken_bonds\": " << m.broken
     << ", \"bytes_per_particle_step\": {\"particles\": " << m.bytes.particles << ", \"bonds\": " << m.bytes.bonds
     << ", \"slots\": " << m.bytes.slots << ", \"total\": " << m.bytes.total
@@ -229,12 +236,12 @@ int run_bench(const BenchOptions& o) {
       print_row(all.back());
       const Measured& m = all.back();
       std::printf(
-          "skin %.3g D (%.4g m, %d x %d x %d cells): %lld rebuilds, %.2f list slots a particle; throughput against "
-          "the run's skin (%.3g D, %lld rebuilds) %.3f\n",
+          "skin %.3g D (%.4g m, %d x %d x %d cells): %lld rebuilds (%.1f%% of the wall), %.2f list slots a particle; "
+          "throughput against the run's skin (%.3g D, %lld rebuilds) %.3f\n",
           f, skinned.step.skin, skinned.grid.nx, skinned.grid.ny, skinned.grid.nz,
-          static_cast<long long>(m.lists.rebuilds), static_cast<double>(m.lists.list_slots) / m.particles,
-          cr.scene.numerics.skin_fraction, static_cast<long long>(all[run_row].lists.rebuilds),
-          m.rate / all[run_row].rate);
+          static_cast<long long>(m.lists.rebuilds), build_wall_share(m),
+          static_cast<double>(m.lists.list_slots) / m.particles, cr.scene.numerics.skin_fraction,
+          static_cast<long long>(all[run_row].lists.rebuilds), m.rate / all[run_row].rate);
     }
   }
   for (const auto& [k, v] : bandwidth) std::printf("copy bandwidth (%s, measured): %.1f GB/s\n", k.c_str(), v / 1e9);

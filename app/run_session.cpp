@@ -445,6 +445,14 @@ class RunSession {
     summary["list_builds"] = ls_list.rebuilds;
     summary["list_builds_per_simulated_s"] = st_->time() > 0 ? double(ls_list.rebuilds) / st_->time() : 0.0;
     summary["list_pairs_last_build"] = ls_list.list_slots;
+    // This command's builds and the time they took (device time on CUDA), against its wall time.
+    summary["list_builds_this_command"] = ls_list.timed_rebuilds;
+    summary["list_build_s"] = 1e-3 * ls_list.rebuild_ms;
+    summary["list_build_share_of_wall"] = wall > 0 ? 1e-3 * ls_list.rebuild_ms / wall : 0.0;
+    log_->line("list builds: ", ls_list.rebuilds, " over the run (",
+               st_->time() > 0 ? double(ls_list.rebuilds) / st_->time() : 0.0, " per simulated s); this command's ",
+               ls_list.timed_rebuilds, " took ", 1e-3 * ls_list.rebuild_ms, " s, ",
+               wall > 0 ? 100.0 * 1e-3 * ls_list.rebuild_ms / wall : 0.0, "% of its ", wall, " s wall");
     const io::LoadSummary ls = io::summarise(loads_->all(), d_.structure.legs, sample_dt);
     const std::string jam_line = add_load_summary(summary, d_, ls, jam_writer_ ? &jam_writer_->all() : nullptr,
                                                   jams_.interval, zone_, p_.particle.mass);

@@ -30,6 +30,8 @@ class SimulationError : public std::runtime_error {
 struct StepperCounters {
   std::int64_t steps = 0;
   std::int64_t rebuilds = 0;
+  std::int64_t timed_rebuilds = 0;  // the builds of this stepper's steps (not those before a resume)
+  double rebuild_ms = 0;            // their time (device time on CUDA), ms
 };
 
 // The loads on one leg over a load interval, every step of it counted on the device: force on
@@ -74,14 +76,15 @@ struct StepperSnapshot {
   physics::Vec3 anchor_shift{0, 0, 0};  // how far the far-field ice (the edge springs' anchors) has drifted, m
 };
 
-// Sizes of the pair data: bonds, neighbour-list slots used at the last build the host has
-// seen and allocated, list builds and steps so far. (The list itself, the unbonded pairs
-// (L_p, L_n) of Table 1, is in snapshot().)
+// Sizes of the pair data: bonds, neighbour-list slots used at the last build and allocated, list builds and steps so
+// far. (The list itself, the unbonded pairs (L_p, L_n) of Table 1, is in snapshot().)
 struct ListStats {
   int bonds = 0;
   int list_slots = 0;
   std::size_t list_capacity = 0;
   std::int64_t rebuilds = 0, steps = 0;
+  std::int64_t timed_rebuilds = 0;  // rebuilds during this stepper's steps, and their time
+  double rebuild_ms = 0;
 };
 
 // Wall time of the parts of one step, ms (Stepper::profile). The fused particle step is

@@ -84,7 +84,8 @@ class StepperCore final : public Stepper {
   std::string device_name() const override { return exec_.device_name(); }
   Backend backend() const override { return Exec::kBackend; }
   ListStats list_stats() const override {
-    return {particles_.bonds(), list_.slots_used(), list_.capacity(), counters_.rebuilds, counters_.steps};
+    return {particles_.bonds(), list_.slots_used(),       list_.capacity(),    counters_.rebuilds,
+            counters_.steps,    counters_.timed_rebuilds, counters_.rebuild_ms};
   }
   Extremes extremes() override {
     if (check_pending_) act_on_status();
@@ -298,8 +299,11 @@ class StepperCore final : public Stepper {
     if (st.error) raise(st, check_step_);
     if (st.rebuild) {
       reset_status();
-      list_.build(false, particles_.view(), particles_.bond_view(), status_.data());
+      // Timed (the build already waits for its count; this adds a wait at its end).
+      counters_.rebuild_ms +=
+          exec_.time_ms([&] { list_.build(false, particles_.view(), particles_.bond_view(), status_.data()); });
       ++counters_.rebuilds;
+      ++counters_.timed_rebuilds;
     }
   }
 

@@ -3,7 +3,8 @@
 # unit header and one row per sample, summary.json, log.txt, loads.png, well-formed VTK files
 # whose count matches the run, a .pvd listing each snapshot, the video, floes.csv (every
 # particle in the parent sheet or in one listed piece); the summary counts at
-# least one neighbour-list build (the one at set-up) and its pairs; an existing run folder is
+# least one neighbour-list build (the one at set-up) and its pairs, and times every build
+# after set-up (their time within the run's wall time); an existing run folder is
 # not overwritten without --force; a summary of a time window goes to its own file; a loads.csv
 # without the interval columns is refused (exit 2) with the missing column named.
 set -eu
@@ -22,6 +23,13 @@ samples=$(sed -n 's/.*"load_samples": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
 builds=$(sed -n 's/.*"list_builds": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
 pairs=$(sed -n 's/.*"list_pairs_last_build": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
 [ -n "$builds" ] && [ "$builds" -ge 1 ] && [ -n "$pairs" ] || { echo "FAIL: list builds '$builds', pairs '$pairs'"; exit 1; }
+timed=$(sed -n 's/.*"list_builds_this_command": \([0-9]*\).*/\1/p' "$tmp/a/summary.json")
+build_s=$(sed -n 's/.*"list_build_s": \([0-9.eE+-]*\).*/\1/p' "$tmp/a/summary.json")
+wall_s=$(sed -n 's/.*"wall_s": \([0-9.eE+-]*\).*/\1/p' "$tmp/a/summary.json")
+[ "$timed" = "$((builds - 1))" ] || { echo "FAIL: $timed builds timed of the $builds (the set-up build is not)"; exit 1; }
+awk -v b="$build_s" -v w="$wall_s" 'BEGIN { exit !(b >= 0 && b < w) }' ||
+  { echo "FAIL: list builds took $build_s s of a $wall_s s run"; exit 1; }
+grep -q "list builds: $builds over the run" "$tmp/a/log.txt" || { echo "FAIL: the log does not state the list builds"; exit 1; }
 snaps=$(ls "$tmp/a/vtk"/ice_*.vtp | wc -l)
 listed=$(grep -c '<DataSet .*part="0"' "$tmp/a/vtk/ice.pvd")
 legs=$(grep -c '<DataSet .*part="1" name="legs" file="legs.vtp"' "$tmp/a/vtk/ice.pvd")
