@@ -33,7 +33,7 @@ struct IceMaterial {
 struct NumericsSettings {
   double dt_safety = 0.2;      // dt = dt_safety sqrt(m / k_max)
   double dt = 0.0;             // 0: use the stable step
-  double skin_fraction = 0.1;  // Verlet skin / D
+  double skin_fraction = 0.3;  // Verlet skin / D (docs/performance.md, "List builds": 0.1 to 0.8 measured)
   double damp_lin = 0.0;       // 1/s
   double damp_rot = 0.0;       // 1/s
   int max_neighbors = 16;

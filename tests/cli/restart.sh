@@ -2,7 +2,7 @@
 # Claims:
 # - a CPU run interrupted by SIGINT writes a checkpoint, exits 130, and `--resume` finishes it
 #   with loads.csv, jam-free summary.json (less the fields of the command itself: wall_s,
-#   particle_steps_per_s, resumed_from_s), ice.pvd and every .vtp byte-identical to an
+#   particle_steps_per_s, resumed_from_s, its list builds and their time), ice.pvd and every .vtp byte-identical to an
 #   uninterrupted run; the summary names the scene file, not resolved.toml;
 # - a checkpoint interval does not move snapshots (the .pvd and .vtp files are the same with
 #   and without one);
@@ -17,9 +17,9 @@ scene=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-# summary.json less what belongs to one command (its wall time and rate, where it resumed).
+# summary.json less what belongs to one command (its wall time and rate, its list builds and their time, where it resumed).
 strip() { python3 -c 'import json,sys; j=json.load(open(sys.argv[1]))
-for k in ("wall_s","particle_steps_per_s","resumed_from_s"): j.pop(k,None)
+for k in ("wall_s","particle_steps_per_s","resumed_from_s","list_builds_this_command","list_build_s","list_build_share_of_wall"): j.pop(k,None)
 print(json.dumps(j,indent=1,sort_keys=True))' "$1"; }
 same_run() {  # same_run A B: the results of two run folders agree byte for byte
   cmp "$1/loads.csv" "$2/loads.csv" || fail "loads.csv of $1 and $2 differ"
