@@ -68,6 +68,7 @@ class StepperCore final : public Stepper {
   // The state at the end of the last step: the pending second half kick is applied to the
   // copy, as the next KickDrift will apply it on the device.
   void download(HostState& s) override {
+    gather_if_pending();
     particles_.download(s);
     if (!kick_pending_) return;
     const physics::Vec3 drive = drive_now();
@@ -136,6 +137,7 @@ class StepperCore final : public Stepper {
   StepperSnapshot snapshot() override {
     if (structures_.samples_pending()) throw std::logic_error("take the load samples before a snapshot");
     StepperSnapshot c;
+    gather_if_pending();  // the snapshot's forces are whole, and a resume gathers nothing
     particles_.save(c);
     list_.save(c);
     structures_.save(c);
@@ -174,7 +176,13 @@ class StepperCore final : public Stepper {
       }) / steps;
     };
     pt.kick_drift_ms = per_step([&] { kick_drift(); });
-    auto part = [&](int parts) { return per_step([&] { particle_step(p_.step.dt, false, parts); }); };
+    // The particle step with its gather, launched alone here (a run's KickDrift takes it).
+    auto part = [&](int parts) {
+      return per_step([&] {
+        particle_step(p_.step.dt, false, parts);
+        gather_if_pending();
+      });
+    };
     pt.particle_step_ms = part(kernels::kPartAll);
     pt.bonds_ms = pt.particle_step_ms - part(kernels::kPartAll & ~kernels::kPartBonds);
     pt.contacts_ms = pt.particle_step_ms - part(kernels::kPartAll & ~kernels::kPartContacts);
@@ -183,6 +191,7 @@ class StepperCore final : public Stepper {
     if (structures_.legs() > 0)
       pt.load_record_ms = per_step([&] {
                             particle_step(p_.step.dt, true, kernels::kPartAll);
+                            gather_if_pending();
                             structures_.after_force_pass(false, time(), p_.step.dt);
                           }) -
                           pt.particle_step_ms;
@@ -234,6 +243,12 @@ class StepperCore final : public Stepper {
   double h_m() const { return 0.5 * p_.step.dt / p_.particle.mass; }
   double h_i() const { return 0.5 * p_.step.dt / p_.particle.inertia; }
 
+  void gather_if_pending() {
+    if (!gather_pending_) return;
+    exec_.for_each(particles_.size(), kernels::BondGather{particles_.view(), particles_.bond_view()});
+    gather_pending_ = false;
+  }
+
   void reset_status() { exec_.for_each(1, kernels::ResetStatus{status_.data()}); }
   void launch_check() {
     exec_.for_each(particles_.size(), kernels::CheckStatus{particles_.view(), status_.data(), 0.5 * p_.step.skin,
@@ -245,11 +260,13 @@ class StepperCore final : public Stepper {
   // edge springs' anchors move with the drive (docs/model.md, "Drive and boundaries").
   void kick_drift() {
     const physics::Vec3 drive = drive_now();
-    exec_.for_each(particles_.size(), kernels::KickDrift{particles_.view(), drive, p_.step.dt, h_m(), h_i(),
-                                                         static_cast<float>(physics::kMaxCrush * p_.particle.radius),
-                                                         kick_pending_ ? 1 : 0});
+    exec_.for_each(particles_.size(),
+                   kernels::KickDrift{particles_.view(), particles_.bond_view(), drive, p_.step.dt, h_m(), h_i(),
+                                      static_cast<float>(physics::kMaxCrush * p_.particle.radius),
+                                      kick_pending_ ? 1 : 0, gather_pending_ ? 1 : 0});
     anchor_shift_ += p_.step.dt * drive;
     kick_pending_ = false;
+    gather_pending_ = false;
   }
 
   // The fused particle step and the gather of the bond shares computed by their owners;
@@ -278,7 +295,9 @@ class StepperCore final : public Stepper {
                                                      dt,
                                                      parts,
                                                      physics::pulverised_depth(p_.particle.radius)});
-    if ((parts & kernels::kPartBonds) && bv.n) exec_.for_each(pv.n, kernels::BondGather{pv, bv});
+    // The other particles' shares of the bonds are gathered by the next KickDrift (or by
+    // gather_if_pending where the host reads the forces first).
+    gather_pending_ = (parts & kernels::kPartBonds) && bv.n;
     list_.swap_springs();
     kick_pending_ = dt > 0;
   }
@@ -361,7 +380,8 @@ class StepperCore final : public Stepper {
   units::Analysis<Exec> analysis_;
   units::RenderPacker<Exec> render_;
   StepperCounters counters_;
-  bool kick_pending_ = false;  // v holds the half-step velocity; the second half kick is due
+  bool kick_pending_ = false;    // v holds the half-step velocity; the second half kick is due
+  bool gather_pending_ = false;  // the last force pass's bond shares are not yet in force/torque
   bool check_pending_ = false;
   long long check_step_ = 0;
   kernels::StepStatus status_host_{};

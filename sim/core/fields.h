@@ -85,9 +85,9 @@ struct Row {
     "crushed depth, m: the particle's contacts act on the overlap beyond it (docs/model.md, Crushing)")          \
   X(crush_step, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 2,                           \
     "the crushing the last force pass asked of the particle, m; added to crush and zeroed at the next kick")     \
-  X(force, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 4,     \
-    "total force, N")                                                                                            \
-  X(torque, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 4,    \
+  X(force, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 2,     \
+    "total force, N (the bond shares of the higher particle added by the next kick)")                            \
+  X(torque, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 2,    \
     "total torque, N m")
 
 // The bond state's single-precision fields as the device holds them, one array each

@@ -9,9 +9,10 @@
 // One run, or a handful, does not settle the direction to 5 degrees: the sheet often splits
 // along the leg's axis and one half stays pressed against the leg's side while the other
 // slides past, so a member's mean load points up to 40 degrees to one side, and which side
-// follows the lattice's position across the leg. Measured (2026-12-17, CPU, 4 members):
-// deviations +32, +39, -11, -7 degrees at 0 degrees, ensemble means +7.9, +8.0, +8.8 degrees at
-// 0, 30, 45 (standard errors 12.9, 10.5, 12.3; the test passes, 11 min on 2 cores); the drift's own 5 degrees would
+// follows the lattice's position across the leg. Measured (2026-12-18, CPU, 4 members, skin
+// 0.3 D): deviations +32, +39, -11, -7 degrees at 0 degrees, ensemble means +7.9, +4.6, +9.8
+// degrees at 0, 30, 45 (standard errors 12.9, 9.4, 10.6; the test passes, 6 min on 2 cores;
+// on 2026-12-17, skin 0.1 D: +7.9, +8.0, +8.8); the drift's own 5 degrees would
 // take about 100 members (docs/validation.md). Each angle runs kMembers members with the lattice moved as `icedem run
 // --members` moves it, its position across stratified over the period of the rows (one member in each quarter) and
 // along drawn from a fixed seed, the same members at every angle; each member's direction is printed.
@@ -36,19 +37,25 @@ constexpr int kMembers = 4;
 // The mean horizontal load on the cylinder after the first metre of penetration (N).
 physics::Vec3 mean_load_after_first_metre(double deg, double offset_along, double offset_across) {
   const double a = deg * M_PI / 180.0;
-  scene::SceneDesc d = scene::load_scene(
-      ICEDEM_SOURCE_DIR "/scenes/quickstart.toml",
-      {"sheet.length=8", "sheet.width=8", "sheet.y=0", "drive.ramp=0.5", "boundaries.edge_band=0.3",
-       "render.enabled=false", "drive.direction_deg=" + std::to_string(deg),
-       "sheet.offset_along=" + std::to_string(offset_along), "sheet.offset_across=" + std::to_string(offset_across)});
-  d.water.current = {std::cos(a), std::sin(a), 0.0};  // the current turned with the drift
-  // The leg's front face 5 cm ahead of the middle of the sheet's downstream edge.
-  const double reach = d.sheet.spec.length + 0.05 + 0.5 * d.structure.legs[0].cylinder.diameter;
+  std::vector<std::string> sets{"sheet.length=8",
+                                "sheet.width=8",
+                                "sheet.y=0",
+                                "drive.ramp=0.5",
+                                "boundaries.edge_band=0.3",
+                                "render.enabled=false",
+                                "sheet.offset_along=" + std::to_string(offset_along),
+                                "sheet.offset_across=" + std::to_string(offset_across)};
+  // The leg's front face 5 cm ahead of the middle of the sheet's downstream edge, placed before
+  // the drift is turned (the scene refuses a leg outside the ice's path).
+  const scene::SceneDesc d0 = scene::load_scene(ICEDEM_SOURCE_DIR "/scenes/quickstart.toml", sets);
+  const double reach = d0.sheet.spec.length + 0.05 + 0.5 * d0.structure.legs[0].cylinder.diameter;
   const physics::Vec3 along{std::cos(a), std::sin(a), 0}, across{-std::sin(a), std::cos(a), 0};
-  const physics::Vec3 at = d.sheet.spec.origin + reach * along + (0.5 * d.sheet.spec.width) * across;
-  d.structure.legs[0].x = at.x;
-  d.structure.legs[0].y = at.y;
-  d.structure.members = leg_members(d.structure.legs[0], 0);
+  const physics::Vec3 at = d0.sheet.spec.origin + reach * along + (0.5 * d0.sheet.spec.width) * across;
+  sets.push_back("legs.0.x=" + std::to_string(at.x));
+  sets.push_back("legs.0.y=" + std::to_string(at.y));
+  sets.push_back("drive.direction_deg=" + std::to_string(deg));
+  scene::SceneDesc d = scene::load_scene(ICEDEM_SOURCE_DIR "/scenes/quickstart.toml", sets);
+  d.water.current = {std::cos(a), std::sin(a), 0.0};  // the current turned with the drift
   scene::Simulation sim = scene::build_simulation(d);
   auto st = make_stepper(Backend::kCpu, sim.state, sim.params, sim.options);
   const double dt = sim.params.step.dt;

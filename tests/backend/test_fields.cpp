@@ -78,10 +78,12 @@ TEST(FieldsTable, TrafficMatchesTheKernelsCount) {
   // The step's unique bytes as counted from the kernels (docs/performance.md "Roofline"): per
   // particle 257 (kick-drift) + 300 (force pass and gather) + 8.4 (check every 10 steps) + 12
   // (the crushed depth, read by the force pass, and its step, read by the gather and the
-  // kick); per bond 150 (the partner's share: 7 floats written and read; the strength share,
-  // read); per list slot 36.
+  // kick), less 96 since the kick takes the gather (force and torque written once by the
+  // force pass and read once by the kick, not also read and written by a gather between);
+  // per bond 150 (the partner's share: 7 floats written and read; the strength share, read);
+  // per list slot 36.
   const StepTraffic t = step_traffic(6.0, 2.0);
-  EXPECT_NEAR(t.particles, 577.4, 1e-9);
+  EXPECT_NEAR(t.particles, 481.4, 1e-9);
   EXPECT_NEAR(t.bonds, 6.0 * 150, 1e-9);
   EXPECT_NEAR(t.slots, 2.0 * 36, 1e-9);
 }

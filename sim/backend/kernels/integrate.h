@@ -12,27 +12,44 @@
 
 namespace icedem::kernels {
 
-// The second half kick of the previous step (when one is pending, i.e. after every force
-// pass but the set-up one), the first half kick of this step, and the drift. The second half
-// kick is taken here rather than at the end of the force pass because other particles read
-// this particle's velocity there.
+// The shares of the bonds a particle does not own, computed by their owners in the force
+// pass, added to its force, torque and crushing in its incoming-bond order.
+ICEDEM_HD ICEDEM_INLINE void gather_bond_shares(const BondView& b, int i, Vec3& f, Vec3& t, float& grow) {
+  for (int r = b.in_start[i]; r < b.in_start[i + 1]; ++r) {
+    const PartnerLoad l = b.load_partner(b.in_bond[r]);
+    f += to_d(l.force);
+    t += to_d(l.torque);
+    grow = l.crush > grow ? l.crush : grow;
+  }
+}
+
+// The gather of the last force pass's bond shares (when one is pending: `gather`), the second
+// half kick of the previous step (when one is pending, i.e. after every force pass but the
+// set-up one), the first half kick of this step, and the drift. The second half kick is
+// taken here rather than at the end of the force pass because other particles read this
+// particle's velocity there; the gather is taken here so that the step has no launch of its
+// own for it and the forces are read once (BondGather does it alone where the host needs the
+// forces: a download or a snapshot).
 struct KickDrift {
   ParticleView p;
+  BondView b;
   Vec3 drive;
   double dt, h_m, h_i;
   float crush_max;  // kMaxCrush R, m
   int pending;
+  int gather;
   ICEDEM_HD void operator()(int i) const {
     const unsigned char fl = p.flags[i];
     Vec3 v = p.v[i], w = p.w[i];
-    const Vec3 f = p.force[i], t = p.torque[i];
+    Vec3 f = p.force[i], t = p.torque[i];
+    float grow = p.crush_step[i];
+    if (gather) gather_bond_shares(b, i, f, t, grow);
     if (pending) physics::half_kick(fl, v, w, f, t, h_m, h_i, drive);
     physics::half_kick(fl, v, w, f, t, h_m, h_i, drive);
     p.v[i] = v;
     p.w[i] = w;
     physics::drift(p.x[i], p.q[i], v, w, dt);
     // The crushing the last force pass asked for (docs/model.md, "Crushing"), up to kMaxCrush R.
-    const float grow = p.crush_step[i];
     if (grow > 0.f) {
       const float c = p.crush[i] + grow;
       p.crush[i] = c < crush_max ? c : crush_max;
@@ -290,17 +307,11 @@ struct BondGather {
   ParticleView p;
   BondView b;
   ICEDEM_HD void operator()(int i) const {
-    const int s = b.in_start[i], e = b.in_start[i + 1];
-    if (s == e) return;
+    if (b.in_start[i] == b.in_start[i + 1]) return;
     Vec3 f = p.force[i], t = p.torque[i];
     const float own = p.crush_step[i];
     float grow = own;
-    for (int r = s; r < e; ++r) {
-      const PartnerLoad l = b.load_partner(b.in_bond[r]);
-      f += to_d(l.force);
-      t += to_d(l.torque);
-      grow = l.crush > grow ? l.crush : grow;
-    }
+    gather_bond_shares(b, i, f, t, grow);
     p.force[i] = f;
     p.torque[i] = t;
     if (grow > own) p.crush_step[i] = grow;
