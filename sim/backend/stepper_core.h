@@ -128,6 +128,7 @@ class StepperCore final : public Stepper {
   }
   std::vector<int> floe_labels() override { return analysis_.floe_labels(particles_.bond_view()); }
   JamStats jam_stats(const std::vector<std::pair<double, double>>& zone, double reach) override {
+    structures_.settle();  // compliant legs where the last force pass left them
     JamStats js = analysis_.jam_stats(zone, reach, particles_.view(), particles_.bond_view(), structures_.view(false),
                                       p_.particle.radius);
     js.time = time();
@@ -263,7 +264,7 @@ class StepperCore final : public Stepper {
     exec_.for_each(particles_.size(),
                    kernels::KickDrift{particles_.view(), particles_.bond_view(), drive, p_.step.dt, h_m(), h_i(),
                                       static_cast<float>(physics::kMaxCrush * p_.particle.radius),
-                                      kick_pending_ ? 1 : 0, gather_pending_ ? 1 : 0});
+                                      kick_pending_ ? 1 : 0, gather_pending_ ? 1 : 0, structures_.take_pending()});
     anchor_shift_ += p_.step.dt * drive;
     kick_pending_ = false;
     gather_pending_ = false;
@@ -272,6 +273,7 @@ class StepperCore final : public Stepper {
   // The fused particle step and the gather of the bond shares computed by their owners;
   // then the freshly written contact springs are current.
   void particle_step(double dt, bool record, int parts) {
+    structures_.settle();  // a LegStep no kick has taken (the profiler's repeated passes)
     const kernels::ParticleView pv = particles_.view();
     const kernels::BondView bv = particles_.bond_view();
     exec_.for_each_block(pv.n, kernels::ParticleStep{pv,

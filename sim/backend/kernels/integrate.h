@@ -29,7 +29,9 @@ ICEDEM_HD ICEDEM_INLINE void gather_bond_shares(const BondView& b, int i, Vec3& 
 // taken here rather than at the end of the force pass because other particles read this
 // particle's velocity there; the gather is taken here so that the step has no launch of its
 // own for it and the forces are read once (BondGather does it alone where the host needs the
-// forces: a download or a snapshot).
+// forces: a download or a snapshot). The legs' step of the last force pass (LegStep: their
+// loads into the load interval, compliant legs advanced) rides along on the first thread:
+// nothing else in the kick reads the legs, and the next force pass comes after it.
 struct KickDrift {
   ParticleView p;
   BondView b;
@@ -38,7 +40,9 @@ struct KickDrift {
   float crush_max;  // kMaxCrush R, m
   int pending;
   int gather;
+  PendingLegStep leg;  // the last force pass's LegStep, run by the first thread (no launch of its own)
   ICEDEM_HD void operator()(int i) const {
+    if (leg.run && i == 0) leg.leg(0);
     const unsigned char fl = p.flags[i];
     Vec3 v = p.v[i], w = p.w[i];
     Vec3 f = p.force[i], t = p.torque[i];

@@ -120,4 +120,10 @@ struct LegStep {
   }
 };
 
+// A LegStep left for the next KickDrift's first thread (`run` = 0: none).
+struct PendingLegStep {
+  LegStep leg;
+  int run;
+};
+
 }  // namespace icedem::kernels

@@ -46,14 +46,31 @@ class Structures {
 
   // After every force pass of a step (a record step): add the step's loads to the load
   // interval, advance compliant legs, and (`store`) keep the interval's sample at `time`.
+  // The work (LegStep) is left pending for the next KickDrift to take (`take_pending`), so
+  // that it has no launch of its own; `settle` runs it alone where the host or a kernel
+  // other than the kick needs the legs' state first.
   void after_force_pass(bool store, double time, double dt) {
+    settle();
     if (store && slot_ == fields::kSampleSlots) flush();
-    exec_.for_each(1, kernels::LegStep{load_sums_.data(), interval_.data(), samples_.data(), leg_offset_.data(),
-                                       leg_velocity_.data(), leg_dyn_.data(), n_legs_, slot_, store ? 1 : 0, dt});
+    pending_ =
+        kernels::LegStep{load_sums_.data(), interval_.data(), samples_.data(), leg_offset_.data(), leg_velocity_.data(),
+                         leg_dyn_.data(),   n_legs_,          slot_,           store ? 1 : 0,      dt};
+    has_pending_ = true;
     if (store) {
       slot_time_.push_back(time);
       ++slot_;
     }
+  }
+  // The pending LegStep for the kick to run (leg_pending = 0: none), and none pending after.
+  kernels::PendingLegStep take_pending() {
+    const kernels::PendingLegStep t{pending_, has_pending_ ? 1 : 0};
+    has_pending_ = false;
+    return t;
+  }
+  void settle() {
+    if (!has_pending_) return;
+    exec_.for_each(1, pending_);
+    has_pending_ = false;
   }
 
   std::vector<LoadSample> take_samples() {
@@ -65,6 +82,7 @@ class Structures {
   bool samples_pending() const { return slot_ > 0; }
 
   void save(StepperSnapshot& c) {
+    settle();
     leg_offset_.download(c.leg_offset);
     leg_velocity_.download(c.leg_velocity);
     interval_.download(c.leg_interval);
@@ -176,6 +194,7 @@ class Structures {
   }
 
   void flush() {
+    settle();
     if (slot_ == 0) return;
     std::vector<double> raw;
     exec_.sync();
@@ -212,6 +231,8 @@ class Structures {
 
   Exec& exec_;
   int n_members_ = 0, n_legs_ = 0, slot_ = 0;
+  kernels::LegStep pending_{};
+  bool has_pending_ = false;  // pending_ has not run yet
   physics::Vec3 reference_{0, 0, 0};
   physics::GridParams bucket_grid_{};
   std::vector<double> slot_time_;
