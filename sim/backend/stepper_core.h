@@ -270,8 +270,8 @@ class StepperCore final : public Stepper {
     gather_pending_ = false;
   }
 
-  // The fused particle step and the gather of the bond shares computed by their owners;
-  // then the freshly written contact springs are current.
+  // The fused particle step (the gather of the bond shares computed by their owners is left
+  // to the next kick); then the freshly written contact springs are current.
   void particle_step(double dt, bool record, int parts) {
     structures_.settle();  // a LegStep no kick has taken (the profiler's repeated passes)
     const kernels::ParticleView pv = particles_.view();
