@@ -30,11 +30,10 @@ struct RenderBuffers {
 inline constexpr int kStatusIntact = 0, kStatusSoftening = 1, kStatusBroken = 2;
 
 // Damage of a bond in [0, 1]: 1 when broken, else the progress of its peak ratio
-// r = max(rn_max, rs_max) = delta_max / delta_crit along the softening branch of eq. (1),
-// (r - 1) / (delta_f / delta_crit - 1), clamped.
-ICEDEM_HD ICEDEM_INLINE float bond_damage(int status, double rn_max, double rs_max, double soft_ratio) {
+// r = delta_max / delta_crit (the larger mode's, physics::BondState::r_max) along the
+// softening branch of eq. (1), (r - 1) / (delta_f / delta_crit - 1), clamped.
+ICEDEM_HD ICEDEM_INLINE float bond_damage(int status, double r, double soft_ratio) {
   if (status == kStatusBroken) return 1.f;
-  const double r = rn_max > rs_max ? rn_max : rs_max;
   const double d = (r - 1.0) / (soft_ratio - 1.0);
   return static_cast<float>(d < 0.0 ? 0.0 : (d > 1.0 ? 1.0 : d));
 }

@@ -53,47 +53,46 @@ struct Row {
   int copies;         // buffers held on the device (double-buffered: 2)
   int extra;          // elements beyond width x count in each buffer (the closing entry of a CSR row start)
   unsigned use;
-  double rw;  // reads + writes of each element of one buffer per step (every 10th step: 0.1)
+  double rw;  // reads + writes of each element of one buffer per step (every 10th step: 0.1; a row
+              // read only for the few particles a flag marks, such as the edge band's: 0)
   const char* doc;
 };
 
 // The HostState particle arrays: name, element type, default of a new particle, use, rw.
 // Order is the checkpoint's order.
-#define ICEDEM_PARTICLE_FIELDS(X)                                                                                \
-  X(x, physics::Vec3, (physics::Vec3{0, 0, 0}),                                                                  \
-    fields::kHost | fields::kSnapshot | fields::kVtk | fields::kRender | fields::kMigrate, 3.1, "position, m")   \
-  X(v, physics::Vec3, (physics::Vec3{0, 0, 0}),                                                                  \
-    fields::kHost | fields::kSnapshot | fields::kVtk | fields::kRender | fields::kMigrate, 3.1, "velocity, m/s") \
-  X(w, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 3.1,       \
-    "angular velocity, 1/s")                                                                                     \
-  X(q, physics::Quat, (physics::Quat{1, 0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 2,      \
-    "orientation")                                                                                               \
-  X(f_ext, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,     \
-    "external force, N")                                                                                         \
-  X(flags, std::uint8_t, (physics::kParticleFree), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,      \
-    "ParticleFlag bits")                                                                                         \
-  X(slab_lo, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                              \
-    "plate buoyancy slab below the centre, m")                                                                   \
-  X(slab_hi, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                              \
-    "plate buoyancy slab above the centre, m")                                                                   \
-  X(anchor, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,    \
-    "far-field edge spring anchor, m")                                                                           \
-  X(edge_normal, physics::Vec3f, (physics::Vec3f{0.f, 0.f, 0.f}),                                                \
-    fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                                                     \
-    "outward edge normal scaled by the particle's share of its band's stiffness, zero when none")                \
-  X(crush, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                                \
-    "crushed depth, m: the particle's contacts act on the overlap beyond it (docs/model.md, Crushing)")          \
-  X(crush_step, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 2,                           \
-    "the crushing the last force pass asked of the particle, m; added to crush and zeroed at the next kick")     \
-  X(force, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 2,     \
-    "total force, N (the bond shares of the higher particle added by the next kick)")                            \
-  X(torque, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 2,    \
+#define ICEDEM_PARTICLE_FIELDS(X)                                                                                  \
+  X(x, physics::Vec3, (physics::Vec3{0, 0, 0}),                                                                    \
+    fields::kHost | fields::kSnapshot | fields::kVtk | fields::kRender | fields::kMigrate, 3.1, "position, m")     \
+  X(v, physics::Vec3, (physics::Vec3{0, 0, 0}),                                                                    \
+    fields::kHost | fields::kSnapshot | fields::kVtk | fields::kRender | fields::kMigrate, 3.1, "velocity, m/s")   \
+  X(w, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 3.1,         \
+    "angular velocity, 1/s")                                                                                       \
+  X(f_ext, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 0,       \
+    "external force, N (read only where kParticleLoaded is set: none in a scene)")                                 \
+  X(flags, std::uint8_t, (physics::kParticleFree), fields::kHost | fields::kSnapshot | fields::kMigrate, 2,        \
+    "ParticleFlag bits (read by the kick and the force pass)")                                                     \
+  X(slab_lo, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                                \
+    "plate buoyancy slab below the centre, m")                                                                     \
+  X(slab_hi, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                                \
+    "plate buoyancy slab above the centre, m")                                                                     \
+  X(anchor, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 0,      \
+    "far-field edge spring anchor, m (read only where kParticleEdgeSpring is set: the sheet's edge band)")         \
+  X(edge_normal, physics::Vec3f, (physics::Vec3f{0.f, 0.f, 0.f}),                                                  \
+    fields::kHost | fields::kSnapshot | fields::kMigrate, 0,                                                       \
+    "outward edge normal scaled by the particle's share of its band's stiffness, zero when none (read as anchor)") \
+  X(crush, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                                  \
+    "crushed depth, m: the particle's contacts act on the overlap beyond it (docs/model.md, Crushing)")            \
+  X(crush_step, float, (0.f), fields::kHost | fields::kSnapshot | fields::kMigrate, 1,                             \
+    "the crushing the last force pass asked of the particle, m; added to crush and zeroed at the next kick "       \
+    "(read by the kick; written only where ice crushes)")                                                          \
+  X(force, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 2,       \
+    "total force, N (the bond shares of the higher particle added by the next kick)")                              \
+  X(torque, physics::Vec3, (physics::Vec3{0, 0, 0}), fields::kHost | fields::kSnapshot | fields::kMigrate, 2,      \
     "total torque, N m")
 
 // The bond state's single-precision fields as the device holds them, one array each
 // (BondView::load/store); their order is the device layout.
-#define ICEDEM_BOND_STATE_FLOATS(X) \
-  X(shear.x) X(shear.y) X(shear.z) X(bend.x) X(bend.y) X(bend.z) X(twist) X(rn_max) X(rs_max)
+#define ICEDEM_BOND_STATE_FLOATS(X) X(shear.x) X(shear.y) X(shear.z) X(bend.x) X(bend.y) X(bend.z) X(twist) X(r_max)
 
 #define ICEDEM_COUNT_ONE(...) +1
 inline constexpr int kBondStateFloats = 0 ICEDEM_BOND_STATE_FLOATS(ICEDEM_COUNT_ONE);

@@ -38,7 +38,7 @@ struct BondColumns {
 };
 
 struct HostState {
-  // One array per row of ICEDEM_PARTICLE_FIELDS (sim/core/fields.h): x, v, w, q, f_ext, flags,
+  // One array per row of ICEDEM_PARTICLE_FIELDS (sim/core/fields.h): x, v, w, f_ext, flags,
   // slab_lo, slab_hi, anchor, edge_normal, force, torque.
 #define ICEDEM_HOST_ARRAY(name, T, init, use, rw, doc) std::vector<T> name;
   ICEDEM_PARTICLE_FIELDS(ICEDEM_HOST_ARRAY)

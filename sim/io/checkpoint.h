@@ -21,8 +21,9 @@ class CheckpointError : public std::runtime_error {
 // would go on under other physics. 5: the running load interval (per-step means and extremes)
 // is part of the state, and the record's samples carry it. 6: each particle's crushed depth and
 // the crushing its last force pass asked for (the contacts' crushing limit). 7: the bond pairs
-// (a run's bonds may be more than its scene's: a keel frozen where it settled).
-constexpr std::uint32_t kCheckpointVersion = 7;
+// (a run's bonds may be more than its scene's: a keel frozen where it settled). 8: no
+// orientation, and a bond's two peak mode ratios are one (the larger, which alone the law reads).
+constexpr std::uint32_t kCheckpointVersion = 8;
 
 std::uint32_t crc32_of(const std::string& text);
 

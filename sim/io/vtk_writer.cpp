@@ -112,7 +112,7 @@ void write_ice_vtp(const std::string& path, const HostState& s, const physics::B
   std::vector<float> bond_damage(nb);  // sim/render_contract.h, as the live render codes it
   for (std::size_t k = 0; k < nb; ++k) {
     const auto& st = s.bond_state[k];
-    const float d = render_contract::bond_damage(st.status, st.rn_max, st.rs_max, bp.soft_ratio);
+    const float d = render_contract::bond_damage(st.status, st.r_max, bp.soft_ratio);
     bond_damage[k] = d;
     for (int p : {s.bonds[k].i, s.bonds[k].j}) {
       if (st.status != physics::kBondBroken) ++intact[p];

@@ -9,11 +9,11 @@ enum BondStatus : unsigned char { kBondIntact = 0, kBondSoftening = 1, kBondBrok
 
 // History carried by a bond between steps.
 struct BondState {
-  Vec3f shear;   // accumulated tangential displacement of j relative to i, m
-  Vec3f bend;    // accumulated bending rotation of j relative to i, rad
-  float twist;   // accumulated twist rotation, rad
-  float rn_max;  // peak normal-mode ratio delta/delta_crit reached so far
-  float rs_max;  // peak shear-mode ratio reached so far
+  Vec3f shear;  // accumulated tangential displacement of j relative to i, m
+  Vec3f bend;   // accumulated bending rotation of j relative to i, rad
+  float twist;  // accumulated twist rotation, rad
+  float r_max;  // peak mode ratio delta/delta_crit reached so far, the larger of the normal
+                // (tension, compression) and shear modes': the damage follows it alone
   unsigned char status;
 };
 
@@ -85,8 +85,8 @@ ICEDEM_HD ICEDEM_INLINE double softening_envelope(double r, double soft_ratio) {
 // The bond's damage factor: one secant factor for all its springs, from the larger of the
 // two mode ratios. Every force and moment of the bond then reaches zero together at the
 // moment it breaks, so that breaking changes no force (docs/model.md, "Damage").
-ICEDEM_HD ICEDEM_INLINE double bond_damage_factor(double rn_max, double rs_max, double soft_ratio) {
-  return softening_factor(rn_max > rs_max ? rn_max : rs_max, soft_ratio);
+ICEDEM_HD ICEDEM_INLINE double bond_damage_factor(double r_max, double soft_ratio) {
+  return softening_factor(r_max, soft_ratio);
 }
 
 // Normal force of the contact law on a pair at distance `len` closing at -vn with the
@@ -170,13 +170,13 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_law_holding(const BondParams& p, double r
   const float rt = (dn + R * tbn) * kn / (strength * static_cast<float>(p.sigma_t));
   const float rc = (-dn + R * tbn) * kn / (strength * static_cast<float>(p.sigma_c));
   const float rs = (usn + R * fabsf(tw)) * ks / (strength * static_cast<float>(p.tau));
-  const float rn_max = larger(s.rn_max, larger(rt, rc));
-  const float rs_max = larger(s.rs_max, rs);
+  // The larger of the modes' peaks: the damage, the break and the status depend on it alone.
+  const float r_max = larger(s.r_max, larger(larger(rt, rc), rs));
   // At delta_f the pair goes on as a contact from the next step; this step it already pushes
   // as one (the contact floor alone, no shear, no moments).
   const float breaking = float_at_least(p.soft_ratio);
-  const bool breaks = (rn_max >= breaking) | (rs_max >= breaking);
-  const float D = static_cast<float>(bond_damage_factor(rn_max, rs_max, p.soft_ratio));
+  const bool breaks = r_max >= breaking;
+  const float D = static_cast<float>(bond_damage_factor(r_max, p.soft_ratio));
 
   // Normal: tension pulls i towards j. In compression the pair follows the stiffer of the
   // damaged bond's spring and the contact's (comparing stiffnesses, not forces, makes the
@@ -204,9 +204,8 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_law_holding(const BondParams& p, double r
   next.shear = us;
   next.bend = tb;
   next.twist = tw;
-  next.rn_max = rn_max;
-  next.rs_max = rs_max;
-  next.status = breaks ? kBondBroken : ((rn_max > 1.f) | (rs_max > 1.f) ? kBondSoftening : kBondIntact);
+  next.r_max = r_max;
+  next.status = breaks ? kBondBroken : (r_max > 1.f ? kBondSoftening : kBondIntact);
   return out;
 }
 
@@ -225,7 +224,7 @@ ICEDEM_HD ICEDEM_INLINE BondForce bond_update(const BondParams& p, double rest, 
 ICEDEM_HD ICEDEM_INLINE double bond_energy(const BondParams& p, double rest, const BondState& s, Vec3 xi, Vec3 xj) {
   if (s.status == kBondBroken) return 0.0;
   const double len = norm(xj - xi), dn = len - rest;
-  const double D = bond_damage_factor(s.rn_max, s.rs_max, p.soft_ratio);
+  const double D = bond_damage_factor(s.r_max, p.soft_ratio);
   const double overlap = fmax(0.0, p.contact_reach - len);
   // In compression the normal spring is the stiffer of the damaged bond and the contact.
   const double normal = dn < 0 && compression_by_contact(p, D * p.kn * p.area) ? p.contact_kn * overlap * overlap

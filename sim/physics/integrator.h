@@ -22,10 +22,9 @@ ICEDEM_HD ICEDEM_INLINE void half_kick(unsigned char fl, Vec3& v, Vec3& w, Vec3 
   }
 }
 
-// The drift of position and orientation over dt at velocities v, w.
-ICEDEM_HD ICEDEM_INLINE void drift(Vec3& x, Quat& q, Vec3 v, Vec3 w, double dt) {
-  x += dt * v;
-  q = integrate_orientation(q, w, dt);
-}
+// The drift of the position over dt at velocity v. A sphere's orientation is not kept: no
+// force depends on it (a bond's bending and twist are its own incremental history, from the
+// two spins: bond_law_holding), and no output shows it.
+ICEDEM_HD ICEDEM_INLINE void drift(Vec3& x, Vec3 v, double dt) { x += dt * v; }
 
 }  // namespace icedem::physics

@@ -55,19 +55,4 @@ ICEDEM_HD ICEDEM_INLINE float norm(Vec3f a) { return sqrtf(dot(a, a)); }
 // a where c holds, else b, component by component (no branch: loops over them vectorise).
 ICEDEM_HD ICEDEM_INLINE Vec3f select(bool c, Vec3f a, Vec3f b) { return {c ? a.x : b.x, c ? a.y : b.y, c ? a.z : b.z}; }
 
-// Unit quaternion (w, x, y, z) for particle orientation.
-struct Quat {
-  double w, x, y, z;
-};
-
-// q <- normalise(q + dt/2 (0, omega) q): first-order update for a world-frame angular
-// velocity omega; no transcendental functions, so cpu and cuda agree to rounding.
-ICEDEM_HD ICEDEM_INLINE Quat integrate_orientation(Quat q, Vec3 w, double dt) {
-  const double h = 0.5 * dt;
-  Quat r{q.w + h * (-w.x * q.x - w.y * q.y - w.z * q.z), q.x + h * (w.x * q.w + w.y * q.z - w.z * q.y),
-         q.y + h * (w.y * q.w + w.z * q.x - w.x * q.z), q.z + h * (w.z * q.w + w.x * q.y - w.y * q.x)};
-  const double inv = 1.0 / sqrt(r.w * r.w + r.x * r.x + r.y * r.y + r.z * r.z);
-  return {r.w * inv, r.x * inv, r.y * inv, r.z * inv};
-}
-
 }  // namespace icedem::physics

@@ -540,8 +540,7 @@ TEST(CpuForcePass, BlocksGiveTheBitsOfTheParticleForm) {
   for (std::size_t k = 0; k < blocks.bonds.size(); ++k) {
     const physics::BondState &p = blocks.bond_state[k], &q = particles.bond_state[k];
     bonds_differ += p.status != q.status || std::memcmp(&p.shear, &q.shear, sizeof(p.shear)) != 0 ||
-                    std::memcmp(&p.bend, &q.bend, sizeof(p.bend)) != 0 || p.twist != q.twist || p.rn_max != q.rn_max ||
-                    p.rs_max != q.rs_max;
+                    std::memcmp(&p.bend, &q.bend, sizeof(p.bend)) != 0 || p.twist != q.twist || p.r_max != q.r_max;
     broken += p.status == physics::kBondBroken;
     softening += p.status == physics::kBondSoftening;
   }

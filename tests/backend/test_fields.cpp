@@ -79,12 +79,17 @@ TEST(FieldsTable, TrafficMatchesTheKernelsCount) {
   // particle 257 (kick-drift) + 300 (force pass and gather) + 8.4 (check every 10 steps) + 12
   // (the crushed depth, read by the force pass, and its step, read by the gather and the
   // kick), less 96 since the kick takes the gather (force and torque written once by the
-  // force pass and read once by the kick, not also read and written by a gather between);
-  // per bond 150 (the partner's share: 7 floats written and read; the strength share, read);
+  // force pass and read once by the kick, not also read and written by a gather between),
+  // less 64 since no orientation is kept (a quaternion of doubles read and written by the
+  // drift), less 60 since the edge spring's anchor and normal (36) and the external force (24)
+  // are read only where a flag says they act, plus 1 for that flag read by the force pass,
+  // less 4 since the crushing step is written only where ice crushes: 354.4;
+  // per bond 150 (the partner's share: 7 floats written and read; the strength share, read),
+  // less 8 since the two modes' peak ratios are one (read and written): 142;
   // per list slot 36.
   const StepTraffic t = step_traffic(6.0, 2.0);
-  EXPECT_NEAR(t.particles, 481.4, 1e-9);
-  EXPECT_NEAR(t.bonds, 6.0 * 150, 1e-9);
+  EXPECT_NEAR(t.particles, 354.4, 1e-9);
+  EXPECT_NEAR(t.bonds, 6.0 * 142, 1e-9);
   EXPECT_NEAR(t.slots, 2.0 * 36, 1e-9);
 }
 
@@ -123,7 +128,7 @@ TEST_P(FieldsTest, PackUnpackCarriesWholeParticles) {
     EXPECT_EQ(a.shear.x, sign * o.shear.x);
     EXPECT_EQ(a.bend.y, sign * o.bend.y);
     EXPECT_EQ(a.twist, o.twist);
-    EXPECT_EQ(a.rn_max, o.rn_max);
+    EXPECT_EQ(a.r_max, o.r_max);
     EXPECT_EQ(a.status, o.status);
   }
   for (std::size_t b = 1; b < u.state.bonds.size(); ++b)

@@ -87,8 +87,8 @@ TEST(BondLaw, StrengthShareScalesTheCriticalOpeningNotTheStiffness) {
   physics::BondState intact{}, freeze{};
   const physics::BondForce fi = physics::bond_update(p, L, intact, a, b, dt, 0.f, 1.f);
   const physics::BondForce ff = physics::bond_update(p, L, freeze, a, b, dt, 0.f, 0.75f);
-  EXPECT_NEAR(intact.rn_max, 0.5, 1e-4);
-  EXPECT_NEAR(freeze.rn_max, 0.5 / 0.75, 1e-4);
+  EXPECT_NEAR(intact.r_max, 0.5, 1e-4);
+  EXPECT_NEAR(freeze.r_max, 0.5 / 0.75, 1e-4);
   EXPECT_EQ(intact.status, physics::kBondIntact);
   EXPECT_EQ(freeze.status, physics::kBondIntact);
   EXPECT_FLOAT_EQ(ff.force_i.x, fi.force_i.x);  // the same spring below either strength
@@ -161,11 +161,10 @@ TEST(SteelContact, BounceHasTheIceRestitution) {
   float crush = 0.f;
   const double m = p.particle.mass, r = p.particle.radius, dt = 0.02 * std::sqrt(m / sp.kn);
   Vec3 x{0, 0, r}, v{0, 0, -1}, w{0, 0, 0};
-  physics::Quat q{1, 0, 0, 0};
   Vec3 f{0, 0, 0}, t{0, 0, 0};
   for (int k = 0; k < 100000 && !(x.z > r && v.z > 0); ++k) {
     physics::half_kick(0, v, w, f, t, 0.5 * dt / m, 0.5 * dt / p.particle.inertia, {});
-    physics::drift(x, q, v, w, dt);
+    physics::drift(x, v, dt);
     const double overlap = r - x.z;
     const auto c = overlap > 0 ? physics::steel_contact(sp, r, wall_hit(overlap), Kin{x, v, w}, {0, 0, 0}, crush)
                                : physics::SteelContact{{0, 0, 0}, {0, 0, 0}, 0.f};
@@ -230,10 +229,9 @@ TEST(SteelContact, CrushedSphereReboundsWithTheStoredEnergyOnly) {
     const double m = 10, r = 0.125, dt = 0.01 * std::sqrt(m / sp.kn);
     float crush = 0.f;
     Vec3 x{0, 0, r}, v{0, 0, -5}, w{0, 0, 0}, f{0, 0, 0};
-    physics::Quat q{1, 0, 0, 0};
     for (int k = 0; k < 1000000 && !(x.z > r && v.z > 0); ++k) {
       physics::half_kick(0, v, w, f, {0, 0, 0}, 0.5 * dt / m, 0, {});
-      physics::drift(x, q, v, w, dt);
+      physics::drift(x, v, dt);
       const double overlap = r - x.z;
       f = {0, 0, 0};
       if (overlap > 0) {
@@ -309,13 +307,12 @@ TEST(FloatBound, FloatAtLeastKeepsEveryComparison) {
 TEST(Integrator, SpringEnergyOverOnePeriod) {
   const double m = 2.0, k = 800.0, omega = std::sqrt(k / m), dt = 2 * M_PI / omega / 100;
   Vec3 x{0.1, 0, 0}, v{0, 0, 0}, w{0, 0, 0};
-  physics::Quat q{1, 0, 0, 0};
   Vec3 f = -k * x;
   const double e0 = 0.5 * k * 0.01;
   double worst = 0;
   for (int s = 0; s < 100; ++s) {
     physics::half_kick(physics::kParticleFree, v, w, f, {0, 0, 0}, 0.5 * dt / m, 0, {});
-    physics::drift(x, q, v, w, dt);
+    physics::drift(x, v, dt);
     f = -k * x;
     physics::half_kick(physics::kParticleFree, v, w, f, {0, 0, 0}, 0.5 * dt / m, 0, {});
     const double e = 0.5 * m * physics::norm2(v) + 0.5 * k * physics::norm2(x);

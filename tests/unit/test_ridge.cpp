@@ -265,7 +265,7 @@ TEST(Ridge, SettledFreezeJoinsTouchingBodiesOnceAndKeepsTheBondsThere) {
   s.add_bond(0, 1, D);
   s.add_bond(2, 3, D);
   s.finalize_bonds();
-  s.bond_state[1].rn_max = 0.5f;  // bond 2-3 has been loaded: the freeze must not reset it
+  s.bond_state[1].r_max = 0.5f;  // bond 2-3 has been loaded: the freeze must not reset it
   const std::vector<long long> body{0, 0, 1, 1, 2, 3};
   EXPECT_EQ(freeze_settled_bonds(s, body, D, 0.0, gap), 0) << "no share, no freeze bonds";
   ASSERT_EQ(freeze_settled_bonds(s, body, D, 0.2, gap), 2);
@@ -284,7 +284,7 @@ TEST(Ridge, SettledFreezeJoinsTouchingBodiesOnceAndKeepsTheBondsThere) {
   EXPECT_NEAR(across.rest, D + 0.01, 1e-12) << "a pair across a gap freezes at its distance";
   EXPECT_FLOAT_EQ(over.strength, 0.2f);
   EXPECT_FLOAT_EQ(s.bonds[k01].strength, 1.0f);
-  EXPECT_FLOAT_EQ(s.bond_state[k23].rn_max, 0.5f);
+  EXPECT_FLOAT_EQ(s.bond_state[k23].r_max, 0.5f);
   EXPECT_EQ(s.bond_state[k12].status, physics::kBondIntact);
   EXPECT_EQ(freeze_settled_bonds(s, body, D, 0.2, gap), 0) << "a second freeze finds every pair bonded";
 }

@@ -31,7 +31,7 @@ TEST(VtkIo, IceSnapshotRoundTripsThroughTheReader) {
   for (std::size_t i = 0; i < s.size(); ++i) s.v[i] = {0.1 * i, -0.2, 1e-3 * i};
   s.bond_state[3].status = physics::kBondBroken;
   s.bond_state[7].status = physics::kBondSoftening;
-  s.bond_state[7].rn_max = 1.25;
+  s.bond_state[7].r_max = 1.25;
   physics::BondParams bp{};
   bp.soft_ratio = 1.5;
   const fs::path dir = fs::temp_directory_path() / ("icedem_vtk_" + std::to_string(::getpid()));
@@ -57,7 +57,7 @@ TEST(VtkIo, IceSnapshotRoundTripsThroughTheReader) {
   EXPECT_EQ(d.line_connectivity[7], s.bonds[3].j);
   const std::vector<int> floe = io::floe_ids(s);
   for (std::size_t i = 0; i < s.size(); ++i) ASSERT_EQ(d.point.at("floe")[i], floe[i]);
-  // Damage of a particle of the softening bond: (rn_max - 1) / (soft_ratio - 1) = 0.5 at least.
+  // Damage of a particle of the softening bond: (r_max - 1) / (soft_ratio - 1) = 0.5 at least.
   EXPECT_GE(d.point.at("damage")[s.bonds[7].i], 0.5f - 1e-6);
   fs::remove_all(dir);
 }

@@ -52,7 +52,7 @@ struct KickDrift {
     physics::half_kick(fl, v, w, f, t, h_m, h_i, drive);
     p.v[i] = v;
     p.w[i] = w;
-    physics::drift(p.x[i], p.q[i], v, w, dt);
+    physics::drift(p.x[i], v, dt);
     // The crushing the last force pass asked for (docs/model.md, "Crushing"), up to kMaxCrush R.
     if (grow > 0.f) {
       const float c = p.crush[i] + grow;
@@ -206,11 +206,13 @@ struct ParticleStep {
         physics::water_force(water, radius, mass, inertia, self.x, self.v, self.w, p.slab_lo[i], p.slab_hi[i]);
     f += wf.force;
     t += wf.torque;
-    const Vec3 en = to_d(p.edge_normal[i]);
-    if (physics::has_edge_spring(en))
-      f += physics::edge_spring_force(self.x, self.v - anchor_velocity, p.anchor[i] + anchor_shift, en, edge_k,
-                                      edge_zeta, mass);
-    f += physics::body_force(mass, gravity, p.f_ext[i], damp_lin, self.v);
+    // The edge spring's and the external force's arrays are read only where they act.
+    const unsigned char fl = p.flags[i];
+    if (fl & physics::kParticleEdgeSpring)
+      f += physics::edge_spring_force(self.x, self.v - anchor_velocity, p.anchor[i] + anchor_shift,
+                                      to_d(p.edge_normal[i]), edge_k, edge_zeta, mass);
+    const Vec3 f_ext = (fl & physics::kParticleLoaded) ? p.f_ext[i] : Vec3{0, 0, 0};
+    f += physics::body_force(mass, gravity, f_ext, damp_lin, self.v);
     t -= physics::rotational_damping(inertia, damp_rot, self.w);
     p.force[i] = f;
     p.torque[i] = t;
@@ -265,8 +267,7 @@ struct ParticleStep {
           kept.shear = physics::select(keep, nx.shear, st.shear);
           kept.bend = physics::select(keep, nx.bend, st.bend);
           kept.twist = keep ? nx.twist : st.twist;
-          kept.rn_max = keep ? nx.rn_max : st.rn_max;
-          kept.rs_max = keep ? nx.rs_max : st.rs_max;
+          kept.r_max = keep ? nx.r_max : st.r_max;
           kept.status = keep ? nx.status : st.status;
           step.b.store(k, kept);
           BondForce o;

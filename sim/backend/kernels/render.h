@@ -6,7 +6,7 @@
 namespace icedem::kernels {
 
 ICEDEM_HD ICEDEM_INLINE float bond_damage(const BondState& s, double soft_ratio) {
-  return render_contract::bond_damage(s.status, s.rn_max, s.rs_max, soft_ratio);
+  return render_contract::bond_damage(s.status, s.r_max, soft_ratio);
 }
 
 struct PackRender {

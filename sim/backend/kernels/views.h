@@ -14,7 +14,6 @@ namespace icedem::kernels {
 using physics::BondForce;
 using physics::BondState;
 using physics::Kin;
-using physics::Quat;
 using physics::Vec3;
 using physics::Vec3f;
 
@@ -23,7 +22,7 @@ constexpr void check_functor() {
   static_assert(std::is_trivially_copyable_v<F>, "functors must hold raw views only");
 }
 
-// One pointer per row of ICEDEM_PARTICLE_FIELDS (x, v, w, q, f_ext, flags, slab_lo,
+// One pointer per row of ICEDEM_PARTICLE_FIELDS (x, v, w, f_ext, flags, slab_lo,
 // slab_hi, anchor, edge_normal, force, torque), plus the position at the last list build.
 struct ParticleView {
 #define ICEDEM_VIEW_POINTER(name, T, init, use, rw, doc) T* name;

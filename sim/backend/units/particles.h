@@ -22,6 +22,7 @@ class Particles {
 #define ICEDEM_UPLOAD(name, T, init, use, rw, doc) name##_.upload(s.name);
     ICEDEM_PARTICLE_FIELDS(ICEDEM_UPLOAD)
 #undef ICEDEM_UPLOAD
+    upload_force_flags(s);
     force_.zero();  // the set-up force pass computes them
     torque_.zero();
     x_ref_.resize(n_);
@@ -72,6 +73,7 @@ class Particles {
 #define ICEDEM_UPLOAD(name, T, init, use, rw, doc) name##_.upload(c.state.name);
     ICEDEM_PARTICLE_FIELDS(ICEDEM_UPLOAD)
 #undef ICEDEM_UPLOAD
+    upload_force_flags(c.state);
     upload_bond_states(c.state.bond_state);
     x_ref_.upload(c.x_ref);
   }
@@ -109,6 +111,12 @@ class Particles {
   }
 
  private:
+  // The flags with the bits of the forces that act on a particle (physics::force_flags).
+  void upload_force_flags(const HostState& s) {
+    std::vector<std::uint8_t> f(s.flags.size());
+    for (std::size_t i = 0; i < f.size(); ++i) f[i] = physics::force_flags(s.flags[i], s.edge_normal[i], s.f_ext[i]);
+    flags_.upload(f);
+  }
   // Bonds: sorted by i (HostState::finalize_bonds), so the bonds each particle owns are a
   // contiguous range; the bonds where it is j are listed in CSR rows, built once.
   void upload_bonds(const HostState& s) {
