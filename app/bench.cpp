@@ -64,8 +64,8 @@ Measured measure(const std::string& label, Backend b, const HostState& state, co
   m.lists.timed_rebuilds -= lists0.timed_rebuilds;
   m.lists.rebuild_ms -= lists0.rebuild_ms;
   m.lists.steps = o.steps;
-  m.bytes =
-      step_traffic(static_cast<double>(m.bonds) / m.particles, static_cast<double>(m.lists.list_slots) / m.particles);
+  m.bytes = step_traffic(static_cast<double>(m.bonds) / m.particles,
+                         static_cast<double>(m.lists.list_slots) / m.particles, params.bond_shares);
   m.bandwidth = bandwidth;
   if (o.phases) m.phases = st->profile(o.phase_steps);
   return m;

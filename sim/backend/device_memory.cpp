@@ -36,9 +36,15 @@ double count_of(fields::Per per, const DeviceSizes& z) {
 
 }  // namespace
 
+// Whether a run with these shares holds the row.
+bool held(const fields::Row& r, physics::BondShares s) {
+  return (r.shares & (s == physics::kSharesRecomputed ? fields::kRecomputed : fields::kGathered)) != 0;
+}
+
 std::size_t estimate_device_bytes(const DeviceSizes& z) {
   double b = 0;
   for (const fields::Row& r : fields::kRows) {
+    if (!held(r, z.bond_shares)) continue;
     const double n = count_of(r.per, z);
     // A per-item array of no items is not allocated, but CSR row starts hold their closing
     // entry and the member buckets their one start even then.
@@ -56,12 +62,14 @@ DeviceSizes expected_sizes(std::size_t particles, std::size_t bonds, const physi
   z.cells = static_cast<std::size_t>(p.grid.nx) * p.grid.ny * p.grid.nz;
   z.legs = st.legs.size();
   z.members = st.members.size();
+  z.bond_shares = p.bond_shares;
   return z;
 }
 
-StepTraffic step_traffic(double bonds_per_particle, double slots_per_particle) {
+StepTraffic step_traffic(double bonds_per_particle, double slots_per_particle, physics::BondShares shares) {
   StepTraffic t;
   for (const fields::Row& r : fields::kRows) {
+    if (!held(r, shares)) continue;
     const double per_item = double(r.bytes) * r.width * r.rw;
     if (r.per == fields::kPerParticle) t.particles += per_item;
     if (r.per == fields::kPerBond) t.bonds += bonds_per_particle * per_item;

@@ -20,10 +20,13 @@ std::size_t estimate_device_bytes(const DeviceSizes& z);
 DeviceSizes expected_sizes(std::size_t particles, std::size_t bonds, const physics::SimParams& p, const Structure& st);
 
 // Unique bytes moved per particle-step (the rows' rw counts): the particle arrays (the kick,
-// drift, force pass, gather and every 10th step's check), the bonds and the list slots.
+// drift, force pass, gather and every 10th step's check), the bonds and the list slots. With
+// recomputed shares, the higher particle's second reads of a bond (its state, rest length,
+// strength and status, read by the owner in the same pass) are taken to come from the cache.
 struct StepTraffic {
   double particles = 0, bonds = 0, slots = 0, total = 0;
 };
-StepTraffic step_traffic(double bonds_per_particle, double slots_per_particle);
+StepTraffic step_traffic(double bonds_per_particle, double slots_per_particle,
+                         physics::BondShares shares = physics::kSharesGathered);
 
 }  // namespace icedem

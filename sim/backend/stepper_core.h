@@ -108,6 +108,7 @@ class StepperCore final : public Stepper {
     z.buckets = structures_.buckets();
     z.bucket_entries = structures_.bucket_entries();
     z.scratch_bytes = exec_.scratch_bytes();
+    z.bond_shares = p_.bond_shares;
     return z;
   }
   std::size_t device_bytes() const override {
@@ -271,11 +272,12 @@ class StepperCore final : public Stepper {
   }
 
   // The fused particle step (the gather of the bond shares computed by their owners is left
-  // to the next kick); then the freshly written contact springs are current.
+  // to the next kick, where they are gathered); then the freshly written bond states and
+  // contact springs are current.
   void particle_step(double dt, bool record, int parts) {
     structures_.settle();  // a LegStep no kick has taken (the profiler's repeated passes)
     const kernels::ParticleView pv = particles_.view();
-    const kernels::BondView bv = particles_.bond_view();
+    const kernels::BondView bv = particles_.force_pass_view();
     exec_.for_each_block(pv.n, kernels::ParticleStep{pv,
                                                      bv,
                                                      list_.view(),
@@ -298,8 +300,10 @@ class StepperCore final : public Stepper {
                                                      parts,
                                                      physics::pulverised_depth(p_.particle.radius)});
     // The other particles' shares of the bonds are gathered by the next KickDrift (or by
-    // gather_if_pending where the host reads the forces first).
-    gather_pending_ = (parts & kernels::kPartBonds) && bv.n;
+    // gather_if_pending where the host reads the forces first), unless they computed them.
+    const bool bonds = (parts & kernels::kPartBonds) && bv.n;
+    if (bonds) particles_.bonds_computed();
+    gather_pending_ = bonds && !particles_.recomputes_shares();
     list_.swap_springs();
     kick_pending_ = dt > 0;
   }

@@ -45,6 +45,9 @@ enum Per : int {
   kOnce,
 };
 
+// Which modes of the bonds' shares (physics::BondShares) hold a row.
+enum Shares : unsigned { kGathered = 1, kRecomputed = 2, kEitherShares = 3 };
+
 struct Row {
   const char* name;
   Per per;
@@ -56,6 +59,7 @@ struct Row {
   double rw;  // reads + writes of each element of one buffer per step (every 10th step: 0.1; a row
               // read only for the few particles a flag marks, such as the edge band's: 0)
   const char* doc;
+  unsigned shares = kEitherShares;  // the modes that hold it (a buffer whose use differs has a row for each)
 };
 
 // The HostState particle arrays: name, element type, default of a new particle, use, rw.
@@ -131,16 +135,23 @@ inline constexpr Row kRows[] = {
     Row{"rev_start", kPerParticle, sizeof(int), 1, 1, 1, kSnapshot, 1, "start of its reverse row"},
     Row{"rev_cursor", kPerParticle, sizeof(int), 1, 1, 0, kScratch, 0, "fill cursor of its reverse row"},
     // bonds
-    Row{"bond_i", kPerBond, sizeof(int), 1, 1, 0, kHost | kSnapshot | kVtk | kMigrate, 0, "lower particle"},
+    Row{"bond_i", kPerBond, sizeof(int), 1, 1, 0, kHost | kSnapshot | kVtk | kMigrate, 0, "lower particle", kGathered},
+    Row{"bond_i", kPerBond, sizeof(int), 1, 1, 0, kHost | kSnapshot | kVtk | kMigrate, 1,
+        "lower particle (read by the higher, which computes the bond again)", kRecomputed},
     Row{"bond_j", kPerBond, sizeof(int), 1, 1, 0, kHost | kSnapshot | kVtk | kMigrate, 1, "higher particle"},
     Row{"bond_rest", kPerBond, sizeof(double), 1, 1, 0, kHost | kSnapshot | kMigrate, 1, "rest length L0, m"},
     Row{"bond_strength", kPerBond, sizeof(float), 1, 1, 0, kHost | kMigrate, 1,
         "strengths over the ice's (freeze bonds)"},
     Row{"bond_state", kPerBond, sizeof(float), kBondStateFloats, 1, 0, kHost | kSnapshot | kVtk | kRender | kMigrate, 2,
-        "eq. (1) history: shear, bend, twist, peak ratios"},
+        "eq. (1) history: shear, bend, twist, peak ratio (read and written in place, or read here and written "
+        "to the next buffer)"},
+    Row{"bond_state_next", kPerBond, sizeof(float), kBondStateFloats, 1, 0, kScratch, 0,
+        "the history the force pass writes, current after it (bond_state's traffic counts it)", kRecomputed},
     Row{"bond_status", kPerBond, sizeof(unsigned char), 1, 1, 0, kHost | kSnapshot | kVtk | kRender | kMigrate, 2,
         "intact, softening or broken"},
-    Row{"bond_partner", kPerBond, sizeof(float), kPartnerFloats, 1, 0, kScratch, 2, "share of the other particle"},
+    Row{"bond_status_next", kPerBond, sizeof(unsigned char), 1, 1, 0, kScratch, 0, "as bond_state_next", kRecomputed},
+    Row{"bond_partner", kPerBond, sizeof(float), kPartnerFloats, 1, 0, kScratch, 2, "share of the other particle",
+        kGathered},
     Row{"in_bond", kPerBond, sizeof(int), 1, 1, 0, kScratch, 1, "incoming-bond rows"},
     // neighbour-list slots
     Row{"l_p", kPerSlot, sizeof(int), 1, 1, 0, kSnapshot | kMigrate, 1, "L_p (Table 1)"},

@@ -156,6 +156,7 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
   p.step.skin = n.skin_fraction * diameter;
   p.step.drive_ramp = n.drive_ramp;
   p.max_neighbors = n.max_neighbors;
+  p.bond_shares = n.bond_shares;
   apply_water(p, water);
   if (plate) apply_plate_model(p, m, diameter, plate->thickness, plate->layers);
   if (p.water.enabled && p.water.model == physics::kBuoyancyPlate && !plate)

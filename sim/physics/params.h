@@ -82,6 +82,17 @@ struct StructureParams {
   double crush_force;  // N: the crushing limit (ContactParams::crush_force); 0: none (calibration fixtures)
 };
 
+// Who computes the share of a bond that its higher particle takes (docs/model.md, "Bond shares").
+enum BondShares : int {
+  // The bond's owner (its lower particle) computes the bond once, stores its new history in
+  // place and leaves the other particle's share in the bond's row, gathered by the next kick.
+  kSharesGathered = 0,
+  // The other particle computes the bond again, from the same history and kinematics with the
+  // same arguments in the same order, and takes its share at once; the owner writes the new
+  // history to a second buffer, current after the pass. No shares are stored.
+  kSharesRecomputed = 1,
+};
+
 struct SimParams {
   ParticleParams particle;
   BondParams bond;
@@ -91,6 +102,7 @@ struct SimParams {
   WaterParams water;
   StructureParams structure;
   int max_neighbors;  // neighbour slots per particle (paper: at most 12 for equal spheres)
+  BondShares bond_shares = kSharesGathered;
 };
 
 }  // namespace icedem::physics

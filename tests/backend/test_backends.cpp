@@ -394,6 +394,76 @@ TEST_P(BackendTest, ExtremesAreTheFastestAndHighestParticle) {
   EXPECT_NEAR(again->extremes().max_height, e.max_height, 1e-6);
 }
 
+// Recomputed bond shares (physics::kSharesRecomputed: the higher particle computes each of
+// its bonds again instead of gathering the share its owner stored) compute the same bonds
+// with the same arguments in the same order and add them at the same place in the sums. On a
+// torn sheet (bonds softening, breaking and broken ones acting as contacts) the two modes
+// give the same state after 1000 steps: on the CPU the same bits (positions, velocities,
+// spins, every bond's history, the crushed depths), on the GPU, whose compiler may fuse the
+// two computations' multiply-adds differently, positions within 1e-9 of the sheet's size and
+// the same broken bonds. A resumed recomputing run goes on bit for bit.
+TEST_P(BackendTest, RecomputedBondSharesGiveTheGatheredResult) {
+  BenchSheet b = make_bench_sheet(10000);
+  auto run = [&](physics::BondShares shares, HostState& out) {
+    physics::SimParams p = b.params;
+    p.bond_shares = shares;
+    auto st = make(b.state, p);
+    st->step(1000);
+    st->download(out);
+  };
+  HostState gathered = b.state, recomputed = b.state;
+  run(physics::kSharesGathered, gathered);
+  run(physics::kSharesRecomputed, recomputed);
+  double worst = 0;
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < gathered.size(); ++i) {
+    worst = std::max(worst, physics::norm(gathered.x[i] - recomputed.x[i]));
+    differ += std::memcmp(&gathered.x[i], &recomputed.x[i], sizeof(Vec3)) != 0 ||
+              std::memcmp(&gathered.v[i], &recomputed.v[i], sizeof(Vec3)) != 0 ||
+              std::memcmp(&gathered.w[i], &recomputed.w[i], sizeof(Vec3)) != 0 ||
+              gathered.crush[i] != recomputed.crush[i];
+  }
+  std::size_t bonds_differ = 0, broken_differ = 0, broken = 0;
+  for (std::size_t k = 0; k < gathered.bonds.size(); ++k) {
+    const physics::BondState &p = gathered.bond_state[k], &q = recomputed.bond_state[k];
+    bonds_differ += p.status != q.status || std::memcmp(&p.shear, &q.shear, sizeof(p.shear)) != 0 ||
+                    std::memcmp(&p.bend, &q.bend, sizeof(p.bend)) != 0 || p.twist != q.twist || p.r_max != q.r_max;
+    broken_differ += (p.status == physics::kBondBroken) != (q.status == physics::kBondBroken);
+    broken += p.status == physics::kBondBroken;
+  }
+  EXPECT_GT(broken, 50u) << "the comparison should exercise fracture and broken-bond contacts";
+  EXPECT_EQ(broken_differ, 0u) << "bonds broken in one mode only";
+  if (backend_ == Backend::kCpu) {
+    EXPECT_EQ(differ, 0u) << "particles whose state differs between the modes";
+    EXPECT_EQ(bonds_differ, 0u) << "bonds whose history differs between the modes";
+  } else {
+    EXPECT_LT(worst, 1e-9 * b.spec.length) << "largest position difference " << worst << " m";
+  }
+  std::printf("gathered vs recomputed shares: %zu particles, %zu broken bonds, %zu particles differ, max |dx| %.3e m\n",
+              gathered.size(), broken, differ, worst);
+
+  // Resumed from a snapshot at step 500, a recomputing run ends where one that ran through does.
+  physics::SimParams p = b.params;
+  p.bond_shares = physics::kSharesRecomputed;
+  auto first = make(b.state, p);
+  first->step(500);
+  const StepperSnapshot snap = first->snapshot();
+  StepperOptions o;
+  o.resume = &snap;
+  auto resumed = make_stepper(backend_, b.state, p, o);
+  first->step(500);
+  resumed->step(500);
+  HostState through = b.state, again = b.state;
+  first->download(through);
+  resumed->download(again);
+  std::size_t resume_differ = 0;
+  for (std::size_t i = 0; i < through.size(); ++i)
+    resume_differ += std::memcmp(&through.x[i], &again.x[i], sizeof(Vec3)) != 0;
+  for (std::size_t k = 0; k < through.bonds.size(); ++k)
+    resume_differ += std::memcmp(&through.bond_state[k].shear, &again.bond_state[k].shear, sizeof(physics::Vec3f)) != 0;
+  EXPECT_EQ(resume_differ, 0u) << "positions and bond histories of the resumed run that differ";
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, BackendTest, ::testing::Values("cpu", "cuda"),
                          [](const auto& info) { return info.param; });
 

@@ -1,7 +1,7 @@
 // Claims about the one table of fields (sim/core/fields.h):
 // - every buffer a stepper holds has a row: the table's estimate for the stepper's sizes is
 //   its device_bytes() to the byte (less the backend's sort scratch), on a torn sheet with a
-//   compliant leg;
+//   compliant leg, with either mode of the bonds' shares;
 // - pack/unpack of whole particles: packing a snapshot's particles in two packets (odd and
 //   even indices) and unpacking them gives every particle array, bond and contact of the
 //   source under the new numbering (histories sign-flipped where a pair's order flips);
@@ -56,7 +56,8 @@ struct Running {
   BenchSheet b = loose_sheet();
   StepperOptions o = compliant_leg(b);
   std::unique_ptr<Stepper> st;
-  Running(Backend backend, int steps) {
+  Running(Backend backend, int steps, physics::BondShares shares = physics::kSharesGathered) {
+    b.params.bond_shares = shares;
     st = make_stepper(backend, b.state, b.params, o);
     st->step(steps);
     st->take_load_samples();
@@ -65,13 +66,22 @@ struct Running {
 }  // namespace
 
 TEST_P(FieldsTest, EveryDeviceBufferHasARow) {
-  Running r(backend_, 300);
-  const DeviceSizes z = r.st->device_sizes();
-  EXPECT_EQ(z.particles, r.b.state.size());
-  EXPECT_GT(z.slots, 0u);
-  EXPECT_GT(z.members, 0u);
-  // Sort scratch is the backend's own (CUB temporary storage, the CPU's order array).
-  EXPECT_EQ(r.st->device_bytes(), estimate_device_bytes(z) + z.scratch_bytes);
+  for (const physics::BondShares shares : {physics::kSharesGathered, physics::kSharesRecomputed}) {
+    Running r(backend_, 300, shares);
+    const DeviceSizes z = r.st->device_sizes();
+    EXPECT_EQ(z.particles, r.b.state.size());
+    EXPECT_GT(z.slots, 0u);
+    EXPECT_GT(z.members, 0u);
+    EXPECT_EQ(z.bond_shares, shares);
+    // Sort scratch is the backend's own (CUB temporary storage, the CPU's order array).
+    EXPECT_EQ(r.st->device_bytes(), estimate_device_bytes(z) + z.scratch_bytes) << "shares mode " << shares;
+    DeviceSizes other = z;
+    other.bond_shares = shares == physics::kSharesGathered ? physics::kSharesRecomputed : physics::kSharesGathered;
+    // Recomputed shares hold a second bond state (8 floats and a status) and no partner's
+    // share (7 floats): 5 B a bond more for the same sizes.
+    const double more = shares == physics::kSharesRecomputed ? 1.0 : -1.0;
+    EXPECT_EQ(double(estimate_device_bytes(z)) - double(estimate_device_bytes(other)), more * 5.0 * double(z.bonds));
+  }
 }
 
 TEST(FieldsTable, TrafficMatchesTheKernelsCount) {
@@ -91,6 +101,12 @@ TEST(FieldsTable, TrafficMatchesTheKernelsCount) {
   EXPECT_NEAR(t.particles, 354.4, 1e-9);
   EXPECT_NEAR(t.bonds, 6.0 * 142, 1e-9);
   EXPECT_NEAR(t.slots, 2.0 * 36, 1e-9);
+  // Recomputed shares: no partner's share (56 B a bond), but the higher particle reads the
+  // bond's lower particle (4 B): 90 B a bond; the particles and slots as before.
+  const StepTraffic r = step_traffic(6.0, 2.0, physics::kSharesRecomputed);
+  EXPECT_NEAR(r.particles, 354.4, 1e-9);
+  EXPECT_NEAR(r.bonds, 6.0 * 90, 1e-9);
+  EXPECT_NEAR(r.slots, 2.0 * 36, 1e-9);
 }
 
 TEST_P(FieldsTest, PackUnpackCarriesWholeParticles) {

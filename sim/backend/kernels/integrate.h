@@ -95,7 +95,8 @@ enum StepPart : int { kPartBonds = 1, kPartContacts = 2, kPartStructure = 4, kPa
 
 // The forces on one particle after the drift, in a single pass: the bonds it owns (eq. 1; a
 // broken bond goes on as a frictional contact), its unbonded contacts, the legs, water, edge
-// springs, gravity and damping. A bond's other particle adds its share in BondGather. An
+// springs, gravity and damping. A bond's other particle adds its share in the next kick
+// (gathered shares) or computes the bond itself at the end of its pass (recomputed). An
 // unbonded contact is computed by both its particles with the same arguments in the same
 // order (i < j), so the two forces are exact negatives; the lower particle writes the pair's
 // new history. Sums are taken in a fixed order, so the result does not depend on the thread
@@ -169,6 +170,25 @@ struct ParticleStep {
       add_own_share(out, f, t, grow);
     }
   }
+  // Recomputed shares (physics::kSharesRecomputed): the bonds where i is the higher particle,
+  // computed again as their owners compute them (the same function, arguments and order, from
+  // the state the owners read), i's share taken, in incoming-bond order; the new state is the
+  // owners' to write.
+  ICEDEM_HD void incoming(int i, const Kin& self, Vec3& f, Vec3& t, float& grow) const {
+    for (int r = b.in_start[i]; r < b.in_start[i + 1]; ++r) {
+      const int k = b.in_bond[r];
+      const int o = b.bi[k];
+      const Kin owner = kin(o);
+      BondState st = b.load(k);
+      const BondState held = st;
+      const BondForce out =
+          bond_step(o, i, owner, self, st, [&](BondState& next) { return bond_law(k, o, i, owner, self, held, next); });
+      const PartnerLoad l = partner_share(out);
+      f += to_d(l.force);
+      t += to_d(l.torque);
+      grow = l.crush > grow ? l.crush : grow;
+    }
+  }
   ICEDEM_HD void contacts(int i, const Kin& self, Vec3& f, Vec3& t, float& grow) const {
     for (int k = nb.s_jgi[i]; k < nb.s_jgi[i + 1]; ++k) {
       const int j = nb.l_n[k];
@@ -197,11 +217,11 @@ struct ParticleStep {
     }
   }
   // Everything but the bonds, after them (in this order, so that the sums do not depend on
-  // how the bonds were computed).
+  // how the bonds were computed); with recomputed shares, the bonds i does not own last, in
+  // the order and at the place in the sums where the next kick would gather them.
   ICEDEM_HD ICEDEM_INLINE void after_bonds(int i, const Kin& self, Vec3 f, Vec3 t, float grow) const {
     if (parts & kPartContacts) contacts(i, self, f, t, grow);
     if ((parts & kPartStructure) && s.n_members > 0) structure_force(s, sp, radius, self, p.crush[i], grow, f, t);
-    if (grow > 0.f) p.crush_step[i] = grow;  // zero otherwise since the kick (KickDrift)
     const physics::WaterForce wf =
         physics::water_force(water, radius, mass, inertia, self.x, self.v, self.w, p.slab_lo[i], p.slab_hi[i]);
     f += wf.force;
@@ -214,6 +234,8 @@ struct ParticleStep {
     const Vec3 f_ext = (fl & physics::kParticleLoaded) ? p.f_ext[i] : Vec3{0, 0, 0};
     f += physics::body_force(mass, gravity, f_ext, damp_lin, self.v);
     t -= physics::rotational_damping(inertia, damp_rot, self.w);
+    if (b.recompute && (parts & kPartBonds)) incoming(i, self, f, t, grow);
+    if (grow > 0.f) p.crush_step[i] = grow;  // zero otherwise since the kick (KickDrift)
     p.force[i] = f;
     p.torque[i] = t;
   }
@@ -276,7 +298,6 @@ struct ParticleStep {
           o.torque_j = physics::select(keep, l.torque_j, zero);
           o.crush = keep ? l.crush : 0.f;
           BondBlockScratch::put(settled, cap, q, o);
-          step.b.store_partner(k, partner_share(o));
         }
       }
       // Then the rest, in bond order, as the GPU computes them: bonds that break now, broken
@@ -293,8 +314,11 @@ struct ParticleStep {
             bond_step(i, j, self, other, st, [&](BondState& nx) { return bond_law(k, i, j, self, other, start, nx); });
         BondBlockScratch::put(w.out, cap, q, o);
         b.store(k, st);
-        b.store_partner(k, partner_share(o));
       }
+      // The other particles' shares, for the gather (a loop of its own keeps the one above
+      // free of the mode's branch).
+      if (!b.recompute)
+        for (int k = k0; k < k1; ++k) b.store_partner(k, partner_share(BondBlockScratch::get(w.out, cap, k - k0)));
     }
     for (int i = i0; i < i1; ++i) {
       Vec3 f{0, 0, 0}, t{0, 0, 0};

@@ -57,24 +57,28 @@ struct PartnerLoad {
   float crush;  // m, the crushing the bond asks of j (BondForce::crush)
 };
 
-// Bonds (i < j, sorted by i). Each bond is computed once a step, by its owner i, which
-// updates the state in place and leaves j's share in `partner`; j gathers it afterwards
-// (BondGather). Bonds owned by i are [own_start[i], own_start[i + 1]); `in_bond` lists, row
-// by row (CSR over `in_start`), the bonds whose j is the particle, in bond order.
-// Per-bond data is held field by field: field c of bond k at [c * n + k], so that a warp's
-// loads coalesce whatever bond each lane is at.
+// Bonds (i < j, sorted by i). With gathered shares (physics::kSharesGathered) each bond is
+// computed once a step, by its owner i, which updates the state in place (state_out = state)
+// and leaves j's share in `partner`; j gathers it afterwards (BondGather, or the next kick).
+// With recomputed shares j computes the bond again from the same state, and i writes the new
+// state to the other buffer (state_out, current after the pass). Bonds owned by i are [own_start[i], own_start[i + 1]);
+// `in_bond` lists, row by row (CSR over `in_start`), the bonds whose j is the particle, in bond order. Per-bond data is
+// held field by field: field c of bond k at [c * n + k], so that a warp's loads coalesce whatever bond each lane is at.
 struct BondView {
   const int* bi;
   const int* bj;
   const double* rest;
-  const float* strength;  // the bond's strengths over the ice's (BondPair::strength)
-  float* state;           // kBondStateFloats x n (ICEDEM_BOND_STATE_FLOATS)
-  unsigned char* status;  // BondStatus per bond
-  float* partner;         // kPartnerFloats x n
-  const int* own_start;   // particles + 1
-  const int* in_start;    // particles + 1
+  const float* strength;      // the bond's strengths over the ice's (BondPair::strength)
+  float* state;               // kBondStateFloats x n (ICEDEM_BOND_STATE_FLOATS): read
+  unsigned char* status;      // BondStatus per bond: read
+  float* state_out;           // written by the force pass: `state` itself, or the other buffer
+  unsigned char* status_out;  // likewise
+  float* partner;             // kPartnerFloats x n (gathered shares only)
+  const int* own_start;       // particles + 1
+  const int* in_start;        // particles + 1
   const int* in_bond;
   int n;
+  int recompute;  // physics::kSharesRecomputed: j computes its shares itself
 
   ICEDEM_HD BondState load(int k) const {
     const float* f = state + k;
@@ -87,15 +91,16 @@ struct BondView {
     return s;
   }
   ICEDEM_HD void store(int k, const BondState& s) const {
-    float* f = state + k;
+    float* f = state_out + k;
     int c = 0;
 #define ICEDEM_STORE_FLOAT(member) f[(c++) * n] = s.member;
     ICEDEM_BOND_STATE_FLOATS(ICEDEM_STORE_FLOAT)
 #undef ICEDEM_STORE_FLOAT
-    status[k] = s.status;
+    status_out[k] = s.status;
   }
   ICEDEM_HD bool broken(int k) const { return status[k] == physics::kBondBroken; }
   ICEDEM_HD void store_partner(int k, const PartnerLoad& l) const {
+    if (recompute) return;
     float* f = partner + k;
     f[0] = l.force.x;
     f[n] = l.force.y;

@@ -17,7 +17,8 @@ class Particles {
   using Buf = typename Exec::template Buffer<T>;
 
  public:
-  Particles(Exec& exec, const HostState& s, const physics::SimParams& p) : exec_(exec), n_(static_cast<int>(s.size())) {
+  Particles(Exec& exec, const HostState& s, const physics::SimParams& p)
+      : exec_(exec), n_(static_cast<int>(s.size())), recompute_(p.bond_shares == physics::kSharesRecomputed) {
     check_sizes(s);
 #define ICEDEM_UPLOAD(name, T, init, use, rw, doc) name##_.upload(s.name);
     ICEDEM_PARTICLE_FIELDS(ICEDEM_UPLOAD)
@@ -95,10 +96,16 @@ class Particles {
     v.n = n_;
     return v;
   }
-  kernels::BondView bond_view() {
-    return {bi_.data(),      bj_.data(),        rest_.data(),     strength_.data(), bstate_.data(), bstatus_.data(),
-            partner_.data(), own_start_.data(), in_start_.data(), in_bond_.data(),  nbonds_};
+  // The bonds as they stand (the current state buffer), for every kernel but the force pass.
+  kernels::BondView bond_view() { return bond_view_for(cur_); }
+  // The force pass's view: it reads the current state and writes the next one (the same
+  // buffer with gathered shares, the other one with recomputed shares).
+  kernels::BondView force_pass_view() { return bond_view_for(recompute_ ? 1 - cur_ : cur_); }
+  // After a force pass that computed the bonds: the state it wrote is current.
+  void bonds_computed() {
+    if (recompute_) cur_ = 1 - cur_;
   }
+  bool recomputes_shares() const { return recompute_; }
 
   std::size_t device_bytes() const {
     std::size_t b = 0;
@@ -106,11 +113,28 @@ class Particles {
     ICEDEM_PARTICLE_FIELDS(ICEDEM_BYTES)
 #undef ICEDEM_BYTES
     auto add = [&b](const auto&... bufs) { ((b += bufs.bytes()), ...); };
-    add(x_ref_, bi_, bj_, own_start_, in_start_, in_bond_, rest_, strength_, bstate_, bstatus_, partner_);
+    add(x_ref_, bi_, bj_, own_start_, in_start_, in_bond_, rest_, strength_, bstate_[0], bstate_[1], bstatus_[0],
+        bstatus_[1], partner_);
     return b;
   }
 
  private:
+  kernels::BondView bond_view_for(int out) {
+    return {bi_.data(),
+            bj_.data(),
+            rest_.data(),
+            strength_.data(),
+            bstate_[cur_].data(),
+            bstatus_[cur_].data(),
+            bstate_[out].data(),
+            bstatus_[out].data(),
+            partner_.data(),
+            own_start_.data(),
+            in_start_.data(),
+            in_bond_.data(),
+            nbonds_,
+            recompute_ ? 1 : 0};
+  }
   // The flags with the bits of the forces that act on a particle (physics::force_flags).
   void upload_force_flags(const HostState& s) {
     std::vector<std::uint8_t> f(s.flags.size());
@@ -148,7 +172,7 @@ class Particles {
     rest_.upload(rest);
     strength_.upload(strength);
     upload_bond_states(s.bond_state);
-    partner_.resize(static_cast<std::size_t>(fields::kPartnerFloats) * nb);
+    if (!recompute_) partner_.resize(static_cast<std::size_t>(fields::kPartnerFloats) * nb);
     own_start_.upload(own);
     in_start_.upload(in);
     in_bond_.upload(in_bond);
@@ -173,14 +197,18 @@ class Particles {
 #undef ICEDEM_PUT
       st[k] = b[k].status;
     }
-    bstate_.upload(f);
-    bstatus_.upload(st);
+    bstate_[cur_].upload(f);
+    bstatus_[cur_].upload(st);
+    if (recompute_) {  // the force pass writes every bond's next state
+      bstate_[1 - cur_].resize(f.size());
+      bstatus_[1 - cur_].resize(st.size());
+    }
   }
   void download_bond_states(std::vector<physics::BondState>& b) {
     std::vector<float> f;
     std::vector<unsigned char> st;
-    bstate_.download(f);
-    bstatus_.download(st);
+    bstate_[cur_].download(f);
+    bstatus_[cur_].download(st);
     const std::size_t nb = st.size();
     b.resize(nb);
     for (std::size_t k = 0; k < nb; ++k) {
@@ -194,6 +222,8 @@ class Particles {
 
   Exec& exec_;
   int n_;
+  bool recompute_;  // physics::kSharesRecomputed
+  int cur_ = 0;     // the bond state buffer that holds the current states
   int nbonds_ = 0;
 #define ICEDEM_BUFFER(name, T, init, use, rw, doc) Buf<T> name##_;
   ICEDEM_PARTICLE_FIELDS(ICEDEM_BUFFER)
@@ -201,10 +231,10 @@ class Particles {
   Buf<physics::Vec3f> x_ref_;
   Buf<int> bi_, bj_, own_start_, in_start_, in_bond_;
   Buf<double> rest_;
-  Buf<float> strength_;  // BondPair::strength
-  Buf<float> bstate_;    // kBondStateFloats x bonds (BondView)
-  Buf<unsigned char> bstatus_;
-  Buf<float> partner_;  // kPartnerFloats x bonds
+  Buf<float> strength_;   // BondPair::strength
+  Buf<float> bstate_[2];  // kBondStateFloats x bonds (BondView); the second only with recomputed shares
+  Buf<unsigned char> bstatus_[2];
+  Buf<float> partner_;  // kPartnerFloats x bonds; only with gathered shares
 };
 
 }  // namespace icedem::units
