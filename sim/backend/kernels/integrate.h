@@ -255,6 +255,55 @@ struct ParticleStep {
   // compute the same bonds as operator(), so both forms give the same bits
   // (CpuForcePass.BlocksGiveTheBitsOfTheParticleForm).
   int bonds_of(int i0, int i1) const { return (parts & kPartBonds) ? b.own_start[i1] - b.own_start[i0] : 0; }
+  // The bond law for every bond of [k0, k1) as if it held (block's first part). The new
+  // histories go to the arrays the loads read (kInPlace: gathered shares) or to the other
+  // buffer through pointers the compiler knows to be apart (recomputed shares): either way
+  // the loop stays vector code. A copy of the views that the stores cannot reach (they could
+  // alias *this), so that they stay in registers.
+  template <bool kInPlace>
+  __attribute__((always_inline)) inline void settle_holding(int k0, int k1, BondBlockScratch& w) const {
+    const ParticleStep step = *this;
+    const int rows = w.capacity;
+    float* __restrict settled = w.out;
+    int* __restrict held = w.held;
+    float* __restrict next_state = step.b.state_out;
+    unsigned char* __restrict next_status = step.b.status_out;
+    const Vec3f zero{0.f, 0.f, 0.f};
+    // Whether each bond held at the start, as ints: the loop below then combines masks of
+    // its floats' width only (a mask of the statuses' bytes would stop the vectoriser).
+    for (int k = k0; k < k1; ++k) held[k - k0] = step.b.status[k] != physics::kBondBroken;
+      // The loop writes only bond k's rows and scratch, and reads particles it never writes.
+#if !defined(__CUDACC__)
+#pragma GCC ivdep
+#endif
+    for (int k = k0; k < k1; ++k) {
+      const int q = k - k0;
+      const int i = step.b.bi[k], j = step.b.bj[k];
+      const BondState st = step.b.load(k);
+      BondState nx;
+      const BondForce l = step.bond_law(k, i, j, step.kin(i), step.kin(j), st, nx);
+      // What bond_step makes of a bond not pulverised that held and still holds.
+      const bool keep = (held[q] != 0) & (nx.status != physics::kBondBroken) & !(step.dust(i) | step.dust(j));
+      held[q] = keep;
+      BondState kept;
+      kept.shear = physics::select(keep, nx.shear, st.shear);
+      kept.bend = physics::select(keep, nx.bend, st.bend);
+      kept.twist = keep ? nx.twist : st.twist;
+      kept.r_max = keep ? nx.r_max : st.r_max;
+      kept.status = keep ? nx.status : st.status;
+      if constexpr (kInPlace)
+        BondView::store_into(step.b.state, step.b.status, step.b.n, k, kept);
+      else
+        BondView::store_into(next_state, next_status, step.b.n, k, kept);
+      BondForce o;
+      o.force_i = physics::select(keep, l.force_i, zero);
+      o.torque_i = physics::select(keep, l.torque_i, zero);
+      o.torque_j = physics::select(keep, l.torque_j, zero);
+      o.crush = keep ? l.crush : 0.f;
+      BondBlockScratch::put(settled, rows, q, o);
+    }
+  }
+
   // Inlined into each of the CPU's builds of its caller (cpu::Exec::for_each_block).
   __attribute__((always_inline)) inline void block(int i0, int i1, BondBlockScratch& w) const {
     const int cap = w.capacity;
@@ -262,44 +311,11 @@ struct ParticleStep {
     if (parts & kPartBonds) {
       // The law for every bond as if it held. A bond that holds and goes on holding (most
       // of them) is settled here: its new history stored, its forces taken. The others keep
-      // their history for the pass below. A copy of the views that the stores cannot reach
-      // (they could alias *this), so that they stay in registers.
-      {
-        const ParticleStep step = *this;
-        float* __restrict settled = w.out;
-        int* __restrict held = w.held;
-        const Vec3f zero{0.f, 0.f, 0.f};
-        // Whether each bond held at the start, as ints: the loop below then combines masks of
-        // its floats' width only (a mask of the statuses' bytes would stop the vectoriser).
-        for (int k = k0; k < k1; ++k) held[k - k0] = step.b.status[k] != physics::kBondBroken;
-          // The loop writes only bond k's rows and scratch, and reads particles it never writes.
-#if !defined(__CUDACC__)
-#pragma GCC ivdep
-#endif
-        for (int k = k0; k < k1; ++k) {
-          const int q = k - k0;
-          const int i = step.b.bi[k], j = step.b.bj[k];
-          const BondState st = step.b.load(k);
-          BondState nx;
-          const BondForce l = step.bond_law(k, i, j, step.kin(i), step.kin(j), st, nx);
-          // What bond_step makes of a bond not pulverised that held and still holds.
-          const bool keep = (held[q] != 0) & (nx.status != physics::kBondBroken) & !(step.dust(i) | step.dust(j));
-          held[q] = keep;
-          BondState kept;
-          kept.shear = physics::select(keep, nx.shear, st.shear);
-          kept.bend = physics::select(keep, nx.bend, st.bend);
-          kept.twist = keep ? nx.twist : st.twist;
-          kept.r_max = keep ? nx.r_max : st.r_max;
-          kept.status = keep ? nx.status : st.status;
-          step.b.store(k, kept);
-          BondForce o;
-          o.force_i = physics::select(keep, l.force_i, zero);
-          o.torque_i = physics::select(keep, l.torque_i, zero);
-          o.torque_j = physics::select(keep, l.torque_j, zero);
-          o.crush = keep ? l.crush : 0.f;
-          BondBlockScratch::put(settled, cap, q, o);
-        }
-      }
+      // their history for the pass below. (settle_holding)
+      if (b.state_out == b.state)
+        settle_holding<true>(k0, k1, w);
+      else
+        settle_holding<false>(k0, k1, w);
       // Then the rest, in bond order, as the GPU computes them: bonds that break now, broken
       // ones (contacts) and pulverised ones. The law, where bond_step asks for it, gives the
       // bits it gave above.

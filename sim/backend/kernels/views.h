@@ -90,13 +90,15 @@ struct BondView {
     s.status = status[k];
     return s;
   }
-  ICEDEM_HD void store(int k, const BondState& s) const {
-    float* f = state_out + k;
+  ICEDEM_HD void store(int k, const BondState& s) const { store_into(state_out, status_out, n, k, s); }
+  // Bond k's state into the arrays at `f` and `st` (of n bonds, field by field).
+  ICEDEM_HD static void store_into(float* f, unsigned char* st, int n, int k, const BondState& s) {
+    f += k;
     int c = 0;
 #define ICEDEM_STORE_FLOAT(member) f[(c++) * n] = s.member;
     ICEDEM_BOND_STATE_FLOATS(ICEDEM_STORE_FLOAT)
 #undef ICEDEM_STORE_FLOAT
-    status_out[k] = s.status;
+    st[k] = s.status;
   }
   ICEDEM_HD bool broken(int k) const { return status[k] == physics::kBondBroken; }
   ICEDEM_HD void store_partner(int k, const PartnerLoad& l) const {
