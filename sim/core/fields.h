@@ -52,7 +52,7 @@ struct Row {
   const char* name;
   Per per;
   std::size_t bytes;  // of one element
-  int width;          // elements per item (a bond state: 9 floats)
+  int width;          // elements per item (a bond state: 8 floats)
   int copies;         // buffers held on the device (double-buffered: 2)
   int extra;          // elements beyond width x count in each buffer (the closing entry of a CSR row start)
   unsigned use;

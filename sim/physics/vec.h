@@ -1,5 +1,5 @@
 #pragma once
-// Small fixed-size vector and quaternion types usable in kernels (no STL, no allocation).
+// Small fixed-size vector types usable in kernels (no STL, no allocation).
 #include <cmath>
 
 #include "sim/physics/hd.h"
