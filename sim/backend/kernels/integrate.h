@@ -14,13 +14,13 @@ namespace icedem::kernels {
 
 // The shares of the bonds a particle does not own, computed by their owners in the force
 // pass, added to its force, torque and crushing in its incoming-bond order.
+ICEDEM_HD ICEDEM_INLINE void add_partner_share(const PartnerLoad& l, Vec3& f, Vec3& t, float& grow) {
+  f += to_d(l.force);
+  t += to_d(l.torque);
+  grow = l.crush > grow ? l.crush : grow;
+}
 ICEDEM_HD ICEDEM_INLINE void gather_bond_shares(const BondView& b, int i, Vec3& f, Vec3& t, float& grow) {
-  for (int r = b.in_start[i]; r < b.in_start[i + 1]; ++r) {
-    const PartnerLoad l = b.load_partner(b.in_bond[r]);
-    f += to_d(l.force);
-    t += to_d(l.torque);
-    grow = l.crush > grow ? l.crush : grow;
-  }
+  for (int r = b.in_start[i]; r < b.in_start[i + 1]; ++r) add_partner_share(b.load_partner(b.in_bond[r]), f, t, grow);
 }
 
 // The gather of the last force pass's bond shares (when one is pending: `gather`), the second
@@ -157,14 +157,17 @@ struct ParticleStep {
     t += to_d(out.torque_i);
     grow = out.crush > grow ? out.crush : grow;
   }
+  // Bond k between i < j this step from its state `st` (left with the new state): the one
+  // evaluation both of its particles make.
+  ICEDEM_HD ICEDEM_INLINE BondForce evaluate(int k, int i, int j, const Kin& lo, const Kin& hi, BondState& st) const {
+    const BondState held = st;
+    return bond_step(i, j, lo, hi, st, [&](BondState& next) { return bond_law(k, i, j, lo, hi, held, next); });
+  }
   ICEDEM_HD void bonds(int i, const Kin& self, Vec3& f, Vec3& t, float& grow) const {
     for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k) {
       const int j = b.bj[k];
-      const Kin other = kin(j);
       BondState st = b.load(k);
-      const BondState held = st;
-      const BondForce out =
-          bond_step(i, j, self, other, st, [&](BondState& next) { return bond_law(k, i, j, self, other, held, next); });
+      const BondForce out = evaluate(k, i, j, self, kin(j), st);
       b.store(k, st);
       b.store_partner(k, partner_share(out));
       add_own_share(out, f, t, grow);
@@ -178,15 +181,8 @@ struct ParticleStep {
     for (int r = b.in_start[i]; r < b.in_start[i + 1]; ++r) {
       const int k = b.in_bond[r];
       const int o = b.bi[k];
-      const Kin owner = kin(o);
       BondState st = b.load(k);
-      const BondState held = st;
-      const BondForce out =
-          bond_step(o, i, owner, self, st, [&](BondState& next) { return bond_law(k, o, i, owner, self, held, next); });
-      const PartnerLoad l = partner_share(out);
-      f += to_d(l.force);
-      t += to_d(l.torque);
-      grow = l.crush > grow ? l.crush : grow;
+      add_partner_share(partner_share(evaluate(k, o, i, kin(o), self, st)), f, t, grow);
     }
   }
   ICEDEM_HD void contacts(int i, const Kin& self, Vec3& f, Vec3& t, float& grow) const {
