@@ -61,9 +61,10 @@ struct PartnerLoad {
 // computed once a step, by its owner i, which updates the state in place (state_out = state)
 // and leaves j's share in `partner`; j gathers it afterwards (BondGather, or the next kick).
 // With recomputed shares j computes the bond again from the same state, and i writes the new
-// state to the other buffer (state_out, current after the pass). Bonds owned by i are [own_start[i], own_start[i + 1]);
-// `in_bond` lists, row by row (CSR over `in_start`), the bonds whose j is the particle, in bond order. Per-bond data is
-// held field by field: field c of bond k at [c * n + k], so that a warp's loads coalesce whatever bond each lane is at.
+// state to the other buffer (state_out, current after the pass). Bonds owned by i are
+// [own_start[i], own_start[i + 1]); `in_bond` lists, row by row (CSR over `in_start`), the
+// bonds whose j is the particle, in bond order. Per-bond data is held field by field: field c
+// of bond k at [c * n + k], so that a warp's loads coalesce whatever bond each lane is at.
 struct BondView {
   const int* bi;
   const int* bj;
