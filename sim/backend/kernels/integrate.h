@@ -314,8 +314,8 @@ struct ParticleStep {
         settle_holding<false>(k0, k1, w);
       // Then the rest, in bond order, as the GPU computes them: bonds that break now, broken
       // ones (contacts) and pulverised ones. The law, where bond_step asks for it, gives the
-      // bits it gave above. (Written out rather than through `evaluate`: that form here made
-      // GCC's code for the whole block 1.4 times slower, docs/performance.md.)
+      // bits it gave above. (Written out rather than through `evaluate`: with that form here,
+      // one measurement of the CPU pass ran 1.4 times slower.)
       for (int k = k0; k < k1; ++k) {
         const int q = k - k0;
         if (w.held[q]) continue;
