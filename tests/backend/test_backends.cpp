@@ -249,17 +249,26 @@ TEST_P(BackendTest, FreeSpheresCollideWithSetRestitution) {
 }
 
 namespace {
-std::set<std::pair<int, int>> brute_pairs(const HostState& s, double cut) {
+// Every pair i < j sharing no bond whose surfaces, less their crushed depths, lie within
+// the skin: |x_j - x_i| < 2R + skin - c_i - c_j, pulverised particles left out (the pairs
+// that can touch before the next build, docs/model.md "Crushing").
+std::set<std::pair<int, int>> brute_pairs(const HostState& s, const physics::SimParams& p) {
   std::set<std::pair<int, int>> out;
   const int n = static_cast<int>(s.size());
-  for (int i = 0; i < n; ++i)
-    for (int j = i + 1; j < n; ++j)
-      if (physics::norm2(s.x[j] - s.x[i]) < cut * cut) out.emplace(i, j);
+  const double reach = 2 * p.particle.radius + p.step.skin;
+  auto crush = [&](int k) { return s.crush.empty() ? 0.0 : static_cast<double>(s.crush[k]); };
+  auto dust = [&](int k) { return !s.crush.empty() && physics::pulverised(s.crush[k], p.particle.radius); };
+  for (int i = 0; i < n; ++i) {
+    if (dust(i)) continue;
+    for (int j = i + 1; j < n; ++j) {
+      const double cut = reach - crush(i) - crush(j);
+      if (!dust(j) && physics::norm2(s.x[j] - s.x[i]) < cut * cut) out.emplace(i, j);
+    }
+  }
   return out;
 }
 
 void expect_list_matches(Stepper& st, const HostState& s) {
-  const auto& p = st.params();
   // The current half list (L_p, L_n) of Table 1, as a snapshot holds it.
   const StepperSnapshot snap = st.snapshot();
   std::vector<std::pair<int, int>> list;
@@ -267,7 +276,7 @@ void expect_list_matches(Stepper& st, const HostState& s) {
   std::set<std::pair<int, int>> got(list.begin(), list.end());
   EXPECT_EQ(got.size(), list.size()) << "duplicate pairs in the list";
   for (const auto& [i, j] : list) EXPECT_LT(i, j);
-  const auto want = brute_pairs(s, 2 * p.particle.radius + p.step.skin);
+  const auto want = brute_pairs(s, st.params());
   EXPECT_EQ(got.size(), want.size());
   EXPECT_TRUE(got == want) << "neighbour list differs from the O(N^2) search";
 }
@@ -287,6 +296,58 @@ TEST_P(BackendTest, NeighborListEqualsBruteForceRandom) {
   const auto p = make_params(test_ice(), d, num, s);
   auto st = make(s, p);
   expect_list_matches(*st, s);
+}
+
+// Crushed ice reaches less far and dust not at all (docs/model.md "Crushing"): on 20,000
+// random particles with crushed depths from 0 to the whole radius, the list holds exactly
+// the pairs within 2R + skin - c_i - c_j, none with a pulverised particle. Forty dust
+// particles piled inside one particle's reach, as dust drifting through the ice gathers,
+// leave that particle's row empty of them and the default max_neighbors (16) enough.
+TEST_P(BackendTest, NeighborListReachesOverCrushedDepthsAndLeavesOutDust) {
+  HostState s;
+  std::mt19937 rng(11);
+  const int n = 20000;
+  const double d = 0.25, r = d / 2, side = std::cbrt(n * 1.5) * d;
+  std::uniform_real_distribution<double> u(0, side), part(0.0, 1.0);
+  for (int i = 0; i < n; ++i) s.add_particle({u(rng) - 7.0, u(rng) + 3.0, u(rng) - 1.0});
+  for (int k = 0; k < 40; ++k) s.add_particle(s.x[0] + Vec3{0.02 * part(rng), 0.02 * part(rng), 0.02 * part(rng)});
+  s.crush.assign(s.size(), 0.f);
+  int dust = 0;
+  for (int i = 1; i < n; ++i) {
+    const double a = part(rng);
+    if (a < 0.25) continue;
+    s.crush[i] = a < 0.8 ? static_cast<float>(0.9 * r * part(rng)) : static_cast<float>(r);
+    dust += a >= 0.8;
+  }
+  for (std::size_t k = n; k < s.size(); ++k) s.crush[k] = static_cast<float>(r);
+  ASSERT_GT(dust, 1000);
+  NumericsSettings num = no_gravity();
+  num.max_neighbors = 40;  // the random placement's own rows (as NeighborListEqualsBruteForceRandom)
+  const auto p = make_params(test_ice(), d, num, s);
+  ASSERT_TRUE(physics::pulverised(s.crush[n], p.particle.radius));
+  auto st = make(s, p);
+  expect_list_matches(*st, s);
+  const StepperSnapshot snap = st->snapshot();
+  for (std::size_t k = 0; k < snap.l_p.size(); ++k) {
+    ASSERT_LT(snap.l_n[k], n) << "pulverised particle " << snap.l_n[k] << " listed with " << snap.l_p[k];
+    ASSERT_LT(snap.l_p[k], n) << "pulverised particle " << snap.l_p[k] << " listed";
+  }
+
+  // The pile alone at the default cap: particle 0 and 40 dust particles within 0.04 m.
+  HostState pile;
+  for (std::size_t k = 0; k < 41; ++k) pile.add_particle(s.x[k == 0 ? 0 : n - 1 + k]);
+  pile.add_particle(s.x[0] + Vec3{0.9 * d, 0, 0});  // one intact neighbour within reach
+  pile.crush.assign(pile.size(), static_cast<float>(r));
+  pile.crush[0] = 0.f;
+  pile.crush.back() = 0.f;
+  const auto q = make_params(test_ice(), d, no_gravity(), pile);
+  ASSERT_EQ(q.max_neighbors, 16);
+  auto ps = make(pile, q);
+  ps->step(5);
+  const StepperSnapshot ls = ps->snapshot();
+  ASSERT_EQ(ls.l_p.size(), 1u) << "only the intact pair is listed";
+  EXPECT_EQ(ls.l_p[0], 0);
+  EXPECT_EQ(ls.l_n[0], 41);
 }
 
 // The same on a lattice sheet (22,000+ particles) jittered so pairs straddle the cut-off.

@@ -45,11 +45,28 @@ struct CellRanges {
   }
 };
 
-// Visits the j > i within the cut-off of particle i that share no bond with it, in the
-// order of the 27-cell search (paper step 2): cells z, y, x, then sorted position.
+// How near two particles must be to enter the list: their surfaces within the skin. A
+// contact touches at 2R - c_i - c_j (the crushed depths, docs/model.md "Crushing"), so the
+// pair is listed within 2R + skin - c_i - c_j; depths only grow, so no pair left out can touch
+// before the next build. Pulverised particles touch nothing and are never listed: dust drifts
+// through the ice, and listing it would fill the rows of every particle it passes.
+struct Reach {
+  const float* crush;
+  double diameter_plus_skin;  // 2R + skin
+  float pulverised_at;        // physics::pulverised_depth(R)
+  ICEDEM_HD bool dust(int k) const { return crush[k] >= pulverised_at; }
+  ICEDEM_HD double cutoff2(int i, int j) const {
+    const double c = diameter_plus_skin - (static_cast<double>(crush[i]) + static_cast<double>(crush[j]));
+    return c * c;
+  }
+};
+
+// Visits the j > i within reach of particle i that share no bond with it, in the order of
+// the 27-cell search (paper step 2): cells z, y, x, then sorted position.
 template <class Visit>
 ICEDEM_HD ICEDEM_INLINE void for_each_candidate(const Vec3* x, const NeighborView& nb, const BondView& b,
-                                                const physics::GridParams& g, double cutoff2, int i, Visit&& visit) {
+                                                const physics::GridParams& g, const Reach& r, int i, Visit&& visit) {
+  if (r.dust(i)) return;
   int cx, cy, cz;
   physics::cell_coords(g, x[i], cx, cy, cz);
   for (int dz = -1; dz <= 1; ++dz) {
@@ -67,8 +84,8 @@ ICEDEM_HD ICEDEM_INLINE void for_each_candidate(const Vec3* x, const NeighborVie
         const int e = nb.cell_end[c];
         for (int k = s; k < e; ++k) {
           const int j = nb.sorted_id[k];
-          if (j <= i) continue;
-          if (physics::norm2(x[j] - x[i]) >= cutoff2) continue;
+          if (j <= i || r.dust(j)) continue;
+          if (physics::norm2(x[j] - x[i]) >= r.cutoff2(i, j)) continue;
           if (bonded(b, i, j)) continue;
           visit(j);
         }
@@ -83,11 +100,11 @@ struct CountNeighbors {
   NeighborView nb;
   BondView b;
   physics::GridParams g;
-  double cutoff2;
+  Reach reach;
   StepStatus* status;
   ICEDEM_HD void operator()(int i) const {
     int count = 0;
-    for_each_candidate(x, nb, b, g, cutoff2, i, [&count](int) { ++count; });
+    for_each_candidate(x, nb, b, g, reach, i, [&count](int) { ++count; });
     if (count > nb.max_nei) {
       physics::atomic_max(&status->max_count, count);
       physics::atomic_cas(&status->error_particle, -1, i);
@@ -120,12 +137,12 @@ struct FillList {
   BondView b;
   OldList old;
   physics::GridParams g;
-  double cutoff2;
+  Reach reach;
   ICEDEM_HD void operator()(int i) const {
     const int base = nb.s_jgi[i];
     const int cnt = nb.n_jgi[i];
     int m = 0;
-    for_each_candidate(x, nb, b, g, cutoff2, i, [&](int j) {
+    for_each_candidate(x, nb, b, g, reach, i, [&](int j) {
       const int slot = base + m;
       if (m >= cnt || slot >= nb.capacity) return;
       ++m;

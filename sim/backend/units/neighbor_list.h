@@ -10,6 +10,7 @@
 
 #include "sim/backend/kernels/neighbor.h"
 #include "sim/backend/stepper.h"
+#include "sim/physics/bond_law.h"
 
 namespace icedem::units {
 
@@ -65,13 +66,13 @@ class NeighborList {
   void build(bool first, kernels::ParticleView pv, const kernels::BondView& bv, kernels::StepStatus* status) {
     const int old = cur_;
     cur_ ^= 1;
-    const double cutoff = 2.0 * p_.particle.radius + p_.step.skin;
+    const kernels::Reach reach = reach_of(pv);
     exec_.for_each(n_, kernels::CellKeys{pv.x, view(), p_.grid});
     exec_.sort_pairs(key_.data(), key_sorted_.data(), id_.data(), id_sorted_.data(), n_, key_bits());
     cell_start_.fill_bytes(0xff);  // -1
     const kernels::NeighborView nb = sorted_view();
     exec_.for_each(n_, kernels::CellRanges{key_sorted_.data(), nb, n_});
-    exec_.for_each(n_, kernels::CountNeighbors{pv.x, nb, bv, p_.grid, cutoff * cutoff, status});
+    exec_.for_each(n_, kernels::CountNeighbors{pv.x, nb, bv, p_.grid, reach, status});
     exec_.inclusive_scan(n_jgi_.data(), s_jgi_[cur_].data() + 1, n_);
     const std::size_t need = static_cast<std::size_t>(s_jgi_[cur_].read(n_));
     list_total_ = static_cast<int>(need);
@@ -91,13 +92,13 @@ class NeighborList {
       l_n_[cur_].resize(cap);
       rev_slot_.resize(cap);
       spring_[sp_cur_ ^ 1].resize(cap);
-      fill(old, keep_l_n.data(), keep_spring.data(), cutoff, pv, bv, status);
+      fill(old, keep_l_n.data(), keep_spring.data(), reach, pv, bv, status);
       spring_[sp_cur_ ^ 1].resize(cap);  // the next step writes here; nothing in it is read
       l_n_[old].resize(cap);
       return;
     }
     l_n_[cur_].resize(std::max(l_n_[cur_].size(), capacity_));
-    fill(old, l_n_[old].data(), spring_[sp_cur_].data(), cutoff, pv, bv, status);
+    fill(old, l_n_[old].data(), spring_[sp_cur_].data(), reach, pv, bv, status);
   }
 
   // The used slots of the current list, for a snapshot.
@@ -160,13 +161,17 @@ class NeighborList {
     spring_[sp_cur_ ^ 1].resize(cap);
   }
 
-  void fill(int old, const int* old_l_n, const physics::Vec3f* old_spring, double cutoff, kernels::ParticleView pv,
-            const kernels::BondView& bv, kernels::StepStatus* status) {
+  kernels::Reach reach_of(const kernels::ParticleView& pv) const {
+    return {pv.crush, 2.0 * p_.particle.radius + p_.step.skin, physics::pulverised_depth(p_.particle.radius)};
+  }
+
+  void fill(int old, const int* old_l_n, const physics::Vec3f* old_spring, const kernels::Reach& reach,
+            kernels::ParticleView pv, const kernels::BondView& bv, kernels::StepStatus* status) {
     const kernels::NeighborView nb = sorted_view();
     exec_.for_each(1, kernels::ListGuard{s_jgi_[cur_].data(), status, n_, static_cast<int>(capacity_)});
     rev_count_.zero();
     const kernels::OldList ol{s_jgi_[old].data(), old_l_n, old_spring};
-    exec_.for_each(n_, kernels::FillList{pv.x, nb, bv, ol, p_.grid, cutoff * cutoff});
+    exec_.for_each(n_, kernels::FillList{pv.x, nb, bv, ol, p_.grid, reach});
     exec_.inclusive_scan(rev_count_.data(), rev_start_.data() + 1, n_);
     cursor_.zero();
     exec_.for_each(n_, kernels::FillReverse{nb, cursor_.data()});
