@@ -65,7 +65,7 @@ Measured measure(const std::string& label, Backend b, const HostState& state, co
   m.lists.rebuild_ms -= lists0.rebuild_ms;
   m.lists.steps = o.steps;
   m.bytes = step_traffic(static_cast<double>(m.bonds) / m.particles,
-                         static_cast<double>(m.lists.list_slots) / m.particles, params.bond_shares);
+                         static_cast<double>(m.lists.list_slots) / m.particles, st->params().bond_shares);
   m.bandwidth = bandwidth;
   if (o.phases) m.phases = st->profile(o.phase_steps);
   return m;

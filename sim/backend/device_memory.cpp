@@ -38,6 +38,7 @@ double count_of(fields::Per per, const DeviceSizes& z) {
 
 // Whether a run with these shares holds the row.
 bool held(const fields::Row& r, physics::BondShares s) {
+  s = bond_shares_on(Backend::kCuda, s);  // the estimates are of the device
   return (r.shares & (s == physics::kSharesRecomputed ? fields::kRecomputed : fields::kGathered)) != 0;
 }
 

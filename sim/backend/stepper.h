@@ -20,6 +20,12 @@ enum class Backend { kAuto, kCpu, kCuda };
 Backend parse_backend(const std::string& name);  // "auto" | "cpu" | "cuda"
 std::string backend_name(Backend b);
 
+// The mode of the bond shares a backend runs (physics::kSharesAuto: recomputed on CUDA,
+// gathered on the CPU; kAuto stands for the CUDA backend, whose memory the estimates are of).
+physics::BondShares bond_shares_on(Backend b, physics::BondShares s);
+// The parameters with that mode.
+physics::SimParams params_on(Backend b, physics::SimParams p);
+
 // A run stopped by the physics (non-finite state, blow-up, neighbour overflow).
 class SimulationError : public std::runtime_error {
  public:

@@ -38,6 +38,16 @@ bool cuda_memory(std::size_t& f, std::size_t& t) {
 std::string cuda_unavailable_reason() { return "icedem was built without CUDA (no nvcc found at configure time)"; }
 #endif
 
+physics::BondShares bond_shares_on(Backend b, physics::BondShares s) {
+  if (s != physics::kSharesAuto) return s;
+  return b == Backend::kCpu ? physics::kSharesGathered : physics::kSharesRecomputed;
+}
+
+physics::SimParams params_on(Backend b, physics::SimParams p) {
+  p.bond_shares = bond_shares_on(b, p.bond_shares);
+  return p;
+}
+
 double copy_bandwidth(Backend b) {
   if (b == Backend::kAuto) b = cuda_available() ? Backend::kCuda : Backend::kCpu;
   if (b == Backend::kCpu) return cpu::copy_bandwidth();

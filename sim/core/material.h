@@ -38,10 +38,10 @@ struct NumericsSettings {
   double damp_rot = 0.0;       // 1/s
   int max_neighbors = 16;
   physics::Vec3 gravity{0, 0, -9.81};
-  double grid_margin = 5.0;                                    // m beyond the ice's reach in plan (x and y)
-  double grid_margin_z = 2.0;                                  // m above and below it
-  double drive_ramp = 1.0;                                     // s over which the drive speed rises from zero
-  physics::BondShares bond_shares = physics::kSharesGathered;  // who computes a bond's other share
+  double grid_margin = 5.0;                                // m beyond the ice's reach in plan (x and y)
+  double grid_margin_z = 2.0;                              // m above and below it
+  double drive_ramp = 1.0;                                 // s over which the drive speed rises from zero
+  physics::BondShares bond_shares = physics::kSharesAuto;  // who computes a bond's other share
 };
 
 struct WaterSettings {

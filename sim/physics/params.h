@@ -91,6 +91,10 @@ enum BondShares : int {
   // same arguments in the same order, and takes its share at once; the owner writes the new
   // history to a second buffer, current after the pass. No shares are stored.
   kSharesRecomputed = 1,
+  // Each backend's faster mode (bond_shares_on): recomputed on the CUDA backend, where the
+  // second evaluation costs less than the 56 B a bond it saves (1.07 times on the truss scene,
+  // H100), gathered on the CPU, where it costs 2.7 times (docs/performance.md).
+  kSharesAuto = 2,
 };
 
 struct SimParams {
@@ -102,7 +106,7 @@ struct SimParams {
   WaterParams water;
   StructureParams structure;
   int max_neighbors;  // neighbour slots per particle (paper: at most 12 for equal spheres)
-  BondShares bond_shares = kSharesGathered;
+  BondShares bond_shares = kSharesAuto;
 };
 
 }  // namespace icedem::physics

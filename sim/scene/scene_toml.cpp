@@ -650,9 +650,10 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
         "grid_margin_z", 2.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
     d.numerics.damp_lin = s.num("linear_damping", 0.0, nonneg, "non-negative (1/s)");
     d.numerics.damp_rot = s.num("rotational_damping", 0.0, nonneg, "non-negative (1/s)");
-    d.numerics.bond_shares = s.text("bond_shares", "gathered", {"gathered", "recomputed"}) == "recomputed"
-                                 ? physics::kSharesRecomputed
-                                 : physics::kSharesGathered;
+    const std::string shares = s.text("bond_shares", "auto", {"auto", "gathered", "recomputed"});
+    d.numerics.bond_shares = shares == "recomputed" ? physics::kSharesRecomputed
+                             : shares == "gathered" ? physics::kSharesGathered
+                                                    : physics::kSharesAuto;
     d.numerics.drive_ramp = d.drive.ramp;
     s.finish();
   }
@@ -851,8 +852,9 @@ std::string scene_to_toml(const SceneDesc& d) {
                                    {"grid_margin_z", d.numerics.grid_margin_z},
                                    {"linear_damping", d.numerics.damp_lin},
                                    {"rotational_damping", d.numerics.damp_rot},
-                                   {"bond_shares",
-                                    d.numerics.bond_shares == physics::kSharesRecomputed ? "recomputed" : "gathered"}});
+                                   {"bond_shares", d.numerics.bond_shares == physics::kSharesRecomputed ? "recomputed"
+                                                   : d.numerics.bond_shares == physics::kSharesGathered ? "gathered"
+                                                                                                        : "auto"}});
   t.insert("output", toml::table{{"load_interval", d.output.load_interval},
                                  {"snapshot_interval", d.output.snapshot_interval},
                                  {"checkpoint_interval", d.output.checkpoint_interval},

@@ -525,6 +525,30 @@ TEST_P(BackendTest, RecomputedBondSharesGiveTheGatheredResult) {
   EXPECT_EQ(resume_differ, 0u) << "positions and bond histories of the resumed run that differ";
 }
 
+// `numerics.bond_shares = "auto"` (the default) takes each backend's faster mode: gathered
+// shares on the CPU, where recomputing a bond costs 2.7 times, recomputed ones on CUDA, where
+// it saves 56 B a bond (docs/performance.md). The stepper runs that mode, holds that mode's
+// buffers, and on the CPU gives the gathered mode's bits.
+TEST_P(BackendTest, AutoBondSharesTakeEachBackendsFasterMode) {
+  BenchSheet b = make_bench_sheet(3000);
+  ASSERT_EQ(b.params.bond_shares, physics::kSharesAuto) << "the default";
+  const physics::BondShares want = backend_ == Backend::kCpu ? physics::kSharesGathered : physics::kSharesRecomputed;
+  auto st = make(b.state, b.params);
+  EXPECT_EQ(st->params().bond_shares, want);
+  physics::SimParams p = b.params;
+  p.bond_shares = want;
+  auto same = make(b.state, p);
+  EXPECT_EQ(st->device_bytes(), same->device_bytes());
+  st->step(300);
+  same->step(300);
+  HostState a = b.state, c = b.state;
+  st->download(a);
+  same->download(c);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += std::memcmp(&a.x[i], &c.x[i], sizeof(Vec3)) != 0;
+  EXPECT_EQ(differ, 0u) << "particles where auto and the mode it takes differ";
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, BackendTest, ::testing::Values("cpu", "cuda"),
                          [](const auto& info) { return info.param; });
 
@@ -614,33 +638,42 @@ TEST_P(BackendTest, CantileverDeflectsAsEulerBernoulli) {
 }
 
 // CPU-vs-CUDA: the same 10,000-particle torn sheet stepped 1000 steps on both backends
-// agrees (positions within 1e-5 of the sheet size, the same set of broken bonds).
+// agrees (positions within 1e-5 of the sheet size, the same set of broken bonds), the GPU
+// with each mode of the bond shares.
 TEST(CpuVsCuda, TornSheetAgreesAfter1000Steps) {
   if (!cuda_available()) GTEST_SKIP() << cuda_unavailable_reason();
   BenchSheet b = make_bench_sheet(10000);
-  HostState a = b.state, c = b.state;
-  auto cpu = make_stepper(Backend::kCpu, b.state, b.params);
-  auto gpu = make_stepper(Backend::kCuda, b.state, b.params);
+  HostState a = b.state;
+  auto cpu = make_stepper(Backend::kCpu, b.state, b.params);  // gathered shares (auto on the CPU)
   cpu->step(1000);
-  gpu->step(1000);
   cpu->download(a);
-  gpu->download(c);
-  double worst = 0, moved = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    worst = std::max(worst, physics::norm(a.x[i] - c.x[i]));
-    moved = std::max(moved, physics::norm(a.x[i] - b.state.x[i]));
+  // The GPU in both modes of the bond shares: recomputed (its default, auto) and gathered.
+  for (const physics::BondShares shares : {physics::kSharesAuto, physics::kSharesGathered}) {
+    physics::SimParams p = b.params;
+    p.bond_shares = shares;
+    HostState c = b.state;
+    auto gpu = make_stepper(Backend::kCuda, b.state, p);
+    gpu->step(1000);
+    gpu->download(c);
+    double worst = 0, moved = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      worst = std::max(worst, physics::norm(a.x[i] - c.x[i]));
+      moved = std::max(moved, physics::norm(a.x[i] - b.state.x[i]));
+    }
+    const double size = b.spec.length;
+    EXPECT_LT(worst, 1e-5 * size) << "largest position difference " << worst << " m, GPU shares mode " << shares;
+    std::size_t broken = 0, differ = 0;
+    for (std::size_t k = 0; k < a.bonds.size(); ++k) {
+      broken += a.bond_state[k].status == physics::kBondBroken;
+      differ += (a.bond_state[k].status == physics::kBondBroken) != (c.bond_state[k].status == physics::kBondBroken);
+    }
+    EXPECT_EQ(differ, 0u) << "bonds broken on one backend only, GPU shares mode " << shares;
+    EXPECT_GT(broken, 0u) << "the comparison should exercise fracture";
+    std::printf(
+        "cpu vs cuda (%s shares): %zu particles, max |dx| %.3e m (largest displacement %.3e m), %zu broken bonds\n",
+        gpu->params().bond_shares == physics::kSharesRecomputed ? "recomputed" : "gathered", a.size(), worst, moved,
+        broken);
   }
-  const double size = b.spec.length;
-  EXPECT_LT(worst, 1e-5 * size) << "largest position difference " << worst << " m";
-  std::size_t broken = 0, differ = 0;
-  for (std::size_t k = 0; k < a.bonds.size(); ++k) {
-    broken += a.bond_state[k].status == physics::kBondBroken;
-    differ += (a.bond_state[k].status == physics::kBondBroken) != (c.bond_state[k].status == physics::kBondBroken);
-  }
-  EXPECT_EQ(differ, 0u) << "bonds broken on one backend only";
-  EXPECT_GT(broken, 0u) << "the comparison should exercise fracture";
-  std::printf("cpu vs cuda: %zu particles, max |dx| %.3e m (largest displacement %.3e m), %zu broken bonds\n", a.size(),
-              worst, moved, broken);
 }
 
 // The CPU computes the force pass in blocks (the bond law vectorised across a block's bonds,
