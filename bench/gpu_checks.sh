@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# The checks a change to the CUDA path owes before its issue is closed, on a machine with a
+# GPU, within a wall-time budget: the `gpu` tests (CPU-vs-CUDA among them), the CUDA-GL interop
+# and renderer tests, and the benchmarks side by side with a baseline binary, alternating,
+# each binary with its own commit's scene files. Steps that no longer fit the budget are
+# listed as skipped, never cut short silently.
+#
+#   bench/gpu_checks.sh OUT_DIR SECONDS BIN_DIR [BASELINE_ICEDEM BASELINE_SCENES_DIR]
+#
+# BIN_DIR holds icedem, icedem_tests, icedem_gpu_render_tests and icedem_render_tests of the
+# tree being checked (run from that tree's root: the tests read its scenes and data). Writes
+# OUT_DIR/tests.txt, render.txt, bench.txt (truss opening, quickstart, JZ20-2), big.txt (the
+# 1.6e7-particle sheet), frames.txt (1080p and 4K frames of the truss scene) and gpu.txt.
+set -u
+out=${1:?usage: bench/gpu_checks.sh OUT_DIR SECONDS BIN_DIR [BASELINE_ICEDEM BASELINE_SCENES_DIR]}
+budget=${2:?usage}
+bin=${3:?usage}
+base=${4:-}
+base_scenes=${5:-}
+if [ -n "$base" ] && [ -z "$base_scenes" ]; then
+  echo "gpu_checks: a baseline binary needs its commit's scenes folder" >&2
+  exit 2
+fi
+for b in icedem icedem_tests icedem_gpu_render_tests icedem_render_tests; do
+  [ -x "$bin/$b" ] || { echo "gpu_checks: $bin/$b: no such executable" >&2; exit 2; }
+done
+[ -d scenes ] && [ -d tests/data ] || { echo "gpu_checks: run from the checked tree's root (no scenes/ or tests/data/ here)" >&2; exit 2; }
+mkdir -p "$out" || exit 2
+start=$(date +%s)
+left() { echo $((budget - ($(date +%s) - start))); }
+# step FILE SECONDS COMMAND...: runs it with a timeout when half of SECONDS is left.
+step() {
+  local f=$1 s=$2
+  shift 2
+  local l
+  l=$(left)
+  if [ "$l" -lt $((s / 2 + 10)) ]; then
+    echo "== skipped ($l s left): $*" >>"$out/$f"
+    return
+  fi
+  [ "$s" -gt $((l - 5)) ] && s=$((l - 5))
+  echo "== $* (limit $s s)" >>"$out/$f"
+  local t
+  t=$(date +%s)
+  timeout -k 10 "$s" "$@" >>"$out/$f" 2>&1
+  echo "rc $? wall $(($(date +%s) - t)) s" >>"$out/$f"
+}
+{
+  nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv 2>&1
+  echo "checked: $("$bin/icedem" --version 2>&1)"
+  [ -n "$base" ] && echo "baseline: $("$base" --version 2>&1)"
+} >"$out/gpu.txt"
+
+step tests.txt 240 "$bin/icedem_tests" --gtest_filter='*/cuda:*Cuda*' --gtest_brief=1
+step render.txt 60 env ICEDEM_TEST_DATA="$PWD/tests/data" "$bin/icedem_gpu_render_tests" --gtest_brief=1
+step render.txt 60 env ICEDEM_GOLDEN_DIR="$PWD/tests/golden" "$bin/icedem_render_tests" --gtest_brief=1
+
+# scene | particles of the bench sheet beside it | timed steps
+cases=("jackup-truss|100000|400" "quickstart|3420|2000" "jz20-2-cone|85056|1000")
+for round in 1 2; do
+  for c in "${cases[@]}"; do
+    IFS='|' read -r scene n steps <<<"$c"
+    step bench.txt 60 "$bin/icedem" bench --backend cuda -n "$n" --steps "$steps" --scene "scenes/$scene.toml" \
+      --json "$out/$scene-checked-r$round.json"
+    [ -n "$base" ] && step bench.txt 60 "$base" bench --backend cuda -n "$n" --steps "$steps" --no-phases \
+      --scene "$base_scenes/$scene.toml"
+  done
+done
+step big.txt 120 "$bin/icedem" bench --backend cuda -n 16000000 --steps 200 --no-phases --json "$out/sheet16M-checked.json"
+[ -n "$base" ] && step big.txt 120 "$base" bench --backend cuda -n 16000000 --steps 200 --no-phases
+for size in 1920x1080 3840x2160; do
+  step frames.txt 60 "$bin/icedem" bench --backend cuda -n 1000 --steps 20 --no-phases --scene scenes/jackup-truss.toml \
+    --render "$size" --render-frames 20
+done
+echo "wall $(($(date +%s) - start)) s of $budget" >>"$out/gpu.txt"
+grep -hE "PASSED|FAILED|SKIPPED|^== skipped" "$out"/tests.txt "$out"/render.txt
+grep -hE "^== skipped|particle-steps|cuda  " "$out"/bench.txt "$out"/big.txt | cut -c1-130
+grep -h "render " "$out"/frames.txt
