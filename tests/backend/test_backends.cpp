@@ -45,6 +45,23 @@ IceMaterial test_ice() {
 
 using test_support::no_gravity;
 
+// Steps two steppers of the same particles and returns their states.
+std::pair<HostState, HostState> step_both(Stepper& a, Stepper& b, const HostState& start, int steps) {
+  a.step(steps);
+  b.step(steps);
+  std::pair<HostState, HostState> out{start, start};
+  a.download(out.first);
+  b.download(out.second);
+  return out;
+}
+
+// Particles whose positions differ in any bit.
+std::size_t positions_that_differ(const HostState& a, const HostState& b) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) n += std::memcmp(&a.x[i], &b.x[i], sizeof(Vec3)) != 0;
+  return n;
+}
+
 HostState two_bonded(Vec3 a, Vec3 b) {
   HostState s;
   s.add_particle(a);
@@ -512,14 +529,8 @@ TEST_P(BackendTest, RecomputedBondSharesGiveTheGatheredResult) {
   StepperOptions o;
   o.resume = &snap;
   auto resumed = make_stepper(backend_, b.state, p, o);
-  first->step(500);
-  resumed->step(500);
-  HostState through = b.state, again = b.state;
-  first->download(through);
-  resumed->download(again);
-  std::size_t resume_differ = 0;
-  for (std::size_t i = 0; i < through.size(); ++i)
-    resume_differ += std::memcmp(&through.x[i], &again.x[i], sizeof(Vec3)) != 0;
+  const auto [through, again] = step_both(*first, *resumed, b.state, 500);
+  std::size_t resume_differ = positions_that_differ(through, again);
   for (std::size_t k = 0; k < through.bonds.size(); ++k)
     resume_differ += std::memcmp(&through.bond_state[k].shear, &again.bond_state[k].shear, sizeof(physics::Vec3f)) != 0;
   EXPECT_EQ(resume_differ, 0u) << "positions and bond histories of the resumed run that differ";
@@ -539,14 +550,8 @@ TEST_P(BackendTest, AutoBondSharesTakeEachBackendsFasterMode) {
   p.bond_shares = want;
   auto same = make(b.state, p);
   EXPECT_EQ(st->device_bytes(), same->device_bytes());
-  st->step(300);
-  same->step(300);
-  HostState a = b.state, c = b.state;
-  st->download(a);
-  same->download(c);
-  std::size_t differ = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) differ += std::memcmp(&a.x[i], &c.x[i], sizeof(Vec3)) != 0;
-  EXPECT_EQ(differ, 0u) << "particles where auto and the mode it takes differ";
+  const auto [a, c] = step_both(*st, *same, b.state, 300);
+  EXPECT_EQ(positions_that_differ(a, c), 0u) << "particles where auto and the mode it takes differ";
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, BackendTest, ::testing::Values("cpu", "cuda"),
