@@ -552,6 +552,32 @@ TEST_P(BackendTest, AutoBondSharesTakeEachBackendsFasterMode) {
   EXPECT_EQ(st->device_bytes(), same->device_bytes());
   const auto [a, c] = step_both(*st, *same, b.state, 300);
   EXPECT_EQ(positions_that_differ(a, c), 0u) << "particles where auto and the mode it takes differ";
+
+  // A checkpoint resumes in the other mode (a run under "auto" moved between backends): a
+  // recomputing run's snapshot at step 150, resumed with gathered shares, ends where a
+  // gathered run that ran through does (on the CPU the same bits, the modes giving the same).
+  physics::SimParams rec = b.params, gat = b.params;
+  rec.bond_shares = physics::kSharesRecomputed;
+  gat.bond_shares = physics::kSharesGathered;
+  auto half = make(b.state, rec);
+  half->step(150);
+  const StepperSnapshot snap = half->snapshot();
+  StepperOptions o;
+  o.resume = &snap;
+  auto resumed = make_stepper(backend_, b.state, gat, o);
+  resumed->step(150);
+  auto through = make(b.state, gat);
+  through->step(300);
+  HostState r = b.state, t = b.state;
+  resumed->download(r);
+  through->download(t);
+  if (backend_ == Backend::kCpu) {
+    EXPECT_EQ(positions_that_differ(r, t), 0u) << "particles where the resumed run differs";
+  } else {
+    double worst = 0;
+    for (std::size_t i = 0; i < r.size(); ++i) worst = std::max(worst, physics::norm(r.x[i] - t.x[i]));
+    EXPECT_LT(worst, 1e-9 * b.spec.length) << "largest position difference " << worst << " m";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, BackendTest, ::testing::Values("cpu", "cuda"),
