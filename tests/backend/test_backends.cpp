@@ -55,6 +55,16 @@ std::pair<HostState, HostState> step_both(Stepper& a, Stepper& b, const HostStat
   return out;
 }
 
+// Steps `first`, then returns a stepper resumed from its snapshot with the parameters `p`.
+std::unique_ptr<Stepper> resumed_after(Stepper& first, int steps, Backend backend, const HostState& start,
+                                       const physics::SimParams& p) {
+  first.step(steps);
+  const StepperSnapshot snap = first.snapshot();
+  StepperOptions o;
+  o.resume = &snap;  // read while the stepper is made
+  return make_stepper(backend, start, p, o);
+}
+
 // Particles whose positions differ in any bit.
 std::size_t positions_that_differ(const HostState& a, const HostState& b) {
   std::size_t n = 0;
@@ -524,11 +534,7 @@ TEST_P(BackendTest, RecomputedBondSharesGiveTheGatheredResult) {
   physics::SimParams p = b.params;
   p.bond_shares = physics::kSharesRecomputed;
   auto first = make(b.state, p);
-  first->step(500);
-  const StepperSnapshot snap = first->snapshot();
-  StepperOptions o;
-  o.resume = &snap;
-  auto resumed = make_stepper(backend_, b.state, p, o);
+  auto resumed = resumed_after(*first, 500, backend_, b.state, p);
   const auto [through, again] = step_both(*first, *resumed, b.state, 500);
   std::size_t resume_differ = positions_that_differ(through, again);
   for (std::size_t k = 0; k < through.bonds.size(); ++k)
@@ -560,11 +566,7 @@ TEST_P(BackendTest, AutoBondSharesTakeEachBackendsFasterMode) {
   rec.bond_shares = physics::kSharesRecomputed;
   gat.bond_shares = physics::kSharesGathered;
   auto half = make(b.state, rec);
-  half->step(150);
-  const StepperSnapshot snap = half->snapshot();
-  StepperOptions o;
-  o.resume = &snap;
-  auto resumed = make_stepper(backend_, b.state, gat, o);
+  auto resumed = resumed_after(*half, 150, backend_, b.state, gat);
   resumed->step(150);
   auto through = make(b.state, gat);
   through->step(300);
