@@ -36,7 +36,7 @@ struct NumericsSettings {
   double skin_fraction = 0.3;  // Verlet skin / D (docs/performance.md, "List builds": 0.1 to 0.8 measured)
   double damp_lin = 0.0;       // 1/s
   double damp_rot = 0.0;       // 1/s
-  int max_neighbors = 16;
+  int max_neighbors = 32;      // a guard against runaway states: the list is sized by its own count
   physics::Vec3 gravity{0, 0, -9.81};
   double grid_margin = 5.0;                                // m beyond the ice's reach in plan (x and y)
   double grid_margin_z = 2.0;                              // m above and below it

@@ -105,7 +105,7 @@ struct SimParams {
   StepParams step;
   WaterParams water;
   StructureParams structure;
-  int max_neighbors;  // neighbour slots per particle (paper: at most 12 for equal spheres)
+  int max_neighbors;  // most neighbours j > i a particle may list; more stops the run (a runaway state)
   BondShares bond_shares = kSharesAuto;
 };
 

@@ -329,7 +329,7 @@ TEST_P(BackendTest, NeighborListEqualsBruteForceRandom) {
 // random particles with crushed depths from 0 to the whole radius, the list holds exactly
 // the pairs within 2R + skin - c_i - c_j, none with a pulverised particle. Forty dust
 // particles piled inside one particle's reach, as dust drifting through the ice gathers,
-// leave that particle's row empty of them and the default max_neighbors (16) enough.
+// leave that particle's row empty of them and the default max_neighbors (32) enough.
 TEST_P(BackendTest, NeighborListReachesOverCrushedDepthsAndLeavesOutDust) {
   HostState s;
   std::mt19937 rng(11);
@@ -368,7 +368,8 @@ TEST_P(BackendTest, NeighborListReachesOverCrushedDepthsAndLeavesOutDust) {
   pile.crush[0] = 0.f;
   pile.crush.back() = 0.f;
   const auto q = make_params(test_ice(), d, no_gravity(), pile);
-  ASSERT_EQ(q.max_neighbors, 16);
+  ASSERT_EQ(q.max_neighbors, NumericsSettings{}.max_neighbors);
+  ASSERT_LT(q.max_neighbors, 40) << "the pile must overfill the default cap if dust were listed";
   auto ps = make(pile, q);
   ps->step(5);
   const StepperSnapshot ls = ps->snapshot();
