@@ -24,7 +24,7 @@ namespace icedem::app {
 namespace {
 
 struct Measured {
-  std::string label, backend, device;
+  std::string label, backend, device, bond_shares;
   std::size_t particles = 0, bonds = 0;
   int steps = 0;
   double wall = 0, rate = 0, bytes_per_particle = 0, dt = 0;
@@ -64,6 +64,7 @@ Measured measure(const std::string& label, Backend b, const HostState& state, co
   m.lists.timed_rebuilds -= lists0.timed_rebuilds;
   m.lists.rebuild_ms -= lists0.rebuild_ms;
   m.lists.steps = o.steps;
+  m.bond_shares = physics::bond_shares_name(st->params().bond_shares);
   m.bytes = step_traffic(static_cast<double>(m.bonds) / m.particles,
                          static_cast<double>(m.lists.list_slots) / m.particles, st->params().bond_shares);
   m.bandwidth = bandwidth;
@@ -100,8 +101,8 @@ std::string json_row(const Measured& m) {
   std::ostringstream j;
   const PhaseTimes& p = m.phases;
   j << "    {\"case\": \"" << m.label << "\", \"backend\": \"" << m.backend << "\", \"device\": \"" << m.device
-    << "\", \"particles\": " << m.particles << ", \"bonds\": " << m.bonds << ", \"steps\": " << m.steps
-    << ", \"wall_s\": " << m.wall << ", \"ms_per_step\": " << 1e3 * m.wall / m.steps
+    << "\", \"bond_shares\": \"" << m.bond_shares << "\", \"particles\": " << m.particles << ", \"bonds\": " << m.bonds
+    << ", \"steps\": " << m.steps << ", \"wall_s\": " << m.wall << ", \"ms_per_step\": " << 1e3 * m.wall / m.steps
     << ", \"particle_steps_per_s\": " << m.rate << ", \"device_bytes_per_particle\": " << m.bytes_per_particle
     << ", \"dt\": " << m.dt << ", \"rebuilds\": " << m.lists.rebuilds
     << ", \"rebuild_ms_in_timed_steps\": " << m.lists.rebuild_ms << ", \"list_slots\": " << m.lists.list_slots

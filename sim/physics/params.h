@@ -97,6 +97,11 @@ enum BondShares : int {
   kSharesAuto = 2,
 };
 
+// The scene key's word for a mode (numerics.bond_shares).
+inline const char* bond_shares_name(BondShares s) {
+  return s == kSharesRecomputed ? "recomputed" : s == kSharesGathered ? "gathered" : "auto";
+}
+
 struct SimParams {
   ParticleParams particle;
   BondParams bond;

@@ -852,9 +852,7 @@ std::string scene_to_toml(const SceneDesc& d) {
                                    {"grid_margin_z", d.numerics.grid_margin_z},
                                    {"linear_damping", d.numerics.damp_lin},
                                    {"rotational_damping", d.numerics.damp_rot},
-                                   {"bond_shares", d.numerics.bond_shares == physics::kSharesRecomputed ? "recomputed"
-                                                   : d.numerics.bond_shares == physics::kSharesGathered ? "gathered"
-                                                                                                        : "auto"}});
+                                   {"bond_shares", physics::bond_shares_name(d.numerics.bond_shares)}});
   t.insert("output", toml::table{{"load_interval", d.output.load_interval},
                                  {"snapshot_interval", d.output.snapshot_interval},
                                  {"checkpoint_interval", d.output.checkpoint_interval},

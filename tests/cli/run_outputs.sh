@@ -6,7 +6,8 @@
 # least one neighbour-list build (the one at set-up) and its pairs, and times every build
 # after set-up (their time within the run's wall time); an existing run folder is
 # not overwritten without --force; a summary of a time window goes to its own file; a loads.csv
-# without the interval columns is refused (exit 2) with the missing column named.
+# without the interval columns is refused (exit 2) with the missing column named; the log
+# names the bond shares' mode that ran (gathered on the CPU under the default "auto").
 set -eu
 icedem=$1
 scene=$2
@@ -30,6 +31,9 @@ wall_s=$(sed -n 's/.*"wall_s": \([0-9.eE+-]*\).*/\1/p' "$tmp/a/summary.json")
 awk -v b="$build_s" -v w="$wall_s" 'BEGIN { exit !(b >= 0 && b < w) }' ||
   { echo "FAIL: list builds took $build_s s of a $wall_s s run"; exit 1; }
 grep -q "list builds: $builds over the run" "$tmp/a/log.txt" || { echo "FAIL: the log does not state the list builds"; exit 1; }
+# numerics.bond_shares = "auto" resolves to the CPU's mode, and the log says which ran.
+grep -q "^backend cpu on .*, bond shares gathered$" "$tmp/a/log.txt" || { echo "FAIL: the log does not state the bond shares' mode"; exit 1; }
+grep -Eq "^bond_shares = [\"']auto[\"']" "$tmp/a/resolved.toml" || { echo "FAIL: resolved.toml does not keep bond_shares = auto"; exit 1; }
 snaps=$(ls "$tmp/a/vtk"/ice_*.vtp | wc -l)
 listed=$(grep -c '<DataSet .*part="0"' "$tmp/a/vtk/ice.pvd")
 legs=$(grep -c '<DataSet .*part="1" name="legs" file="legs.vtp"' "$tmp/a/vtk/ice.pvd")
