@@ -8,7 +8,8 @@
 #   bench/gpu_checks.sh OUT_DIR SECONDS BIN_DIR [BASELINE_ICEDEM BASELINE_SCENES_DIR]
 #
 # BIN_DIR holds icedem, icedem_tests, icedem_gpu_render_tests and icedem_render_tests of the
-# tree being checked (run from that tree's root: the tests read its scenes and data). Writes
+# tree being checked (run from that tree's root: the tests read its scenes and data). OUT_DIR
+# must be new or empty. Writes
 # OUT_DIR/tests.txt, render.txt, bench.txt (truss opening, quickstart, JZ20-2), big.txt (the
 # 1.6e7-particle sheet), frames.txt (1080p and 4K frames of the truss scene) and gpu.txt.
 set -u
@@ -25,6 +26,11 @@ for b in icedem icedem_tests icedem_gpu_render_tests icedem_render_tests; do
   [ -x "$bin/$b" ] || { echo "gpu_checks: $bin/$b: no such executable" >&2; exit 2; }
 done
 [ -d scenes ] && [ -d tests/data ] || { echo "gpu_checks: run from the checked tree's root (no scenes/ or tests/data/ here)" >&2; exit 2; }
+# Never into a folder that holds anything: the checks write their own files there.
+if [ -e "$out" ] && [ -n "$(ls -A "$out" 2>/dev/null)" ]; then
+  echo "gpu_checks: $out is not empty; give a new folder" >&2
+  exit 2
+fi
 mkdir -p "$out" || exit 2
 start=$(date +%s)
 left() { echo $((budget - ($(date +%s) - start))); }

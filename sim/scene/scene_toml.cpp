@@ -642,7 +642,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     Section s(top.sub("numerics"), "numerics", file);
     d.numerics.skin_fraction = s.num(
         "skin_fraction", NumericsSettings{}.skin_fraction, [](double v) { return v > 0 && v <= 1; }, "in (0, 1]");
-    d.numerics.max_neighbors = s.integer("max_neighbors", 32, 12, 64);
+    d.numerics.max_neighbors = s.integer("max_neighbors", NumericsSettings{}.max_neighbors, 12, 64);
     d.numerics.gravity = s.vec("gravity", {0, 0, -9.81}, false, 100.0, "m/s^2");
     d.numerics.grid_margin = s.num(
         "grid_margin", 5.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
@@ -650,7 +650,8 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
         "grid_margin_z", 2.0, [](double v) { return v > 0 && v <= 1e3; }, "in (0, 1000] m");
     d.numerics.damp_lin = s.num("linear_damping", 0.0, nonneg, "non-negative (1/s)");
     d.numerics.damp_rot = s.num("rotational_damping", 0.0, nonneg, "non-negative (1/s)");
-    const std::string shares = s.text("bond_shares", "auto", {"auto", "gathered", "recomputed"});
+    const std::string shares = s.text("bond_shares", physics::bond_shares_name(NumericsSettings{}.bond_shares),
+                                      {"auto", "gathered", "recomputed"});
     d.numerics.bond_shares = shares == "recomputed" ? physics::kSharesRecomputed
                              : shares == "gathered" ? physics::kSharesGathered
                                                     : physics::kSharesAuto;
