@@ -135,6 +135,34 @@ int run_bench(const BenchOptions& o) {
       return 2;
     }
   }
+  // The bond-share modes to time each case in (--bond-shares), labelled when several.
+  struct Mode {
+    physics::SimParams params;
+    std::string suffix;
+  };
+  std::vector<physics::BondShares> shares;
+  for (const std::string& w : o.bond_shares) {
+    if (w == "auto")
+      shares.push_back(physics::kSharesAuto);
+    else if (w == "gathered")
+      shares.push_back(physics::kSharesGathered);
+    else if (w == "recomputed")
+      shares.push_back(physics::kSharesRecomputed);
+    else {
+      std::cerr << "icedem bench: --bond-shares " << w << ": not a mode (auto, gathered or recomputed)\n";
+      return 2;
+    }
+  }
+  auto modes = [&](const physics::SimParams& p) {
+    std::vector<Mode> out;
+    if (shares.empty()) out.push_back({p, ""});
+    for (const physics::BondShares s : shares) {
+      Mode m{p, std::string(", ") + physics::bond_shares_name(s)};
+      m.params.bond_shares = s;
+      out.push_back(m);
+    }
+    return out;
+  };
   std::vector<Measured> all;
   std::map<std::string, double> bandwidth;
   std::printf("%-24s %-5s %10s %10s %7s %9s %9s %12s %7s %7s %8s %7s\n", "case", "back", "particles", "bonds", "steps",
@@ -149,8 +177,11 @@ int run_bench(const BenchOptions& o) {
     if (b == Backend::kAuto) b = cuda_available() ? Backend::kCuda : Backend::kCpu;
     for (long long n : o.sizes) {
       BenchSheet sheet = make_bench_sheet(n);
-      all.push_back(measure("sheet " + std::to_string(sheet.state.size()), b, sheet.state, sheet.params, {}, o, bw(b)));
-      print_row(all.back());
+      for (const Mode& m : modes(sheet.params)) {
+        all.push_back(
+            measure("sheet " + std::to_string(sheet.state.size()) + m.suffix, b, sheet.state, m.params, {}, o, bw(b)));
+        print_row(all.back());
+      }
     }
   }
   if (!o.scene.empty()) {
@@ -159,15 +190,18 @@ int run_bench(const BenchOptions& o) {
     const scene::Simulation sim = scene::build_simulation(d);
     Backend b = parse_backend(o.backends.front());
     if (b == Backend::kAuto) b = cuda_available() ? Backend::kCuda : Backend::kCpu;
-    all.push_back(measure(d.name, b, sim.state, sim.params, sim.options, o, bw(b)));
-    print_row(all.back());
-    const double with = all.back().rate;
-    StepperOptions bare = sim.options;
-    bare.structure = Structure{};
-    all.push_back(measure(d.name + " (no legs)", b, sim.state, sim.params, bare, o, bw(b)));
-    print_row(all.back());
-    std::printf("legs (%zu members) cost %.1f%% of the step (throughput without legs / with = %.3f)\n",
-                d.structure.members.size(), 100.0 * (all.back().rate / with - 1.0), all.back().rate / with);
+    for (const Mode& m : modes(sim.params)) {
+      all.push_back(measure(d.name + m.suffix, b, sim.state, m.params, sim.options, o, bw(b)));
+      print_row(all.back());
+      const double with = all.back().rate;
+      StepperOptions bare = sim.options;
+      bare.structure = Structure{};
+      all.push_back(measure(d.name + " (no legs)" + m.suffix, b, sim.state, m.params, bare, o, bw(b)));
+      print_row(all.back());
+      std::printf("legs (%zu members) cost %.1f%% of the step (throughput without legs / with = %.3f)%s\n",
+                  d.structure.members.size(), 100.0 * (all.back().rate / with - 1.0), all.back().rate / with,
+                  m.suffix.c_str());
+    }
     if (o.render_width > 0) {
       // A frame: pack (interop on CUDA), draw, resolve, overlay and readback, timed to the
       // pixels on the host; the encoder (a worker thread in a run) is not in it.

@@ -17,6 +17,9 @@ struct BenchOptions {
   int render_width = 0, render_height = 0;  // > 0: also time the frames of --scene at this size
   int render_frames = 20;
   std::vector<double> skins;  // also time the --run state with these skin fractions (of the diameter)
+  // Time each sheet and --scene case in each of these bond-share modes ("auto", "gathered",
+  // "recomputed"), side by side in one run; empty: the case's own mode only.
+  std::vector<std::string> bond_shares;
 };
 
 int run_bench(const BenchOptions& o);

@@ -286,21 +286,29 @@ int run_ensemble(const EnsembleOptions& o) {
   }
   const scene::SceneDesc d = scene::load_scene(r.scene, r.sets);  // a bad scene fails here, before any folder
   const fs::path out = r.out.empty() ? fs::path("out") / (d.name + "-ensemble") : fs::path(r.out);
-  // Members at once: the cpu backend already uses every core; on a GPU as many as its free
-  // memory holds (each member is its own process and CUDA context), at most 8.
-  int parallel = o.parallel;
+  // Members at once: one by default on either backend. The cpu backend's OpenMP threads
+  // already use every core; on one GPU the members' processes share it by time slices (no
+  // MPS), and two JZ20-2 members at once ran at 0.88 times the throughput of one after the
+  // other (H100, docs/performance.md, "Ensemble members at once"). A larger --parallel on a
+  // GPU is checked against its free memory (each member is its own process and CUDA context).
+  int parallel = o.parallel > 0 ? o.parallel : 1;
   const Backend b = parse_backend(r.backend);
   const bool gpu = b == Backend::kCuda || (b == Backend::kAuto && cuda_available());
-  if (parallel <= 0) {
-    parallel = 1;
+  if (gpu && parallel > 1) {
     std::size_t free_b = 0, total_b = 0;
-    if (gpu && cuda_memory(free_b, total_b)) {
+    if (cuda_memory(free_b, total_b)) {
       const scene::Simulation sim = scene::build_simulation(d);
       const double need =
           double(estimate_device_bytes(expected_sizes(sim.state.size(), sim.state.bonds.size(), sim.params,
                                                       d.structure))) +
           0.5e9;  // a context's own memory
-      parallel = std::clamp(static_cast<int>(0.9 * double(free_b) / need), 1, std::min(8, o.members));
+      const int fits = std::max(1, static_cast<int>(0.9 * double(free_b) / need));
+      if (parallel > fits) {
+        std::cerr << "icedem run: --parallel " << parallel << ": the GPU's free memory ("
+                  << number(1e-9 * double(free_b)) << " GB) holds " << fits << " member(s) of about "
+                  << number(1e-9 * need) << " GB each\n";
+        return 2;
+      }
     }
   }
   parallel = std::min(parallel, o.members);

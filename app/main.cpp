@@ -77,6 +77,9 @@ int main(int argc, char** argv) {
                 "Also time the frames of --scene at WIDTHxHEIGHT: without and with antialiasing and depth cues");
   b->add_option("--render-frames", bench.render_frames, "Frames timed for each --render variant")->check(count);
   bool no_phases = false;
+  b->add_option("--bond-shares", bench.bond_shares,
+                "Time each sheet and --scene case in each of these bond-share modes, side by side")
+      ->check(CLI::IsMember({"auto", "gathered", "recomputed"}));
   b->add_flag("--no-phases", no_phases, "Skip the timing of the parts of the step");
   b->add_option("--phase-steps", bench.phase_steps, "Steps for each part's timing")->check(count);
 
@@ -106,7 +109,7 @@ int main(int argc, char** argv) {
                 "out/<scene name>-ensemble): ensemble.json and ensemble.csv with means and 95% intervals")
       ->check(CLI::Range(2, 1000));
   r->add_option("--parallel", ens.parallel,
-                "With --members: members at once (default: as many as the GPU holds; cpu: 1)")
+                "With --members: members at once (default 1: on one GPU members share it by time slices)")
       ->check(CLI::Range(1, 64));
   r->add_option("--seed", ens.seed, "With --members: seed of the members' lattice offsets")->default_val(1);
 
@@ -146,7 +149,8 @@ int main(int argc, char** argv) {
                  "A design study: every case an ensemble of this many members; study.csv, study.json and load "
                  "charts (study-*.png) with each case's mean and 95% interval and the ISO 19906 reference")
       ->check(CLI::Range(2, 1000));
-  sw->add_option("--parallel", sweep.parallel, "With --members: members at once (default: as many as the GPU holds)")
+  sw->add_option("--parallel", sweep.parallel,
+                 "With --members: members at once (default 1: on one GPU members share it by time slices)")
       ->check(CLI::Range(1, 64));
   sw->add_option("--seed", sweep.seed, "With --members: seed of the members' lattice offsets")->default_val(1);
 

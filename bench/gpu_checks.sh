@@ -2,7 +2,8 @@
 # The checks a change to the CUDA path owes before its issue is closed, on a machine with a
 # GPU, within a wall-time budget: the `gpu` tests (CPU-vs-CUDA among them), the CUDA-GL interop
 # and renderer tests, and the benchmarks side by side with a baseline binary, alternating,
-# each binary with its own commit's scene files. Steps that no longer fit the budget are
+# each binary with its own commit's scene files; the checked binary times each case in both
+# bond-share modes. Steps that no longer fit the budget are
 # listed as skipped, never cut short silently.
 #
 #   bench/gpu_checks.sh OUT_DIR SECONDS BIN_DIR [BASELINE_ICEDEM BASELINE_SCENES_DIR]
@@ -63,16 +64,21 @@ step render.txt 60 env ICEDEM_GOLDEN_DIR="$PWD/tests/golden" "$bin/icedem_render
 
 # scene | particles of the bench sheet beside it | timed steps
 cases=("jackup-truss|100000|400" "quickstart|3420|2000" "jz20-2-cone|85056|1000")
+# Both bond-share modes in each run (the order swapped in the second round): which one "auto"
+# should take for a scene of this size with these legs.
 for round in 1 2; do
+  modes=(gathered recomputed)
+  [ "$round" = 2 ] && modes=(recomputed gathered)
   for c in "${cases[@]}"; do
     IFS='|' read -r scene n steps <<<"$c"
-    step bench.txt 60 "$bin/icedem" bench --backend cuda -n "$n" --steps "$steps" --scene "scenes/$scene.toml" \
-      --json "$out/$scene-checked-r$round.json"
+    step bench.txt 90 "$bin/icedem" bench --backend cuda -n "$n" --steps "$steps" --scene "scenes/$scene.toml" \
+      --bond-shares "${modes[@]}" --json "$out/$scene-checked-r$round.json"
     [ -n "$base" ] && step bench.txt 60 "$base" bench --backend cuda -n "$n" --steps "$steps" --no-phases \
       --scene "$base_scenes/$scene.toml"
   done
 done
-step big.txt 120 "$bin/icedem" bench --backend cuda -n 16000000 --steps 200 --no-phases --json "$out/sheet16M-checked.json"
+step big.txt 180 "$bin/icedem" bench --backend cuda -n 16000000 --steps 200 --no-phases --bond-shares gathered recomputed \
+  --json "$out/sheet16M-checked.json"
 [ -n "$base" ] && step big.txt 120 "$base" bench --backend cuda -n 16000000 --steps 200 --no-phases
 for size in 1920x1080 3840x2160; do
   step frames.txt 60 "$bin/icedem" bench --backend cuda -n 1000 --steps 20 --no-phases --scene scenes/jackup-truss.toml \

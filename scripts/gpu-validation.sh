@@ -2,9 +2,10 @@
 # The validation runs of the corrected model (docs/validation.md) as continuing ensembles, in
 # pieces that fit a limited device call:
 #   scripts/gpu-validation.sh ICEDEM OUT_ROOT SECONDS
-# runs the stages below in order for at most SECONDS of wall time. The JZ20-2 members
-# (85,056 particles) run five at once on one GPU; the rigs' (332,000) fill it alone and run
-# one at a time, so that a call's limit stops one member only. A stage whose ensemble is
+# runs the stages below in order for at most SECONDS of wall time. Members run one at a time:
+# two JZ20-2 members (85,056 particles) at once on one H100 ran at 0.88 times the throughput
+# of one after the other (docs/performance.md, "Ensemble members at once"), and one at a time
+# a call's limit stops one member only. A JZ20-2 member of 30 s takes about 145 s on an H100. A stage whose ensemble is
 # complete is skipped; an unfinished one continues (`icedem run --members` on its own folder
 # keeps finished members and resumes interrupted ones from the checkpoint written at
 # SIGTERM). Finished members' folders may be copied back and forth between calls; the
@@ -17,10 +18,10 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 start=$(date +%s)
 # name | scene | members | at once | duration s | extra --set (pile modes: k = m (2 pi f)^2, m = 2.0e5 kg)
 stages=(
-  "jz20-2-compliant-1.59Hz|jz20-2-cone|5|5|30|"
-  "jz20-2-rigid|jz20-2-cone|5|5|30|legs.0.compliant.enabled=false"
-  "jz20-2-compliant-0.80Hz|jz20-2-cone|3|3|30|legs.0.compliant.stiffness=5.053e6"
-  "jz20-2-compliant-3.20Hz|jz20-2-cone|3|3|30|legs.0.compliant.stiffness=8.085e7"
+  "jz20-2-compliant-1.59Hz|jz20-2-cone|5|1|30|"
+  "jz20-2-rigid|jz20-2-cone|5|1|30|legs.0.compliant.enabled=false"
+  "jz20-2-compliant-0.80Hz|jz20-2-cone|3|1|30|legs.0.compliant.stiffness=5.053e6"
+  "jz20-2-compliant-3.20Hz|jz20-2-cone|3|1|30|legs.0.compliant.stiffness=8.085e7"
   "jackup-truss-40s|jackup-truss|3|1|40|"
   "jackup-cylinders-40s|jackup-cylinders|3|1|40|"
 )

@@ -7,7 +7,8 @@
 # after set-up (their time within the run's wall time); an existing run folder is
 # not overwritten without --force; a summary of a time window goes to its own file; a loads.csv
 # without the interval columns is refused (exit 2) with the missing column named; the log
-# names the bond shares' mode that ran (gathered on the CPU under the default "auto").
+# names the bond shares' mode that ran (gathered on the CPU under the default "auto"); `bench
+# --bond-shares gathered recomputed` times each case in both modes, rows and JSON named by mode.
 set -eu
 icedem=$1
 scene=$2
@@ -34,6 +35,13 @@ grep -q "list builds: $builds over the run" "$tmp/a/log.txt" || { echo "FAIL: th
 # numerics.bond_shares = "auto" resolves to the CPU's mode, and the log says which ran.
 grep -q "^backend cpu on .*, bond shares gathered$" "$tmp/a/log.txt" || { echo "FAIL: the log does not state the bond shares' mode"; exit 1; }
 grep -Eq "^bond_shares = [\"']auto[\"']" "$tmp/a/resolved.toml" || { echo "FAIL: resolved.toml does not keep bond_shares = auto"; exit 1; }
+"$icedem" bench -n 600 --steps 2 --warmup 0 --no-phases --backend cpu --bond-shares gathered recomputed \
+  --scene "$scene" --json "$tmp/bench.json" >"$tmp/bench.txt"
+for row in "sheet [0-9]*, gathered " "sheet [0-9]*, recomputed " "tiny, gathered " "tiny (no legs), recomputed "; do
+  grep -q "^$row" "$tmp/bench.txt" || { echo "FAIL: bench has no row '$row'"; cat "$tmp/bench.txt"; exit 1; }
+done
+[ "$(grep -c '"bond_shares": "recomputed"' "$tmp/bench.json")" -eq 3 ] && [ "$(grep -c '"bond_shares": "gathered"' "$tmp/bench.json")" -eq 3 ] ||
+  { echo "FAIL: bench's JSON does not name each case's mode"; exit 1; }
 snaps=$(ls "$tmp/a/vtk"/ice_*.vtp | wc -l)
 listed=$(grep -c '<DataSet .*part="0"' "$tmp/a/vtk/ice.pvd")
 legs=$(grep -c '<DataSet .*part="1" name="legs" file="legs.vtp"' "$tmp/a/vtk/ice.pvd")
