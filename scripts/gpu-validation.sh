@@ -9,7 +9,9 @@
 # complete is skipped; an unfinished one continues (`icedem run --members` on its own folder
 # keeps finished members and resumes interrupted ones from the checkpoint written at
 # SIGTERM). Finished members' folders may be copied back and forth between calls; the
-# checkpoint.bin files are not needed for finished members.
+# checkpoint.bin files are not needed for finished members. The ensembles kept in
+# docs/validation/ensembles/ are such folders: copy them into OUT_ROOT first
+# (cp -a docs/validation/ensembles/. OUT_ROOT/) and their stages continue where they stopped.
 set -u
 icedem=${1:?usage: scripts/gpu-validation.sh ICEDEM OUT_ROOT SECONDS}
 root=${2:?usage}
