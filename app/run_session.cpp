@@ -526,6 +526,29 @@ class RunSession {
     }
     log_->line("largest particle speed ", ex.max_speed, " m/s (", ex.max_speed_after_ramp,
                " m/s after the ramp), highest particle centre ", ex.max_height, " m above the waterline");
+    // Where the fastest particle was when its check reached the host, for the cause.
+    const FastestParticle& f = ex.fastest;
+    if (f.particle >= 0) {
+      const NearestLeg nl = nearest_leg(d_.structure, f.x);
+      const double height = f.x.z - p_.water.level;
+      j["fastest_after_ramp"] = {{"particle", f.particle},
+                                 {"time_s", f.time},
+                                 {"position_m", {f.x.x, f.x.y, f.x.z}},
+                                 {"height_above_waterline_m", height},
+                                 {"velocity_m_s", {f.v.x, f.v.y, f.v.z}},
+                                 {"crushed_depth_m", f.crushed_depth},
+                                 {"bonds", f.bonds},
+                                 {"intact_bonds", f.intact_bonds},
+                                 {"nearest_leg", nl.leg >= 0 ? json(d_.structure.legs[nl.leg].name) : json(nullptr)},
+                                 {"distance_to_nearest_leg_m", nl.leg >= 0 ? json(nl.distance) : json(nullptr)}};
+      log_->line("fastest particle after the ramp: ", f.particle, " at t = ", f.time, " s, ", height,
+                 " m from the waterline",
+                 nl.leg >= 0 ? ", " + std::to_string(nl.distance) + " m from " + d_.structure.legs[nl.leg].name : "",
+                 ", velocity (", f.v.x, ", ", f.v.y, ", ", f.v.z, ") m/s, crushed ", f.crushed_depth, " m, ",
+                 f.intact_bonds, " of its ", f.bonds, " bonds intact");
+    } else {
+      j["fastest_after_ramp"] = nullptr;
+    }
     return j;
   }
 

@@ -63,9 +63,20 @@ struct LoadSample {
   int steps = 1;
 };
 
-// Everything a stepper needs to continue exactly where it stopped: particle and bond state
-// (state.bonds holds the stepper's bond pairs, which a new stepper takes from its HostState),
-// the neighbour list with its contact histories, the pending status check, leg states.
+// The particle that moved fastest after the ramp, as the status check that found it saw it
+// (kernels::ReadFastest): where it was, how it moved, how crushed and how bonded it was.
+// particle < 0: none yet.
+struct FastestParticle {
+  double time = 0;           // simulated time of the check, s
+  physics::Vec3 x{0, 0, 0};  // m
+  physics::Vec3 v{0, 0, 0};  // m/s
+  double crushed_depth = 0;  // m
+  int particle = -1;
+  int bonds = 0, intact_bonds = 0;  // its bonds at the start, those not broken at the check
+  int unused = 0;                   // no padding: the checkpoint stores the bytes
+};
+static_assert(sizeof(FastestParticle) == 80, "FastestParticle has no padding");
+
 struct StepperSnapshot {
   HostState state;
   std::vector<physics::Vec3f> x_ref;
@@ -78,6 +89,9 @@ struct StepperSnapshot {
   int check_pending = 0;
   int kick_pending = 0;  // state.v is the half-step velocity (the second half kick is due)
   int status[8] = {0, 0, -1, 0, 0, 0, 0, 0};
+  std::uint64_t fastest_key = 0;   // StepStatus::fastest_after_ramp
+  std::uint64_t fastest_read = 0;  // StepStatus::fastest_read: the key of the reading below
+  FastestParticle fastest;         // the fastest particle's reading
   physics::Vec3 drive{0, 0, 0}, current{0, 0, 0};
   physics::Vec3 anchor_shift{0, 0, 0};  // how far the far-field ice (the edge springs' anchors) has drifted, m
 };
@@ -134,6 +148,7 @@ struct RenderPack {
 // height of a particle centre above the waterline (m). They survive checkpoints.
 struct Extremes {
   double max_speed = 0, max_speed_after_ramp = 0, max_height = 0;
+  FastestParticle fastest;
 };
 
 struct DeviceSizes {

@@ -95,7 +95,7 @@ class StepperCore final : public Stepper {
     const kernels::StepStatus& st = status_host_;
     return {physics::float_from_order_bits(st.max_speed_bits),
             physics::float_from_order_bits(st.max_speed_after_ramp_bits),
-            physics::float_from_order_bits(st.max_height_bits)};
+            physics::float_from_order_bits(st.max_height_bits), fastest_of(st)};
   }
   DeviceSizes device_sizes() const override {
     DeviceSizes z;
@@ -161,6 +161,9 @@ class StepperCore final : public Stepper {
     c.status[5] = st.max_speed_bits;
     c.status[6] = st.max_speed_after_ramp_bits;
     c.status[7] = st.max_height_bits;
+    c.fastest_key = st.fastest_after_ramp;
+    c.fastest_read = st.fastest_read;
+    c.fastest = fastest_of(st);
     c.drive = p_.step.drive_velocity;
     c.current = p_.water.current;
     c.anchor_shift = anchor_shift_;
@@ -228,8 +231,21 @@ class StepperCore final : public Stepper {
     kick_pending_ = c.kick_pending != 0;
     check_step_ = c.check_step;
     check_pending_ = c.check_pending != 0;
-    kernels::StepStatus st{c.status[0], c.status[1], c.status[2], c.status[3],
-                           c.status[4], c.status[5], c.status[6], c.status[7]};
+    kernels::StepStatus st{};
+    st.rebuild = c.status[0];
+    st.error = c.status[1];
+    st.error_particle = c.status[2];
+    st.max_count = c.status[3];
+    st.list_total = c.status[4];
+    st.max_speed_bits = c.status[5];
+    st.max_speed_after_ramp_bits = c.status[6];
+    st.max_height_bits = c.status[7];
+    st.fastest_after_ramp = c.fastest_key;
+    st.fastest_read = c.fastest_read;
+    const FastestParticle& f = c.fastest;
+    st.fastest = {
+        f.time,  {f.x.x, f.x.y, f.x.z}, {f.v.x, f.v.y, f.v.z}, static_cast<float>(f.crushed_depth), f.particle,
+        f.bonds, f.intact_bonds};
     status_.upload(&st, 1);
     if (check_pending_) exec_.post_copy(status_.data(), sizeof(kernels::StepStatus));
     p_.step.drive_velocity = c.drive;
@@ -256,6 +272,8 @@ class StepperCore final : public Stepper {
     exec_.for_each(particles_.size(), kernels::CheckStatus{particles_.view(), status_.data(), 0.5 * p_.step.skin,
                                                            2.0 * kCheckInterval * p_.step.dt, p_.step.vmax_abort,
                                                            p_.water.level, time() > p_.step.drive_ramp ? 1 : 0});
+    // A new fastest particle after the ramp, read as this check saw it (one thread).
+    exec_.for_each(1, kernels::ReadFastest{particles_.view(), particles_.bond_view(), status_.data(), time()});
   }
 
   // The driven band and the far-field ice beyond the lateral edges drift together: the
@@ -330,6 +348,21 @@ class StepperCore final : public Stepper {
       ++counters_.rebuilds;
       ++counters_.timed_rebuilds;
     }
+  }
+
+  // The fastest particle's reading in a status (none before the first after the ramp).
+  static FastestParticle fastest_of(const kernels::StepStatus& st) {
+    FastestParticle f;
+    if (st.fastest_read == 0) return f;
+    const kernels::FastestReading& r = st.fastest;
+    f.time = r.time;
+    f.x = {r.x[0], r.x[1], r.x[2]};
+    f.v = {r.v[0], r.v[1], r.v[2]};
+    f.crushed_depth = r.crushed_depth;
+    f.particle = r.particle;
+    f.bonds = r.bonds;
+    f.intact_bonds = r.intact_bonds;
+    return f;
   }
 
   void check_build() {

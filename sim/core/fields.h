@@ -172,7 +172,7 @@ inline constexpr Row kRows[] = {
     Row{"members", kPerMember, sizeof(physics::Member), 1, 1, 0, 0, 0, "leg members"},
     Row{"bucket_start", kPerBucket, sizeof(int), 1, 1, 1, 0, 0, "member buckets"},
     Row{"bucket_members", kPerBucketEntry, sizeof(int), 1, 1, 0, 0, 0, "member of each bucket entry"},
-    Row{"status", kOnce, 32, 1, 1, 0, kSnapshot, 0, "StepStatus"},
+    Row{"status", kOnce, 120, 1, 1, 0, kSnapshot, 0, "StepStatus"},
 };
 
 }  // namespace icedem::fields

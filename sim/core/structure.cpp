@@ -118,4 +118,20 @@ void check_legs_clear_of_ice(const Structure& st, const HostState& s, double rad
   }
 }
 
+double distance_to_member(const physics::Member& m, physics::Vec3 p) {
+  const physics::Vec3 ab = m.b - m.a;
+  const double len2 = physics::dot(ab, ab);
+  const double t = len2 > 0 ? std::clamp(physics::dot(p - m.a, ab) / len2, 0.0, 1.0) : 0.0;
+  return physics::norm(p - (m.a + t * ab)) - (m.r0 + t * (m.r1 - m.r0));
+}
+
+NearestLeg nearest_leg(const Structure& st, physics::Vec3 p) {
+  NearestLeg n;
+  for (const physics::Member& m : st.members) {
+    const double d = distance_to_member(m, p);
+    if (n.leg < 0 || d < n.distance) n = {m.leg, d};
+  }
+  return n;
+}
+
 }  // namespace icedem

@@ -82,6 +82,19 @@ std::vector<physics::Member> leg_members(const LegSpec& s, int leg);
 // Adds a leg and its members; returns the leg index.
 int add_leg(Structure& st, const LegSpec& s);
 
+// The distance from a point to a member's surface as placed (to the nearest point of its
+// axis, less the radius there: exact for a cylinder's side, a cone's within its slope's
+// cosine), m; negative inside.
+double distance_to_member(const physics::Member& m, physics::Vec3 p);
+
+// The leg whose members come nearest to a point, and that distance (distance_to_member);
+// leg -1 when there are none.
+struct NearestLeg {
+  int leg = -1;
+  double distance = 0;
+};
+NearestLeg nearest_leg(const Structure& st, physics::Vec3 p);
+
 // Throws std::invalid_argument when a leg starts inside the ice (a particle of `s` overlaps a
 // member by more than 1e-3 radius): the first step would throw those particles out at the
 // contact stiffness.

@@ -111,6 +111,9 @@ void fields(IO& io, S& s) {
   io.pod(s.check_pending);
   io.pod(s.kick_pending);
   io.pod(s.status);
+  io.pod(s.fastest_key);
+  io.pod(s.fastest_read);
+  io.pod(s.fastest);
   io.pod(s.drive);
   io.pod(s.current);
   io.pod(s.anchor_shift);

@@ -23,7 +23,8 @@ class CheckpointError : public std::runtime_error {
 // the crushing its last force pass asked for (the contacts' crushing limit). 7: the bond pairs
 // (a run's bonds may be more than its scene's: a keel frozen where it settled). 8: no
 // orientation, and a bond's two peak mode ratios are one (the larger, which alone the law reads).
-constexpr std::uint32_t kCheckpointVersion = 8;
+// 9: the particle that moved fastest after the ramp, and its reading.
+constexpr std::uint32_t kCheckpointVersion = 9;
 
 std::uint32_t crc32_of(const std::string& text);
 

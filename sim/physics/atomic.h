@@ -26,6 +26,18 @@ ICEDEM_HD ICEDEM_INLINE int atomic_max(int* p, int v) {
 #endif
 }
 
+// The largest of two 64-bit keys (a value's order bits above an index: an argmax).
+ICEDEM_HD ICEDEM_INLINE unsigned long long atomic_max(unsigned long long* p, unsigned long long v) {
+#if defined(__CUDA_ARCH__)
+  return atomicMax(p, v);
+#else
+  unsigned long long cur = __atomic_load_n(p, __ATOMIC_RELAXED);
+  while (cur < v && !__atomic_compare_exchange_n(p, &cur, v, true, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) {
+  }
+  return cur;
+#endif
+}
+
 ICEDEM_HD ICEDEM_INLINE int atomic_min(int* p, int v) {
 #if defined(__CUDA_ARCH__)
   return atomicMin(p, v);

@@ -460,11 +460,18 @@ TEST_P(BackendTest, BlowUpStopsWithMessage) {
 // gravity) reports its speed and its height after the last status check within a check's
 // travel (checks come every few steps); the extremes survive a checkpoint's snapshot.
 TEST_P(BackendTest, ExtremesAreTheFastestAndHighestParticle) {
+  // Particles 0 and 2 rise together at 3 m/s, bonded at their rest length (the bond holds);
+  // particle 1 moves at 1 m/s. The fastest after the ramp is the higher index of the two
+  // equal speeds, read where it is at the reading, with its one bond intact.
   HostState s;
   s.add_particle({0, 0, 1.0});
   s.add_particle({5, 0, 0});
+  s.add_particle({0.25, 0, 1.0});
+  s.add_bond(0, 2, 0.25);
+  s.finalize_bonds();
   s.v[0] = {0, 0, 3.0};
   s.v[1] = {1.0, 0, 0};
+  s.v[2] = {0, 0, 3.0};
   NumericsSettings num = no_gravity();
   num.drive_ramp = 0.0;
   const auto p = make_params(test_ice(), 0.25, num, s);
@@ -476,11 +483,25 @@ TEST_P(BackendTest, ExtremesAreTheFastestAndHighestParticle) {
   EXPECT_NEAR(e.max_speed_after_ramp, 3.0, 1e-5);
   EXPECT_LE(e.max_height, 1.0 + 3.0 * t + 1e-6);
   EXPECT_GE(e.max_height, 1.0 + 3.0 * (t - 20 * p.step.dt) - 1e-6);
+  const FastestParticle& f = e.fastest;
+  EXPECT_EQ(f.particle, 2);
+  EXPECT_GT(f.time, 0.0);
+  EXPECT_LE(f.time, t);
+  EXPECT_NEAR(f.x.x, 0.25, 1e-9);
+  EXPECT_NEAR(f.x.z, 1.0 + 3.0 * f.time, 1e-6);  // where it was at the reading
+  EXPECT_NEAR(f.v.z, 3.0, 1e-5);
+  EXPECT_EQ(f.bonds, 1);
+  EXPECT_EQ(f.intact_bonds, 1);
+  EXPECT_EQ(f.crushed_depth, 0.0);
   const StepperSnapshot snap = st->snapshot();
   StepperOptions o;
   o.resume = &snap;
   auto again = make_stepper(backend_, s, p, o);
-  EXPECT_NEAR(again->extremes().max_height, e.max_height, 1e-6);
+  const Extremes r = again->extremes();
+  EXPECT_NEAR(r.max_height, e.max_height, 1e-6);
+  EXPECT_EQ(r.fastest.particle, f.particle);  // the reading travels with the checkpoint
+  EXPECT_EQ(r.fastest.time, f.time);
+  EXPECT_EQ(r.fastest.x.z, f.x.z);
 }
 
 // Recomputed bond shares (physics::kSharesRecomputed: the higher particle computes each of

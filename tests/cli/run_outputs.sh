@@ -35,6 +35,20 @@ grep -q "list builds: $builds over the run" "$tmp/a/log.txt" || { echo "FAIL: th
 # numerics.bond_shares = "auto" resolves to the CPU's mode, and the log says which ran.
 grep -q "^backend cpu on .*, bond shares gathered$" "$tmp/a/log.txt" || { echo "FAIL: the log does not state the bond shares' mode"; exit 1; }
 grep -Eq "^bond_shares = [\"']auto[\"']" "$tmp/a/resolved.toml" || { echo "FAIL: resolved.toml does not keep bond_shares = auto"; exit 1; }
+# The fastest particle after the ramp is named with where it was when the check found it: its
+# speed there is the summary's largest speed after the ramp, its nearest leg the cylinder.
+"$icedem" run "$scene" --out "$tmp/f" --backend cpu --set render.enabled=false --set drive.ramp=0.05 >/dev/null
+python3 - "$tmp/f/summary.json" <<'PY' || { echo "FAIL: the fastest particle's reading"; exit 1; }
+import json, math, sys
+s = json.load(open(sys.argv[1]))["physical_sanity"]
+f = s["fastest_after_ramp"]
+speed = math.sqrt(sum(c * c for c in f["velocity_m_s"]))
+assert f["particle"] >= 0 and f["bonds"] >= f["intact_bonds"] >= 0, f
+assert abs(speed - s["max_particle_speed_after_ramp_m_s"]) <= 1e-5 * speed, (speed, s)
+assert f["nearest_leg"] == "cylinder" and f["distance_to_nearest_leg_m"] > -0.1, f
+assert 0.05 < f["time_s"] <= 0.4 + 1e-9, f
+PY
+grep -q "^fastest particle after the ramp: " "$tmp/f/log.txt" || { echo "FAIL: the log does not name the fastest particle"; exit 1; }
 "$icedem" bench -n 600 --steps 2 --warmup 0 --no-phases --backend cpu --bond-shares gathered recomputed \
   --scene "$scene" --json "$tmp/bench.json" >"$tmp/bench.txt"
 for row in "sheet [0-9]*, gathered " "sheet [0-9]*, recomputed " "tiny, gathered " "tiny (no legs), recomputed "; do

@@ -190,8 +190,37 @@ struct SortReverseRows {
 struct ResetStatus {
   StepStatus* status;
   ICEDEM_HD void operator()(int) const {
-    const StepStatus o = *status;
-    *status = StepStatus{0, 0, -1, 0, o.list_total, o.max_speed_bits, o.max_speed_after_ramp_bits, o.max_height_bits};
+    StepStatus o = *status;  // the list's size, the extremes and the fastest particle stay
+    o.rebuild = 0;
+    o.error = 0;
+    o.error_particle = -1;
+    o.max_count = 0;
+    *status = o;
+  }
+};
+
+// After a check (one thread): where the particle that moved fastest after the ramp is, when
+// the check found a new one, with its crushed depth and how many of its bonds still hold.
+struct ReadFastest {
+  ParticleView p;
+  BondView b;
+  StepStatus* status;
+  double time;
+  ICEDEM_HD void operator()(int) const {
+    const unsigned long long key = status->fastest_after_ramp;
+    if (status->max_speed_after_ramp_bits <= 0 || key == status->fastest_read) return;
+    const int i = fastest_particle_of(key);
+    FastestReading r{time, {p.x[i].x, p.x[i].y, p.x[i].z}, {p.v[i].x, p.v[i].y, p.v[i].z}, p.crush[i], i, 0, 0};
+    auto count = [&](int k) {
+      ++r.bonds;
+      r.intact_bonds += !b.broken(k);
+    };
+    if (b.n > 0) {
+      for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k) count(k);
+      for (int q = b.in_start[i]; q < b.in_start[i + 1]; ++q) count(b.in_bond[q]);
+    }
+    status->fastest = r;
+    status->fastest_read = key;
   }
 };
 
@@ -224,8 +253,10 @@ struct CheckStatus {
     // first checks almost none does), so that the check does not queue on three addresses.
     const int speed_bits = physics::float_order_bits(static_cast<float>(speed));
     if (speed_bits > status->max_speed_bits) physics::atomic_max(&status->max_speed_bits, speed_bits);
-    if (after_ramp && speed_bits > status->max_speed_after_ramp_bits)
+    if (after_ramp && speed_bits >= status->max_speed_after_ramp_bits) {
       physics::atomic_max(&status->max_speed_after_ramp_bits, speed_bits);
+      physics::atomic_max(&status->fastest_after_ramp, fastest_key(speed_bits, i));
+    }
     const double height = x.z - level;
     const int height_bits = physics::float_order_bits(static_cast<float>(height));
     if (height > 0 && height_bits > status->max_height_bits) physics::atomic_max(&status->max_height_bits, height_bits);

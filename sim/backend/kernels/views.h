@@ -157,6 +157,15 @@ enum StepError : int {
   kErrorNeighbors = 3,  // a particle has more neighbours than max_neighbors
   kErrorListSlots = 4,  // the list build needs more slots than are allocated
 };
+// The fastest particle after the ramp as the check that found it saw it (FastestParticle).
+struct FastestReading {
+  double time;        // simulated time of the check, s
+  double x[3], v[3];  // m, m/s
+  float crushed_depth;
+  int particle, bonds, intact_bonds;  // its bonds at the start, those not broken at the check
+};
+static_assert(sizeof(FastestReading) == 72, "FastestReading has no padding");
+
 struct StepStatus {
   int rebuild;         // 1: some particle may soon leave its skin
   int error;           // StepError
@@ -167,7 +176,20 @@ struct StepStatus {
   // the largest particle speed (m/s), the same once the drive's ramp has ended, and the
   // largest height of a particle centre above the waterline (m). Kept across resets.
   int max_speed_bits, max_speed_after_ramp_bits, max_height_bits;
+  // Which particle moved fastest after the ramp: its speed's bits above its index (the
+  // largest key is the fastest particle, the highest index among equal speeds).
+  unsigned long long fastest_after_ramp;
+  // The key of the reading below, taken by the check that found it (ReadFastest).
+  unsigned long long fastest_read;
+  FastestReading fastest;
 };
-static_assert(sizeof(StepStatus) == 32, "the fields table's status row is 32 bytes");
+static_assert(sizeof(StepStatus) == 120, "the fields table's status row is 120 bytes");
+
+ICEDEM_HD ICEDEM_INLINE unsigned long long fastest_key(int speed_bits, int particle) {
+  return (static_cast<unsigned long long>(static_cast<unsigned>(speed_bits)) << 32) | static_cast<unsigned>(particle);
+}
+ICEDEM_HD ICEDEM_INLINE int fastest_particle_of(unsigned long long key) {
+  return static_cast<int>(key & 0xffffffffull);
+}
 
 }  // namespace icedem::kernels
