@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The validation runs of the corrected model (docs/validation.md) as continuing ensembles, in
 # pieces that fit a limited device call:
-#   scripts/gpu-validation.sh ICEDEM OUT_ROOT SECONDS
-# runs the stages below in order for at most SECONDS of wall time. Members run one at a time:
+#   scripts/gpu-validation.sh ICEDEM OUT_ROOT SECONDS [PACK]
+# runs the stages below in order for at most SECONDS of wall time, and with PACK writes every
+# stage's results without the checkpoints to the archive PACK (.tar.xz: a few MB) to carry
+# them to another machine. Members run one at a time:
 # two JZ20-2 members (85,056 particles) at once on one H100 ran at 0.88 times the throughput
 # of one after the other (docs/performance.md, "Ensemble members at once"), and one at a time
 # a call's limit stops one member only. A JZ20-2 member of 30 s takes about 145 s on an H100. A stage whose ensemble is
@@ -16,16 +18,17 @@ set -u
 icedem=${1:?usage: scripts/gpu-validation.sh ICEDEM OUT_ROOT SECONDS}
 root=${2:?usage}
 budget=${3:?usage}
+pack=${4:-}
 here=$(cd "$(dirname "$0")/.." && pwd)
 start=$(date +%s)
 # name | scene | members | at once | duration s | extra --set (pile modes: k = m (2 pi f)^2, m = 2.0e5 kg)
 stages=(
   "jz20-2-compliant-1.59Hz|jz20-2-cone|5|1|30|"
   "jz20-2-rigid|jz20-2-cone|5|1|30|legs.0.compliant.enabled=false"
-  "jz20-2-compliant-0.80Hz|jz20-2-cone|3|1|30|legs.0.compliant.stiffness=5.053e6"
-  "jz20-2-compliant-3.20Hz|jz20-2-cone|3|1|30|legs.0.compliant.stiffness=8.085e7"
   "jackup-truss-40s|jackup-truss|3|1|40|"
   "jackup-cylinders-40s|jackup-cylinders|3|1|40|"
+  "jz20-2-compliant-0.80Hz|jz20-2-cone|3|1|30|legs.0.compliant.stiffness=5.053e6"
+  "jz20-2-compliant-3.20Hz|jz20-2-cone|3|1|30|legs.0.compliant.stiffness=8.085e7"
 )
 mkdir -p "$root"
 for s in "${stages[@]}"; do
@@ -47,3 +50,6 @@ for s in "${stages[@]}"; do
     --backend cuda "${sets[@]}" --out "$dir"
   echo "stage $name: exit $?"
 done
+if [ -n "$pack" ]; then
+  tar -C "$root" --exclude=checkpoint.bin --exclude='*.mp4' -cJf "$pack" . && echo "results (no checkpoints) in $pack"
+fi
