@@ -142,13 +142,7 @@ int run_bench(const BenchOptions& o) {
   };
   std::vector<physics::BondShares> shares;
   for (const std::string& w : o.bond_shares) {
-    if (w == "auto")
-      shares.push_back(physics::kSharesAuto);
-    else if (w == "gathered")
-      shares.push_back(physics::kSharesGathered);
-    else if (w == "recomputed")
-      shares.push_back(physics::kSharesRecomputed);
-    else {
+    if (!physics::bond_shares_from_name(w.c_str(), shares.emplace_back())) {
       std::cerr << "icedem bench: --bond-shares " << w << ": not a mode (auto, gathered or recomputed)\n";
       return 2;
     }

@@ -19,6 +19,10 @@ icedem=${1:?usage: scripts/gpu-validation.sh ICEDEM OUT_ROOT SECONDS}
 root=${2:?usage}
 budget=${3:?usage}
 pack=${4:-}
+if [ -n "$pack" ] && [ -e "$pack" ]; then
+  echo "gpu-validation: $pack exists; give a new archive name" >&2
+  exit 2
+fi
 here=$(cd "$(dirname "$0")/.." && pwd)
 start=$(date +%s)
 # name | scene | members | at once | duration s | extra --set (pile modes: k = m (2 pi f)^2, m = 2.0e5 kg)

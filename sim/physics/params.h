@@ -1,5 +1,7 @@
 #pragma once
 // Plain-data parameters read by the kernels. SI units throughout.
+#include <cstring>
+
 #include "sim/physics/vec.h"
 #include "sim/physics/water.h"
 
@@ -100,6 +102,15 @@ enum BondShares : int {
 // The scene key's word for a mode (numerics.bond_shares).
 inline const char* bond_shares_name(BondShares s) {
   return s == kSharesRecomputed ? "recomputed" : s == kSharesGathered ? "gathered" : "auto";
+}
+// The mode a word names (the inverse of bond_shares_name); false for any other word.
+inline bool bond_shares_from_name(const char* w, BondShares& out) {
+  for (const BondShares s : {kSharesAuto, kSharesGathered, kSharesRecomputed})
+    if (std::strcmp(w, bond_shares_name(s)) == 0) {
+      out = s;
+      return true;
+    }
+  return false;
 }
 
 struct SimParams {

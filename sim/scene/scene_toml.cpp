@@ -652,9 +652,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     d.numerics.damp_rot = s.num("rotational_damping", 0.0, nonneg, "non-negative (1/s)");
     const std::string shares = s.text("bond_shares", physics::bond_shares_name(NumericsSettings{}.bond_shares),
                                       {"auto", "gathered", "recomputed"});
-    d.numerics.bond_shares = shares == "recomputed" ? physics::kSharesRecomputed
-                             : shares == "gathered" ? physics::kSharesGathered
-                                                    : physics::kSharesAuto;
+    physics::bond_shares_from_name(shares.c_str(), d.numerics.bond_shares);  // one of the three: checked above
     d.numerics.drive_ramp = d.drive.ramp;
     s.finish();
   }
