@@ -1,5 +1,7 @@
 #include "sim/backend/device_memory.h"
 
+#include <stdexcept>
+
 #include "sim/backend/kernels/views.h"
 #include "sim/core/fields.h"
 
@@ -36,16 +38,16 @@ double count_of(fields::Per per, const DeviceSizes& z) {
 
 }  // namespace
 
-// Whether a run with these shares holds the row.
-bool held(const fields::Row& r, physics::BondShares s) {
-  s = bond_shares_on(Backend::kCuda, s);  // the estimates are of the device
+// Whether a run of `particles` particles with these shares holds the row.
+bool held(const fields::Row& r, physics::BondShares s, std::size_t particles) {
+  s = bond_shares_on(Backend::kCuda, s, particles);  // the estimates are of the device
   return (r.shares & (s == physics::kSharesRecomputed ? fields::kRecomputed : fields::kGathered)) != 0;
 }
 
 std::size_t estimate_device_bytes(const DeviceSizes& z) {
   double b = 0;
   for (const fields::Row& r : fields::kRows) {
-    if (!held(r, z.bond_shares)) continue;
+    if (!held(r, z.bond_shares, z.particles)) continue;
     const double n = count_of(r.per, z);
     // A per-item array of no items is not allocated, but CSR row starts hold their closing
     // entry and the member buckets their one start even then.
@@ -68,9 +70,11 @@ DeviceSizes expected_sizes(std::size_t particles, std::size_t bonds, const physi
 }
 
 StepTraffic step_traffic(double bonds_per_particle, double slots_per_particle, physics::BondShares shares) {
+  if (shares == physics::kSharesAuto)
+    throw std::invalid_argument("step_traffic: the mode that ran, not \"auto\" (which depends on the size)");
   StepTraffic t;
   for (const fields::Row& r : fields::kRows) {
-    if (!held(r, shares)) continue;
+    if (!held(r, shares, 0)) continue;
     const double per_item = double(r.bytes) * r.width * r.rw;
     if (r.per == fields::kPerParticle) t.particles += per_item;
     if (r.per == fields::kPerBond) t.bonds += bonds_per_particle * per_item;

@@ -1,6 +1,7 @@
 #pragma once
 // The interface between a run and a backend. A Stepper owns the particle and bond data on
 // its device and advances it; everything else (scenes, loads, output) talks to it here.
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <stdexcept>
@@ -20,11 +21,20 @@ enum class Backend { kAuto, kCpu, kCuda };
 Backend parse_backend(const std::string& name);  // "auto" | "cpu" | "cuda"
 std::string backend_name(Backend b);
 
-// The mode of the bond shares a backend runs (physics::kSharesAuto: recomputed on CUDA,
-// gathered on the CPU; kAuto stands for the CUDA backend, whose memory the estimates are of).
-physics::BondShares bond_shares_on(Backend b, physics::BondShares s);
+// From this many particles on, "auto" takes recomputed shares on CUDA; below it, gathered ones.
+// Measured on the H100 with both modes in one run (docs/performance.md, "Checks at cb43967"):
+// gathered ran 1.04 times faster on sheets of 8.5e4 and 9.9e4 particles and 1.23-1.26 times
+// on JZ20-2 (85,056) and the quickstart (3,420), recomputed 1.08 times on the truss scene
+// (331,585) and 1.13 times on 1.6e7; the threshold lies between the largest gathered case and
+// the smallest recomputed one.
+inline constexpr std::size_t kRecomputedSharesFromParticles = 200000;
+// The mode of the bond shares a backend runs for a state of `particles` particles
+// (physics::kSharesAuto: gathered on the CPU; on CUDA recomputed from
+// kRecomputedSharesFromParticles on, gathered below; kAuto stands for the CUDA backend, whose
+// memory the estimates are of).
+physics::BondShares bond_shares_on(Backend b, physics::BondShares s, std::size_t particles);
 // The parameters with that mode.
-physics::SimParams params_on(Backend b, physics::SimParams p);
+physics::SimParams params_on(Backend b, physics::SimParams p, std::size_t particles);
 
 // A run stopped by the physics (non-finite state, blow-up, neighbour overflow).
 class SimulationError : public std::runtime_error {

@@ -38,13 +38,14 @@ bool cuda_memory(std::size_t& f, std::size_t& t) {
 std::string cuda_unavailable_reason() { return "icedem was built without CUDA (no nvcc found at configure time)"; }
 #endif
 
-physics::BondShares bond_shares_on(Backend b, physics::BondShares s) {
+physics::BondShares bond_shares_on(Backend b, physics::BondShares s, std::size_t particles) {
   if (s != physics::kSharesAuto) return s;
-  return b == Backend::kCpu ? physics::kSharesGathered : physics::kSharesRecomputed;
+  if (b == Backend::kCpu) return physics::kSharesGathered;
+  return particles >= kRecomputedSharesFromParticles ? physics::kSharesRecomputed : physics::kSharesGathered;
 }
 
-physics::SimParams params_on(Backend b, physics::SimParams p) {
-  p.bond_shares = bond_shares_on(b, p.bond_shares);
+physics::SimParams params_on(Backend b, physics::SimParams p, std::size_t particles) {
+  p.bond_shares = bond_shares_on(b, p.bond_shares, particles);
   return p;
 }
 

@@ -93,9 +93,10 @@ enum BondShares : int {
   // same arguments in the same order, and takes its share at once; the owner writes the new
   // history to a second buffer, current after the pass. No shares are stored.
   kSharesRecomputed = 1,
-  // Each backend's faster mode (bond_shares_on): recomputed on the CUDA backend, where the
-  // second evaluation costs less than the 56 B a bond it saves (1.07 times on the truss scene,
-  // H100), gathered on the CPU, where it costs 2.7 times (docs/performance.md).
+  // Each backend's faster mode for the state's size (bond_shares_on): on CUDA recomputed from
+  // 2e5 particles on, where the second evaluation costs less than the 56 B a bond it saves
+  // (1.08 times on the truss scene, H100), gathered below (1.04-1.26 times); gathered on the
+  // CPU, where recomputing costs 2.7 times (docs/performance.md).
   kSharesAuto = 2,
 };
 

@@ -564,16 +564,39 @@ TEST_P(BackendTest, RecomputedBondSharesGiveTheGatheredResult) {
   EXPECT_EQ(resume_differ, 0u) << "positions and bond histories of the resumed run that differ";
 }
 
-// `numerics.bond_shares = "auto"` (the default) takes each backend's faster mode: gathered
-// shares on the CPU, where recomputing a bond costs 2.7 times, recomputed ones on CUDA, where
-// it saves 56 B a bond (docs/performance.md). The stepper runs that mode, holds that mode's
-// buffers, and on the CPU gives the gathered mode's bits.
+// `numerics.bond_shares = "auto"` (the default) takes each backend's faster mode for the
+// state's size: gathered shares on the CPU, where recomputing a bond costs 2.7 times; on CUDA
+// gathered below kRecomputedSharesFromParticles (1.04-1.26 times faster up to 1e5 particles
+// on the H100) and recomputed from it on (1.08 times on the truss scene's 331,585: each saves
+// 56 B a bond; docs/performance.md). The stepper runs that mode, holds that mode's buffers,
+// and gives the bits of the mode it takes.
+TEST(BondSharesAuto, TakesTheModeMeasuredFasterForTheBackendAndSize) {
+  const std::size_t from = kRecomputedSharesFromParticles;
+  for (const std::size_t n : {std::size_t(3420), std::size_t(85056), from - 1, from, std::size_t(331585)}) {
+    EXPECT_EQ(bond_shares_on(Backend::kCpu, physics::kSharesAuto, n), physics::kSharesGathered) << n;
+    EXPECT_EQ(bond_shares_on(Backend::kCuda, physics::kSharesAuto, n),
+              n >= from ? physics::kSharesRecomputed : physics::kSharesGathered)
+        << n << " particles";
+    for (const physics::BondShares set : {physics::kSharesGathered, physics::kSharesRecomputed})
+      for (const Backend b : {Backend::kCpu, Backend::kCuda})
+        EXPECT_EQ(bond_shares_on(b, set, n), set) << "a set mode stays";
+  }
+  EXPECT_GT(from, 99199u) << "the largest size measured faster with gathered shares";
+  EXPECT_LT(from, 331585u) << "the smallest measured faster with recomputed shares";
+}
+
 TEST_P(BackendTest, AutoBondSharesTakeEachBackendsFasterMode) {
   BenchSheet b = make_bench_sheet(3000);
   ASSERT_EQ(b.params.bond_shares, physics::kSharesAuto) << "the default";
-  const physics::BondShares want = backend_ == Backend::kCpu ? physics::kSharesGathered : physics::kSharesRecomputed;
+  const physics::BondShares want = bond_shares_on(backend_, physics::kSharesAuto, b.state.size());
+  EXPECT_EQ(want, physics::kSharesGathered) << "a small sheet on either backend";
   auto st = make(b.state, b.params);
   EXPECT_EQ(st->params().bond_shares, want);
+  if (backend_ == Backend::kCuda) {  // a sheet past the threshold takes recomputed shares
+    BenchSheet big = make_bench_sheet(kRecomputedSharesFromParticles + 20000);
+    ASSERT_GE(big.state.size(), kRecomputedSharesFromParticles);
+    EXPECT_EQ(make(big.state, big.params)->params().bond_shares, physics::kSharesRecomputed);
+  }
   physics::SimParams p = b.params;
   p.bond_shares = want;
   auto same = make(b.state, p);
@@ -702,8 +725,8 @@ TEST(CpuVsCuda, TornSheetAgreesAfter1000Steps) {
   auto cpu = make_stepper(Backend::kCpu, b.state, b.params);  // gathered shares (auto on the CPU)
   cpu->step(1000);
   cpu->download(a);
-  // The GPU in both modes of the bond shares: recomputed (its default, auto) and gathered.
-  for (const physics::BondShares shares : {physics::kSharesAuto, physics::kSharesGathered}) {
+  // The GPU in both modes of the bond shares (for this size "auto" takes gathered ones).
+  for (const physics::BondShares shares : {physics::kSharesRecomputed, physics::kSharesGathered}) {
     physics::SimParams p = b.params;
     p.bond_shares = shares;
     HostState c = b.state;

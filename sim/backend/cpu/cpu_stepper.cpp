@@ -42,7 +42,7 @@ double copy_bandwidth() {
 }
 
 std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p, const StepperOptions& o) {
-  return std::make_unique<StepperCore<Exec>>(s, params_on(Backend::kCpu, p), o);
+  return std::make_unique<StepperCore<Exec>>(s, params_on(Backend::kCpu, p, s.size()), o);
 }
 
 }  // namespace icedem::cpu

@@ -160,7 +160,7 @@ std::string device_name(int dev) {
 }
 
 std::unique_ptr<Stepper> make_stepper(const HostState& s, const physics::SimParams& p, const StepperOptions& o) {
-  return std::make_unique<StepperCore<Exec>>(s, params_on(Backend::kCuda, p), o);
+  return std::make_unique<StepperCore<Exec>>(s, params_on(Backend::kCuda, p, s.size()), o);
 }
 
 }  // namespace icedem::cuda
