@@ -220,6 +220,29 @@ int run_bench(const BenchOptions& o) {
         std::printf("render %dx%d, %d sample(s) a pixel, depth cues %s, %s: %.3f ms a frame%s\n", o.render_width,
                     o.render_height, rec.samples(), cues ? "on" : "off", rec.uses_interop() ? "interop" : "upload", ms,
                     samples == 1 ? "" : (" (" + std::to_string(ms / plain_ms).substr(0, 5) + " x plain)").c_str());
+        // Where the time goes, in frames of their own (the timed loop above runs without the
+        // queries): the GPU's passes and the host's readback, means over the frames.
+        rec.set_timing(true);
+        render::FrameTiming sum;
+        double wall = 0;
+        for (int k = 0; k < o.render_frames; ++k) {
+          const auto f0 = std::chrono::steady_clock::now();
+          rec.render_only(*st, rgb);
+          wall += 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - f0).count();
+          const render::FrameTiming& t = rec.timing();
+          sum.shadow_ms += t.shadow_ms, sum.spheres_ms += t.spheres_ms, sum.scene_ms += t.scene_ms;
+          sum.resolve_ms += t.resolve_ms, sum.overlay_ms += t.overlay_ms, sum.readback_ms += t.readback_ms;
+          sum.gpu_total_ms += t.gpu_total_ms, sum.read_wait_ms += t.read_wait_ms, sum.flip_ms += t.flip_ms;
+        }
+        rec.set_timing(false);
+        const double n = o.render_frames;
+        std::printf(
+            "  where (ms a frame, timed frames %.3f): GPU %.3f = shadow %.3f + spheres %.3f + rest of scene %.3f + "
+            "resolve %.3f + overlay %.3f + readback %.3f; host: wait for the pixels %.3f, row flip %.3f, "
+            "pack, issue and the rest %.3f\n",
+            wall / n, sum.gpu_total_ms / n, sum.shadow_ms / n, sum.spheres_ms / n, sum.scene_ms / n, sum.resolve_ms / n,
+            sum.overlay_ms / n, sum.readback_ms / n, sum.read_wait_ms / n, sum.flip_ms / n,
+            (wall - sum.read_wait_ms - sum.flip_ms) / n);
       }
     }
   }

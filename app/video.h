@@ -44,6 +44,9 @@ class VideoRecorder {
   void finish();
   const std::string& context_description() const { return ctx_->description(); }
   int samples() const { return renderer_->samples(); }  // multisampling in use
+  // Times each frame's passes (bench --render; docs/performance.md): render::Renderer::set_timing.
+  void set_timing(bool on) { renderer_->set_timing(on); }
+  const render::FrameTiming& timing() const { return renderer_->timing(); }
   const std::string& output() const { return output_; }
   double frame_interval() const { return 1.0 / fps_; }
 

@@ -27,6 +27,9 @@ GlObject GlObject::make(GlKind kind) {
       break;
     case GlKind::kShader:
       break;
+    case GlKind::kQuery:
+      glGenQueries(1, &n);
+      break;
   }
   return {kind, n};
 }
@@ -54,6 +57,9 @@ void GlObject::reset() {
       break;
     case GlKind::kShader:
       glDeleteShader(name_);
+      break;
+    case GlKind::kQuery:
+      glDeleteQueries(1, &name_);
       break;
   }
   name_ = 0;

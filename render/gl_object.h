@@ -1,13 +1,13 @@
 #pragma once
 // A move-only owner of one OpenGL object name (buffer, vertex array, texture, renderbuffer,
-// framebuffer, program, shader): the object is deleted when its owner goes, also when a
+// framebuffer, program, shader, query): the object is deleted when its owner goes, also when a
 // constructor throws half-way. Needs the GL context that made it to be current then. The
 // header holds no GL types, so that including the renderer does not pull in GL.
 #include <utility>
 
 namespace icedem::render {
 
-enum class GlKind { kBuffer, kVertexArray, kTexture, kRenderbuffer, kFramebuffer, kProgram, kShader };
+enum class GlKind { kBuffer, kVertexArray, kTexture, kRenderbuffer, kFramebuffer, kProgram, kShader, kQuery };
 
 class GlObject {
  public:

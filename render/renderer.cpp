@@ -4,6 +4,7 @@
 #include <stb/stb_easy_font.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -446,7 +447,9 @@ void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
     glEnable(GL_SAMPLE_SHADING);
     glMinSampleShading(1.f);
   }
+  sphere_mark(true);
   glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(n_));
+  sphere_mark(false);
   glDisable(GL_SAMPLE_SHADING);
   // Bonds, drawn over the spheres' upper halves (depth test against the spheres).
   if (nbonds_) {
@@ -479,8 +482,33 @@ void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
   glDepthMask(GL_TRUE);
 }
 
+void Renderer::set_timing(bool on) {
+  if (on && marks_.empty()) {
+    GLint bits = 0;
+    glGetQueryiv(GL_TIMESTAMP, GL_QUERY_COUNTER_BITS, &bits);
+    if (bits <= 0) throw std::runtime_error("OpenGL: this context has no timer queries (GL_TIMESTAMP has 0 bits)");
+    for (int k = 0; k < kMarks; ++k) marks_.push_back(GlObject::make(GlKind::kQuery));
+    for (std::size_t k = 0; k < 2 * views().size(); ++k) sphere_marks_.push_back(GlObject::make(GlKind::kQuery));
+  }
+  timing_on_ = on;
+  check_gl("set_timing");
+}
+
+void Renderer::mark(Mark m) {
+  if (timing_on_) glQueryCounter(marks_[m], GL_TIMESTAMP);
+}
+
+void Renderer::sphere_mark(bool begin) {
+  if (!timing_on_) return;
+  const bool open = sphere_mark_next_ % 2 == 1;  // a begin without its end yet
+  if (begin == open || sphere_mark_next_ >= static_cast<int>(sphere_marks_.size())) return;
+  glQueryCounter(sphere_marks_[sphere_mark_next_++], GL_TIMESTAMP);
+}
+
 void Renderer::draw(double time, float frame, Vec3f follow) {
   time_ = time;
+  sphere_mark_next_ = 0;
+  mark(kStart);
   glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
   glViewport(0, 0, s_.width, s_.height);
   glClearColor(0.55f, 0.68f, 0.80f, 1.f);
@@ -507,7 +535,9 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
     glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
     glViewport(0, 0, s_.width, s_.height);
   }
+  mark(kShadowDone);
   for (const View& v : views()) draw_view(v, frame, follow);
+  mark(kViewsDone);
   glViewport(0, 0, s_.width, s_.height);
   if (samples_ > 1) {  // resolve: one colour a pixel, the mean of its samples
     glBindFramebuffer(GL_READ_FRAMEBUFFER, msaa_fbo_);
@@ -515,7 +545,9 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
     glBlitFramebuffer(0, 0, s_.width, s_.height, 0, 0, s_.width, s_.height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   }
+  mark(kResolved);
   if (s_.overlay) draw_overlay(time, follow);
+  mark(kOverlaid);
   glBindVertexArray(0);
   check_gl("draw");
 }
@@ -793,9 +825,13 @@ void Renderer::read(std::vector<std::uint8_t>& rgb) {
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glBindBuffer(GL_PIXEL_PACK_BUFFER, pbo_);
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();  // glReadPixels waits here on some drivers, the map on others
   glReadPixels(0, 0, s_.width, s_.height, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+  mark(kRead);
   const auto* p = static_cast<const std::uint8_t*>(glMapBuffer(GL_PIXEL_PACK_BUFFER, GL_READ_ONLY));
   if (!p) throw std::runtime_error("OpenGL: cannot map the pixel buffer");
+  const auto t1 = Clock::now();
   rgb.resize(static_cast<std::size_t>(s_.width) * s_.height * 3);
   // glReadPixels starts at the bottom row: flip while dropping alpha.
   for (int y = 0; y < s_.height; ++y) {
@@ -807,8 +843,35 @@ void Renderer::read(std::vector<std::uint8_t>& rgb) {
       dst[3 * x + 2] = src[4 * x + 2];
     }
   }
+  const auto t2 = Clock::now();
   glUnmapBuffer(GL_PIXEL_PACK_BUFFER);
   glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+  if (timing_on_)
+    read_timing(std::chrono::duration<double, std::milli>(t1 - t0).count(),
+                std::chrono::duration<double, std::milli>(t2 - t1).count());
+}
+
+void Renderer::read_timing(double wait_ms, double flip_ms) {
+  // The map waited for the frame, so the results are there (GL_QUERY_RESULT would wait too).
+  auto at = [](GLuint q) {
+    GLuint64 ns = 0;
+    glGetQueryObjectui64v(q, GL_QUERY_RESULT, &ns);
+    return double(ns) * 1e-6;
+  };
+  double m[kMarks];
+  for (int k = 0; k < kMarks; ++k) m[k] = at(marks_[k]);
+  FrameTiming t;
+  t.shadow_ms = m[kShadowDone] - m[kStart];
+  for (int k = 0; k + 1 < sphere_mark_next_; k += 2) t.spheres_ms += at(sphere_marks_[k + 1]) - at(sphere_marks_[k]);
+  t.scene_ms = m[kViewsDone] - m[kShadowDone] - t.spheres_ms;
+  t.resolve_ms = m[kResolved] - m[kViewsDone];
+  t.overlay_ms = m[kOverlaid] - m[kResolved];
+  t.readback_ms = m[kRead] - m[kOverlaid];
+  t.gpu_total_ms = m[kRead] - m[kStart];
+  t.read_wait_ms = wait_ms;
+  t.flip_ms = flip_ms;
+  timing_ = t;
+  check_gl("timing");
 }
 
 }  // namespace icedem::render

@@ -73,6 +73,25 @@ struct OverlayLayout {
   float hidden_ice = 0;            // fraction of the chart's and legend's area over the sheet's projected box
 };
 
+// Where the last frame's time went (Renderer::set_timing): the GPU's time of each pass from
+// timestamp queries (GL 3.3's timer queries), and the host's time of the readback's wait and
+// of the row flip. The passes run one after another on the GPU, so `gpu_total_ms` is their
+// sum; `read_wait_ms` is the host's time in read() until the pixels can be read (the GPU
+// finishing the frame and copying it out), `flip_ms` the host's copy into top-row-first RGB.
+// (A software rasteriser may run the passes only when the pixels are asked for: its pass
+// times then say little, its totals still hold.)
+struct FrameTiming {
+  double shadow_ms = 0;    // the sun's depth (depth cues on)
+  double spheres_ms = 0;   // the particles' impostors, every view
+  double scene_ms = 0;     // the rest of the views: seabed, legs, bonds, water
+  double resolve_ms = 0;   // the multisampled frame's resolve (samples > 1)
+  double overlay_ms = 0;   // chart, legends, text
+  double readback_ms = 0;  // glReadPixels into the pixel buffer
+  double gpu_total_ms = 0;
+  double read_wait_ms = 0;
+  double flip_ms = 0;
+};
+
 class Renderer {
  public:
   Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshData& legs, std::size_t particles,
@@ -99,6 +118,12 @@ class Renderer {
   void draw(double time, float frame, Vec3f follow_center);
   // Reads the frame (RGB, top row first) into `rgb` (width * height * 3).
   void read(std::vector<std::uint8_t>& rgb);
+  // Times the passes of each frame from now on (false: stops). Throws where the context has no
+  // timer queries. The pixels do not change; the queries' results are read once the frame's
+  // readback has waited for the GPU anyway.
+  void set_timing(bool on);
+  // The last frame's timing (after read(); zeros before the first timed frame).
+  const FrameTiming& timing() const { return timing_; }
 
   // Pixel (column, row from the top) where a point (relative to the origin) appears, in the
   // first view (single layout: the frame) or in view `v` of the layout.
@@ -145,6 +170,15 @@ class Renderer {
   bool status_alert_ = false;
   std::vector<double> chart_t_;
   std::vector<std::vector<double>> chart_fx_;
+  // Timestamps of a timed frame, in the order of the marks below (kMarks).
+  enum Mark { kStart, kShadowDone, kViewsDone, kResolved, kOverlaid, kRead, kMarks };
+  void mark(Mark m);
+  void sphere_mark(bool begin);  // around each view's spheres
+  void read_timing(double wait_ms, double flip_ms);
+  bool timing_on_ = false;
+  std::vector<GlObject> marks_, sphere_marks_;  // kMarks; two a view
+  int sphere_mark_next_ = 0;
+  FrameTiming timing_;
 };
 
 }  // namespace icedem::render

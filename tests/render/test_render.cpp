@@ -6,6 +6,7 @@
 #include <stb/stb_image.h>
 #include <stb/stb_image_write.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -428,4 +429,47 @@ TEST_F(RenderTest, JammedFloesAreHighlighted) {
   EXPECT_GT(jam[1], jam[0] + 60) << jam[0] << "," << jam[1] << "," << jam[2];
   EXPECT_GT(jam[2], jam[0] + 40);
   EXPECT_LT(std::abs(plain[1] - plain[0]), 40) << "the unjammed particle is not the ramp's whitish blue";
+}
+
+// The passes' timing (bench --render's breakdown) observes and does not change: a frame timed
+// with the queries has the pixels of the same frame untimed, byte for byte; its GPU parts are
+// finite and non-negative and add up to its total, which lies within the host's wall time of
+// the draw and the readback (the marks are executed between them); and once timing stops, the
+// last timing stays as it was. Quad layout, 4 samples and depth cues: every pass runs.
+TEST_F(RenderTest, PassTimingObservesTheFrameWithoutChangingIt) {
+  Patch p = make_patch();
+  p.scene.rear_focus = p.scene.focus;
+  RenderSettings s;
+  s.width = 480;
+  s.height = 270;
+  s.layout = Layout::kQuad;
+  s.samples = 4;
+  s.depth_cues = true;
+  Renderer r(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
+  r.upload(p.pos.data(), p.key.data(), p.bond.data());
+  for (int k = 0; k <= 50; ++k) r.add_chart_sample(0.1 * k, {1e6 * (1 + std::sin(0.5 * k))});
+  std::vector<std::uint8_t> plain, timed;
+  r.draw(5.0, 0.f, {0, 0, 0});
+  r.read(plain);
+  r.set_timing(true);
+  const auto t0 = std::chrono::steady_clock::now();
+  r.draw(5.0, 0.f, {0, 0, 0});
+  r.read(timed);
+  const double wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(plain, timed) << "the timed frame's pixels differ";
+  const FrameTiming t = r.timing();
+  for (const double v : {t.shadow_ms, t.spheres_ms, t.scene_ms, t.resolve_ms, t.overlay_ms, t.readback_ms,
+                         t.gpu_total_ms, t.read_wait_ms, t.flip_ms}) {
+    EXPECT_TRUE(std::isfinite(v));
+    EXPECT_GE(v, 0.0);
+  }
+  EXPECT_GT(t.gpu_total_ms, 0.0) << "no GPU time measured for a whole frame";
+  EXPECT_NEAR(t.shadow_ms + t.spheres_ms + t.scene_ms + t.resolve_ms + t.overlay_ms + t.readback_ms, t.gpu_total_ms,
+              1e-6 * t.gpu_total_ms + 1e-9);
+  EXPECT_LE(t.gpu_total_ms, wall_ms) << "GPU time beyond the frame's wall time";
+  EXPECT_LE(t.read_wait_ms + t.flip_ms, wall_ms);
+  r.set_timing(false);
+  r.draw(5.0, 0.f, {0, 0, 0});
+  r.read(timed);
+  EXPECT_EQ(r.timing().gpu_total_ms, t.gpu_total_ms) << "an untimed frame changed the last timing";
 }
