@@ -11,7 +11,7 @@
 # BIN_DIR holds icedem, icedem_tests, icedem_gpu_render_tests and icedem_render_tests of the
 # tree being checked (run from that tree's root: the tests read its scenes and data). OUT_DIR
 # must be new or empty. Writes
-# OUT_DIR/tests.txt, render.txt, bench.txt (truss opening, quickstart, JZ20-2), big.txt (the
+# OUT_DIR/tests.txt, render.txt, bench.txt (truss and cylinder rigs' openings, quickstart, JZ20-2), big.txt (the
 # 1.6e7-particle sheet), frames.txt (1080p and 4K frames of the truss scene) and gpu.txt.
 set -u
 out=${1:?usage: bench/gpu_checks.sh OUT_DIR SECONDS BIN_DIR [BASELINE_ICEDEM BASELINE_SCENES_DIR]}
@@ -63,7 +63,9 @@ step render.txt 60 env ICEDEM_TEST_DATA="$PWD/tests/data" "$bin/icedem_gpu_rende
 step render.txt 60 env ICEDEM_GOLDEN_DIR="$PWD/tests/golden" "$bin/icedem_render_tests" --gtest_brief=1
 
 # scene | particles of the bench sheet beside it | timed steps
-cases=("jackup-truss|100000|400" "quickstart|3420|2000" "jz20-2-cone|85056|1000")
+# (the cylinder rig: legs of 4 m diameter on a scene past "auto"'s threshold, whose cost with recomputed
+# shares the truss scene's bucketed members do not show)
+cases=("jackup-truss|100000|400" "jackup-cylinders|100000|400" "quickstart|3420|2000" "jz20-2-cone|85056|1000")
 # Both bond-share modes in each run (the order swapped in the second round): which one "auto"
 # should take for a scene of this size with these legs.
 for round in 1 2; do
