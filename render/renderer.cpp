@@ -495,11 +495,11 @@ void Renderer::set_timing(bool on) {
 }
 
 void Renderer::mark(Mark m) {
-  if (timing_on_) glQueryCounter(marks_[m], GL_TIMESTAMP);
+  if (frame_timed_) glQueryCounter(marks_[m], GL_TIMESTAMP);
 }
 
 void Renderer::sphere_mark(bool begin) {
-  if (!timing_on_) return;
+  if (!frame_timed_) return;
   const bool open = sphere_mark_next_ % 2 == 1;  // a begin without its end yet
   if (begin == open || sphere_mark_next_ >= static_cast<int>(sphere_marks_.size())) return;
   glQueryCounter(sphere_marks_[sphere_mark_next_++], GL_TIMESTAMP);
@@ -508,6 +508,7 @@ void Renderer::sphere_mark(bool begin) {
 void Renderer::draw(double time, float frame, Vec3f follow) {
   time_ = time;
   sphere_mark_next_ = 0;
+  frame_timed_ = timing_on_;  // read() reads the marks of a frame that wrote them
   mark(kStart);
   glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
   glViewport(0, 0, s_.width, s_.height);
@@ -846,7 +847,7 @@ void Renderer::read(std::vector<std::uint8_t>& rgb) {
   const auto t2 = Clock::now();
   glUnmapBuffer(GL_PIXEL_PACK_BUFFER);
   glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
-  if (timing_on_)
+  if (frame_timed_)
     read_timing(std::chrono::duration<double, std::milli>(t1 - t0).count(),
                 std::chrono::duration<double, std::milli>(t2 - t1).count());
 }

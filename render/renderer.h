@@ -175,7 +175,7 @@ class Renderer {
   void mark(Mark m);
   void sphere_mark(bool begin);  // around each view's spheres
   void read_timing(double wait_ms, double flip_ms);
-  bool timing_on_ = false;
+  bool timing_on_ = false, frame_timed_ = false;
   std::vector<GlObject> marks_, sphere_marks_;  // kMarks; two a view
   int sphere_mark_next_ = 0;
   FrameTiming timing_;
