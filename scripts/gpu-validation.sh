@@ -25,7 +25,10 @@ if [ -n "$pack" ] && [ -e "$pack" ]; then
 fi
 here=$(cd "$(dirname "$0")/.." && pwd)
 start=$(date +%s)
-# name | scene | members | at once | duration s | extra --set (pile modes: k = m (2 pi f)^2, m = 2.0e5 kg)
+# name | scene | members | at once | duration s | extra --set KEY=VALUE, space-separated (pile
+# modes: k = m (2 pi f)^2, m = 2.0e5 kg; the resolution pair: the 12 m sheet of
+# docs/validation.md "Resolution", at the scene's h/D = 2.56 and at h/D = 4 with the factors of
+# docs/validation/calibration-jz20-2-cone-hd4.json)
 stages=(
   "jz20-2-compliant-1.59Hz|jz20-2-cone|5|1|30|"
   "jz20-2-rigid|jz20-2-cone|5|1|30|legs.0.compliant.enabled=false"
@@ -33,6 +36,8 @@ stages=(
   "jackup-cylinders-40s|jackup-cylinders|3|1|40|"
   "jz20-2-compliant-0.80Hz|jz20-2-cone|3|1|30|legs.0.compliant.stiffness=5.053e6"
   "jz20-2-compliant-3.20Hz|jz20-2-cone|3|1|30|legs.0.compliant.stiffness=8.085e7"
+  "jz20-2-12m-hd2.56-16s|jz20-2-cone|3|1|16|sheet.length=12 sheet.x=8"
+  "jz20-2-12m-hd4-16s|jz20-2-cone|3|1|16|sheet.length=12 sheet.x=8 sheet.particle_diameter=0.0575 ice.tensile_factor=1.0673 ice.shear_factor=0.6210 ice.compressive_factor=1.2420"
 )
 mkdir -p "$root"
 for s in "${stages[@]}"; do
@@ -48,7 +53,7 @@ for s in "${stages[@]}"; do
     break
   fi
   sets=(--set render.enabled=false)
-  [ -n "$extra" ] && sets+=(--set "$extra")
+  for kv in $extra; do sets+=(--set "$kv"); done
   echo "stage $name: $members members of $duration s, ${left} s left"
   timeout -s TERM -k 60 "$left" "$icedem" run "$here/scenes/$scene.toml" --members "$members" --parallel "$parallel" --duration "$duration" \
     --backend cuda "${sets[@]}" --out "$dir"
