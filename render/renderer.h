@@ -92,6 +92,10 @@ struct FrameTiming {
   double flip_ms = 0;
 };
 
+// A frame as glReadPixels leaves it (RGBA, bottom row first) into RGB, top row first: the
+// readback's host copy (Renderer::read).
+void rgba_bottom_up_to_rgb(const std::uint8_t* rgba, int width, int height, std::uint8_t* rgb);
+
 class Renderer {
  public:
   Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshData& legs, std::size_t particles,

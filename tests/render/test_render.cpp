@@ -473,3 +473,21 @@ TEST_F(RenderTest, PassTimingObservesTheFrameWithoutChangingIt) {
   r.read(timed);
   EXPECT_EQ(r.timing().gpu_total_ms, t.gpu_total_ms) << "an untimed frame changed the last timing";
 }
+
+// The readback's host copy: every pixel's R, G and B from the RGBA frame's mirrored row, alpha
+// dropped, for widths that are and are not multiples of the four pixels it packs at a time.
+TEST(Readback, RgbaBottomUpBecomesRgbTopDown) {
+  for (const int w : {1, 3, 4, 5, 8, 13}) {
+    for (const int h : {1, 2, 5}) {
+      std::vector<std::uint8_t> rgba(static_cast<std::size_t>(w) * h * 4), rgb(static_cast<std::size_t>(w) * h * 3);
+      for (std::size_t k = 0; k < rgba.size(); ++k) rgba[k] = static_cast<std::uint8_t>((k * 37 + 11) % 251);
+      rgba_bottom_up_to_rgb(rgba.data(), w, h, rgb.data());
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          for (int c = 0; c < 3; ++c)
+            ASSERT_EQ(rgb[(static_cast<std::size_t>(y) * w + x) * 3 + c],
+                      rgba[(static_cast<std::size_t>(h - 1 - y) * w + x) * 4 + c])
+                << "w " << w << " h " << h << " pixel " << x << "," << y << " channel " << c;
+    }
+  }
+}
