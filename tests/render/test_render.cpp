@@ -91,6 +91,21 @@ std::vector<std::uint8_t> render(const Patch& p, CameraPreset cam, float frame, 
   return rgb;
 }
 
+// The patch for the quad layout: its rear legs' close-up looks at the leg too.
+Patch make_quad_patch() {
+  Patch p = make_patch();
+  p.scene.rear_focus = p.scene.focus;
+  return p;
+}
+
+RenderSettings quad_settings(int width, int height) {
+  RenderSettings s;
+  s.width = width;
+  s.height = height;
+  s.layout = Layout::kQuad;
+  return s;
+}
+
 std::array<int, 3> pixel(const std::vector<std::uint8_t>& rgb, int w, std::array<float, 2> px) {
   const int x = static_cast<int>(px[0]), y = static_cast<int>(px[1]);
   const std::size_t o = (static_cast<std::size_t>(y) * w + x) * 3;
@@ -391,12 +406,8 @@ TEST_F(RenderTest, ShadowsAndTheWaterDepthTint) {
 // The quad layout shows four views of the same scene: the leg's steel in each quadrant (top,
 // oblique, side, the rear legs close up), and the chart placed where it hides the least ice.
 TEST_F(RenderTest, QuadLayoutShowsTheLegInEveryView) {
-  Patch p = make_patch();
-  p.scene.rear_focus = p.scene.focus;
-  RenderSettings s;
-  s.width = 640;
-  s.height = 360;
-  s.layout = Layout::kQuad;
+  const Patch p = make_quad_patch();
+  const RenderSettings s = quad_settings(640, 360);
   Renderer r(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
   r.upload(p.pos.data(), p.key.data(), p.bond.data());
   for (int k = 0; k <= 100; ++k) r.add_chart_sample(0.1 * k, {1e6 * (1 + std::sin(0.5 * k))});
@@ -437,12 +448,8 @@ TEST_F(RenderTest, JammedFloesAreHighlighted) {
 // the draw and the readback (the marks are executed between them); and once timing stops, the
 // last timing stays as it was. Quad layout, 4 samples and depth cues: every pass runs.
 TEST_F(RenderTest, PassTimingObservesTheFrameWithoutChangingIt) {
-  Patch p = make_patch();
-  p.scene.rear_focus = p.scene.focus;
-  RenderSettings s;
-  s.width = 480;
-  s.height = 270;
-  s.layout = Layout::kQuad;
+  const Patch p = make_quad_patch();
+  RenderSettings s = quad_settings(480, 270);
   s.samples = 4;
   s.depth_cues = true;
   Renderer r(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
