@@ -3,11 +3,18 @@
 #   out/quickstart        (scripts/quickstart.sh, or icedem run scenes/quickstart.toml)
 #   out/jackup-truss-1s   (icedem run scenes/jackup-truss.toml --duration 1 --set render.enabled=true
 #                          --set render.width=1920 --set render.height=1080 --out out/jackup-truss-1s, on a GPU)
-# Usage: scripts/make_media.sh [quickstart_run] [jackup_run]
+#   out/cone-side         (the cone-small ensemble's member 000 at h/D = 2.56 with its side film, docs/validation.md:
+#                          icedem run scenes/cone-small.toml --duration 6 --set render.enabled=true --set render.camera=side
+#                          --set render.width=960 --set render.height=540 --set sheet.particle_diameter=0.09
+#                          --set ice.tensile_factor=1.8748 --set ice.shear_factor=0.7900 --set ice.compressive_factor=1.5801
+#                          --set sheet.offset_along=-0.012048897961127946 --set sheet.offset_across=-0.05667853376594606
+#                          --out out/cone-side)
+# Usage: scripts/make_media.sh [quickstart_run] [jackup_run] [cone_side_run]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 qs=${1:-out/quickstart}
 jt=${2:-out/jackup-truss-1s}
+cs=${3:-out/cone-side}
 mkdir -p media
 ffmpeg -loglevel error -y -ss 5 -i "$qs/video.mp4" -frames:v 1 -vf scale=960:-2 -q:v 3 media/quickstart-5s.jpg
 build/app/icedem render "$qs" --camera top --color floe --width 960 --height 540 --format mp4 --force >/dev/null  # this script's own render, remade
@@ -16,5 +23,10 @@ ffmpeg -loglevel error -y -i "$qs/video.mp4" -vf scale=640:-2 -c:v libx264 -crf 
   -movflags +faststart media/quickstart.mp4
 if [ -f "$jt/video.mp4" ]; then
   ffmpeg -loglevel error -y -ss 0.9 -i "$jt/video.mp4" -frames:v 1 -vf scale=960:-2 -q:v 3 media/jackup-truss.jpg
+fi
+if [ -f "$cs/video.mp4" ]; then
+  ffmpeg -loglevel error -y -ss 3.3 -i "$cs/video.mp4" -frames:v 1 -q:v 3 media/cone-small-hd2.56-side-3.3s.jpg
+  ffmpeg -loglevel error -y -i "$cs/video.mp4" -vf scale=640:-2 -c:v libx264 -crf 30 -preset slow -an \
+    -movflags +faststart media/cone-small-hd2.56-side-6s.mp4
 fi
 du -ch media/* | tail -1
