@@ -9,6 +9,8 @@
 //   (Poisson's ratio measured above 0.05; a confined block's faces would not move);
 // - every scene's bond strength factors are those of its stored calibration in
 //   docs/validation/ (same resolution, same targets);
+// - every kept ensemble (docs/validation/ensembles/) ran on the factors of a stored
+//   calibration of its own ice, a named what-if at its stated scale of the bond strengths;
 // - the keel rubble's direct shear box holds the asked normal stress with its servo platen
 //   (mean over the travel within 15%), the rubble dilates as it shears (the platen rises),
 //   and freeze bonds at the ice's strength make the same rubble carry more
@@ -25,6 +27,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "sim/calibration/calibration.h"
 #include "sim/scene/scene_toml.h"
@@ -134,6 +137,75 @@ TEST(Calibration, EveryScenesFactorsAreItsStoredCalibration) {
     ++checked;
   }
   EXPECT_GE(checked, 6);
+}
+
+// Every kept ensemble (docs/validation/ensembles/, the results docs/validation.md reports) ran
+// on the factors of a stored calibration of its own ice: the same particle size, thickness and
+// every material value the virtual tests take (strengths, modulus, friction, damping, crushing
+// limit, ...), so no sensitivity ensemble took factors calibrated for another ice. A what-if
+// that scales the bond strengths on purpose is named here with its scale and checked against
+// the calibration of its ice at that scale.
+TEST(Calibration, EveryKeptEnsembleRanOnTheFactorsCalibratedForItsIce) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(ICEDEM_SOURCE_DIR) / "docs/validation";
+  struct WhatIf {
+    const char* ensemble;
+    double tension_and_shear_scale;  // the compressive factor (the crushing limit) kept
+  };
+  const WhatIf what_ifs[] = {{"cone-small-6s-cpu-bond-strength-x1.667", 1.667}};
+  std::vector<nlohmann::json> calibrations;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind("calibration-", 0) != 0 || e.path().extension() != ".json") continue;
+    std::ifstream f(e.path());
+    nlohmann::json j = nlohmann::json::parse(f);
+    if (!j.value("converged", false)) continue;
+    j["file"] = n;
+    calibrations.push_back(std::move(j));
+  }
+  int checked = 0;
+  for (const auto& entry : fs::directory_iterator(dir / "ensembles")) {
+    if (!entry.is_directory()) continue;
+    const std::string name = entry.path().filename().string();
+    SCOPED_TRACE(name);
+    const fs::path resolved = entry.path() / "resolved.toml";
+    ASSERT_TRUE(fs::exists(resolved)) << resolved;
+    const scene::SceneDesc d = scene::load_scene(resolved.string());
+    const IceMaterial& m = d.ice;
+    const nlohmann::json* match = nullptr;
+    for (const nlohmann::json& c : calibrations) {
+      const auto& t = c.at("targets");
+      if (!t.contains("crushing_factor")) continue;  // made before the contacts' crushing limit
+      if (c.at("particle_diameter_m").get<double>() == d.sheet.spec.diameter &&
+          c.at("thickness_m").get<double>() == d.sheet.spec.thickness &&
+          t.at("flexural_strength_pa").get<double>() == m.flexural_strength &&
+          t.at("compressive_strength_pa").get<double>() == m.compressive_strength &&
+          t.at("youngs_modulus_pa").get<double>() == m.youngs_modulus && t.at("poisson").get<double>() == m.poisson &&
+          t.at("bond_radius_ratio").get<double>() == m.bond_radius_ratio &&
+          t.at("softening_ratio").get<double>() == m.softening_ratio &&
+          t.at("bond_damping_ratio").get<double>() == m.bond_damping_ratio &&
+          t.at("crushing_factor").get<double>() == m.crushing_factor &&
+          t.at("restitution").get<double>() == m.restitution && t.at("friction").get<double>() == m.friction &&
+          t.at("density").get<double>() == m.density)
+        match = &c;
+    }
+    ASSERT_NE(match, nullptr) << "no stored calibration of this ensemble's ice (D " << d.sheet.spec.diameter << " m, h "
+                              << d.sheet.spec.thickness << " m, friction " << m.friction << ", crushing factor "
+                              << m.crushing_factor << ", E_b " << m.youngs_modulus
+                              << " Pa): run icedem calibrate with its --set values and keep the JSON in " << dir;
+    SCOPED_TRACE(match->at("file").get<std::string>());
+    double scale = 1.0;
+    for (const WhatIf& w : what_ifs)
+      if (name == w.ensemble) scale = w.tension_and_shear_scale;
+    const auto& k = match->at("factors");
+    // Factors as printed (4 decimals), scaled by the what-if's stated ratio.
+    const double tol = scale == 1.0 ? 5e-5 : 1e-3;
+    EXPECT_NEAR(m.tensile_factor, scale * k.at("tensile_factor").get<double>(), tol);
+    EXPECT_NEAR(m.shear_factor, scale * k.at("shear_factor").get<double>(), tol);
+    EXPECT_NEAR(m.compressive_factor, k.at("compressive_factor").get<double>(), 5e-5);
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);
 }
 
 // The stored single-leg studies (docs/validation.md) link each thickness and flexural strength
