@@ -426,7 +426,8 @@ int run_ensemble(const EnsembleOptions& o) {
   };
   auto last_report = std::chrono::steady_clock::now();
   bool forwarded = false;
-  while (next < o.members || !running.empty()) {
+  // Once stopped, no member is launched: the loop waits only for the running ones.
+  while ((!g_stop && next < o.members) || !running.empty()) {
     while (!g_stop && next < o.members && static_cast<int>(running.size()) < parallel) {
       const int k = next++;
       if (continuing && fs::exists(out / member_name(k) / "summary.json")) {

@@ -6,7 +6,8 @@
 # (t_0.975 with n - 1 degrees of freedom) of the members' own summary values; `icedem summary`
 # on the ensemble folder rewrites the same tables; the same seed draws the same offsets;
 # --members 1 and a folder icedem did not make are refused; the same command again continues the
-# ensemble (finished members stay, a missing one runs, to the same loads).
+# ensemble (finished members stay, a missing one runs, to the same loads); a SIGTERM with members
+# still to start stops the ensemble at once (exit 130), the running member checkpointed.
 set -u
 icedem=$1
 scene=$2
@@ -79,4 +80,27 @@ grep -q "member 000 already done" "$tmp/cont.txt" || fail "member 000 was not ke
 [ -s "$tmp/e/002/summary.json" ] || fail "the lost member 002 did not run again"
 python3 -c "import json,sys; a=json.load(open(sys.argv[1]))['quantities']['cylinder_Fx_max_N']; b=json.load(open(sys.argv[2]))['quantities']['cylinder_Fx_max_N']; assert a['members']==b['members'], (a['members'], b['members'])" "$tmp/first.json" "$tmp/e/ensemble.json" || fail "the continued ensemble's member values differ"
 echo "ok   the same command continues the ensemble (finished members kept, a lost one rerun to the same loads)"
+
+# A scheduler's SIGTERM while members are still to start: the running member writes its
+# checkpoint, no other member starts, and the ensemble exits 130 at once (it used to wait
+# forever, spinning, for the members it would no longer launch).
+# (exec: $! is icedem itself, not a subshell running it)
+(exec "$icedem" run "$scene" --backend cpu --set time.duration=60 --set drive.ramp=0 --set render.enabled=false \
+  --set output.snapshot_interval=0 --members 3 --parallel 1 --out "$tmp/t") >"$tmp/term.txt" 2>&1 &
+pid=$!
+for _ in $(seq 1 600); do grep -q "t = " "$tmp/t/member-000.txt" 2>/dev/null && break; sleep 0.1; done
+grep -q "t = " "$tmp/t/member-000.txt" || { kill -9 $pid; fail "member 000 showed no progress within 60 s"; }
+kill -TERM $pid
+for _ in $(seq 1 300); do kill -0 $pid 2>/dev/null || break; sleep 0.1; done
+if kill -0 $pid 2>/dev/null; then
+  kill -9 $pid
+  fail "the ensemble did not exit within 30 s of SIGTERM: $(tail -3 "$tmp/term.txt")"
+fi
+wait $pid
+rc=$?
+[ $rc -eq 130 ] || fail "SIGTERM: exit $rc, expected 130 ($(tail -3 "$tmp/term.txt"))"
+grep -q "ensemble interrupted" "$tmp/term.txt" || fail "the stop was not reported: $(tail -3 "$tmp/term.txt")"
+[ ! -e "$tmp/t/001" ] || fail "member 001 started after the stop"
+[ -s "$tmp/t/000/checkpoint.bin" ] || fail "the stopped member 000 wrote no checkpoint"
+echo "ok   SIGTERM with members still to start: member 000 checkpointed, none started after it, exit 130"
 echo PASS
