@@ -58,7 +58,7 @@ step() {
   [ -n "$base" ] && echo "baseline: $("$base" --version 2>&1)"
 } >"$out/gpu.txt"
 
-step tests.txt 240 "$bin/icedem_tests" --gtest_filter='*/cuda:*Cuda*' --gtest_brief=1
+step tests.txt 120 "$bin/icedem_tests" --gtest_filter='*/cuda:*Cuda*' --gtest_brief=1
 step render.txt 60 env ICEDEM_TEST_DATA="$PWD/tests/data" "$bin/icedem_gpu_render_tests" --gtest_brief=1
 step render.txt 60 env ICEDEM_GOLDEN_DIR="$PWD/tests/golden" "$bin/icedem_render_tests" --gtest_brief=1
 

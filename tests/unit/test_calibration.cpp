@@ -205,7 +205,7 @@ TEST(Calibration, EveryKeptEnsembleRanOnTheFactorsCalibratedForItsIce) {
     EXPECT_NEAR(m.compressive_factor, k.at("compressive_factor").get<double>(), 5e-5);
     ++checked;
   }
-  EXPECT_GE(checked, 13);
+  EXPECT_GE(checked, 16);
 }
 
 // The stored single-leg studies (docs/validation.md) link each thickness and flexural strength
