@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Makes the README gallery in media/ from finished runs (under 5 MB in all):
+# Makes the README gallery in media/ from finished runs (about 11 MB in all; the rigs' 75 s
+# films are those runs' videos re-encoded at CRF 30):
 #   out/quickstart        (scripts/quickstart.sh, or icedem run scenes/quickstart.toml)
 #   out/jackup-truss-1s   (icedem run scenes/jackup-truss.toml --duration 1 --set render.enabled=true
 #                          --set render.width=1920 --set render.height=1080 --out out/jackup-truss-1s, on a GPU)
@@ -9,12 +10,14 @@
 #                          --set ice.tensile_factor=1.8748 --set ice.shear_factor=0.7900 --set ice.compressive_factor=1.5801
 #                          --set sheet.offset_along=-0.012048897961127946 --set sheet.offset_across=-0.05667853376594606
 #                          --out out/cone-side)
-# Usage: scripts/make_media.sh [quickstart_run] [jackup_run] [cone_side_run]
+#   out/pack-cylinders    (the full-size pack-ice run of docs/validation.md, "Beyond level ice at full size", on a GPU)
+# Usage: scripts/make_media.sh [quickstart_run] [jackup_run] [cone_side_run] [pack_cylinders_run]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 qs=${1:-out/quickstart}
 jt=${2:-out/jackup-truss-1s}
 cs=${3:-out/cone-side}
+pc=${4:-out/pack-cylinders}
 mkdir -p media
 ffmpeg -loglevel error -y -ss 5 -i "$qs/video.mp4" -frames:v 1 -vf scale=960:-2 -q:v 3 media/quickstart-5s.jpg
 build/app/icedem render "$qs" --camera top --color floe --width 960 --height 540 --format mp4 --force >/dev/null  # this script's own render, remade
@@ -28,5 +31,10 @@ if [ -f "$cs/video.mp4" ]; then
   ffmpeg -loglevel error -y -ss 3.3 -i "$cs/video.mp4" -frames:v 1 -q:v 3 media/cone-small-hd2.56-side-3.3s.jpg
   ffmpeg -loglevel error -y -i "$cs/video.mp4" -vf scale=640:-2 -c:v libx264 -crf 30 -preset slow -an \
     -movflags +faststart media/cone-small-hd2.56-side-6s.mp4
+fi
+if [ -f "$pc/video.mp4" ]; then
+  ffmpeg -loglevel error -y -ss 30 -i "$pc/video.mp4" -frames:v 1 -q:v 3 media/pack-cylinders-30s-quad.jpg
+  ffmpeg -loglevel error -y -i "$pc/video.mp4" -c:v libx264 -crf 32 -preset slow -an -movflags +faststart \
+    media/pack-cylinders-40s-540p.mp4
 fi
 du -ch media/* | tail -1
