@@ -197,8 +197,9 @@ int run_bench(const BenchOptions& o) {
                   m.suffix.c_str());
     }
     if (o.render_width > 0) {
-      // A frame: pack (interop on CUDA), draw, resolve, overlay and readback, timed to the
-      // pixels on the host; the encoder (a worker thread in a run) is not in it.
+      // A film's frame: pack (interop on CUDA), draw, resolve, overlay and readback, timed to
+      // the pixels in the recorder's buffer on the host (RGBA, bottom row first, as the film
+      // hands them to the encoder); the encoder (a worker thread in a run) is not in it.
       auto st = make_stepper(b, sim.state, sim.params, sim.options);
       st->step(std::max(1, o.warmup));
       st->finish();
@@ -210,10 +211,9 @@ int run_bench(const BenchOptions& o) {
         dv.render.samples = samples;
         dv.render.depth_cues = cues;
         VideoRecorder rec(dv, sim.state, *st, "", true);
-        std::vector<std::uint8_t> rgb;
-        for (int k = 0; k < 3; ++k) rec.render_only(*st, rgb);
+        for (int k = 0; k < 3; ++k) rec.render_film_frame(*st);
         const auto t0 = std::chrono::steady_clock::now();
-        for (int k = 0; k < o.render_frames; ++k) rec.render_only(*st, rgb);
+        for (int k = 0; k < o.render_frames; ++k) rec.render_film_frame(*st);
         const double ms =
             1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / o.render_frames;
         if (samples == 1) plain_ms = ms;
@@ -227,22 +227,22 @@ int run_bench(const BenchOptions& o) {
         double wall = 0;
         for (int k = 0; k < o.render_frames; ++k) {
           const auto f0 = std::chrono::steady_clock::now();
-          rec.render_only(*st, rgb);
+          rec.render_film_frame(*st);
           wall += 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - f0).count();
           const render::FrameTiming& t = rec.timing();
           sum.shadow_ms += t.shadow_ms, sum.spheres_ms += t.spheres_ms, sum.scene_ms += t.scene_ms;
           sum.resolve_ms += t.resolve_ms, sum.overlay_ms += t.overlay_ms, sum.readback_ms += t.readback_ms;
-          sum.gpu_total_ms += t.gpu_total_ms, sum.read_wait_ms += t.read_wait_ms, sum.flip_ms += t.flip_ms;
+          sum.gpu_total_ms += t.gpu_total_ms, sum.read_wait_ms += t.read_wait_ms, sum.copy_ms += t.copy_ms;
         }
         rec.set_timing(false);
         const double n = o.render_frames;
         std::printf(
             "  where (ms a frame, timed frames %.3f): GPU %.3f = shadow %.3f + spheres %.3f + rest of scene %.3f + "
-            "resolve %.3f + overlay %.3f + readback %.3f; host: wait for the pixels %.3f, row flip %.3f, "
+            "resolve %.3f + overlay %.3f + readback %.3f; host: wait for the pixels %.3f, copy out %.3f, "
             "pack, issue and the rest %.3f\n",
             wall / n, sum.gpu_total_ms / n, sum.shadow_ms / n, sum.spheres_ms / n, sum.scene_ms / n, sum.resolve_ms / n,
-            sum.overlay_ms / n, sum.readback_ms / n, sum.read_wait_ms / n, sum.flip_ms / n,
-            (wall - sum.read_wait_ms - sum.flip_ms) / n);
+            sum.overlay_ms / n, sum.readback_ms / n, sum.read_wait_ms / n, sum.copy_ms / n,
+            (wall - sum.read_wait_ms - sum.copy_ms) / n);
       }
     }
   }

@@ -245,7 +245,7 @@ int rerender(const RerenderOptions& o) {
   render::AsyncSink async(std::move(sink));
   std::size_t next_load = 0;
   std::vector<float> pos(4 * s0.size()), key(s0.size()), bonds(s0.bonds.size(), 0.f);
-  std::vector<std::uint8_t> rgb;
+  std::vector<std::uint8_t> rgba;
   for (std::size_t f = one ? still : 0; f < (one ? still + 1 : files.size()); ++f) {
     const Snapshot snap = read_snapshot(files[f]);
     if (snap.x.size() != 3 * s0.size() || snap.bond_state.size() != s0.bonds.size())
@@ -279,8 +279,8 @@ int rerender(const RerenderOptions& o) {
     }
     ren.upload(pos.data(), key.data(), bonds.data());
     ren.draw(snap.time, float(f), {0, 0, 0});
-    ren.read(rgb);
-    async.write(rgb);
+    ren.read_bottom_up(rgba);
+    async.write_bottom_up(rgba);  // the sink's thread flips or converts the rows; rgba comes back reused
   }
   async.finish();
   std::ostringstream done;

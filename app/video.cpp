@@ -98,7 +98,7 @@ VideoRecorder::VideoRecorder(const scene::SceneDesc& d, const HostState& initial
   }
 }
 
-void VideoRecorder::render_only(Stepper& stepper, std::vector<std::uint8_t>& rgb) {
+void VideoRecorder::draw(Stepper& stepper) {
   render::Vec3f follow{0.f, 0.f, 0.f};
   if (interop_) {
     // Map once per frame; the kernel writes straight into the GL buffers.
@@ -113,7 +113,16 @@ void VideoRecorder::render_only(Stepper& stepper, std::vector<std::uint8_t>& rgb
     follow = {float(cx / key_.size()), float(cy / key_.size()), 0.f};
   }
   renderer_->draw(stepper.time(), frame_, follow);
+}
+
+void VideoRecorder::render_only(Stepper& stepper, std::vector<std::uint8_t>& rgb) {
+  draw(stepper);
   renderer_->read(rgb);
+}
+
+void VideoRecorder::render_film_frame(Stepper& stepper) {
+  draw(stepper);
+  renderer_->read_bottom_up(rgba_);
 }
 
 void VideoRecorder::set_jam(const JamStats& j, double m) {
@@ -136,8 +145,8 @@ void VideoRecorder::add_history(const std::vector<LoadSample>& samples) {
 
 void VideoRecorder::frame(Stepper& stepper, const std::vector<LoadSample>& samples) {
   add_history(samples);
-  render_only(stepper, rgb_);
-  sink_->write(rgb_);
+  render_film_frame(stepper);
+  sink_->write_bottom_up(rgba_);  // the encoder's thread reads the rows bottom-up; rgba_ comes back reused
   frame_ += 1.f;
 }
 

@@ -33,8 +33,12 @@ class VideoRecorder {
   // recording starts from (its broken bonds are not shown as just broken).
   VideoRecorder(const scene::SceneDesc& d, const HostState& initial, Stepper& stepper, const std::string& out_dir,
                 bool interop = true, const std::string& name = "");
-  // Renders the current state into `rgb` without writing it to the sink (tests).
+  // Renders the current state into `rgb` (RGB, top row first) without writing it to the sink (tests).
   void render_only(Stepper& stepper, std::vector<std::uint8_t>& rgb);
+  // Renders the current state as a film's frame takes it, into the recorder's own buffer (RGBA,
+  // bottom row first), without writing it: what frame() costs the run's thread before the
+  // sink takes the buffer (bench --render).
+  void render_film_frame(Stepper& stepper);
   bool uses_interop() const { return interop_ != nullptr; }
   void frame(Stepper& stepper, const std::vector<LoadSample>& new_samples);
   // Load samples from before this recording (a resumed run's earlier part) for the chart.
@@ -55,13 +59,14 @@ class VideoRecorder {
   std::unique_ptr<render::Renderer> renderer_;
   std::unique_ptr<render::FrameSink> sink_;
   std::unique_ptr<render::CudaGlInterop> interop_;
+  void draw(Stepper& stepper);
   physics::Vec3 origin_;
   render_contract::ColorMode mode_;
   double fps_;
   float frame_ = 0;
   std::string output_;
   std::vector<float> pos_, key_, bonds_;
-  std::vector<std::uint8_t> rgb_;
+  std::vector<std::uint8_t> rgba_;  // the film's frame, RGBA bottom row first (the sink may swap it)
 };
 
 }  // namespace icedem::app

@@ -822,21 +822,10 @@ std::array<float, 2> Renderer::project_in(int vi, Vec3f p, Vec3f follow) const {
   return {vw.x + (c[0] / c[3] * 0.5f + 0.5f) * vw.w, (s_.height - vw.y - vw.h) + (0.5f - c[1] / c[3] * 0.5f) * vw.h};
 }
 
-// A plain loop: GCC makes vector code of it, 2.3 times faster than packing four pixels into
-// three words by hand (1.0 against 2.4 ms a 1080p frame on one core of an AMD EPYC).
-void rgba_bottom_up_to_rgb(const std::uint8_t* rgba, int width, int height, std::uint8_t* rgb) {
-  for (int y = 0; y < height; ++y) {
-    const std::uint8_t* src = rgba + static_cast<std::size_t>(height - 1 - y) * width * 4;
-    std::uint8_t* dst = rgb + static_cast<std::size_t>(y) * width * 3;
-    for (int x = 0; x < width; ++x) {
-      dst[3 * x] = src[4 * x];
-      dst[3 * x + 1] = src[4 * x + 1];
-      dst[3 * x + 2] = src[4 * x + 2];
-    }
-  }
-}
-
-void Renderer::read(std::vector<std::uint8_t>& rgb) {
+// Waits for the frame's pixels in the pixel buffer and maps them; `copy` takes them out
+// (RGBA, bottom row first, as glReadPixels leaves them).
+template <class Copy>
+void Renderer::read_with(Copy&& copy) {
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glBindBuffer(GL_PIXEL_PACK_BUFFER, pbo_);
@@ -847,8 +836,7 @@ void Renderer::read(std::vector<std::uint8_t>& rgb) {
   const auto* p = static_cast<const std::uint8_t*>(glMapBuffer(GL_PIXEL_PACK_BUFFER, GL_READ_ONLY));
   if (!p) throw std::runtime_error("OpenGL: cannot map the pixel buffer");
   const auto t1 = Clock::now();
-  rgb.resize(static_cast<std::size_t>(s_.width) * s_.height * 3);
-  rgba_bottom_up_to_rgb(p, s_.width, s_.height, rgb.data());  // glReadPixels starts at the bottom row
+  copy(p);
   const auto t2 = Clock::now();
   glUnmapBuffer(GL_PIXEL_PACK_BUFFER);
   glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
@@ -857,7 +845,17 @@ void Renderer::read(std::vector<std::uint8_t>& rgb) {
                 std::chrono::duration<double, std::milli>(t2 - t1).count());
 }
 
-void Renderer::read_timing(double wait_ms, double flip_ms) {
+void Renderer::read(std::vector<std::uint8_t>& rgb) {
+  rgb.resize(static_cast<std::size_t>(s_.width) * s_.height * 3);
+  read_with([&](const std::uint8_t* p) { rgba_bottom_up_to_rgb(p, s_.width, s_.height, rgb.data()); });
+}
+
+void Renderer::read_bottom_up(std::vector<std::uint8_t>& rgba) {
+  rgba.resize(static_cast<std::size_t>(s_.width) * s_.height * 4);
+  read_with([&](const std::uint8_t* p) { std::memcpy(rgba.data(), p, rgba.size()); });
+}
+
+void Renderer::read_timing(double wait_ms, double copy_ms) {
   // The map waited for the frame, so the results are there (GL_QUERY_RESULT would wait too).
   auto at = [](GLuint q) {
     GLuint64 ns = 0;
@@ -875,7 +873,7 @@ void Renderer::read_timing(double wait_ms, double flip_ms) {
   t.readback_ms = m[kRead] - m[kOverlaid];
   t.gpu_total_ms = m[kRead] - m[kStart];
   t.read_wait_ms = wait_ms;
-  t.flip_ms = flip_ms;
+  t.copy_ms = copy_ms;
   timing_ = t;
   check_gl("timing");
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "render/frame_sink.h"  // rgba_bottom_up_to_rgb
 #include "render/gl_object.h"
 #include "sim/render_contract.h"
 
@@ -75,9 +76,10 @@ struct OverlayLayout {
 
 // Where the last frame's time went (Renderer::set_timing): the GPU's time of each pass from
 // timestamp queries (GL 3.3's timer queries), and the host's time of the readback's wait and
-// of the row flip. The passes run one after another on the GPU, so `gpu_total_ms` is their
-// sum; `read_wait_ms` is the host's time in read() until the pixels can be read (the GPU
-// finishing the frame and copying it out), `flip_ms` the host's copy into top-row-first RGB.
+// of its copy. The passes run one after another on the GPU, so `gpu_total_ms` is their
+// sum; `read_wait_ms` is the host's time in read() or read_bottom_up() until the pixels can
+// be read (the GPU finishing the frame and copying it out), `copy_ms` the host's copy out of
+// the pixel buffer (read(): the row flip into top-row-first RGB; read_bottom_up(): a plain copy).
 // (A software rasteriser may run the passes only when the pixels are asked for: its pass
 // times then say little, its totals still hold.)
 struct FrameTiming {
@@ -89,12 +91,8 @@ struct FrameTiming {
   double readback_ms = 0;  // glReadPixels into the pixel buffer
   double gpu_total_ms = 0;
   double read_wait_ms = 0;
-  double flip_ms = 0;
+  double copy_ms = 0;
 };
-
-// A frame as glReadPixels leaves it (RGBA, bottom row first) into RGB, top row first: the
-// readback's host copy (Renderer::read).
-void rgba_bottom_up_to_rgb(const std::uint8_t* rgba, int width, int height, std::uint8_t* rgb);
 
 class Renderer {
  public:
@@ -122,6 +120,9 @@ class Renderer {
   void draw(double time, float frame, Vec3f follow_center);
   // Reads the frame (RGB, top row first) into `rgb` (width * height * 3).
   void read(std::vector<std::uint8_t>& rgb);
+  // Reads the frame as the GL leaves it (RGBA, bottom row first, width * height * 4) into
+  // `rgba`: a plain copy, for the sinks that read rows bottom-up (FrameSink::write_bottom_up).
+  void read_bottom_up(std::vector<std::uint8_t>& rgba);
   // Times the passes of each frame from now on (false: stops). Throws where the context has no
   // timer queries. The pixels do not change; the queries' results are read once the frame's
   // readback has waited for the GPU anyway.
@@ -178,7 +179,9 @@ class Renderer {
   enum Mark { kStart, kShadowDone, kViewsDone, kResolved, kOverlaid, kRead, kMarks };
   void mark(Mark m);
   void sphere_mark(bool begin);  // around each view's spheres
-  void read_timing(double wait_ms, double flip_ms);
+  template <class Copy>
+  void read_with(Copy&& copy);
+  void read_timing(double wait_ms, double copy_ms);
   bool timing_on_ = false, frame_timed_ = false;
   std::vector<GlObject> marks_, sphere_marks_;  // kMarks; two a view
   int sphere_mark_next_ = 0;

@@ -6,11 +6,14 @@
 #include <stb/stb_image.h>
 #include <stb/stb_image_write.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
 
 #include "render/egl_context.h"
@@ -221,6 +224,183 @@ TEST(Mp4Sink, DecodesWithExpectedStreamProperties) {
   EXPECT_EQ(frames, 30);
   avformat_close_input(&fmt);
   std::filesystem::remove(path);
+}
+
+namespace {
+// A frame of w x h with a pattern that differs in every row, column and channel: RGB top row
+// first, and the same picture as RGBA bottom row first (alpha a value the sinks must ignore).
+void test_frame(int w, int h, int f, std::vector<std::uint8_t>& rgb, std::vector<std::uint8_t>& rgba) {
+  rgb.resize(static_cast<std::size_t>(w) * h * 3);
+  rgba.resize(static_cast<std::size_t>(w) * h * 4);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const auto v = static_cast<std::uint8_t>((x * 3 + y * 5 + c * 70 + f * 11) % 256);
+        rgb[(static_cast<std::size_t>(y) * w + x) * 3 + c] = v;
+        rgba[(static_cast<std::size_t>(h - 1 - y) * w + x) * 4 + c] = v;
+        rgba[(static_cast<std::size_t>(h - 1 - y) * w + x) * 4 + 3] = static_cast<std::uint8_t>(x * 7 + f);
+      }
+}
+std::vector<char> file_bytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+// Keeps every frame it is given, as RGB top row first.
+struct RecordingSink final : FrameSink {
+  RecordingSink(int w, int h, std::vector<std::vector<std::uint8_t>>* out) : w(w), h(h), frames(out) {}
+  void write(const std::vector<std::uint8_t>& rgb) override { frames->push_back(rgb); }
+  void write_bottom_up(std::vector<std::uint8_t>& rgba) override {
+    std::vector<std::uint8_t> rgb(static_cast<std::size_t>(w) * h * 3);
+    rgba_bottom_up_to_rgb(rgba.data(), w, h, rgb.data());
+    frames->push_back(rgb);
+    rgba.assign(rgba.size(), 0);  // a used buffer: the caller must not rely on its content
+  }
+  void finish() override {}
+  int w, h;
+  std::vector<std::vector<std::uint8_t>>* frames;
+};
+}  // namespace
+
+namespace {
+// Every frame's yuv420p planes (Y, then U, then V, rows packed) of an MP4, decoded.
+std::vector<std::vector<std::uint8_t>> decoded_planes(const std::string& path) {
+  std::vector<std::vector<std::uint8_t>> out;
+  AVFormatContext* fmt = nullptr;
+  if (avformat_open_input(&fmt, path.c_str(), nullptr, nullptr) != 0) return out;
+  avformat_find_stream_info(fmt, nullptr);
+  const int si = av_find_best_stream(fmt, AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
+  const AVCodec* codec = avcodec_find_decoder(fmt->streams[si]->codecpar->codec_id);
+  AVCodecContext* ctx = avcodec_alloc_context3(codec);
+  avcodec_parameters_to_context(ctx, fmt->streams[si]->codecpar);
+  avcodec_open2(ctx, codec, nullptr);
+  AVPacket* pkt = av_packet_alloc();
+  AVFrame* fr = av_frame_alloc();
+  auto drain = [&] {
+    while (avcodec_receive_frame(ctx, fr) == 0) {
+      std::vector<std::uint8_t> planes;
+      for (int c = 0; c < 3; ++c) {
+        const int w = c ? (fr->width + 1) / 2 : fr->width, h = c ? (fr->height + 1) / 2 : fr->height;
+        for (int y = 0; y < h; ++y)
+          planes.insert(planes.end(), fr->data[c] + y * fr->linesize[c], fr->data[c] + y * fr->linesize[c] + w);
+      }
+      out.push_back(std::move(planes));
+    }
+  };
+  while (av_read_frame(fmt, pkt) >= 0) {
+    if (pkt->stream_index == si && avcodec_send_packet(ctx, pkt) == 0) drain();
+    av_packet_unref(pkt);
+  }
+  avcodec_send_packet(ctx, nullptr);
+  drain();
+  av_frame_free(&fr);
+  av_packet_free(&pkt);
+  avcodec_free_context(&ctx);
+  avformat_close_input(&fmt);
+  return out;
+}
+}  // namespace
+
+// A film's frames come as the GL reads them back (RGBA, bottom row first): the MP4 sink's colour
+// conversion reads those rows upwards itself. Encoded losslessly (CRF 0), they decode to the
+// yuv420p planes of the same frames given in RGB, top row first, within one level of rounding
+// (libswscale's four-byte and three-byte paths may round differently; FFmpeg 5.1 here: no
+// difference at all). A frame upside down, or with the alpha taken for a colour, differs by
+// tens of levels. (The files are compared decoded: two lossy encodes of the same planes need
+// not be the same bytes.)
+TEST(Mp4Sink, BottomUpRgbaFramesEncodeAsTheirTopDownRgb) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const std::string a = (dir / "icedem_test_topdown.mp4").string(), b = (dir / "icedem_test_bottomup.mp4").string();
+  std::vector<std::uint8_t> rgb, rgba;
+  {
+    auto top = make_mp4_sink(a, 320, 240, 30.0, 0);
+    auto bottom = make_mp4_sink(b, 320, 240, 30.0, 0);
+    for (int f = 0; f < 12; ++f) {
+      test_frame(320, 240, f, rgb, rgba);
+      top->write(rgb);
+      bottom->write_bottom_up(rgba);
+    }
+    top->finish();
+    bottom->finish();
+  }
+  const auto pa = decoded_planes(a), pb = decoded_planes(b);
+  ASSERT_EQ(pa.size(), 12u);
+  ASSERT_EQ(pb.size(), 12u);
+  int worst = 0;
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t f = 0; f < pa.size(); ++f) {
+    ASSERT_EQ(pa[f].size(), pb[f].size());
+    for (std::size_t k = 0; k < pa[f].size(); ++k) {
+      const int d = std::abs(int(pa[f][k]) - int(pb[f][k]));
+      worst = std::max(worst, d);
+      sum += d, ++n;
+    }
+  }
+  std::printf("bottom-up against top-down frames: largest difference %d of 255, mean %.4f\n", worst, sum / n);
+  EXPECT_LE(worst, 1);
+  // The check can fail: the same frames, one of them flipped, differ by far more.
+  std::vector<std::uint8_t> flipped(rgba.size());
+  for (int y = 0; y < 240; ++y)
+    std::copy_n(rgba.begin() + std::ptrdiff_t(y) * 320 * 4, 320 * 4,
+                flipped.begin() + std::ptrdiff_t(239 - y) * 320 * 4);
+  {
+    auto wrong = make_mp4_sink(b, 320, 240, 30.0, 0);
+    wrong->write_bottom_up(flipped);
+    wrong->finish();
+  }
+  const auto pw = decoded_planes(b);
+  ASSERT_EQ(pw.size(), 1u);
+  int worst_flipped = 0;
+  for (std::size_t k = 0; k < pw[0].size(); ++k)
+    worst_flipped = std::max(worst_flipped, std::abs(int(pa.back()[k]) - int(pw[0][k])));
+  EXPECT_GT(worst_flipped, 20);
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
+// A still written from the readback's RGBA, bottom row first, is the PNG of its RGB picture.
+TEST(PngSink, BottomUpRgbaStillIsTheSamePng) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const std::string a = (dir / "icedem_test_topdown.png").string(), b = (dir / "icedem_test_bottomup.png").string();
+  std::vector<std::uint8_t> rgb, rgba;
+  test_frame(33, 17, 3, rgb, rgba);
+  make_png_file_sink(a, 33, 17)->write(rgb);
+  make_png_file_sink(b, 33, 17)->write_bottom_up(rgba);
+  const auto fa = file_bytes(a), fb = file_bytes(b);
+  EXPECT_GT(fa.size(), 100u);
+  EXPECT_TRUE(fa == fb);
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
+// The worker thread's queue: frames written top-down and bottom-up, mixed, reach the sink in
+// order and unchanged; a bottom-up write hands the caller a buffer to fill (the written frames'
+// buffers come back once the queue has turned over), and the caller's later writes into it
+// change no queued frame.
+TEST(AsyncSink, FramesKeepTheirOrderAndBuffersComeBack) {
+  const int w = 16, h = 9;
+  std::vector<std::vector<std::uint8_t>> got, want;
+  std::size_t reused = 0;
+  {
+    AsyncSink sink(std::make_unique<RecordingSink>(w, h, &got), 2);
+    std::vector<std::uint8_t> rgb, rgba, film;
+    for (int f = 0; f < 40; ++f) {
+      test_frame(w, h, f, rgb, rgba);
+      want.push_back(rgb);
+      if (f % 3 == 0) {
+        sink.write(rgb);
+      } else {
+        film = rgba;  // the caller's buffer, filled as a readback would
+        sink.write_bottom_up(film);
+        reused += film.capacity() >= rgba.size();
+        std::fill(film.begin(), film.end(), std::uint8_t{255});  // the next readback overwrites it
+      }
+    }
+    sink.finish();
+  }
+  ASSERT_EQ(got.size(), want.size());
+  for (std::size_t k = 0; k < got.size(); ++k) EXPECT_TRUE(got[k] == want[k]) << "frame " << k;
+  EXPECT_GT(reused, 13u) << "the written frames' buffers did not come back to the caller";
 }
 
 // A keyframed camera path passes through its keyframes: the target of each keyframe, and
@@ -466,7 +646,7 @@ TEST_F(RenderTest, PassTimingObservesTheFrameWithoutChangingIt) {
   EXPECT_EQ(plain, timed) << "the timed frame's pixels differ";
   const FrameTiming t = r.timing();
   for (const double v : {t.shadow_ms, t.spheres_ms, t.scene_ms, t.resolve_ms, t.overlay_ms, t.readback_ms,
-                         t.gpu_total_ms, t.read_wait_ms, t.flip_ms}) {
+                         t.gpu_total_ms, t.read_wait_ms, t.copy_ms}) {
     EXPECT_TRUE(std::isfinite(v));
     EXPECT_GE(v, 0.0);
   }
@@ -474,7 +654,7 @@ TEST_F(RenderTest, PassTimingObservesTheFrameWithoutChangingIt) {
   EXPECT_NEAR(t.shadow_ms + t.spheres_ms + t.scene_ms + t.resolve_ms + t.overlay_ms + t.readback_ms, t.gpu_total_ms,
               1e-6 * t.gpu_total_ms + 1e-9);
   EXPECT_LE(t.gpu_total_ms, wall_ms) << "GPU time beyond the frame's wall time";
-  EXPECT_LE(t.read_wait_ms + t.flip_ms, wall_ms);
+  EXPECT_LE(t.read_wait_ms + t.copy_ms, wall_ms);
   r.set_timing(false);
   r.draw(5.0, 0.f, {0, 0, 0});
   r.read(timed);
