@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Makes the README gallery in media/ from finished runs (about 11 MB in all; the rigs' 75 s
+# Makes the README gallery in media/ from finished runs (under 10 MB in all; the rigs' 75 s
 # films are those runs' videos re-encoded at CRF 30):
 #   out/quickstart        (scripts/quickstart.sh, or icedem run scenes/quickstart.toml)
 #   out/jackup-truss-1s   (icedem run scenes/jackup-truss.toml --duration 1 --set render.enabled=true
@@ -33,8 +33,8 @@ if [ -f "$cs/video.mp4" ]; then
     -movflags +faststart media/cone-small-hd2.56-side-6s.mp4
 fi
 if [ -f "$pc/video.mp4" ]; then
-  ffmpeg -loglevel error -y -ss 30 -i "$pc/video.mp4" -frames:v 1 -q:v 3 media/pack-cylinders-30s-quad.jpg
-  ffmpeg -loglevel error -y -i "$pc/video.mp4" -c:v libx264 -crf 32 -preset slow -an -movflags +faststart \
-    media/pack-cylinders-40s-540p.mp4
+  ffmpeg -loglevel error -y -ss 30 -i "$pc/video.mp4" -frames:v 1 -q:v 6 media/pack-cylinders-30s-quad.jpg
+  ffmpeg -loglevel error -y -ss 28 -i "$pc/video.mp4" -t 12 -c:v libx264 -crf 33 -preset slow -an -movflags +faststart \
+    media/pack-cylinders-28-40s-540p.mp4
 fi
 du -ch media/* | tail -1
