@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# The full-size films of docs/validation.md and the README's gallery (the rigs in the quad
+# layout through their jamming moments, the ridge meeting the truss rig, the JZ20-2 cone from
+# the side) as stages that fit limited device calls:
+#   scripts/gpu-films.sh ICEDEM OUT_ROOT SECONDS [PACK_DIR]
+# runs the stages below in order for at most SECONDS of wall time. A finished stage (its
+# summary.json covers the stage's duration) is skipped; an interrupted one (a checkpoint.bin,
+# written at SIGTERM) resumes with `icedem run --resume`, which records the rest of its film as
+# video_from_<t>s.mp4 beside video.mp4; a new one starts. With PACK_DIR, each stage's films and
+# its results without checkpoints (summary, log, loads, jam.csv, floes) are copied there, the
+# results as RUN.tar.xz (a few MB): the device's output folder. The stills and short clips of
+# the gallery are cut from the films afterwards (scripts/make_media.sh, ffmpeg).
+set -u
+icedem=${1:?usage: scripts/gpu-films.sh ICEDEM OUT_ROOT SECONDS [PACK_DIR]}
+root=${2:?usage}
+budget=${3:?usage}
+pack=${4:-}
+here=$(cd "$(dirname "$0")/.." && pwd)
+start=$(date +%s)
+quad="render.enabled=true render.layout=quad render.width=960 render.height=540 render.crf=28"
+# name | scene | duration s | --set KEY=VALUE, space-separated
+stages=(
+  "ridge-truss-30s-quad|ridge-truss|30|$quad"
+  "jackup-truss-75s-quad|jackup-truss|75|$quad"
+  "jackup-cylinders-75s-quad|jackup-cylinders|75|$quad"
+  "jz20-2-cone-side-30s|jz20-2-cone|30|render.enabled=true render.camera=side render.width=960 render.height=540 render.crf=28"
+)
+covered() {  # the run in $1 has a summary that reaches $2 simulated seconds
+  [ -s "$1/summary.json" ] && python3 -c "import json,sys; s=json.load(open(sys.argv[1])); sys.exit(0 if s['simulated_s'] >= float(sys.argv[2]) - 1e-6 else 1)" "$1/summary.json" "$2"
+}
+mkdir -p "$root"
+for s in "${stages[@]}"; do
+  IFS='|' read -r name scene duration extra <<<"$s"
+  dir="$root/$name"
+  if covered "$dir" "$duration"; then
+    echo "stage $name: complete"
+  else
+    left=$((budget - ($(date +%s) - start)))
+    if [ $left -lt 60 ]; then
+      echo "stage $name: not started (${left} s left)"
+      break
+    fi
+    if [ -s "$dir/checkpoint.bin" ]; then
+      echo "stage $name: resuming, ${left} s left"
+      timeout -s TERM -k 60 "$left" "$icedem" run --resume "$dir"
+    else
+      sets=()
+      for kv in $extra; do sets+=(--set "$kv"); done
+      echo "stage $name: $duration s, ${left} s left"
+      timeout -s TERM -k 60 "$left" "$icedem" run "$here/scenes/$scene.toml" --duration "$duration" --backend cuda \
+        "${sets[@]}" --out "$dir"
+    fi
+    echo "stage $name: exit $?"
+  fi
+  if [ -n "$pack" ] && [ -d "$dir" ]; then
+    mkdir -p "$pack"
+    for v in "$dir"/*.mp4; do [ -f "$v" ] && cp "$v" "$pack/$name.$(basename "$v")"; done
+    tar -C "$root" --exclude=checkpoint.bin --exclude='*.mp4' --exclude=vtk -cJf "$pack/$name.tar.xz" "$name"
+  fi
+  covered "$dir" "$duration" || break  # the next stage waits for this one
+done
