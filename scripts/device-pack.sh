@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Packs what a device call carries (../shared/device/README.md): the four binaries of the
+# sm_90 build, stripped and xz-compressed, into .gpu/ (ignored by git, about 3.5 MB) with the
+# commit they were built from, and the shared libraries the GPU machine lacks into .devrt/
+# (bundle-runtime.sh). Then a call carries [".gpu", ".gl", ".devrt"] and runs
+# scripts/device-call.sh.
+#   scripts/device-pack.sh [BUILD_DIR]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build}
+bins=(app/icedem tests/icedem_tests tests/icedem_gpu_render_tests tests/icedem_render_tests)
+for b in "${bins[@]}"; do
+  [ -x "$build/$b" ] || { echo "device-pack: $build/$b: not built" >&2; exit 2; }
+done
+mkdir -p .gpu
+for b in "${bins[@]}"; do
+  n=$(basename "$b")
+  strip -o ".gpu/$n" "$build/$b"
+  xz -T2 -f ".gpu/$n"  # .gpu/NAME.xz
+done
+git rev-parse --short HEAD >.gpu/commits.txt
+[ -d .gl ] || ../shared/device/fetch-gl.sh
+../shared/device/bundle-runtime.sh "${bins[@]/#/$build/}"
+du -sh .gpu .gl .devrt
