@@ -72,8 +72,12 @@ int calibrate_scene(const std::string& path, const std::vector<std::string>& set
 
 int calibrate_keel(const std::string& path, const std::vector<std::string>& sets, const std::string& backend,
                    const std::string& json, bool force, int specimens, const std::vector<int>& box, bool round_trip,
-                   bool solve_share, int max_trials) {
+                   bool solve_share, int max_trials, const std::string& curve) {
   if (json_refused(json, force)) return 2;
+  if (!curve.empty() && std::filesystem::exists(curve)) {  // never over a file, whoever wrote it
+    std::fprintf(stderr, "icedem calibrate: --curve: %s exists; give a new file name\n", curve.c_str());
+    return 2;
+  }
   if (box.size() != 3 || *std::min_element(box.begin(), box.end()) < 2 ||
       *std::max_element(box.begin(), box.end()) > 64) {
     std::fprintf(stderr, "icedem calibrate: --box must be three block counts LxWxH, each in [2, 64]\n");
@@ -119,6 +123,27 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
     std::fflush(stdout);
   };
   setup.normal_stresses = {0.5 * overburden, overburden, 2.0 * overburden};
+  std::ofstream curve_file;
+  int curve_specimen = 0;  // the specimen being sheared, for the curve's rows
+  if (!curve.empty()) {
+    curve_file.open(curve);
+    if (!curve_file) {
+      std::fprintf(stderr, "icedem calibrate: --curve: cannot write %s\n", curve.c_str());
+      return 2;
+    }
+    curve_file << "specimen,test,normal_stress_asked_pa,travel_m,shear_stress_pa,normal_stress_pa,platen_rise_m,"
+                  "lower_half_fx_n,lower_half_fy_n,lower_half_fz_n,upper_half_fx_n,upper_half_fy_n,upper_half_fz_n,"
+                  "platen_fx_n,platen_fy_n,platen_fz_n\n";
+    setup.curve = [&](const ShearCurveRow& row) {
+      char line[512];
+      std::snprintf(line, sizeof line, "%d,%zu,%.6g,%.6f,%.6g,%.6g,%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
+                    curve_specimen + 1, row.test + 1, setup.normal_stresses[row.test], row.travel, row.shear_stress,
+                    row.normal_stress, row.platen_rise, row.lower_half.x, row.lower_half.y, row.lower_half.z,
+                    row.upper_half.x, row.upper_half.y, row.upper_half.z, row.platen.x, row.platen.y, row.platen.z);
+      curve_file << line;
+      curve_file.flush();
+    };
+  }
   std::printf(
       "keel rubble of %s: blocks %g m (D = %g m), tilt %g deg, porosity %g, freeze bonds %s; direct shear of a "
       "%d x %d x %d block box at %.3g, %.3g and %.3g kPa (about the keel's overburden, %.3g kPa)\n",
@@ -155,6 +180,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
     for (int n = 0; n < specimens; ++n) {
       RidgeSpec rs = r;
       rs.seed = r.seed + static_cast<std::uint64_t>(n);
+      curve_specimen = n;
       const KeelStrength k = keel_direct_shear(d.ice, D, built[static_cast<std::size_t>(n)], b, setup);
       std::printf(
           "specimen %d (seed %llu): box %.2f x %.2f x %.2f m, %d particles in %d blocks, porosity %.3f, %d freeze "

@@ -25,8 +25,10 @@ int calibrate_scene(const std::string& scene, const std::vector<std::string>& se
 // `solve_share` (ridge.freeze = "settled", keel_cohesion > 0): the freeze bonds' strength
 // share that gives keel_cohesion (solve_freeze_share, at most `max_trials` trials of every
 // specimen), printed as a [ridge] table; the report and the JSON are the last trial's.
+// `curve`: every shear test's readings into this new CSV file (ShearCurveRow: travel,
+// stresses, the platen's rise and the force on each fixture), a row a reading.
 int calibrate_keel(const std::string& scene, const std::vector<std::string>& sets, const std::string& backend,
                    const std::string& json = "", bool force = false, int specimens = 1,
                    const std::vector<int>& box = {8, 4, 4}, bool round_trip = false, bool solve_share = false,
-                   int max_trials = 6);
+                   int max_trials = 6, const std::string& curve = "");
 }  // namespace icedem::app

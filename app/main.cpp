@@ -189,8 +189,9 @@ int main(int argc, char** argv) {
   cal->add_option("--set", cal_sets, "Override a scene key")->expected(1)->take_all();
   cal->add_option("--json", cal_json, "Write the calibration (JSON) to this new file");
   cal->add_flag("--force", cal_force, "With --json: replace an earlier calibration file");
-  cal->add_flag("--keel", cal_keel,
-                "Direct shear of the scene's ridge keel rubble: cohesion and friction angle against its targets");
+  auto* keel_flag =
+      cal->add_flag("--keel", cal_keel,
+                    "Direct shear of the scene's ridge keel rubble: cohesion and friction angle against its targets");
   cal->add_option("--specimens", cal_specimens, "With --keel: specimens (seeds) to fit, for the spread of c and phi")
       ->check(CLI::Range(1, 100));
   cal->add_option("--box", cal_box, "With --keel: the shear box's length x width x height in blocks")
@@ -206,6 +207,12 @@ int main(int argc, char** argv) {
                 "keel_cohesion");
   cal->add_option("--max-trials", cal_max_trials, "With --solve-share: trials of every specimen at most")
       ->check(CLI::Range(1, 20));
+  std::string cal_curve;
+  cal->add_option(
+         "--curve", cal_curve,
+         "With --keel: every shear test's readings (travel, stresses, the force on each fixture) into this new "
+         "CSV file")
+      ->needs(keel_flag);
   cal->add_option("--backend", cal_backend, "cpu (default), cuda or auto")
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
 
@@ -317,7 +324,7 @@ int main(int argc, char** argv) {
     if (*cal)
       return cal_keel
                  ? icedem::app::calibrate_keel(cal_scene, cal_sets, cal_backend, cal_json, cal_force, cal_specimens,
-                                               cal_box, cal_round_trip, cal_solve_share, cal_max_trials)
+                                               cal_box, cal_round_trip, cal_solve_share, cal_max_trials, cal_curve)
                  : icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
     if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);

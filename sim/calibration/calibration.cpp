@@ -505,15 +505,28 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
       const std::vector<LoadSample> samples = stp->take_load_samples();
       if (samples.empty()) throw std::logic_error("shear box: no load sample");
       double T = 0, Nz = 0;
-      for (const LoadSample& q : samples) T -= q.legs[upper].force.x, Nz += q.legs[platen].force.z;
-      T /= static_cast<double>(samples.size());
-      Nz /= static_cast<double>(samples.size());
+      physics::Vec3 f[3] = {};
+      for (const LoadSample& q : samples) {
+        T -= q.legs[upper].force.x, Nz += q.legs[platen].force.z;
+        for (int leg = 0; leg < 3; ++leg) f[leg] = f[leg] + q.legs[leg].force;
+      }
+      const double ns = static_cast<double>(samples.size());
+      T /= ns;
+      Nz /= ns;
       const double moved = setup.speed * stp->time() - approach;  // the upper half's travel past the specimen
       if (moved <= 0) continue;
       const double area = out.box_width * (out.box_length - moved);
       const double tau = T / area;
       sum_sigma += Nz / area;
       ++readings;
+      if (setup.curve) {
+        ShearCurveRow row;
+        row.test = k;
+        row.travel = moved, row.shear_stress = tau, row.normal_stress = Nz / area;
+        row.platen_rise = samples.back().legs[platen].offset.z;  // the offset is along -z: a rise is positive
+        row.lower_half = f[0] * (1.0 / ns), row.upper_half = f[1] * (1.0 / ns), row.platen = f[2] * (1.0 / ns);
+        setup.curve(row);
+      }
       if (tau > pt.peak_shear) {
         pt.peak_shear = tau;
         pt.normal_stress = Nz / area;

@@ -106,6 +106,16 @@ struct PlaneBonds {
 };
 PlaneBonds freeze_bonds_across(const HostState& s, const std::vector<long long>& body, double z_plane);
 
+// One reading of a shear test (every kChunk steps, the means over them): the upper half's
+// travel past the specimen, the shear and normal stresses on the shrinking shared area, the
+// platen's rise from where the consolidation left it, and the force on each fixture (N, from
+// the particles: the halves' walls and rods, the platen).
+struct ShearCurveRow {
+  std::size_t test = 0;
+  double travel = 0, shear_stress = 0, normal_stress = 0, platen_rise = 0;
+  physics::Vec3 lower_half{}, upper_half{}, platen{};
+};
+
 struct ShearBoxSetup {
   int blocks_long = 8, blocks_wide = 4, blocks_high = 4;  // the box, in block sizes
   std::vector<double> normal_stresses{5e3, 10e3, 20e3};   // Pa
@@ -113,6 +123,8 @@ struct ShearBoxSetup {
   double travel_fraction = 0.1;                           // of the box's length
   // Called after each test (its index, the tests' count, its point, wall seconds so far).
   std::function<void(std::size_t, std::size_t, const ShearPoint&, double)> progress;
+  // Called at every reading of every test (the shear curves; icedem calibrate --curve).
+  std::function<void(const ShearCurveRow&)> curve;
 };
 
 struct KeelStrength {

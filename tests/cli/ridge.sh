@@ -5,7 +5,7 @@
 # the key) and gives the ISO 19906 ridge action (keel passive failure plus the consolidated
 # layer's crushing) beside the leg's level-ice references; `calibrate --keel` refuses a scene
 # without a ridge, never replaces a file it did not write, and refuses a box of other than three
-# block counts in [2, 64]. With ridge.freeze = "settled" the keel freezes where it settled before
+# block counts in [2, 64], and `--curve` writes only a new file, with --keel. With ridge.freeze = "settled" the keel freezes where it settled before
 # the run (the summary counts the freeze bonds, and the run's bonds are the scene's plus those),
 # and a run stopped at a checkpoint and resumed ends in the same state, bit for bit, as one
 # that ran through; a freeze key of another value is refused, naming it. `calibrate --keel
@@ -58,6 +58,18 @@ for bad in 4x4 4x4x1 4x65x4; do
   [ $rc -ne 0 ] && grep -q -- "--box" "$tmp/k3.txt" || { cat "$tmp/k3.txt"; fail "calibrate --keel --box $bad: exit $rc without naming --box"; }
 done
 echo "ok   calibrate --keel refuses a box of other than three block counts in [2, 64]"
+# --curve writes a new file only (an existing one, whoever wrote it, is refused and kept), and
+# only with --keel.
+echo "mine" >"$tmp/curve.csv"
+"$icedem" calibrate "$scene" --keel --curve "$tmp/curve.csv" >"$tmp/k4.txt" 2>&1
+rc=$?
+[ $rc -eq 2 ] && [ "$(cat "$tmp/curve.csv")" = mine ] && grep -q -- "--curve" "$tmp/k4.txt" ||
+  { cat "$tmp/k4.txt"; fail "calibrate --keel --curve on an existing file: exit $rc, or the file changed"; }
+"$icedem" calibrate "$scene" --curve "$tmp/new.csv" >"$tmp/k5.txt" 2>&1
+rc=$?
+[ $rc -ne 0 ] && [ ! -e "$tmp/new.csv" ] && grep -q -- "--keel" "$tmp/k5.txt" ||
+  { cat "$tmp/k5.txt"; fail "calibrate --curve without --keel: exit $rc"; }
+echo "ok   calibrate --curve refuses an existing file and needs --keel"
 # ridge.freeze = "settled": the ice floats alone for freeze_time, then the keel freezes; the
 # checkpoint carries the freeze bonds, so a resumed run continues the same run.
 frozen=(--backend cpu --set render.enabled=false --set output.snapshot_interval=0 --set ridge.freeze=settled

@@ -285,6 +285,53 @@ TEST(KeelShear, ServoHoldsTheNormalStressAndFreezeBondsAddStrength) {
   for (const auto& q : loose.points) EXPECT_GT(q.dilation, 0.0);
 }
 
+// The shear curves (icedem calibrate --curve): every reading of each test, whose largest
+// shear stress is the test's peak at its normal stress and travel; the upper half's force is
+// the shear stress on the shared area; and the rubble, sheared slowly between frictionless
+// walls with no water, is quasi-static along the travel: the x forces of the three fixtures
+// add up to under a tenth of the upper half's (what the upper half pushes, the lower half's
+// walls take).
+TEST(KeelShear, CurveReadingsHoldThePeakAndTheFixturesBalance) {
+  const IceMaterial m = ridge_small_ice();
+  RidgeSpec r;
+  r.porosity = 0.3;
+  ShearBoxSetup box = small_box();
+  box.normal_stresses = {4e3, 12e3};
+  box.speed = 0.1;
+  box.travel_fraction = 0.05;
+  std::vector<ShearCurveRow> rows;
+  box.curve = [&](const ShearCurveRow& q) { rows.push_back(q); };
+  const KeelStrength k = keel_direct_shear(m, 0.25, r, 0.5, kLatticeFraction, Backend::kCpu, box);
+  ASSERT_EQ(k.points.size(), 2u);
+  for (std::size_t t = 0; t < 2; ++t) {
+    SCOPED_TRACE(t);
+    std::vector<ShearCurveRow> c;
+    for (const auto& q : rows)
+      if (q.test == t) c.push_back(q);
+    ASSERT_GT(c.size(), 10u);
+    const auto peak = std::max_element(c.begin(), c.end(),
+                                       [](const auto& a, const auto& b) { return a.shear_stress < b.shear_stress; });
+    EXPECT_DOUBLE_EQ(peak->shear_stress, k.points[t].peak_shear);
+    EXPECT_DOUBLE_EQ(peak->normal_stress, k.points[t].normal_stress);
+    EXPECT_DOUBLE_EQ(peak->travel, k.points[t].travel_at_peak);
+    double sum = 0, pushed = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      if (i > 0) EXPECT_GT(c[i].travel, c[i - 1].travel);
+      const double area = k.box_width * (k.box_length - c[i].travel);
+      EXPECT_NEAR(-c[i].upper_half.x / area, c[i].shear_stress, 1e-9 * std::abs(c[i].shear_stress) + 1e-9);
+      if (c[i].travel < 0.2 * c.back().travel) continue;  // past the start's acceleration
+      sum += c[i].lower_half.x + c[i].upper_half.x + c[i].platen.x;
+      pushed += std::abs(c[i].upper_half.x);
+      ++n;
+    }
+    ASSERT_GT(n, 5);
+    std::printf("test %zu: mean x force on the fixtures %.3g N against the upper half's %.3g N\n", t, sum / n,
+                pushed / n);
+    EXPECT_LT(std::abs(sum), 0.1 * pushed) << "the fixtures' x forces do not balance";
+  }
+}
+
 TEST(KeelCompression, MohrCoulombLineAndPlaneStrainPeaks) {
   // K_p = tan^2(45 + phi/2): phi = 30 deg gives 3, so sigma_1 = 3 sigma_3 + 2 sqrt(3) c.
   EXPECT_NEAR(mohr_coulomb_major_stress(0.0, 30.0, 4e3), 12e3, 1e-6);
