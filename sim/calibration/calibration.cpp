@@ -29,6 +29,10 @@ NumericsSettings lab_numerics() {
 constexpr double kGap = 1e-7;               // m between a roller or platen and the specimen at the start
 constexpr int kChunk = 10;                  // steps between readings
 constexpr double kConsolidationTime = 8.0;  // s, the longest the shear box's platen presses before shearing
+// The farthest a platen or servo wall may move while the rubble consolidates, as a share of
+// the box's height (rubble of porosity 0.4 packed to 0.1 shrinks by a third): the fixtures'
+// contact search reaches that far (lab_stepper), and a leg moved further stops the test.
+constexpr double kConsolidationReach = 0.35;
 
 // The least-squares line y = intercept + slope x through (x, y) points; NaN for fewer than two
 // points or a single x.
@@ -147,10 +151,12 @@ physics::SimParams lab_params(const IceMaterial& m, double D, const HostState& s
 // `continuing`: the fixture the specimen has just been consolidated in, rebuilt for the next
 // stage; its walls carry the consolidation's contacts (overlaps of F / k), which are no setup
 // fault, so they are not checked against the ice.
+// `travel`: how far a fixture may move in the test (its contacts are searched that far from
+// where it starts, plus a quarter metre).
 std::unique_ptr<Stepper> lab_stepper(Backend backend, const HostState& s, const physics::SimParams& p, Structure st,
-                                     bool continuing = false) {
+                                     bool continuing = false, double travel = 0.0) {
   st.friction = 0.0;
-  st.search_margin = 0.25;
+  st.search_margin = 0.25 + travel;
   if (!continuing) check_legs_clear_of_ice(st, s, p.particle.radius);
   StepperOptions o;
   o.structure = std::move(st);
@@ -462,7 +468,7 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
     double plane_cohesion = 0;
     double z_platen = zt;
     {
-      auto stp = lab_stepper(backend, s, p, box(zt, false));
+      auto stp = lab_stepper(backend, s, p, box(zt, false), false, kConsolidationReach * out.box_height);
       const long long window = std::max<long long>(kChunk, static_cast<long long>(0.05 / dt));
       double last = 0;
       for (long long n = 0; n * dt < kConsolidationTime; n += window) {
@@ -489,7 +495,9 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
     }
     const Structure shear_box = box(z_platen, true);
     const int upper = 1, platen = 2;
-    auto stp = lab_stepper(backend, settled, p, shear_box, true);
+    // The upper half travels `travel + approach`; the platen rises or sinks with the rubble.
+    auto stp = lab_stepper(backend, settled, p, shear_box, true,
+                           std::max(travel + approach, kConsolidationReach * out.box_height));
     const long long steps = static_cast<long long>((travel + approach) / (setup.speed * dt)) + 1;
     ShearPoint pt;
     pt.settled_freeze_bonds = settled_bonds;
@@ -680,7 +688,7 @@ KeelBiaxial keel_biaxial(const IceMaterial& m, double D, const KeelSpecimen& spe
     double z_top = zt, x_end = xh, consolidated_sigma3 = 0;
     int settled_bonds = 0;
     {
-      auto stp = lab_stepper(backend, s, p, box(zt, xh, false));
+      auto stp = lab_stepper(backend, s, p, box(zt, xh, false), false, kConsolidationReach * (zt - zb));
       const long long window = std::max<long long>(kChunk, static_cast<long long>(0.05 / dt));
       double last = 0;
       for (long long n = 0; n * dt < kConsolidationTime; n += window) {
@@ -707,7 +715,8 @@ KeelBiaxial keel_biaxial(const IceMaterial& m, double D, const KeelSpecimen& spe
     pt.consolidation = zt - z_top;
     pt.consolidated_confining_stress = consolidated_sigma3;
     const double h0 = z_top - zb;
-    auto stp = lab_stepper(backend, settled, p, box(z_top, x_end, true), true);
+    auto stp = lab_stepper(backend, settled, p, box(z_top, x_end, true), true,
+                           setup.strain * (z_top - zb) + kConsolidationReach * (zt - zb));
     const long long steps = static_cast<long long>(setup.strain * h0 / (setup.speed * dt)) + 1;
     double best = -1e300;
     for (long long n = 0; n < steps; n += kChunk) {

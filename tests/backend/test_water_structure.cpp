@@ -322,6 +322,38 @@ TEST_P(LegTest, CompliantLegMovesAlongItsDirection) {
   EXPECT_LT(umax, 0.5);
 }
 
+// A leg's contacts are found through buckets made where its members stood, padded by
+// structure.search_margin: a leg that moves further (here the compliant leg above, yielding
+// more than a margin of 10 um) would pass through particles unseen, so the run stops, naming
+// the leg and the key, instead of missing contacts silently.
+TEST_P(LegTest, LegMovedBeyondItsSearchMarginStopsTheRun) {
+  SheetSpec spec;
+  HostState s = test_support::sheet(2.0, 2.0, 0.5, {-2.6, -1.0, -0.25}, 0.25, &spec);
+  for (auto& v : s.v) v = {1.0, 0.0, 0.0};
+  IceMaterial ice;
+  ice.density = 930;
+  NumericsSettings num = test_support::no_gravity();
+  const auto p = make_params(ice, spec.diameter, num, s);
+  StepperOptions o;
+  LegSpec leg;
+  leg.name = "soft";
+  leg.cylinder = {1.0, -5.0, 5.0};
+  leg.compliant = {true, 2.0e3, 1.0e6, 0.05, {1, 0, 0}};
+  add_leg(o.structure, leg);
+  o.structure.search_margin = 1e-5;
+  o.sample_every = 10;
+  auto st = make_stepper(backend_, s, p, o);
+  st->step(static_cast<int>(1.0 / p.step.dt));
+  try {
+    st->take_load_samples();
+    FAIL() << "a leg moved beyond its search margin without a word";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("'soft'"), std::string::npos) << m;
+    EXPECT_NE(m.find("structure.search_margin"), std::string::npos) << m;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, LegTest, ::testing::Values("cpu", "cuda"),
                          [](const auto& info) { return info.param; });
 

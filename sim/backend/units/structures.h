@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "sim/backend/kernels/structure.h"
@@ -23,6 +24,8 @@ class Structures {
     n_members_ = static_cast<int>(st.members.size());
     n_legs_ = static_cast<int>(st.legs.size());
     reference_ = st.reference;
+    search_margin_ = st.search_margin;
+    for (const auto& leg : st.legs) leg_names_.push_back(leg.name);
     if (n_legs_ > kernels::kMaxLegs) throw std::invalid_argument("too many legs");
     if (n_members_ > 0 && !(p.structure.kn > 0))
       throw std::invalid_argument("SimParams.structure is unset: set it with structure_contact_params()");
@@ -210,6 +213,14 @@ class Structures {
         g.force = vec(o + f::kSampleNow);
         g.moment = vec(o + f::kSampleNow + 3);
         g.offset = vec(o + f::kSampleOffset);
+        // The members were bucketed where they stood, padded by the search margin: a leg moved
+        // further would pass through particles its buckets no longer list, unseen.
+        if (n_members_ > 0 && physics::norm(g.offset) > search_margin_)
+          throw std::runtime_error("leg '" + leg_names_[static_cast<std::size_t>(l)] + "' moved " +
+                                   std::to_string(physics::norm(g.offset)) +
+                                   " m from where its members were bucketed, beyond structure.search_margin = " +
+                                   std::to_string(search_margin_) +
+                                   " m: its contacts would be missed; raise structure.search_margin");
         g.mean_force = vec(o + f::kSampleMean);
         g.mean_moment = vec(o + f::kSampleMean + 3);
         g.max_force = vec(o + f::kSampleMax);
@@ -234,6 +245,8 @@ class Structures {
   kernels::LegStep pending_{};
   bool has_pending_ = false;  // pending_ has not run yet
   physics::Vec3 reference_{0, 0, 0};
+  double search_margin_ = 0;  // m, how far a leg may move from where its members were bucketed
+  std::vector<std::string> leg_names_;
   physics::GridParams bucket_grid_{};
   std::vector<double> slot_time_;
   std::vector<LoadSample> host_samples_;
