@@ -216,11 +216,10 @@ class Structures {
         // The members were bucketed where they stood, padded by the search margin: a leg moved
         // further would pass through particles its buckets no longer list, unseen.
         if (n_members_ > 0 && physics::norm(g.offset) > search_margin_)
-          throw std::runtime_error("leg '" + leg_names_[static_cast<std::size_t>(l)] + "' moved " +
-                                   std::to_string(physics::norm(g.offset)) +
-                                   " m from where its members were bucketed, beyond structure.search_margin = " +
-                                   std::to_string(search_margin_) +
-                                   " m: its contacts would be missed; raise structure.search_margin");
+          throw std::runtime_error(
+              "leg '" + leg_names_[static_cast<std::size_t>(l)] + "' moved " + std::to_string(physics::norm(g.offset)) +
+              " m from where its members were bucketed, beyond structure.search_margin = " +
+              std::to_string(search_margin_) + " m: its contacts would be missed; raise structure.search_margin");
         g.mean_force = vec(o + f::kSampleMean);
         g.mean_moment = vec(o + f::kSampleMean + 3);
         g.max_force = vec(o + f::kSampleMax);
