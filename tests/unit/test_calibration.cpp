@@ -317,7 +317,9 @@ TEST(KeelShear, CurveReadingsHoldThePeakAndTheFixturesBalance) {
     double sum = 0, pushed = 0;
     int n = 0;
     for (std::size_t i = 0; i < c.size(); ++i) {
-      if (i > 0) EXPECT_GT(c[i].travel, c[i - 1].travel);
+      if (i > 0) {
+        EXPECT_GT(c[i].travel, c[i - 1].travel);
+      }
       const double area = k.box_width * (k.box_length - c[i].travel);
       EXPECT_NEAR(-c[i].upper_half.x / area, c[i].shear_stress, 1e-9 * std::abs(c[i].shear_stress) + 1e-9);
       if (c[i].travel < 0.2 * c.back().travel) continue;  // past the start's acceleration
