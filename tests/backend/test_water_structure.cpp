@@ -296,7 +296,9 @@ TEST_P(LegTest, IntervalMeanAndMaximumCountEveryStep) {
 
 // A compliant leg is a mass-spring-damper: under the ice's push it moves along its degree of
 // freedom only, and its displacement is recorded with the loads.
-TEST_P(LegTest, CompliantLegMovesAlongItsDirection) {
+// A 2 m sheet moving at 1 m/s onto a soft compliant cylinder (its only leg, `name`), searched
+// `margin` from where it stands, after 1 s.
+std::unique_ptr<Stepper> ice_on_a_soft_leg(Backend backend, const std::string& name, double margin) {
   SheetSpec spec;
   HostState s = test_support::sheet(2.0, 2.0, 0.5, {-2.6, -1.0, -0.25}, 0.25, &spec);
   for (auto& v : s.v) v = {1.0, 0.0, 0.0};
@@ -306,12 +308,19 @@ TEST_P(LegTest, CompliantLegMovesAlongItsDirection) {
   const auto p = make_params(ice, spec.diameter, num, s);
   StepperOptions o;
   LegSpec leg;
+  leg.name = name;
   leg.cylinder = {1.0, -5.0, 5.0};
   leg.compliant = {true, 2.0e3, 1.0e6, 0.05, {1, 0, 0}};
   add_leg(o.structure, leg);
+  o.structure.search_margin = margin;
   o.sample_every = 10;
-  auto st = make_stepper(backend_, s, p, o);
+  auto st = make_stepper(backend, s, p, o);
   st->step(static_cast<int>(1.0 / p.step.dt));
+  return st;
+}
+
+TEST_P(LegTest, CompliantLegMovesAlongItsDirection) {
+  auto st = ice_on_a_soft_leg(backend_, "leg", 0.5);
   double umax = 0;
   for (const auto& smp : st->take_load_samples()) {
     umax = std::max(umax, smp.legs[0].offset.x);
@@ -327,23 +336,7 @@ TEST_P(LegTest, CompliantLegMovesAlongItsDirection) {
 // more than a margin of 10 um) would pass through particles unseen, so the run stops, naming
 // the leg and the key, instead of missing contacts silently.
 TEST_P(LegTest, LegMovedBeyondItsSearchMarginStopsTheRun) {
-  SheetSpec spec;
-  HostState s = test_support::sheet(2.0, 2.0, 0.5, {-2.6, -1.0, -0.25}, 0.25, &spec);
-  for (auto& v : s.v) v = {1.0, 0.0, 0.0};
-  IceMaterial ice;
-  ice.density = 930;
-  NumericsSettings num = test_support::no_gravity();
-  const auto p = make_params(ice, spec.diameter, num, s);
-  StepperOptions o;
-  LegSpec leg;
-  leg.name = "soft";
-  leg.cylinder = {1.0, -5.0, 5.0};
-  leg.compliant = {true, 2.0e3, 1.0e6, 0.05, {1, 0, 0}};
-  add_leg(o.structure, leg);
-  o.structure.search_margin = 1e-5;
-  o.sample_every = 10;
-  auto st = make_stepper(backend_, s, p, o);
-  st->step(static_cast<int>(1.0 / p.step.dt));
+  auto st = ice_on_a_soft_leg(backend_, "soft", 1e-5);
   try {
     st->take_load_samples();
     FAIL() << "a leg moved beyond its search margin without a word";

@@ -53,6 +53,14 @@ ShearBoxSetup small_box() {
   box.blocks_long = 6, box.blocks_wide = 3, box.blocks_high = 4;
   return box;
 }
+// The small box at 4 and 12 kPa, sheared fast and briefly (0.1 m/s over 5% of its length).
+ShearBoxSetup quick_box() {
+  ShearBoxSetup box = small_box();
+  box.normal_stresses = {4e3, 12e3};
+  box.speed = 0.1;
+  box.travel_fraction = 0.05;
+  return box;
+}
 constexpr double kLatticeFraction = 1.2247;  // the plate model's lattice at h = 0.5 m, D = 0.25 m
 // Blocks turned by up to 10 deg at porosity 0.4, freeze bonds at the ice's strength.
 RidgeSpec turned_frozen_rubble() {
@@ -263,10 +271,7 @@ TEST(KeelShear, ServoHoldsTheNormalStressAndFreezeBondsAddStrength) {
   const IceMaterial m = ridge_small_ice();
   RidgeSpec r;
   r.porosity = 0.3;
-  ShearBoxSetup box = small_box();
-  box.normal_stresses = {4e3, 12e3};
-  box.speed = 0.1;
-  box.travel_fraction = 0.05;
+  ShearBoxSetup box = quick_box();
   const double phi = kLatticeFraction;
   const KeelStrength loose = keel_direct_shear(m, 0.25, r, 0.5, phi, Backend::kCpu, box);
   r.freeze_bond_strength = 1.0;
@@ -295,10 +300,7 @@ TEST(KeelShear, CurveReadingsHoldThePeakAndTheFixturesBalance) {
   const IceMaterial m = ridge_small_ice();
   RidgeSpec r;
   r.porosity = 0.3;
-  ShearBoxSetup box = small_box();
-  box.normal_stresses = {4e3, 12e3};
-  box.speed = 0.1;
-  box.travel_fraction = 0.05;
+  ShearBoxSetup box = quick_box();
   std::vector<ShearCurveRow> rows;
   box.curve = [&](const ShearCurveRow& q) { rows.push_back(q); };
   const KeelStrength k = keel_direct_shear(m, 0.25, r, 0.5, kLatticeFraction, Backend::kCpu, box);
