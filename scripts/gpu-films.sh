@@ -9,7 +9,8 @@
 # video_from_<t>s.mp4 beside video.mp4; a new one starts. With PACK_DIR, each stage's films and
 # its results without checkpoints (summary, log, loads, jam.csv, floes) are copied there, the
 # results as RUN.tar.xz (a few MB): the device's output folder. The stills and short clips of
-# the gallery are cut from the films afterwards (scripts/make_media.sh, ffmpeg).
+# the gallery are cut from the films afterwards (scripts/make_media.sh, ffmpeg). FILM_STAGES
+# (names separated by spaces) runs only those stages, in the order of the list below.
 set -u
 icedem=${1:?usage: scripts/gpu-films.sh ICEDEM OUT_ROOT SECONDS [PACK_DIR]}
 root=${2:?usage}
@@ -31,6 +32,7 @@ covered() {  # the run in $1 has a summary that reaches $2 simulated seconds
 mkdir -p "$root"
 for s in "${stages[@]}"; do
   IFS='|' read -r name scene duration extra <<<"$s"
+  if [ -n "${FILM_STAGES:-}" ] && [[ " $FILM_STAGES " != *" $name "* ]]; then continue; fi
   dir="$root/$name"
   if covered "$dir" "$duration"; then
     echo "stage $name: complete"
@@ -57,5 +59,5 @@ for s in "${stages[@]}"; do
     for v in "$dir"/*.mp4; do [ -f "$v" ] && cp "$v" "$pack/$name.$(basename "$v")"; done
     tar -C "$root" --exclude=checkpoint.bin --exclude='*.mp4' --exclude=vtk -cJf "$pack/$name.tar.xz" "$name"
   fi
-  covered "$dir" "$duration" || break  # the next stage waits for this one
+  [ -n "${FILM_STAGES:-}" ] || covered "$dir" "$duration" || break  # the next stage waits for this one
 done
