@@ -25,6 +25,7 @@ namespace {
 
 struct Measured {
   std::string label, backend, device, bond_shares;
+  int particle_lanes = 1;  // CUDA threads a particle in the force pass
   std::size_t particles = 0, bonds = 0;
   int steps = 0;
   double wall = 0, rate = 0, bytes_per_particle = 0, dt = 0;
@@ -65,6 +66,7 @@ Measured measure(const std::string& label, Backend b, const HostState& state, co
   m.lists.rebuild_ms -= lists0.rebuild_ms;
   m.lists.steps = o.steps;
   m.bond_shares = physics::bond_shares_name(st->params().bond_shares);
+  m.particle_lanes = st->params().particle_lanes;
   m.bytes = step_traffic(static_cast<double>(m.bonds) / m.particles,
                          static_cast<double>(m.lists.list_slots) / m.particles, st->params().bond_shares);
   m.bandwidth = bandwidth;
@@ -101,8 +103,9 @@ std::string json_row(const Measured& m) {
   std::ostringstream j;
   const PhaseTimes& p = m.phases;
   j << "    {\"case\": \"" << m.label << "\", \"backend\": \"" << m.backend << "\", \"device\": \"" << m.device
-    << "\", \"bond_shares\": \"" << m.bond_shares << "\", \"particles\": " << m.particles << ", \"bonds\": " << m.bonds
-    << ", \"steps\": " << m.steps << ", \"wall_s\": " << m.wall << ", \"ms_per_step\": " << 1e3 * m.wall / m.steps
+    << "\", \"bond_shares\": \"" << m.bond_shares << "\", \"particle_lanes\": " << m.particle_lanes
+    << ", \"particles\": " << m.particles << ", \"bonds\": " << m.bonds << ", \"steps\": " << m.steps
+    << ", \"wall_s\": " << m.wall << ", \"ms_per_step\": " << 1e3 * m.wall / m.steps
     << ", \"particle_steps_per_s\": " << m.rate << ", \"device_bytes_per_particle\": " << m.bytes_per_particle
     << ", \"dt\": " << m.dt << ", \"rebuilds\": " << m.lists.rebuilds
     << ", \"rebuild_ms_in_timed_steps\": " << m.lists.rebuild_ms << ", \"list_slots\": " << m.lists.list_slots
@@ -147,14 +150,30 @@ int run_bench(const BenchOptions& o) {
       return 2;
     }
   }
+  for (const int w : o.lanes)
+    if (!physics::particle_lanes_valid(w)) {
+      std::cerr << "icedem bench: --lanes " << w << ": not a width (0 for auto, or a power of two up to "
+                << physics::kMaxParticleLanes << ")\n";
+      return 2;
+    }
+  // Each bond-share mode (--bond-shares) with each width (--lanes), labelled when several.
   auto modes = [&](const physics::SimParams& p) {
-    std::vector<Mode> out;
-    if (shares.empty()) out.push_back({p, ""});
+    std::vector<Mode> by_shares;
+    if (shares.empty()) by_shares.push_back({p, ""});
     for (const physics::BondShares s : shares) {
       Mode m{p, std::string(", ") + physics::bond_shares_name(s)};
       m.params.bond_shares = s;
-      out.push_back(m);
+      by_shares.push_back(m);
     }
+    if (o.lanes.empty()) return by_shares;
+    std::vector<Mode> out;
+    for (const Mode& m : by_shares)
+      for (const int w : o.lanes) {
+        Mode l = m;
+        l.params.particle_lanes = w;
+        l.suffix += w == 0 ? ", auto lanes" : ", " + std::to_string(w) + (w == 1 ? " lane" : " lanes");
+        out.push_back(l);
+      }
     return out;
   };
   std::vector<Measured> all;

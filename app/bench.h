@@ -20,6 +20,9 @@ struct BenchOptions {
   // Time each sheet and --scene case in each of these bond-share modes ("auto", "gathered",
   // "recomputed"), side by side in one run; empty: the case's own mode only.
   std::vector<std::string> bond_shares;
+  // And with each of these CUDA threads a particle (physics::SimParams::particle_lanes; 0:
+  // auto); empty: the case's own width only.
+  std::vector<int> lanes;
 };
 
 int run_bench(const BenchOptions& o);

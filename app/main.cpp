@@ -80,6 +80,10 @@ int main(int argc, char** argv) {
   b->add_option("--bond-shares", bench.bond_shares,
                 "Time each sheet and --scene case in each of these bond-share modes, side by side")
       ->check(CLI::IsMember({"auto", "gathered", "recomputed"}));
+  b->add_option("--lanes", bench.lanes,
+                "Time each sheet and --scene case with each of these CUDA threads a particle (0: auto; 1, 2, 4, "
+                "8, 16 or 32), side by side")
+      ->check(CLI::IsMember({0, 1, 2, 4, 8, 16, 32}));
   b->add_flag("--no-phases", no_phases, "Skip the timing of the parts of the step");
   b->add_option("--phase-steps", bench.phase_steps, "Steps for each part's timing")->check(count);
 

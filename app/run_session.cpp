@@ -207,7 +207,10 @@ class RunSession {
       log_->line("note: --force kept what icedem did not write in ", out_.string(), ": ", list);
     }
     log_->line("backend ", backend_name(st_->backend()), " on ", st_->device_name(), ", bond shares ",
-               physics::bond_shares_name(st_->params().bond_shares));
+               physics::bond_shares_name(st_->params().bond_shares),
+               st_->backend() == Backend::kCuda
+                   ? ", " + std::to_string(st_->params().particle_lanes) + " lanes a particle"
+                   : std::string());
     log_->line(sim_.state.size(), " particles, ", sim_.state.bonds.size(), " bonds, ", d_.structure.legs.size(),
                d_.structure.legs.size() == 1 ? " leg" : " legs", ", dt ", p_.step.dt, " s, duration ", d_.time.duration,
                " s");

@@ -33,7 +33,16 @@ inline constexpr std::size_t kRecomputedSharesFromParticles = 200000;
 // kRecomputedSharesFromParticles on, gathered below; kAuto stands for the CUDA backend, whose
 // memory the estimates are of).
 physics::BondShares bond_shares_on(Backend b, physics::BondShares s, std::size_t particles);
-// The parameters with that mode.
+// "auto"'s CUDA threads a particle (physics::SimParams::particle_lanes): the widest power of
+// two up to kAutoParticleLanesMax that keeps particles x lanes within kAutoParticleLaneThreads,
+// about the threads the H100 holds at once for the force pass (132 SMs x 512 threads at its
+// 128 registers). A small state then fills the card instead of leaving most SMs idle while a
+// few threads walk their bonds one after another; a state larger than that holds one lane.
+inline constexpr std::size_t kAutoParticleLaneThreads = 65536;
+inline constexpr int kAutoParticleLanesMax = 16;
+// The width a backend runs (1 on the CPU, whose block form takes no lanes).
+int particle_lanes_on(Backend b, int lanes, std::size_t particles);
+// The parameters with that mode and width.
 physics::SimParams params_on(Backend b, physics::SimParams p, std::size_t particles);
 
 // A run stopped by the physics (non-finite state, blow-up, neighbour overflow).

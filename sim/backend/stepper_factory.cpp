@@ -44,8 +44,20 @@ physics::BondShares bond_shares_on(Backend b, physics::BondShares s, std::size_t
   return particles >= kRecomputedSharesFromParticles ? physics::kSharesRecomputed : physics::kSharesGathered;
 }
 
+int particle_lanes_on(Backend b, int lanes, std::size_t particles) {
+  if (!physics::particle_lanes_valid(lanes))
+    throw std::invalid_argument("particle_lanes must be 0 (auto) or a power of two up to " +
+                                std::to_string(physics::kMaxParticleLanes) + " (is " + std::to_string(lanes) + ")");
+  if (b == Backend::kCpu) return 1;
+  if (lanes > 0) return lanes;
+  int w = 1;
+  while (w < kAutoParticleLanesMax && particles * static_cast<std::size_t>(2 * w) <= kAutoParticleLaneThreads) w *= 2;
+  return w;
+}
+
 physics::SimParams params_on(Backend b, physics::SimParams p, std::size_t particles) {
   p.bond_shares = bond_shares_on(b, p.bond_shares, particles);
+  p.particle_lanes = particle_lanes_on(b, p.particle_lanes, particles);
   return p;
 }
 

@@ -124,6 +124,15 @@ struct SimParams {
   StructureParams structure;
   int max_neighbors;  // most neighbours j > i a particle may list; more stops the run (a runaway state)
   BondShares bond_shares = kSharesAuto;
+  // CUDA threads that compute one particle's force pass together (a power of two up to
+  // kMaxParticleLanes; 0: auto, by the state's size: particle_lanes_on). Their items (bonds,
+  // contacts) are spread over the lanes and added in the one-thread order, so the width moves
+  // no result. The CPU runs its block form whatever the width.
+  int particle_lanes = 0;
 };
+
+inline constexpr int kMaxParticleLanes = 32;  // a warp
+// Whether w is a width particle_lanes takes: 0 (auto) or a power of two up to a warp.
+inline bool particle_lanes_valid(int w) { return w == 0 || (w > 0 && w <= kMaxParticleLanes && (w & (w - 1)) == 0); }
 
 }  // namespace icedem::physics

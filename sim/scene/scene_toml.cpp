@@ -653,6 +653,11 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     const std::string shares = s.text("bond_shares", physics::bond_shares_name(NumericsSettings{}.bond_shares),
                                       {"auto", "gathered", "recomputed"});
     physics::bond_shares_from_name(shares.c_str(), d.numerics.bond_shares);  // one of the three: checked above
+    d.numerics.particle_lanes = s.integer("particle_lanes", 0, 0, physics::kMaxParticleLanes);
+    if (!physics::particle_lanes_valid(d.numerics.particle_lanes))
+      s.fail(s.node("particle_lanes"), "particle_lanes",
+             "must be 0 (auto) or a power of two up to " + std::to_string(physics::kMaxParticleLanes) + " (is " +
+                 std::to_string(d.numerics.particle_lanes) + ")");
     d.numerics.drive_ramp = d.drive.ramp;
     s.finish();
   }
@@ -851,7 +856,8 @@ std::string scene_to_toml(const SceneDesc& d) {
                                    {"grid_margin_z", d.numerics.grid_margin_z},
                                    {"linear_damping", d.numerics.damp_lin},
                                    {"rotational_damping", d.numerics.damp_rot},
-                                   {"bond_shares", physics::bond_shares_name(d.numerics.bond_shares)}});
+                                   {"bond_shares", physics::bond_shares_name(d.numerics.bond_shares)},
+                                   {"particle_lanes", d.numerics.particle_lanes}});
   t.insert("output", toml::table{{"load_interval", d.output.load_interval},
                                  {"snapshot_interval", d.output.snapshot_interval},
                                  {"checkpoint_interval", d.output.checkpoint_interval},

@@ -717,7 +717,7 @@ TEST_P(BackendTest, CantileverDeflectsAsEulerBernoulli) {
 
 // CPU-vs-CUDA: the same 10,000-particle torn sheet stepped 1000 steps on both backends
 // agrees (positions within 1e-5 of the sheet size, the same set of broken bonds), the GPU
-// with each mode of the bond shares.
+// with each mode of the bond shares, one thread a particle and "auto"'s lanes (4 here).
 TEST(CpuVsCuda, TornSheetAgreesAfter1000Steps) {
   if (!cuda_available()) GTEST_SKIP() << cuda_unavailable_reason();
   BenchSheet b = make_bench_sheet(10000);
@@ -726,32 +726,36 @@ TEST(CpuVsCuda, TornSheetAgreesAfter1000Steps) {
   cpu->step(1000);
   cpu->download(a);
   // The GPU in both modes of the bond shares (for this size "auto" takes gathered ones).
-  for (const physics::BondShares shares : {physics::kSharesRecomputed, physics::kSharesGathered}) {
-    physics::SimParams p = b.params;
-    p.bond_shares = shares;
-    HostState c = b.state;
-    auto gpu = make_stepper(Backend::kCuda, b.state, p);
-    gpu->step(1000);
-    gpu->download(c);
-    double worst = 0, moved = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      worst = std::max(worst, physics::norm(a.x[i] - c.x[i]));
-      moved = std::max(moved, physics::norm(a.x[i] - b.state.x[i]));
+  for (const int lanes : {1, 0})
+    for (const physics::BondShares shares : {physics::kSharesRecomputed, physics::kSharesGathered}) {
+      physics::SimParams p = b.params;
+      p.bond_shares = shares;
+      p.particle_lanes = lanes;
+      HostState c = b.state;
+      auto gpu = make_stepper(Backend::kCuda, b.state, p);
+      gpu->step(1000);
+      gpu->download(c);
+      double worst = 0, moved = 0;
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        worst = std::max(worst, physics::norm(a.x[i] - c.x[i]));
+        moved = std::max(moved, physics::norm(a.x[i] - b.state.x[i]));
+      }
+      const double size = b.spec.length;
+      EXPECT_LT(worst, 1e-5 * size) << "largest position difference " << worst << " m, GPU shares mode " << shares
+                                    << ", lanes " << lanes;
+      std::size_t broken = 0, differ = 0;
+      for (std::size_t k = 0; k < a.bonds.size(); ++k) {
+        broken += a.bond_state[k].status == physics::kBondBroken;
+        differ += (a.bond_state[k].status == physics::kBondBroken) != (c.bond_state[k].status == physics::kBondBroken);
+      }
+      EXPECT_EQ(differ, 0u) << "bonds broken on one backend only, GPU shares mode " << shares << ", lanes " << lanes;
+      EXPECT_GT(broken, 0u) << "the comparison should exercise fracture";
+      std::printf(
+          "cpu vs cuda (%s shares, %d lanes): %zu particles, max |dx| %.3e m (largest displacement %.3e m), %zu broken "
+          "bonds\n",
+          gpu->params().bond_shares == physics::kSharesRecomputed ? "recomputed" : "gathered",
+          gpu->params().particle_lanes, a.size(), worst, moved, broken);
     }
-    const double size = b.spec.length;
-    EXPECT_LT(worst, 1e-5 * size) << "largest position difference " << worst << " m, GPU shares mode " << shares;
-    std::size_t broken = 0, differ = 0;
-    for (std::size_t k = 0; k < a.bonds.size(); ++k) {
-      broken += a.bond_state[k].status == physics::kBondBroken;
-      differ += (a.bond_state[k].status == physics::kBondBroken) != (c.bond_state[k].status == physics::kBondBroken);
-    }
-    EXPECT_EQ(differ, 0u) << "bonds broken on one backend only, GPU shares mode " << shares;
-    EXPECT_GT(broken, 0u) << "the comparison should exercise fracture";
-    std::printf(
-        "cpu vs cuda (%s shares): %zu particles, max |dx| %.3e m (largest displacement %.3e m), %zu broken bonds\n",
-        gpu->params().bond_shares == physics::kSharesRecomputed ? "recomputed" : "gathered", a.size(), worst, moved,
-        broken);
-  }
 }
 
 // The CPU computes the force pass in blocks (the bond law vectorised across a block's bonds,

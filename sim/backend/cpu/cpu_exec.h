@@ -71,6 +71,10 @@ struct Exec {
   void
   for_each_block(int n, const F& f) {
     kernels::check_functor<F>();
+    if (!force_pass_in_blocks) {  // the GPU's form, a particle at a time (for the test)
+      for_each(n, f);
+      return;
+    }
     constexpr int kBlock = 256;
     const int blocks = (n + kBlock - 1) / kBlock;
 #pragma omp parallel
@@ -90,6 +94,12 @@ struct Exec {
         f.block(i0, i1, w);
       }
     }
+  }
+
+  // The force pass with `lanes` CUDA threads a particle: the CPU runs its block form.
+  template <class F>
+  void for_each_lanes(int n, int /*lanes*/, const F& f) {
+    for_each_block(n, f);
   }
 
   // Stable sort of (key, value) by key: equal keys keep their input order, as CUB's radix sort.

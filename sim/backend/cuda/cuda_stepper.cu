@@ -7,16 +7,18 @@
 #include <string>
 #include <type_traits>
 
-#include "sim/backend/cuda/device_buffer.cuh"
-#include "sim/backend/stepper_core.h"
-
-namespace icedem::cuda {
-
 // Blocks of 256 threads that an SM must hold at once: the fused particle step is capped at
 // 128 registers (two blocks) so that enough warps hide its memory latency.
 #ifndef ICEDEM_PARTICLE_MIN_BLOCKS
 #define ICEDEM_PARTICLE_MIN_BLOCKS 2
 #endif
+
+#include "sim/backend/cuda/device_buffer.cuh"
+#include "sim/backend/cuda/particle_lanes.cuh"
+#include "sim/backend/stepper_core.h"
+
+namespace icedem::cuda {
+
 template <class F>
 constexpr int min_blocks() {
   return std::is_same_v<F, kernels::ParticleStep> ? ICEDEM_PARTICLE_MIN_BLOCKS : 1;
@@ -62,6 +64,16 @@ struct Exec {
   template <class F>
   void for_each_block(int n, const F& f) {
     for_each(n, f);
+  }
+  // The particle step with `lanes` threads a particle (particle_lanes.cuh); 1: operator().
+  void for_each_lanes(int n, int lanes, const kernels::ParticleStep& f) {
+    if (lanes <= 1) return for_each(n, f);
+    if (n <= 0) return;
+    int log2 = 0;
+    while ((1 << log2) < lanes) ++log2;
+    const long long threads = static_cast<long long>(n) << log2;
+    particle_lanes_kernel<<<static_cast<unsigned>((threads + kBlock - 1) / kBlock), kBlock>>>(n, log2, f);
+    ICEDEM_CUDA_CHECK(cudaGetLastError());
   }
 
   void sort_pairs(const unsigned* keys_in, unsigned* keys_out, const int* vals_in, int* vals_out, int n, int key_bits) {

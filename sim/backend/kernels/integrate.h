@@ -163,61 +163,80 @@ struct ParticleStep {
     const BondState held = st;
     return bond_step(i, j, lo, hi, st, [&](BondState& next) { return bond_law(k, i, j, lo, hi, held, next); });
   }
-  ICEDEM_HD void bonds(int i, const Kin& self, Vec3& f, Vec3& t, float& grow) const {
-    for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k) {
-      const int j = b.bj[k];
-      BondState st = b.load(k);
-      const BondForce out = evaluate(k, i, j, self, kin(j), st);
-      b.store(k, st);
-      b.store_partner(k, partner_share(out));
-      add_own_share(out, f, t, grow);
-    }
+  // The terms of a particle's sums, item by item, each as the share it adds (add_partner_share):
+  // the owner's bond k (its new state and, gathered, the other particle's share stored), the
+  // unbonded contact of list slot k where i is the lower particle (the new history stored) and
+  // where it is the higher one, and (recomputed shares) bond k where i is the higher particle.
+  // A pulverised pair's contact adds zero. The GPU's forms (operator() here, cuda's lanes form)
+  // add them in the order of `sums`.
+  ICEDEM_HD ICEDEM_INLINE PartnerLoad own_bond(int i, int k, const Kin& self) const {
+    const int j = b.bj[k];
+    BondState st = b.load(k);
+    const BondForce out = evaluate(k, i, j, self, kin(j), st);
+    b.store(k, st);
+    b.store_partner(k, partner_share(out));  // none with recomputed shares
+    return own_share(out);
   }
-  // Recomputed shares (physics::kSharesRecomputed): the bonds where i is the higher particle,
-  // computed again as their owners compute them (the same function, arguments and order, from
-  // the state the owners read), i's share taken, in incoming-bond order; the new state is the
-  // owners' to write.
-  ICEDEM_HD void incoming(int i, const Kin& self, Vec3& f, Vec3& t, float& grow) const {
-    for (int r = b.in_start[i]; r < b.in_start[i + 1]; ++r) {
-      const int k = b.in_bond[r];
-      const int o = b.bi[k];
-      BondState st = b.load(k);
-      add_partner_share(partner_share(evaluate(k, o, i, kin(o), self, st)), f, t, grow);
+  ICEDEM_HD ICEDEM_INLINE PartnerLoad contact_lower(int i, int k, const Kin& self) const {
+    const int j = nb.l_n[k];
+    Vec3f h = nb.spring[k];
+    if (dust(i) || dust(j)) {
+      nb.spring_next[k] = Vec3f{0.f, 0.f, 0.f};
+      return PartnerLoad{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, 0.f};
     }
+    const BondForce out = physics::contact_update(cp, radius, h, self, kin(j), dt, crushed(i, j));
+    nb.spring_next[k] = h;
+    return own_share(out);
   }
-  ICEDEM_HD void contacts(int i, const Kin& self, Vec3& f, Vec3& t, float& grow) const {
-    for (int k = nb.s_jgi[i]; k < nb.s_jgi[i + 1]; ++k) {
-      const int j = nb.l_n[k];
-      Vec3f h = nb.spring[k];
-      if (dust(i) || dust(j)) {
-        nb.spring_next[k] = Vec3f{0.f, 0.f, 0.f};
-        continue;
-      }
-      const BondForce out =
-          physics::contact_update(cp, radius, h, self, Kin{p.x[j], p.v[j], p.w[j]}, dt, crushed(i, j));
-      nb.spring_next[k] = h;
-      f += to_d(out.force_i);
-      t += to_d(out.torque_i);
-      grow = out.crush > grow ? out.crush : grow;
-    }
-    for (int r = nb.rev_start[i]; r < nb.rev_start[i + 1]; ++r) {
-      const int k = nb.rev_slot[r];
-      const int j = nb.l_p[k];
-      if (dust(i) || dust(j)) continue;
-      Vec3f h = nb.spring[k];
-      const BondForce out =
-          physics::contact_update(cp, radius, h, Kin{p.x[j], p.v[j], p.w[j]}, self, dt, crushed(j, i));
-      f -= to_d(out.force_i);
-      t += to_d(out.torque_j);
-      grow = out.crush > grow ? out.crush : grow;
-    }
+  ICEDEM_HD ICEDEM_INLINE PartnerLoad contact_higher(int i, int k, const Kin& self) const {
+    const int j = nb.l_p[k];
+    if (dust(i) || dust(j)) return PartnerLoad{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, 0.f};
+    Vec3f h = nb.spring[k];
+    return partner_share(physics::contact_update(cp, radius, h, kin(j), self, dt, crushed(j, i)));
   }
-  // Everything but the bonds, after them (in this order, so that the sums do not depend on
-  // how the bonds were computed); with recomputed shares, the bonds i does not own last, in
-  // the order and at the place in the sums where the next kick would gather them.
-  ICEDEM_HD ICEDEM_INLINE void after_bonds(int i, const Kin& self, Vec3 f, Vec3 t, float grow) const {
-    if (parts & kPartContacts) contacts(i, self, f, t, grow);
-    if ((parts & kPartStructure) && s.n_members > 0) structure_force(s, sp, radius, self, p.crush[i], grow, f, t);
+  // Recomputed shares (physics::kSharesRecomputed): bond k where i is the higher particle,
+  // computed again as its owner computes it (the same function, arguments and order, from the
+  // state the owner read), i's share taken; the new state is the owner's to write.
+  ICEDEM_HD ICEDEM_INLINE PartnerLoad incoming_bond(int i, int k, const Kin& self) const {
+    const int o = b.bi[k];
+    BondState st = b.load(k);
+    return partner_share(evaluate(k, o, i, kin(o), self, st));
+  }
+  ICEDEM_HD static PartnerLoad own_share(const BondForce& out) {
+    return PartnerLoad{out.force_i, out.torque_i, out.crush};
+  }
+
+  // The particle's sums in their order: its own bonds, its contacts (as the lower particle,
+  // then as the higher one), the legs, water, edge spring, body forces and damping, then (with
+  // recomputed shares) the bonds i does not own, in the order and at the place in the sums
+  // where the next kick would gather them; then the forces written. `add(n, item, f, t, grow)`
+  // adds the shares item(0) .. item(n - 1) in that order; `legs` is the view the structure
+  // term records into (the cuda lanes form records from one lane). Everything after the
+  // bonds is in `after_bonds`, so that the sums do not depend on how the bonds were computed.
+  template <class Add>
+  ICEDEM_HD ICEDEM_INLINE void sums(int i, const Kin& self, const StructureView& legs, const Add& add,
+                                    bool write) const {
+    Vec3 f{0, 0, 0}, t{0, 0, 0};
+    float grow = 0.f;  // the crushing this step asks of the particle (the largest of its contacts')
+    if (parts & kPartBonds) {
+      const int k0 = b.own_start[i];
+      add(
+          b.own_start[i + 1] - k0, [&](int m) { return own_bond(i, k0 + m, self); }, f, t, grow);
+    }
+    after_bonds(i, self, legs, add, f, t, grow, write);
+  }
+  template <class Add>
+  ICEDEM_HD ICEDEM_INLINE void after_bonds(int i, const Kin& self, const StructureView& legs, const Add& add, Vec3 f,
+                                           Vec3 t, float grow, bool write) const {
+    if (parts & kPartContacts) {
+      const int c0 = nb.s_jgi[i];
+      add(
+          nb.s_jgi[i + 1] - c0, [&](int m) { return contact_lower(i, c0 + m, self); }, f, t, grow);
+      const int r0 = nb.rev_start[i];
+      add(
+          nb.rev_start[i + 1] - r0, [&](int m) { return contact_higher(i, nb.rev_slot[r0 + m], self); }, f, t, grow);
+    }
+    if ((parts & kPartStructure) && legs.n_members > 0) structure_force(legs, sp, radius, self, p.crush[i], grow, f, t);
     const physics::WaterForce wf =
         physics::water_force(water, radius, mass, inertia, self.x, self.v, self.w, p.slab_lo[i], p.slab_hi[i]);
     f += wf.force;
@@ -230,19 +249,26 @@ struct ParticleStep {
     const Vec3 f_ext = (fl & physics::kParticleLoaded) ? p.f_ext[i] : Vec3{0, 0, 0};
     f += physics::body_force(mass, gravity, f_ext, damp_lin, self.v);
     t -= physics::rotational_damping(inertia, damp_rot, self.w);
-    if (b.recompute && (parts & kPartBonds)) incoming(i, self, f, t, grow);
+    if (b.recompute && (parts & kPartBonds)) {
+      const int r0 = b.in_start[i];
+      add(
+          b.in_start[i + 1] - r0, [&](int m) { return incoming_bond(i, b.in_bond[r0 + m], self); }, f, t, grow);
+    }
+    if (!write) return;
     if (grow > 0.f) p.crush_step[i] = grow;  // zero otherwise since the kick (KickDrift)
     p.force[i] = f;
     p.torque[i] = t;
   }
-  // The GPU's form of the pass: one thread a particle, its own bonds one after another.
-  ICEDEM_HD void operator()(int i) const {
-    const Kin self = kin(i);
-    Vec3 f{0, 0, 0}, t{0, 0, 0};
-    float grow = 0.f;  // the crushing this step asks of the particle (the largest of its contacts')
-    if (parts & kPartBonds) bonds(i, self, f, t, grow);
-    after_bonds(i, self, f, t, grow);
-  }
+  // One item after another, on one thread.
+  struct AddInTurn {
+    template <class Item>
+    ICEDEM_HD ICEDEM_INLINE void operator()(int n, const Item& item, Vec3& f, Vec3& t, float& grow) const {
+      for (int m = 0; m < n; ++m) add_partner_share(item(m), f, t, grow);
+    }
+  };
+  // The GPU's form of the pass: one thread a particle, its own bonds one after another
+  // (cuda's lanes form spreads a particle's items over a tile of threads).
+  ICEDEM_HD void operator()(int i) const { sums(i, kin(i), s, AddInTurn{}, true); }
 
   // The CPU's form (cpu::Exec::for_each_block): the particles [i0, i1) together. First the
   // bond law over all the bonds they own, in one loop without branches that the compiler
@@ -339,7 +365,7 @@ struct ParticleStep {
       if (parts & kPartBonds)
         for (int k = b.own_start[i]; k < b.own_start[i + 1]; ++k)
           add_own_share(BondBlockScratch::get(w.out, cap, k - k0), f, t, grow);
-      after_bonds(i, kin(i), f, t, grow);
+      after_bonds(i, kin(i), s, AddInTurn{}, f, t, grow, true);
     }
   }
 };

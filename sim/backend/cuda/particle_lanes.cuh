@@ -1,0 +1,53 @@
+#pragma once
+// The fused particle step with a tile of `width` threads a particle (physics::SimParams::
+// particle_lanes, a power of two up to a warp): the particle's items (its bonds, its contacts
+// as the lower and as the higher particle, the bonds recomputed for it) are spread over the
+// tile's lanes, item m on lane m % width, and every lane adds their shares in item order,
+// taken from their lanes by shuffles, so the sums are those of one thread a particle
+// (kernels::ParticleStep::sums). The terms of one evaluation each (legs, water, edge spring,
+// body forces) are computed by every lane alike; only lane 0 records the legs' loads and
+// writes the particle's force. A small state then keeps the card's SMs busy where one thread
+// a particle would leave most of them idle (docs/performance.md, "Lanes a particle").
+#include "sim/backend/kernels/integrate.h"
+
+namespace icedem::cuda {
+
+struct AddOverLanes {
+  int lane, width;
+  unsigned mask;  // the tile's lanes in the warp
+
+  __device__ __forceinline__ float from(float v, int q) const { return __shfl_sync(mask, v, q, width); }
+  template <class Item>
+  __device__ __forceinline__ void operator()(int n, const Item& item, kernels::Vec3& f, kernels::Vec3& t,
+                                             float& grow) const {
+    for (int base = 0; base < n; base += width) {
+      kernels::PartnerLoad s{{0.f, 0.f, 0.f}, {0.f, 0.f, 0.f}, 0.f};
+      if (base + lane < n) s = item(base + lane);
+      const int round = n - base < width ? n - base : width;
+      for (int q = 0; q < round; ++q) {
+        const kernels::PartnerLoad r{{from(s.force.x, q), from(s.force.y, q), from(s.force.z, q)},
+                                     {from(s.torque.x, q), from(s.torque.y, q), from(s.torque.z, q)},
+                                     from(s.crush, q)};
+        kernels::add_partner_share(r, f, t, grow);
+      }
+    }
+  }
+};
+
+// Threads [tile x width, tile x width + width) compute particle `tile`; a block of 256
+// threads holds whole tiles, so a tile never straddles a warp, and a tile past the last
+// particle leaves as one.
+__global__ void __launch_bounds__(256, ICEDEM_PARTICLE_MIN_BLOCKS)
+    particle_lanes_kernel(int n, int width_log2, kernels::ParticleStep f) {
+  const int tid = blockIdx.x * blockDim.x + threadIdx.x;
+  const int i = tid >> width_log2;
+  if (i >= n) return;
+  const int width = 1 << width_log2;
+  const int lane = threadIdx.x & (width - 1);
+  const unsigned mask = width == 32 ? 0xffffffffu : ((1u << width) - 1u) << ((threadIdx.x & 31) & ~(width - 1));
+  kernels::StructureView legs = f.s;
+  if (lane != 0) legs.record = 0;
+  f.sums(i, f.kin(i), legs, AddOverLanes{lane, width, mask}, lane == 0);
+}
+
+}  // namespace icedem::cuda
