@@ -11,7 +11,8 @@
 # BIN_DIR holds icedem, icedem_tests, icedem_gpu_render_tests and icedem_render_tests of the
 # tree being checked (run from that tree's root: the tests read its scenes and data). OUT_DIR
 # must be new or empty. Writes
-# OUT_DIR/tests.txt, render.txt, bench.txt (truss and cylinder rigs' openings, quickstart, JZ20-2), big.txt (the
+# OUT_DIR/tests.txt, render.txt, bench.txt (truss and cylinder rigs' openings, quickstart, JZ20-2), lanes.txt
+# (the same cases at each width of numerics.particle_lanes), big.txt (the
 # 1.6e7-particle sheet), frames.txt (1080p and 4K frames of the truss scene) and gpu.txt.
 set -u
 out=${1:?usage: bench/gpu_checks.sh OUT_DIR SECONDS BIN_DIR [BASELINE_ICEDEM BASELINE_SCENES_DIR]}
@@ -79,6 +80,15 @@ for round in 1 2; do
       --scene "$base_scenes/$scene.toml"
   done
 done
+# The CUDA threads a particle (numerics.particle_lanes): every width on each case in one run,
+# then in the reverse order (the widths "auto" should take for each size).
+for c in "${cases[@]}"; do
+  IFS='|' read -r scene n steps <<<"$c"
+  step lanes.txt 90 "$bin/icedem" bench --backend cuda -n "$n" --steps "$steps" --no-phases --scene "scenes/$scene.toml" \
+    --lanes 1 2 4 8 16 32 --json "$out/$scene-lanes-r1.json"
+  step lanes.txt 90 "$bin/icedem" bench --backend cuda -n "$n" --steps "$steps" --no-phases --scene "scenes/$scene.toml" \
+    --lanes 32 16 8 4 2 1 --json "$out/$scene-lanes-r2.json"
+done
 step big.txt 180 "$bin/icedem" bench --backend cuda -n 16000000 --steps 200 --no-phases --bond-shares gathered recomputed \
   --json "$out/sheet16M-checked.json"
 [ -n "$base" ] && step big.txt 120 "$base" bench --backend cuda -n 16000000 --steps 200 --no-phases
@@ -88,5 +98,5 @@ for size in 1920x1080 3840x2160; do
 done
 echo "wall $(($(date +%s) - start)) s of $budget" >>"$out/gpu.txt"
 grep -hE "PASSED|FAILED|SKIPPED|^== skipped" "$out"/tests.txt "$out"/render.txt
-grep -hE "^== skipped|particle-steps|cuda  " "$out"/bench.txt "$out"/big.txt | cut -c1-130
+grep -hE "^== skipped|particle-steps|cuda  " "$out"/bench.txt "$out"/lanes.txt "$out"/big.txt | cut -c1-130
 grep -h "render " "$out"/frames.txt
