@@ -41,7 +41,7 @@ TEST(ParticleLanesAuto, FillsTheCardsThreadsForASmallStateAndOneLaneOnTheCpu) {
     EXPECT_EQ(particle_lanes_on(Backend::kCuda, 8, n), 8) << "a set width stays";
   }
   EXPECT_EQ(particle_lanes_on(Backend::kCuda, 0, 3420), 16);  // the quickstart
-  EXPECT_EQ(particle_lanes_on(Backend::kCuda, 0, 85056), 1);   // JZ20-2 and larger
+  EXPECT_EQ(particle_lanes_on(Backend::kCuda, 0, 85056), 1);  // JZ20-2 and larger
   EXPECT_THROW(particle_lanes_on(Backend::kCuda, 3, 100), std::invalid_argument);
   EXPECT_THROW(particle_lanes_on(Backend::kCuda, 64, 100), std::invalid_argument);
 }
