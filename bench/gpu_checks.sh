@@ -67,6 +67,18 @@ step render.txt 60 env ICEDEM_GOLDEN_DIR="$PWD/tests/golden" "$bin/icedem_render
 # (the cylinder rig: legs of 4 m diameter on a scene past "auto"'s threshold, whose cost with recomputed
 # shares the truss scene's bucketed members do not show)
 cases=("jackup-truss|100000|400" "jackup-cylinders|100000|400" "quickstart|3420|2000" "jz20-2-cone|85056|1000")
+# The CUDA threads a particle (numerics.particle_lanes): each width on a case in one run, then
+# in the reverse order (the widths "auto" should take for each size); the small cases first.
+lane_cases=("quickstart|3420|2000|1 2 4 8 16 32" "jz20-2-cone|85056|1000|1 2 4 8" "jackup-truss|100000|400|1 2 4")
+for c in "${lane_cases[@]}"; do
+  IFS='|' read -r scene n steps widths <<<"$c"
+  # shellcheck disable=SC2086
+  step lanes.txt 90 "$bin/icedem" bench --backend cuda -n "$n" --steps "$steps" --no-phases --scene "scenes/$scene.toml" \
+    --lanes $widths --json "$out/$scene-lanes-r1.json"
+  # shellcheck disable=SC2086
+  step lanes.txt 90 "$bin/icedem" bench --backend cuda -n "$n" --steps "$steps" --no-phases --scene "scenes/$scene.toml" \
+    --lanes $(echo $widths | tr ' ' '\n' | tac | tr '\n' ' ') --json "$out/$scene-lanes-r2.json"
+done
 # Both bond-share modes in each run (the order swapped in the second round): which one "auto"
 # should take for a scene of this size with these legs.
 for round in 1 2; do
@@ -79,15 +91,6 @@ for round in 1 2; do
     [ -n "$base" ] && step bench.txt 60 "$base" bench --backend cuda -n "$n" --steps "$steps" --no-phases \
       --scene "$base_scenes/$scene.toml"
   done
-done
-# The CUDA threads a particle (numerics.particle_lanes): every width on each case in one run,
-# then in the reverse order (the widths "auto" should take for each size).
-for c in "${cases[@]}"; do
-  IFS='|' read -r scene n steps <<<"$c"
-  step lanes.txt 90 "$bin/icedem" bench --backend cuda -n "$n" --steps "$steps" --no-phases --scene "scenes/$scene.toml" \
-    --lanes 1 2 4 8 16 32 --json "$out/$scene-lanes-r1.json"
-  step lanes.txt 90 "$bin/icedem" bench --backend cuda -n "$n" --steps "$steps" --no-phases --scene "scenes/$scene.toml" \
-    --lanes 32 16 8 4 2 1 --json "$out/$scene-lanes-r2.json"
 done
 step big.txt 180 "$bin/icedem" bench --backend cuda -n 16000000 --steps 200 --no-phases --bond-shares gathered recomputed \
   --json "$out/sheet16M-checked.json"
