@@ -72,12 +72,13 @@ cases=("jackup-truss|100000|400" "jackup-cylinders|100000|400" "quickstart|3420|
 lane_cases=("quickstart|3420|2000|1 2 4 8 16 32" "jz20-2-cone|85056|1000|1 2 4 8" "jackup-truss|100000|400|1 2 4")
 for c in "${lane_cases[@]}"; do
   IFS='|' read -r scene n steps widths <<<"$c"
-  # shellcheck disable=SC2086
+  read -ra up <<<"$widths"
+  down=()
+  for ((k = ${#up[@]} - 1; k >= 0; k--)); do down+=("${up[k]}"); done
   step lanes.txt 90 "$bin/icedem" bench --backend cuda -n "$n" --steps "$steps" --no-phases --scene "scenes/$scene.toml" \
-    --lanes $widths --json "$out/$scene-lanes-r1.json"
-  # shellcheck disable=SC2086
+    --lanes "${up[@]}" --json "$out/$scene-lanes-r1.json"
   step lanes.txt 90 "$bin/icedem" bench --backend cuda -n "$n" --steps "$steps" --no-phases --scene "scenes/$scene.toml" \
-    --lanes $(echo $widths | tr ' ' '\n' | tac | tr '\n' ' ') --json "$out/$scene-lanes-r2.json"
+    --lanes "${down[@]}" --json "$out/$scene-lanes-r2.json"
 done
 # Both bond-share modes in each run (the order swapped in the second round): which one "auto"
 # should take for a scene of this size with these legs.

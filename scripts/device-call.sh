@@ -30,7 +30,7 @@ if [ "$checks" -gt 0 ] && [ ! -e /tmp/icedem-checks/gpu.txt ]; then
   base=()  # a baseline binary and its commit's scenes, when device-pack.sh packed them
   if [ -x $bin/base-icedem ] && [ -f .gpu/base-scenes.tar ]; then
     mkdir -p /tmp/base-scenes && tar -C /tmp/base-scenes -xf .gpu/base-scenes.tar
-    base=($bin/base-icedem /tmp/base-scenes/scenes)
+    base=("$bin/base-icedem" /tmp/base-scenes/scenes)
   fi
   bash bench/gpu_checks.sh /tmp/icedem-checks "$checks" $bin "${base[@]}"
   tar -C /tmp -cJf "$OUT/checks.tar.xz" icedem-checks
