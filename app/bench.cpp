@@ -67,6 +67,8 @@ Measured measure(const std::string& label, Backend b, const HostState& state, co
   m.lists.steps = o.steps;
   m.bond_shares = physics::bond_shares_name(st->params().bond_shares);
   m.particle_lanes = st->params().particle_lanes;
+  if (params.particle_lanes != 0 && m.particle_lanes != params.particle_lanes)  // the CPU takes no lanes
+    m.label += " (ran " + std::to_string(m.particle_lanes) + ")";
   m.bytes = step_traffic(static_cast<double>(m.bonds) / m.particles,
                          static_cast<double>(m.lists.list_slots) / m.particles, st->params().bond_shares);
   m.bandwidth = bandwidth;
