@@ -70,14 +70,6 @@ RidgeSpec turned_frozen_rubble() {
   r.freeze_bond_strength = 1.0;
   return r;
 }
-// The small box, two tests, a short fast travel.
-ShearBoxSetup short_shear_box() {
-  ShearBoxSetup box = small_box();
-  box.normal_stresses = {4e3, 12e3};
-  box.speed = 0.1;
-  box.travel_fraction = 0.05;
-  return box;
-}
 }  // namespace
 
 TEST(Calibration, SpecimenStrengthScalesWithBondStrength) {
@@ -387,7 +379,7 @@ TEST(KeelCompression, MohrCoulombLineAndPlaneStrainPeaks) {
 // refused so before 2026-12-18).
 TEST(KeelShear, RubblePressedAgainstTheWallsByItsConsolidationIsSheared) {
   RidgeSpec r = turned_frozen_rubble();
-  const ShearBoxSetup box = short_shear_box();
+  const ShearBoxSetup box = quick_box();
   const KeelStrength k = keel_direct_shear(ridge_small_ice(), 0.25, r, 0.5, kLatticeFraction, Backend::kCpu, box);
   ASSERT_EQ(k.points.size(), 2u);
   EXPECT_GT(k.freeze_bonds, 0);
@@ -401,7 +393,7 @@ TEST(KeelShear, RubblePressedAgainstTheWallsByItsConsolidationIsSheared) {
 // places than the generator left it, and each test freezes it there before it shears.
 TEST(KeelShear, RubbleFrozenWhereItSettledHoldsMoreFreezeBondsThanAsBuilt) {
   RidgeSpec r = turned_frozen_rubble();
-  const ShearBoxSetup box = short_shear_box();
+  const ShearBoxSetup box = quick_box();
   const int as_built = keel_specimen(0.25, r, 0.5, kLatticeFraction, box).freeze_bonds;
   r.freeze_settled = true;
   const KeelSpecimen settled = keel_specimen(0.25, r, 0.5, kLatticeFraction, box);
