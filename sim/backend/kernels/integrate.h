@@ -152,11 +152,6 @@ struct ParticleStep {
   ICEDEM_HD static PartnerLoad partner_share(const BondForce& out) {
     return PartnerLoad{Vec3f{-out.force_i.x, -out.force_i.y, -out.force_i.z}, out.torque_j, out.crush};
   }
-  ICEDEM_HD static void add_own_share(const BondForce& out, Vec3& f, Vec3& t, float& grow) {
-    f += to_d(out.force_i);
-    t += to_d(out.torque_i);
-    grow = out.crush > grow ? out.crush : grow;
-  }
   // Bond k between i < j this step from its state `st` (left with the new state): the one
   // evaluation both of its particles make.
   ICEDEM_HD ICEDEM_INLINE BondForce evaluate(int k, int i, int j, const Kin& lo, const Kin& hi, BondState& st) const {
@@ -204,6 +199,9 @@ struct ParticleStep {
   }
   ICEDEM_HD static PartnerLoad own_share(const BondForce& out) {
     return PartnerLoad{out.force_i, out.torque_i, out.crush};
+  }
+  ICEDEM_HD static void add_own_share(const BondForce& out, Vec3& f, Vec3& t, float& grow) {
+    add_partner_share(own_share(out), f, t, grow);
   }
 
   // The particle's sums in their order: its own bonds, its contacts (as the lower particle,
