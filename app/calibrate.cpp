@@ -133,13 +133,14 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
     }
     curve_file << "specimen,test,normal_stress_asked_pa,travel_m,shear_stress_pa,normal_stress_pa,platen_rise_m,"
                   "lower_half_fx_n,lower_half_fy_n,lower_half_fz_n,upper_half_fx_n,upper_half_fy_n,upper_half_fz_n,"
-                  "platen_fx_n,platen_fy_n,platen_fz_n\n";
+                  "platen_fx_n,platen_fy_n,platen_fz_n,upper_drag_x_n,total_drag_x_n\n";
     setup.curve = [&](const ShearCurveRow& row) {
       char line[512];
-      std::snprintf(line, sizeof line, "%d,%zu,%.6g,%.6f,%.6g,%.6g,%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
-                    curve_specimen + 1, row.test + 1, setup.normal_stresses[row.test], row.travel, row.shear_stress,
-                    row.normal_stress, row.platen_rise, row.lower_half.x, row.lower_half.y, row.lower_half.z,
-                    row.upper_half.x, row.upper_half.y, row.upper_half.z, row.platen.x, row.platen.y, row.platen.z);
+      std::snprintf(
+          line, sizeof line, "%d,%zu,%.6g,%.6f,%.6g,%.6g,%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
+          curve_specimen + 1, row.test + 1, setup.normal_stresses[row.test], row.travel, row.shear_stress,
+          row.normal_stress, row.platen_rise, row.lower_half.x, row.lower_half.y, row.lower_half.z, row.upper_half.x,
+          row.upper_half.y, row.upper_half.z, row.platen.x, row.platen.y, row.platen.z, row.upper_drag, row.total_drag);
       curve_file << line;
       curve_file.flush();
     };
@@ -187,16 +188,17 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
           "bonds\n",
           n + 1, static_cast<unsigned long long>(rs.seed), k.box_length, k.box_width, k.box_height, k.particles,
           k.blocks, k.porosity, k.freeze_bonds);
-      std::printf("%14s %14s %16s %14s %18s %22s %14s %12s %14s\n", "sigma_n kPa", "tau_peak kPa", "travel at peak m",
-                  "dilation m", "consolidation m", "porosity consolidated", "settled bonds", "plane bonds",
-                  "plane c kPa");
+      std::printf("%14s %14s %14s %16s %14s %18s %22s %14s %12s %14s\n", "sigma_n kPa", "tau_peak kPa", "drag off kPa",
+                  "travel at peak m", "dilation m", "consolidation m", "porosity consolidated", "settled bonds",
+                  "plane bonds", "plane c kPa");
       nlohmann::json pts = nlohmann::json::array();
       for (const ShearPoint& q : k.points) {
-        std::printf("%14.3f %14.3f %16.4f %14.4f %18.4f %22.3f %14d %12d %14.3f\n", q.normal_stress / 1e3,
-                    q.peak_shear / 1e3, q.travel_at_peak, q.dilation, q.consolidation, q.porosity_consolidated,
-                    q.settled_freeze_bonds, q.plane_freeze_bonds, q.plane_bond_cohesion / 1e3);
+        std::printf("%14.3f %14.3f %14.3f %16.4f %14.4f %18.4f %22.3f %14d %12d %14.3f\n", q.normal_stress / 1e3,
+                    q.peak_shear / 1e3, q.peak_drag_shear / 1e3, q.travel_at_peak, q.dilation, q.consolidation,
+                    q.porosity_consolidated, q.settled_freeze_bonds, q.plane_freeze_bonds, q.plane_bond_cohesion / 1e3);
         pts.push_back({{"normal_stress_pa", q.normal_stress},
                        {"peak_shear_pa", q.peak_shear},
+                       {"peak_drag_shear_pa", q.peak_drag_shear},
                        {"travel_at_peak_m", q.travel_at_peak},
                        {"dilation_m", q.dilation},
                        {"consolidation_m", q.consolidation},

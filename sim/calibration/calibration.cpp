@@ -508,6 +508,7 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
     pt.porosity_consolidated = 1.0 - (1.0 - out.porosity) * out.box_height / (out.box_height - pt.consolidation);
     double sum_sigma = 0;
     int readings = 0;
+    HostState now = settled;  // the rubble at each reading, for the damping's drag
     for (long long n = 0; n < steps; n += kChunk) {
       stp->step(kChunk);
       const std::vector<LoadSample> samples = stp->take_load_samples();
@@ -523,8 +524,20 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
       Nz /= ns;
       const double moved = setup.speed * stp->time() - approach;  // the upper half's travel past the specimen
       if (moved <= 0) continue;
+      // The lab damping (-m c_lin v on every particle, lab_numerics) resists the rubble that
+      // the upper walls carry along at the shear speed: a drag of about half the specimen's
+      // mass times c_lin v (some 0.1 kPa in a 12x6x6 box), which the walls push against as
+      // well as the plane. The plane's shear is the walls' push less that drag.
+      stp->download(now);
+      double upper_v = 0, all_v = 0;
+      for (std::size_t i = 0; i < now.size(); ++i) {
+        all_v += now.v[i].x;
+        if (now.x[i].z > z_mid) upper_v += now.v[i].x;
+      }
+      const double drag_per_v = p.particle.mass * p.step.damp_lin;
+      const double upper_drag = drag_per_v * upper_v;
       const double area = out.box_width * (out.box_length - moved);
-      const double tau = T / area;
+      const double tau = (T - upper_drag) / area;
       sum_sigma += Nz / area;
       ++readings;
       if (setup.curve) {
@@ -533,10 +546,12 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
         row.travel = moved, row.shear_stress = tau, row.normal_stress = Nz / area;
         row.platen_rise = samples.back().legs[platen].offset.z;  // the offset is along -z: a rise is positive
         row.lower_half = f[0] * (1.0 / ns), row.upper_half = f[1] * (1.0 / ns), row.platen = f[2] * (1.0 / ns);
+        row.upper_drag = upper_drag, row.total_drag = drag_per_v * all_v;
         setup.curve(row);
       }
       if (tau > pt.peak_shear) {
         pt.peak_shear = tau;
+        pt.peak_drag_shear = upper_drag / area;
         pt.normal_stress = Nz / area;
         pt.travel_at_peak = moved;
         pt.dilation = samples.back().legs[platen].offset.z;  // the offset is along -z: a rise is positive

@@ -79,13 +79,15 @@ CalibrationResult calibrate(const IceMaterial& m, double diameter, double thickn
 // block_tilt_deg, thinned to the porosity, freeze bonds where asked), split at mid-height into
 // two halves of rigid frictionless walls (stacks of rods). A servo platen on top holds the
 // normal stress (a compliant fixture with a preload); the upper half moves along x at `speed`.
-// The shear stress is the upper walls' push over the halves' shared area; each test's peak
-// over the travel gives one point of the Mohr-Coulomb line tau = c + sigma tan(phi), fitted by
-// least squares over the normal stresses.
+// The shear stress is the upper walls' push, less the lab damping's drag on the rubble above
+// the halves' plane (which the walls push along too), over the halves' shared area; each
+// test's peak over the travel gives one point of the Mohr-Coulomb line
+// tau = c + sigma tan(phi), fitted by least squares over the normal stresses.
 struct ShearPoint {
   double normal_stress = 0;          // Pa, on the halves' shared area at the peak (the fit's sigma)
   double mean_normal_stress = 0;     // Pa, over the travel (the servo's hold of the asked stress)
   double peak_shear = 0;             // Pa
+  double peak_drag_shear = 0;        // Pa: the damping's drag taken off the walls' push at the peak
   double travel_at_peak = 0;         // m
   double dilation = 0;               // m: the platen's rise at the peak, from the consolidated height
   double consolidation = 0;          // m: how far the platen pressed the rubble down before shearing
@@ -114,6 +116,10 @@ struct ShearCurveRow {
   std::size_t test = 0;
   double travel = 0, shear_stress = 0, normal_stress = 0, platen_rise = 0;
   physics::Vec3 lower_half{}, upper_half{}, platen{};
+  // The lab's mass-proportional damping (m c_lin v, against the box's frame) along x at the
+  // reading's end, N: on the particles above the halves' plane (taken off the upper walls'
+  // push) and on all of them (what the fixtures' x forces leave unbalanced).
+  double upper_drag = 0, total_drag = 0;
 };
 
 struct ShearBoxSetup {

@@ -283,11 +283,13 @@ TEST(KeelShear, ServoHoldsTheNormalStressAndFreezeBondsAddStrength) {
 }
 
 // The shear curves (icedem calibrate --curve): every reading of each test, whose largest
-// shear stress is the test's peak at its normal stress and travel; the upper half's force is
-// the shear stress on the shared area; and the rubble, sheared slowly between frictionless
-// walls with no water, is quasi-static along the travel: the x forces of the three fixtures
-// add up to under a tenth of the upper half's (what the upper half pushes, the lower half's
-// walls take).
+// shear stress is the test's peak at its normal stress and travel; the shear stress is the
+// upper half's push less the lab damping's drag on the rubble above the plane, over the shared
+// area; and the rubble, sheared slowly between frictionless walls with no water, is
+// quasi-static along the travel: the fixtures' x forces and the damping's drag on all the
+// rubble add up to under 0.6% of the upper half's push (0.2-0.3% here; the fixtures alone,
+// 1.0-1.1%). The drag is a shear stress independent of the normal stress, which the fit
+// would read as cohesion if the walls' push were taken for the plane's shear.
 TEST(KeelShear, CurveReadingsHoldThePeakAndTheFixturesBalance) {
   const IceMaterial m = ridge_small_ice();
   RidgeSpec r;
@@ -308,23 +310,35 @@ TEST(KeelShear, CurveReadingsHoldThePeakAndTheFixturesBalance) {
     EXPECT_DOUBLE_EQ(peak->shear_stress, k.points[t].peak_shear);
     EXPECT_DOUBLE_EQ(peak->normal_stress, k.points[t].normal_stress);
     EXPECT_DOUBLE_EQ(peak->travel, k.points[t].travel_at_peak);
-    double sum = 0, pushed = 0;
+    double sum = 0, sum_fixtures = 0, pushed = 0, drag = 0;
     int n = 0;
     for (std::size_t i = 0; i < c.size(); ++i) {
       if (i > 0) {
         EXPECT_GT(c[i].travel, c[i - 1].travel);
       }
       const double area = k.box_width * (k.box_length - c[i].travel);
-      EXPECT_NEAR(-c[i].upper_half.x / area, c[i].shear_stress, 1e-9 * std::abs(c[i].shear_stress) + 1e-9);
+      EXPECT_NEAR((-c[i].upper_half.x - c[i].upper_drag) / area, c[i].shear_stress,
+                  1e-9 * std::abs(c[i].shear_stress) + 1e-9);
       if (c[i].travel < 0.2 * c.back().travel) continue;  // past the start's acceleration
-      sum += c[i].lower_half.x + c[i].upper_half.x + c[i].platen.x;
+      sum_fixtures += c[i].lower_half.x + c[i].upper_half.x + c[i].platen.x;
+      sum += c[i].lower_half.x + c[i].upper_half.x + c[i].platen.x + c[i].total_drag;
       pushed += std::abs(c[i].upper_half.x);
+      drag += c[i].upper_drag;
       ++n;
     }
     ASSERT_GT(n, 5);
-    std::printf("test %zu: mean x force on the fixtures %.3g N against the upper half's %.3g N\n", t, sum / n,
-                pushed / n);
-    EXPECT_LT(std::abs(sum), 0.1 * pushed) << "the fixtures' x forces do not balance";
+    std::printf(
+        "test %zu: mean x force on the fixtures %.3g N, with the damping's drag %.3g N, against the upper half's "
+        "%.3g N; drag above the plane %.3g N\n",
+        t, sum_fixtures / n, sum / n, pushed / n, drag / n);
+    EXPECT_LT(std::abs(sum), 0.006 * pushed) << "the fixtures' x forces and the damping's drag do not balance";
+    // The upper half's rubble moves with its walls, the lower half's only in the shear band:
+    // most of the drag is the upper half's (about two thirds in this box of two blocks a half).
+    double all = 0;
+    for (const auto& q : c)
+      if (q.travel >= 0.2 * c.back().travel) all += q.total_drag;
+    EXPECT_GT(drag, 0.5 * all);
+    EXPECT_LT(drag, 1.05 * all);
   }
 }
 
