@@ -23,6 +23,7 @@ quad="render.enabled=true render.layout=quad render.width=960 render.height=540 
 stages=(
   "ridge-truss-30s-quad|ridge-truss|30|$quad"
   "jackup-truss-75s-quad|jackup-truss|75|$quad"
+  "jackup-truss-44s-quad|jackup-truss|44|$quad"  # to just past the jam of 41-43 s, where a call cannot hold 75 s
   "jackup-cylinders-75s-quad|jackup-cylinders|75|$quad"
   "jz20-2-cone-side-30s|jz20-2-cone|30|render.enabled=true render.camera=side render.width=960 render.height=540 render.crf=28"
 )

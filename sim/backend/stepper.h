@@ -34,12 +34,14 @@ inline constexpr std::size_t kRecomputedSharesFromParticles = 200000;
 // memory the estimates are of).
 physics::BondShares bond_shares_on(Backend b, physics::BondShares s, std::size_t particles);
 // "auto"'s CUDA threads a particle (physics::SimParams::particle_lanes): the widest power of
-// two up to kAutoParticleLanesMax that keeps particles x lanes within kAutoParticleLaneThreads,
-// about the threads the H100 holds at once for the force pass (132 SMs x 512 threads at its
-// 128 registers). A small state then fills the card instead of leaving most SMs idle while a
-// few threads walk their bonds one after another; a state larger than that holds one lane.
-inline constexpr std::size_t kAutoParticleLaneThreads = 65536;
-inline constexpr int kAutoParticleLanesMax = 16;
+// two up to kAutoParticleLanesMax that keeps particles x lanes within kAutoParticleLaneThreads.
+// Both from the widths timed side by side (docs/performance.md, "Lanes a particle", H200,
+// 2026-12-24): the quickstart (3,420) runs fastest at 8 lanes (1.96-2.00 times one lane; 16
+// within 3% of 8, 32 slower), JZ20-2 (85,056) and the 99,199-particle sheet at 2 (1.14-1.18
+// times; 4 and 8 slower), the rigs (331,585) at one (2 lanes 0.88 times). 2^18 threads puts
+// the step from 2 lanes to 1 at 131,072 particles, between the fastest 2 and the fastest 1.
+inline constexpr std::size_t kAutoParticleLaneThreads = 262144;
+inline constexpr int kAutoParticleLanesMax = 8;
 // The width a backend runs (1 on the CPU, whose block form takes no lanes).
 int particle_lanes_on(Backend b, int lanes, std::size_t particles);
 // The parameters with that mode and width.

@@ -26,7 +26,8 @@
 using namespace icedem;
 
 TEST(ParticleLanesAuto, FillsTheCardsThreadsForASmallStateAndOneLaneOnTheCpu) {
-  for (const std::size_t n : {std::size_t(1), std::size_t(3420), std::size_t(10000), std::size_t(85056)}) {
+  for (const std::size_t n :
+       {std::size_t(1), std::size_t(3420), std::size_t(10000), std::size_t(85056), std::size_t(331585)}) {
     const int w = particle_lanes_on(Backend::kCuda, 0, n);
     EXPECT_GE(w, 1);
     EXPECT_LE(w, kAutoParticleLanesMax);
@@ -40,8 +41,11 @@ TEST(ParticleLanesAuto, FillsTheCardsThreadsForASmallStateAndOneLaneOnTheCpu) {
     EXPECT_EQ(particle_lanes_on(Backend::kCpu, 0, n), 1) << n;
     EXPECT_EQ(particle_lanes_on(Backend::kCuda, 8, n), 8) << "a set width stays";
   }
-  EXPECT_EQ(particle_lanes_on(Backend::kCuda, 0, 3420), 16);  // the quickstart
-  EXPECT_EQ(particle_lanes_on(Backend::kCuda, 0, 85056), 1);  // JZ20-2 and larger
+  // The widths that ran fastest side by side (H200, docs/performance.md).
+  EXPECT_EQ(particle_lanes_on(Backend::kCuda, 0, 3420), 8);    // the quickstart
+  EXPECT_EQ(particle_lanes_on(Backend::kCuda, 0, 85056), 2);   // JZ20-2
+  EXPECT_EQ(particle_lanes_on(Backend::kCuda, 0, 99199), 2);   // the truss bench's sheet
+  EXPECT_EQ(particle_lanes_on(Backend::kCuda, 0, 331585), 1);  // the rigs
   EXPECT_THROW(particle_lanes_on(Backend::kCuda, 3, 100), std::invalid_argument);
   EXPECT_THROW(particle_lanes_on(Backend::kCuda, 64, 100), std::invalid_argument);
 }
