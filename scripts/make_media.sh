@@ -11,13 +11,20 @@
 #                          --set sheet.offset_along=-0.012048897961127946 --set sheet.offset_across=-0.05667853376594606
 #                          --out out/cone-side)
 #   out/pack-cylinders    (the full-size pack-ice run of docs/validation.md, "Beyond level ice at full size", on a GPU)
+#   out/ridge-truss-30s   (scripts/gpu-films.sh's stage ridge-truss-30s-quad, on a GPU)
+#   out/jz20-2-side       (scripts/gpu-films.sh's stage jz20-2-cone-side-30s, on a GPU)
+#   out/jackup-truss-75s  (the truss rig's 75 s run with its 540p film, docs/validation.md, on a GPU)
 # Usage: scripts/make_media.sh [quickstart_run] [jackup_run] [cone_side_run] [pack_cylinders_run]
+#                              [ridge_truss_run] [jz20_2_side_run] [jackup_truss_75s_run]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 qs=${1:-out/quickstart}
 jt=${2:-out/jackup-truss-1s}
 cs=${3:-out/cone-side}
 pc=${4:-out/pack-cylinders}
+rt=${5:-out/ridge-truss-30s}
+jz=${6:-out/jz20-2-side}
+t75=${7:-out/jackup-truss-75s}
 mkdir -p media
 ffmpeg -loglevel error -y -ss 5 -i "$qs/video.mp4" -frames:v 1 -vf scale=960:-2 -q:v 3 media/quickstart-5s.jpg
 build/app/icedem render "$qs" --camera top --color floe --width 960 --height 540 --format mp4 --force >/dev/null  # this script's own render, remade
@@ -36,5 +43,21 @@ if [ -f "$pc/video.mp4" ]; then
   ffmpeg -loglevel error -y -ss 30 -i "$pc/video.mp4" -frames:v 1 -q:v 6 media/pack-cylinders-30s-quad.jpg
   ffmpeg -loglevel error -y -ss 28 -i "$pc/video.mp4" -t 12 -c:v libx264 -crf 33 -preset slow -an -movflags +faststart \
     media/pack-cylinders-28-40s-540p.mp4
+fi
+if [ -f "$rt/video.mp4" ]; then
+  ffmpeg -loglevel error -y -ss 23 -i "$rt/video.mp4" -frames:v 1 -q:v 6 media/ridge-truss-23s-quad.jpg
+  ffmpeg -loglevel error -y -ss 19 -i "$rt/video.mp4" -t 8 -c:v libx264 -crf 33 -preset slow -an -movflags +faststart \
+    media/ridge-truss-19-27s-quad.mp4
+fi
+if [ -f "$jz/video.mp4" ]; then
+  ffmpeg -loglevel error -y -ss 20 -i "$jz/video.mp4" -frames:v 1 -q:v 4 media/jz20-2-cone-side-20s.jpg
+  ffmpeg -loglevel error -y -i "$jz/video.mp4" -vf scale=640:-2 -c:v libx264 -crf 32 -preset slow -an \
+    -movflags +faststart media/jz20-2-cone-side-30s.mp4
+fi
+if [ -f "$t75/video.mp4" ]; then
+  ffmpeg -loglevel error -y -i "$t75/video.mp4" -vf scale=960:-2 -c:v libx264 -crf 34 -preset slow -an \
+    -movflags +faststart media/jackup-truss-75s-540p.mp4
+  ffmpeg -loglevel error -y -ss 38 -i "$t75/video.mp4" -t 8 -vf scale=960:-2 -c:v libx264 -crf 30 -preset slow -an \
+    -movflags +faststart media/jackup-truss-jam-38-46s-540p.mp4
 fi
 du -ch media/* | tail -1
