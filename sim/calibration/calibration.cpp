@@ -525,9 +525,9 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
       const double moved = setup.speed * stp->time() - approach;  // the upper half's travel past the specimen
       if (moved <= 0) continue;
       // The lab damping (-m c_lin v on every particle, lab_numerics) resists the rubble that
-      // the upper walls carry along at the shear speed: a drag of about half the specimen's
-      // mass times c_lin v (some 0.1 kPa in a 12x6x6 box), which the walls push against as
-      // well as the plane. The plane's shear is the walls' push less that drag.
+      // the upper walls carry along at the shear speed: a drag of up to half the specimen's
+      // mass times c_lin v (0.04-0.09 kPa at the 12x6x6 box's peaks), which the walls push
+      // against as well as the plane. The plane's shear is the walls' push less that drag.
       stp->download(now);
       double upper_v = 0, all_v = 0;
       for (std::size_t i = 0; i < now.size(); ++i) {
