@@ -25,6 +25,7 @@ stages=(
   "jackup-truss-75s-quad|jackup-truss|75|$quad"
   "jackup-truss-44s-quad|jackup-truss|44|$quad"  # to just past the jam of 41-43 s, where a call cannot hold 75 s
   "jackup-cylinders-75s-quad|jackup-cylinders|75|$quad"
+  "jackup-cylinders-34s-quad|jackup-cylinders|34|$quad"  # past the rear leg's peak of 29 s (the 40 s run), where a call cannot hold 75 s
   "jz20-2-cone-side-30s|jz20-2-cone|30|render.enabled=true render.camera=side render.width=960 render.height=540 render.crf=28"
 )
 covered() {  # the run in $1 has a summary that reaches $2 simulated seconds
