@@ -100,6 +100,9 @@ for size in 1920x1080 3840x2160; do
   step frames.txt 60 "$bin/icedem" bench --backend cuda -n 1000 --steps 20 --no-phases --scene scenes/jackup-truss.toml \
     --render "$size" --render-frames 20
 done
+# The baseline's frame in the same call (its own renderer and scenes), for the ratio.
+[ -n "$base" ] && step frames.txt 60 "$base" bench --backend cuda -n 1000 --steps 20 --no-phases \
+  --scene "$base_scenes/jackup-truss.toml" --render 1920x1080 --render-frames 20
 echo "wall $(($(date +%s) - start)) s of $budget" >>"$out/gpu.txt"
 grep -hE "PASSED|FAILED|SKIPPED|^== skipped" "$out"/tests.txt "$out"/render.txt
 grep -hE "^== skipped|particle-steps|cuda  " "$out"/bench.txt "$out"/lanes.txt "$out"/big.txt | cut -c1-130

@@ -442,15 +442,11 @@ void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
   glUniform1i(glGetUniformLocation(prog_sphere_, "color_mode"), static_cast<int>(s_.color));
   glUniform2f(glGetUniformLocation(prog_sphere_, "key_range"), s_.key_range[0], s_.key_range[1]);
   glBindVertexArray(vao_sphere_);
-  // Impostors: the quad's coverage is not the sphere's, so each sample runs the ray cast.
-  if (samples_ > 1) {
-    glEnable(GL_SAMPLE_SHADING);
-    glMinSampleShading(1.f);
-  }
+  // Impostors: the quad's coverage is not the sphere's; the fragment shader sets each sample's
+  // coverage from its own ray (shaders/sphere.frag), and shades once a pixel.
   sphere_mark(true);
   glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(n_));
   sphere_mark(false);
-  glDisable(GL_SAMPLE_SHADING);
   // Bonds, drawn over the spheres' upper halves (depth test against the spheres).
   if (nbonds_) {
     common(prog_bond_);
