@@ -14,8 +14,10 @@
 #   out/ridge-truss-30s   (scripts/gpu-films.sh's stage ridge-truss-30s-quad, on a GPU)
 #   out/jz20-2-side       (scripts/gpu-films.sh's stage jz20-2-cone-side-30s, on a GPU)
 #   out/jackup-truss-75s  (the truss rig's 75 s run with its 540p film, docs/validation.md, on a GPU)
+#   out/jackup-truss-44s-quad (scripts/gpu-films.sh's stage jackup-truss-44s-quad, on a GPU)
 # Usage: scripts/make_media.sh [quickstart_run] [jackup_run] [cone_side_run] [pack_cylinders_run]
 #                              [ridge_truss_run] [jz20_2_side_run] [jackup_truss_75s_run]
+#                              [jackup_truss_quad_run]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 qs=${1:-out/quickstart}
@@ -25,6 +27,7 @@ pc=${4:-out/pack-cylinders}
 rt=${5:-out/ridge-truss-30s}
 jz=${6:-out/jz20-2-side}
 t75=${7:-out/jackup-truss-75s}
+tq=${8:-out/jackup-truss-44s-quad}
 mkdir -p media
 ffmpeg -loglevel error -y -ss 5 -i "$qs/video.mp4" -frames:v 1 -vf scale=960:-2 -q:v 3 media/quickstart-5s.jpg
 build/app/icedem render "$qs" --camera top --color floe --width 960 --height 540 --format mp4 --force >/dev/null  # this script's own render, remade
@@ -59,5 +62,10 @@ if [ -f "$t75/video.mp4" ]; then
     -movflags +faststart media/jackup-truss-75s-540p.mp4
   ffmpeg -loglevel error -y -ss 38 -i "$t75/video.mp4" -t 8 -vf scale=960:-2 -c:v libx264 -crf 30 -preset slow -an \
     -movflags +faststart media/jackup-truss-jam-38-46s-540p.mp4
+fi
+if [ -f "$tq/video.mp4" ]; then  # the jam: floes on two legs at 41.1-42.9 s (its jam.csv)
+  ffmpeg -loglevel error -y -ss 41.1 -i "$tq/video.mp4" -frames:v 1 -q:v 6 media/jackup-truss-jam-41s-quad.jpg
+  ffmpeg -loglevel error -y -ss 38 -i "$tq/video.mp4" -t 6 -c:v libx264 -crf 33 -preset slow -an -movflags +faststart \
+    media/jackup-truss-jam-38-44s-quad.mp4
 fi
 du -ch media/* | tail -1
