@@ -15,9 +15,10 @@
 #   out/jz20-2-side       (scripts/gpu-films.sh's stage jz20-2-cone-side-30s, on a GPU)
 #   out/jackup-truss-75s  (the truss rig's 75 s run with its 540p film, docs/validation.md, on a GPU)
 #   out/jackup-truss-44s-quad (scripts/gpu-films.sh's stage jackup-truss-44s-quad, on a GPU)
+#   out/jackup-cylinders-34s-quad (scripts/gpu-films.sh's stage jackup-cylinders-34s-quad, on a GPU)
 # Usage: scripts/make_media.sh [quickstart_run] [jackup_run] [cone_side_run] [pack_cylinders_run]
 #                              [ridge_truss_run] [jz20_2_side_run] [jackup_truss_75s_run]
-#                              [jackup_truss_quad_run]
+#                              [jackup_truss_quad_run] [jackup_cylinders_quad_run]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 qs=${1:-out/quickstart}
@@ -28,6 +29,7 @@ rt=${5:-out/ridge-truss-30s}
 jz=${6:-out/jz20-2-side}
 t75=${7:-out/jackup-truss-75s}
 tq=${8:-out/jackup-truss-44s-quad}
+cq=${9:-out/jackup-cylinders-34s-quad}
 mkdir -p media
 ffmpeg -loglevel error -y -ss 5 -i "$qs/video.mp4" -frames:v 1 -vf scale=960:-2 -q:v 3 media/quickstart-5s.jpg
 build/app/icedem render "$qs" --camera top --color floe --width 960 --height 540 --format mp4 --force >/dev/null  # this script's own render, remade
@@ -67,5 +69,17 @@ if [ -f "$tq/video.mp4" ]; then  # the jam: floes on two legs at 41.1-42.9 s (it
   ffmpeg -loglevel error -y -ss 41.1 -i "$tq/video.mp4" -frames:v 1 -q:v 6 media/jackup-truss-jam-41s-quad.jpg
   ffmpeg -loglevel error -y -ss 38 -i "$tq/video.mp4" -t 6 -c:v libx264 -crf 33 -preset slow -an -movflags +faststart \
     media/jackup-truss-jam-38-44s-quad.mp4
+fi
+if [ -f "$cq/video.mp4" ]; then  # no jam on the cylinder rig: the rear leg's peak (leg3's largest Fx_max), shielding seen
+  peak=$(python3 -c "
+import csv, sys
+rows = csv.DictReader(open(sys.argv[1]))
+t, f = max(((float(r['time_s']), float(r['leg3_Fx_max_N'])) for r in rows), key=lambda p: p[1])
+print(f'{t:.1f}')" "$cq/loads.csv")
+  start=$(python3 -c "import sys; print(f'{max(0.0, float(sys.argv[1]) - 3):.1f}')" "$peak")
+  echo "cylinder rig: rear leg's peak at $peak s"
+  ffmpeg -loglevel error -y -ss "$peak" -i "$cq/video.mp4" -frames:v 1 -q:v 6 media/jackup-cylinders-rear-peak-quad.jpg
+  ffmpeg -loglevel error -y -ss "$start" -i "$cq/video.mp4" -t 6 -c:v libx264 -crf 33 -preset slow -an -movflags +faststart \
+    media/jackup-cylinders-rear-peak-quad.mp4
 fi
 du -ch media/* | tail -1
