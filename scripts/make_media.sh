@@ -65,21 +65,28 @@ if [ -f "$t75/video.mp4" ]; then
   ffmpeg -loglevel error -y -ss 38 -i "$t75/video.mp4" -t 8 -vf scale=960:-2 -c:v libx264 -crf 30 -preset slow -an \
     -movflags +faststart media/jackup-truss-jam-38-46s-540p.mp4
 fi
-if [ -f "$tq/video.mp4" ]; then  # the jam: floes on two legs at 41.1-42.9 s (its jam.csv)
-  ffmpeg -loglevel error -y -ss 41.1 -i "$tq/video.mp4" -frames:v 1 -q:v 6 media/jackup-truss-jam-41s-quad.jpg
-  ffmpeg -loglevel error -y -ss 38 -i "$tq/video.mp4" -t 6 -c:v libx264 -crf 33 -preset slow -an -movflags +faststart \
-    media/jackup-truss-jam-38-44s-quad.mp4
-fi
-if [ -f "$cq/video.mp4" ]; then  # no jam on the cylinder rig: the rear leg's peak (leg3's largest Fx_max), shielding seen
-  peak=$(python3 -c "
+# rear_peak RUN: the moment of the rear legs' largest load (leg2's or leg3's Fx_max in the run's
+# loads.csv), where the ice between the legs is seen in the quad films; and a start 3 s before it.
+rear_peak() {
+  python3 - "$1/loads.csv" <<'PY'
 import csv, sys
-rows = csv.DictReader(open(sys.argv[1]))
-t, f = max(((float(r['time_s']), float(r['leg3_Fx_max_N'])) for r in rows), key=lambda p: p[1])
-print(f'{t:.1f}')" "$cq/loads.csv")
-  start=$(python3 -c "import sys; print(f'{max(0.0, float(sys.argv[1]) - 3):.1f}')" "$peak")
-  echo "cylinder rig: rear leg's peak at $peak s"
-  ffmpeg -loglevel error -y -ss "$peak" -i "$cq/video.mp4" -frames:v 1 -q:v 6 media/jackup-cylinders-rear-peak-quad.jpg
-  ffmpeg -loglevel error -y -ss "$start" -i "$cq/video.mp4" -t 6 -c:v libx264 -crf 33 -preset slow -an -movflags +faststart \
-    media/jackup-cylinders-rear-peak-quad.mp4
-fi
+best = (0.0, -1.0)
+for r in csv.DictReader(open(sys.argv[1])):
+    for leg in ("leg2", "leg3"):
+        f = float(r[leg + "_Fx_max_N"])
+        if f > best[1]:
+            best = (float(r["time_s"]), f)
+print(f"{best[0]:.1f} {max(0.0, best[0] - 3):.1f}")
+PY
+}
+# The rigs in the quad layout at their rear legs' peaks: a still there and a 6 s clip around it.
+for rig in "jackup-truss|$tq" "jackup-cylinders|$cq"; do
+  IFS='|' read -r name run <<<"$rig"
+  [ -f "$run/video.mp4" ] || continue
+  read -r peak start <<<"$(rear_peak "$run")"
+  echo "$name: the rear legs' peak at $peak s"
+  ffmpeg -loglevel error -y -ss "$peak" -i "$run/video.mp4" -frames:v 1 -q:v 6 "media/$name-rear-peak-quad.jpg"
+  ffmpeg -loglevel error -y -ss "$start" -i "$run/video.mp4" -t 6 -c:v libx264 -crf 33 -preset slow -an \
+    -movflags +faststart "media/$name-rear-peak-quad.mp4"
+done
 du -ch media/* | tail -1
