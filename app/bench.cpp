@@ -251,18 +251,20 @@ int run_bench(const BenchOptions& o) {
           rec.render_film_frame(*st);
           wall += 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - f0).count();
           const render::FrameTiming& t = rec.timing();
-          sum.shadow_ms += t.shadow_ms, sum.spheres_ms += t.spheres_ms, sum.scene_ms += t.scene_ms;
+          sum.shadow_ms += t.shadow_ms, sum.spheres_ms += t.spheres_ms, sum.bonds_ms += t.bonds_ms;
+          sum.scene_ms += t.scene_ms;
           sum.resolve_ms += t.resolve_ms, sum.overlay_ms += t.overlay_ms, sum.readback_ms += t.readback_ms;
           sum.gpu_total_ms += t.gpu_total_ms, sum.read_wait_ms += t.read_wait_ms, sum.copy_ms += t.copy_ms;
         }
         rec.set_timing(false);
         const double n = o.render_frames;
         std::printf(
-            "  where (ms a frame, timed frames %.3f): GPU %.3f = shadow %.3f + spheres %.3f + rest of scene %.3f + "
-            "resolve %.3f + overlay %.3f + readback %.3f; host: wait for the pixels %.3f, copy out %.3f, "
+            "  where (ms a frame, timed frames %.3f): GPU %.3f = shadow %.3f + spheres %.3f + bonds %.3f + "
+            "rest of scene %.3f + resolve %.3f + overlay %.3f + readback %.3f; host: wait for the pixels %.3f, copy "
+            "out %.3f, "
             "pack, issue and the rest %.3f\n",
-            wall / n, sum.gpu_total_ms / n, sum.shadow_ms / n, sum.spheres_ms / n, sum.scene_ms / n, sum.resolve_ms / n,
-            sum.overlay_ms / n, sum.readback_ms / n, sum.read_wait_ms / n, sum.copy_ms / n,
+            wall / n, sum.gpu_total_ms / n, sum.shadow_ms / n, sum.spheres_ms / n, sum.bonds_ms / n, sum.scene_ms / n,
+            sum.resolve_ms / n, sum.overlay_ms / n, sum.readback_ms / n, sum.read_wait_ms / n, sum.copy_ms / n,
             (wall - sum.read_wait_ms - sum.copy_ms) / n);
       }
     }

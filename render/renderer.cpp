@@ -444,9 +444,9 @@ void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
   glBindVertexArray(vao_sphere_);
   // Impostors: the quad's coverage is not the sphere's; the fragment shader sets each sample's
   // coverage from its own ray (shaders/sphere.frag), and shades once a pixel.
-  sphere_mark(true);
+  span_mark(kSpheres, true);
   glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(n_));
-  sphere_mark(false);
+  span_mark(kSpheres, false);
   // Bonds, drawn over the spheres' upper halves (depth test against the spheres).
   if (nbonds_) {
     common(prog_bond_);
@@ -458,7 +458,9 @@ void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
     glBindVertexArray(vao_bond_);
     glLineWidth(1.5f);
     glDepthFunc(GL_LEQUAL);
+    span_mark(kBonds, true);
     glDrawElements(GL_LINES, static_cast<GLsizei>(nbonds_ * 2), GL_UNSIGNED_INT, nullptr);
+    span_mark(kBonds, false);
     glDepthFunc(GL_LESS);
   }
   // Water: translucent, after the opaque scene.
@@ -484,7 +486,8 @@ void Renderer::set_timing(bool on) {
     glGetQueryiv(GL_TIMESTAMP, GL_QUERY_COUNTER_BITS, &bits);
     if (bits <= 0) throw std::runtime_error("OpenGL: this context has no timer queries (GL_TIMESTAMP has 0 bits)");
     for (int k = 0; k < kMarks; ++k) marks_.push_back(GlObject::make(GlKind::kQuery));
-    for (std::size_t k = 0; k < 2 * views().size(); ++k) sphere_marks_.push_back(GlObject::make(GlKind::kQuery));
+    for (auto& span : span_marks_)
+      for (std::size_t k = 0; k < 2 * views().size(); ++k) span.push_back(GlObject::make(GlKind::kQuery));
   }
   timing_on_ = on;
   check_gl("set_timing");
@@ -494,16 +497,17 @@ void Renderer::mark(Mark m) {
   if (frame_timed_) glQueryCounter(marks_[m], GL_TIMESTAMP);
 }
 
-void Renderer::sphere_mark(bool begin) {
+void Renderer::span_mark(Span s, bool begin) {
   if (!frame_timed_) return;
-  const bool open = sphere_mark_next_ % 2 == 1;  // a begin without its end yet
-  if (begin == open || sphere_mark_next_ >= static_cast<int>(sphere_marks_.size())) return;
-  glQueryCounter(sphere_marks_[sphere_mark_next_++], GL_TIMESTAMP);
+  int& next = span_mark_next_[s];
+  const bool open = next % 2 == 1;  // a begin without its end yet
+  if (begin == open || next >= static_cast<int>(span_marks_[s].size())) return;
+  glQueryCounter(span_marks_[s][next++], GL_TIMESTAMP);
 }
 
 void Renderer::draw(double time, float frame, Vec3f follow) {
   time_ = time;
-  sphere_mark_next_ = 0;
+  for (int& next : span_mark_next_) next = 0;
   frame_timed_ = timing_on_;  // read() reads the marks of a frame that wrote them
   mark(kStart);
   glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
@@ -862,8 +866,14 @@ void Renderer::read_timing(double wait_ms, double copy_ms) {
   for (int k = 0; k < kMarks; ++k) m[k] = at(marks_[k]);
   FrameTiming t;
   t.shadow_ms = m[kShadowDone] - m[kStart];
-  for (int k = 0; k + 1 < sphere_mark_next_; k += 2) t.spheres_ms += at(sphere_marks_[k + 1]) - at(sphere_marks_[k]);
-  t.scene_ms = m[kViewsDone] - m[kShadowDone] - t.spheres_ms;
+  auto span_ms = [&](Span s) {
+    double ms = 0;
+    for (int k = 0; k + 1 < span_mark_next_[s]; k += 2) ms += at(span_marks_[s][k + 1]) - at(span_marks_[s][k]);
+    return ms;
+  };
+  t.spheres_ms = span_ms(kSpheres);
+  t.bonds_ms = span_ms(kBonds);
+  t.scene_ms = m[kViewsDone] - m[kShadowDone] - t.spheres_ms - t.bonds_ms;
   t.resolve_ms = m[kResolved] - m[kViewsDone];
   t.overlay_ms = m[kOverlaid] - m[kResolved];
   t.readback_ms = m[kRead] - m[kOverlaid];

@@ -85,7 +85,8 @@ struct OverlayLayout {
 struct FrameTiming {
   double shadow_ms = 0;    // the sun's depth (depth cues on)
   double spheres_ms = 0;   // the particles' impostors, every view
-  double scene_ms = 0;     // the rest of the views: seabed, legs, bonds, water
+  double bonds_ms = 0;     // the bonds' lines, every view
+  double scene_ms = 0;     // the rest of the views: seabed, legs, water
   double resolve_ms = 0;   // the multisampled frame's resolve (samples > 1)
   double overlay_ms = 0;   // chart, legends, text
   double readback_ms = 0;  // glReadPixels into the pixel buffer
@@ -178,13 +179,16 @@ class Renderer {
   // Timestamps of a timed frame, in the order of the marks below (kMarks).
   enum Mark { kStart, kShadowDone, kViewsDone, kResolved, kOverlaid, kRead, kMarks };
   void mark(Mark m);
-  void sphere_mark(bool begin);  // around each view's spheres
+  // Passes timed within each view (their sum over the views): a begin and an end a view.
+  enum Span { kSpheres, kBonds, kSpans };
+  void span_mark(Span s, bool begin);
   template <class Copy>
   void read_with(Copy&& copy);
   void read_timing(double wait_ms, double copy_ms);
   bool timing_on_ = false, frame_timed_ = false;
-  std::vector<GlObject> marks_, sphere_marks_;  // kMarks; two a view
-  int sphere_mark_next_ = 0;
+  std::vector<GlObject> marks_;               // kMarks
+  std::vector<GlObject> span_marks_[kSpans];  // two a view
+  int span_mark_next_[kSpans] = {};
   FrameTiming timing_;
 };
 

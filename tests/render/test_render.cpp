@@ -645,14 +645,14 @@ TEST_F(RenderTest, PassTimingObservesTheFrameWithoutChangingIt) {
   const double wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(plain, timed) << "the timed frame's pixels differ";
   const FrameTiming t = r.timing();
-  for (const double v : {t.shadow_ms, t.spheres_ms, t.scene_ms, t.resolve_ms, t.overlay_ms, t.readback_ms,
+  for (const double v : {t.shadow_ms, t.spheres_ms, t.bonds_ms, t.scene_ms, t.resolve_ms, t.overlay_ms, t.readback_ms,
                          t.gpu_total_ms, t.read_wait_ms, t.copy_ms}) {
     EXPECT_TRUE(std::isfinite(v));
     EXPECT_GE(v, 0.0);
   }
   EXPECT_GT(t.gpu_total_ms, 0.0) << "no GPU time measured for a whole frame";
-  EXPECT_NEAR(t.shadow_ms + t.spheres_ms + t.scene_ms + t.resolve_ms + t.overlay_ms + t.readback_ms, t.gpu_total_ms,
-              1e-6 * t.gpu_total_ms + 1e-9);
+  EXPECT_NEAR(t.shadow_ms + t.spheres_ms + t.bonds_ms + t.scene_ms + t.resolve_ms + t.overlay_ms + t.readback_ms,
+              t.gpu_total_ms, 1e-6 * t.gpu_total_ms + 1e-9);
   EXPECT_LE(t.gpu_total_ms, wall_ms) << "GPU time beyond the frame's wall time";
   EXPECT_LE(t.read_wait_ms + t.copy_ms, wall_ms);
   r.set_timing(false);
