@@ -4,6 +4,7 @@
 #include <stb/stb_easy_font.h>
 
 #include <algorithm>
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -573,42 +574,40 @@ double tick_step(double span, int n) {
   return 10.0 * p;
 }
 
-// Is (x, y) inside the convex polygon `poly` (counter-clockwise or clockwise)?
-bool in_convex(const std::vector<std::array<float, 2>>& poly, float x, float y) {
-  int sign = 0;
-  for (std::size_t k = 0; k < poly.size(); ++k) {
-    const auto& a = poly[k];
-    const auto& b = poly[(k + 1) % poly.size()];
-    const float c = (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0]);
-    if (c == 0) continue;
-    if (sign == 0) sign = c > 0 ? 1 : -1;
-    if ((c > 0 ? 1 : -1) != sign) return false;
-  }
-  return true;
-}
-
-// Convex hull (Andrew's monotone chain) of screen points.
-std::vector<std::array<float, 2>> hull(std::vector<std::array<float, 2>> p) {
-  std::sort(p.begin(), p.end());
-  if (p.size() < 3) return p;
-  std::vector<std::array<float, 2>> h(2 * p.size());
-  std::size_t k = 0;
-  auto cross = [](const std::array<float, 2>& o, const std::array<float, 2>& a, const std::array<float, 2>& b) {
-    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
-  };
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
-    h[k++] = p[i];
-  }
-  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
-    while (k >= t && cross(h[k - 2], h[k - 1], p[i - 1]) <= 0) --k;
-    h[k++] = p[i - 1];
-  }
-  h.resize(k - 1);
-  return h;
-}
-
 }  // namespace
+
+bool Renderer::shows_sheet(float x, float y, Vec3f follow) const {
+  const std::vector<View> vs = views();
+  for (const View& v : vs) {
+    const float top = float(s_.height - v.y - v.h);
+    if (!(x >= v.x && x < v.x + v.w && y >= top && y < top + v.h)) continue;
+    float view[16], proj[16], inv[16];
+    camera(v, view, proj, follow);
+    inverse_rigid(view, inv);
+    // The pixel's ray in view space (the symmetric perspective: x_ndc = proj[0] x / -z), then
+    // in the scene's: from the eye along d, at a distance t of view depth.
+    const float nx = 2.f * (x - float(v.x)) / float(v.w) - 1.f, ny = 1.f - 2.f * (y - top) / float(v.h);
+    const float dv[3] = {nx / proj[0], ny / proj[5], -1.f};
+    const float eye[3] = {inv[12], inv[13], inv[14]};
+    float d[3];
+    for (int r = 0; r < 3; ++r) d[r] = inv[r] * dv[0] + inv[4 + r] * dv[1] + inv[8 + r] * dv[2];
+    // Slabs of the box: the ray meets it where the three intervals overlap, in front of the eye.
+    const float lo[3] = {scene_.lo.x, scene_.lo.y, scene_.lo.z}, hi[3] = {scene_.hi.x, scene_.hi.y, scene_.hi.z};
+    float t0 = 0.f, t1 = std::numeric_limits<float>::max();
+    for (int k = 0; k < 3; ++k) {
+      if (d[k] == 0.f) {
+        if (eye[k] < lo[k] || eye[k] > hi[k]) return false;
+        continue;
+      }
+      float a = (lo[k] - eye[k]) / d[k], b = (hi[k] - eye[k]) / d[k];
+      if (a > b) std::swap(a, b);
+      t0 = std::max(t0, a);
+      t1 = std::min(t1, b);
+    }
+    return t0 <= t1;
+  }
+  return false;
+}
 
 OverlayLayout Renderer::layout_overlay(Vec3f follow) const {
   OverlayLayout L;
@@ -623,26 +622,7 @@ OverlayLayout Renderer::layout_overlay(Vec3f follow) const {
   const float pw = cw + 6 + lw, ph = std::max(ch, lh);
   // The corners it may take, each clear of the time and the colour legend; the one that
   // hides the least of the ice (the sheet's box, projected) wins, top right on a tie.
-  // The sheet's box as each view shows it (clipped to its viewport by the test below).
-  const std::vector<View> vs = views();
-  std::vector<std::vector<std::array<float, 2>>> ice;
-  for (std::size_t vi = 0; vi < vs.size(); ++vi) {
-    std::vector<std::array<float, 2>> pts;
-    for (int k = 0; k < 8; ++k)
-      pts.push_back(project_in(
-          static_cast<int>(vi),
-          {k & 1 ? scene_.hi.x : scene_.lo.x, k & 2 ? scene_.hi.y : scene_.lo.y, k & 4 ? scene_.hi.z : scene_.lo.z},
-          follow));
-    ice.push_back(hull(pts));
-  }
-  auto over_ice = [&](float x, float y) {
-    for (std::size_t vi = 0; vi < vs.size(); ++vi) {
-      const View& v = vs[vi];
-      const float top = float(s_.height - v.y - v.h);
-      if (x >= v.x && x < v.x + v.w && y >= top && y < top + v.h) return in_convex(ice[vi], x, y);
-    }
-    return false;
-  };
+  auto over_ice = [&](float x, float y) { return shows_sheet(x, y, follow); };
   const float m = 10;
   std::vector<std::array<float, 2>> corners{
       {W - pw - m, m}, {W - pw - m, H - ph - m}, {m, L.time_box[3] + 6}, {m, L.color_legend[1] - ph - 6}};

@@ -71,7 +71,7 @@ struct OverlayLayout {
   float scale = 1;  // text scale
   Rect time_box{}, color_legend{};
   Rect chart{}, plot{}, legend{};  // zero while there is no chart
-  float hidden_ice = 0;            // fraction of the chart's and legend's area over the sheet's projected box
+  float hidden_ice = 0;            // fraction of the chart's and legend's area over the sheet (shows_sheet)
 };
 
 // Where the last frame's time went (Renderer::set_timing): the GPU's time of each pass from
@@ -134,6 +134,10 @@ class Renderer {
   // Pixel (column, row from the top) where a point (relative to the origin) appears, in the
   // first view (single layout: the frame) or in view `v` of the layout.
   std::array<float, 2> project(Vec3f p, Vec3f follow = {0, 0, 0}) const { return project_in(0, p, follow); }
+  // Whether the frame's pixel (x, y), rows from the top, shows the sheet's box (SceneFrame's
+  // lo, hi) in the view it falls in: its ray meets the box in front of the camera. The
+  // chart goes where it hides the least of it.
+  bool shows_sheet(float x, float y, Vec3f follow) const;
   std::array<float, 2> project_in(int v, Vec3f p, Vec3f follow = {0, 0, 0}) const;
   // The layout's views: camera and viewport (pixels, GL's origin at the bottom left).
   struct View {

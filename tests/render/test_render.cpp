@@ -607,6 +607,56 @@ TEST_F(RenderTest, QuadLayoutShowsTheLegInEveryView) {
   EXPECT_LT(r.overlay_layout().hidden_ice, 0.05);
 }
 
+// Where the chart may go is judged by what each view shows of the sheet's box
+// (Renderer::shows_sheet). Checked against the frame itself: a 40 x 40 m layer of
+// overlapping spheres fills the box, and on a grid of pixels of each view of the quad layout (the rear legs'
+// camera above the layer, with the box's far corners behind it) the pixels that show a
+// sphere and those shows_sheet calls ice agree but for the layer's rim: at most 4% of a
+// view's pixels differ.
+TEST_F(RenderTest, ChartPlacementSeesTheSheetThatEachViewShows) {
+  Patch p = make_quad_patch();
+  p.pos.clear();
+  p.key.clear();
+  p.pairs.clear();
+  p.bond.clear();
+  for (int j = 0; j <= 80; ++j)
+    for (int i = 0; i <= 80; ++i) {
+      p.pos.insert(p.pos.end(), {-20.f + 0.5f * i, -20.f + 0.5f * j, -0.1f, 0.4f});  // overlapping: no gaps
+      p.key.push_back(0.f);
+    }
+  p.scene.lo = {-20.4f, -20.4f, -0.5f};
+  p.scene.hi = {20.4f, 20.4f, 0.3f};
+  p.scene.water_level = -0.3f;
+  RenderSettings s = quad_settings(640, 360);
+  s.samples = 1;
+  s.depth_cues = false;
+  s.overlay = false;
+  Renderer r(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
+  r.upload(p.pos.data(), p.key.data(), p.bond.data());
+  r.draw(1.0, 0.f, {0, 0, 0});
+  std::vector<std::uint8_t> rgb;
+  r.read(rgb);
+  ASSERT_EQ(r.views().size(), 4u);
+  for (int q = 0; q < 4; ++q) {
+    int differ = 0, seen = 0, n = 0;
+    for (int y = (q / 2) * 180 + 2; y < (q / 2 + 1) * 180; y += 6)
+      for (int x = (q % 2) * 320 + 2; x < (q % 2 + 1) * 320; x += 6) {
+        const auto c = pixel(rgb, 640, {float(x), float(y)});
+        // a sphere's grey (the sky is bluer, the water darker, the leg yellow)
+        const int lo = std::min({c[0], c[1], c[2]}), hi = std::max({c[0], c[1], c[2]});
+        const bool sphere = hi > 110 && hi - lo < 45;
+        const bool said = r.shows_sheet(float(x), float(y), {0, 0, 0});
+        differ += sphere != said;
+        seen += sphere;
+        ++n;
+      }
+    std::printf("view %d: %d of %d sampled pixels differ (%d show a sphere)\n", q, differ, n, seen);
+    EXPECT_GT(seen, n / 10) << "view " << q << " shows little of the layer";
+    EXPECT_LE(differ, n / 25) << "view " << q << ": " << differ << " of " << n << " pixels differ";
+  }
+  stbi_write_png("/tmp/sheet_views.png", s.width, s.height, 3, rgb.data(), s.width * 3);
+}
+
 // A particle packed with a negative radius (its floe touches two legs or more) is drawn in
 // the jamming highlight (turquoise), its neighbour with the same key in the ramp's colour.
 TEST_F(RenderTest, JammedFloesAreHighlighted) {
