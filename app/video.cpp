@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "sim/io/vtk_writer.h"
+#include "sim/scene/setup.h"
 
 namespace icedem::app {
 
@@ -20,6 +21,12 @@ RenderSetup render_setup(const scene::SceneDesc& d, const HostState& state) {
   };
   rs.frame.lo = rel({sp.origin.x, sp.origin.y, d.water.level - sp.thickness});
   rs.frame.hi = rel({sp.origin.x + sp.length, sp.origin.y + sp.width, d.water.level});
+  for (const physics::Vec3& t : scene::ice_travels(d)) {  // where the sheet's box can drift
+    rs.frame.reach_lo = {std::min(rs.frame.reach_lo.x, float(t.x)), std::min(rs.frame.reach_lo.y, float(t.y)),
+                         std::min(rs.frame.reach_lo.z, float(t.z))};
+    rs.frame.reach_hi = {std::max(rs.frame.reach_hi.x, float(t.x)), std::max(rs.frame.reach_hi.y, float(t.y)),
+                         std::max(rs.frame.reach_hi.z, float(t.z))};
+  }
   rs.frame.focus = d.structure.legs.empty() ? rel({sp.origin.x + sp.length, 0, d.water.level})
                                             : rel({d.structure.legs[0].x, d.structure.legs[0].y, d.water.level});
   // The rear legs: all but the front one (the most upstream along the drift); one leg: itself.

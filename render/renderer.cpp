@@ -592,7 +592,8 @@ bool Renderer::shows_sheet(float x, float y, Vec3f follow) const {
     float d[3];
     for (int r = 0; r < 3; ++r) d[r] = inv[r] * dv[0] + inv[4 + r] * dv[1] + inv[8 + r] * dv[2];
     // Slabs of the box: the ray meets it where the three intervals overlap, in front of the eye.
-    const float lo[3] = {scene_.lo.x, scene_.lo.y, scene_.lo.z}, hi[3] = {scene_.hi.x, scene_.hi.y, scene_.hi.z};
+    const Vec3f &a0 = scene_.lo, &b0 = scene_.hi, &ra = scene_.reach_lo, &rb = scene_.reach_hi;
+    const float lo[3] = {a0.x + ra.x, a0.y + ra.y, a0.z + ra.z}, hi[3] = {b0.x + rb.x, b0.y + rb.y, b0.z + rb.z};
     float t0 = 0.f, t1 = std::numeric_limits<float>::max();
     for (int k = 0; k < 3; ++k) {
       if (d[k] == 0.f) {

@@ -44,7 +44,11 @@ CameraPreset parse_camera(const std::string& s);
 Layout parse_layout(const std::string& s);
 
 struct SceneFrame {
-  Vec3f lo, hi;                   // bounds of the ice sheet (initial), relative to the origin
+  Vec3f lo, hi;  // bounds of the ice sheet (initial), relative to the origin
+  // How far the ice can drift over the run, per axis (the least and the most of each drift's
+  // component, and zero): the sheet's box reaches [lo + reach_lo, hi + reach_hi] during it.
+  // The chart is placed off all of that; cameras frame the initial box.
+  Vec3f reach_lo{0.f, 0.f, 0.f}, reach_hi{0.f, 0.f, 0.f};
   Vec3f focus;                    // the first leg's axis at the waterline (close-up camera)
   Vec3f rear_focus;               // the rear legs' centre at the waterline (all legs but the front one)
   float rear_span = 10.f;         // their spread (m), for the rear legs' close-up
@@ -134,9 +138,9 @@ class Renderer {
   // Pixel (column, row from the top) where a point (relative to the origin) appears, in the
   // first view (single layout: the frame) or in view `v` of the layout.
   std::array<float, 2> project(Vec3f p, Vec3f follow = {0, 0, 0}) const { return project_in(0, p, follow); }
-  // Whether the frame's pixel (x, y), rows from the top, shows the sheet's box (SceneFrame's
-  // lo, hi) in the view it falls in: its ray meets the box in front of the camera. The
-  // chart goes where it hides the least of it.
+  // Whether the frame's pixel (x, y), rows from the top, shows where the ice can be over the
+  // run (SceneFrame's box with its reach) in the view it falls in: its ray meets that box in
+  // front of the camera. The chart goes where it hides the least of it.
   bool shows_sheet(float x, float y, Vec3f follow) const;
   std::array<float, 2> project_in(int v, Vec3f p, Vec3f follow = {0, 0, 0}) const;
   // The layout's views: camera and viewport (pixels, GL's origin at the bottom left).

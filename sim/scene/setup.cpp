@@ -18,6 +18,19 @@ physics::Vec3 drive_vector(double speed, double direction_deg) {
   return {speed * std::cos(a), speed * std::sin(a), 0.0};
 }
 
+std::vector<physics::Vec3> ice_travels(const SceneDesc& d) {
+  std::vector<physics::Vec3> speeds{drive_vector(d.drive.speed, d.drive.direction_deg),
+                                    d.water.enabled ? d.water.current : physics::Vec3{}, d.sheet.initial_velocity};
+  for (const TimelineEvent& e : d.timeline) {
+    if (e.set_drive) speeds.push_back(drive_vector(e.drive_speed, e.drive_direction_deg));
+    if (e.set_current && d.water.enabled) speeds.push_back(e.current);
+  }
+  std::vector<physics::Vec3> travel;
+  for (const physics::Vec3& u : speeds)
+    if (physics::norm(u) > 0) travel.push_back(d.time.duration * u);
+  return travel;
+}
+
 Simulation build_simulation_checked(const SceneDesc& d);
 
 // Errors found while building (impossible combinations) name the scene file.
@@ -147,18 +160,8 @@ Simulation build_simulation_checked(const SceneDesc& d) {
   }
   auto& st = sim.params.step;
   st.drive_velocity = drive_vector(d.drive.speed, d.drive.direction_deg);
-  // The grid covers where the ice can go during the run: pushed by the drive, or drifting with
-  // the current or its initial velocity, for the scene's duration.
-  // A timeline's drive and current count at their speeds for the whole run (a bound).
-  std::vector<physics::Vec3> speeds{st.drive_velocity, d.water.enabled ? d.water.current : physics::Vec3{},
-                                    d.sheet.initial_velocity};
-  for (const TimelineEvent& e : d.timeline) {
-    if (e.set_drive) speeds.push_back(drive_vector(e.drive_speed, e.drive_direction_deg));
-    if (e.set_current && d.water.enabled) speeds.push_back(e.current);
-  }
-  std::vector<physics::Vec3> travel;
-  for (const physics::Vec3& u : speeds)
-    if (physics::norm(u) > 0) travel.push_back(d.time.duration * u);
+  // The grid covers where the ice can go during the run.
+  const std::vector<physics::Vec3> travel = ice_travels(d);
   sim.grid_travel_covered = fit_grid(sim.params.grid, sim.state, sim.params.grid.cell, d.numerics.grid_margin,
                                      d.numerics.grid_margin_z, travel);
   sim.grid_travel_m = 0;

@@ -24,4 +24,9 @@ Simulation build_simulation(const SceneDesc& d);
 // Drive velocity for a speed and a direction from +x (degrees).
 physics::Vec3 drive_vector(double speed, double direction_deg);
 
+// Where the ice can drift over the run: the scene's duration times each speed that moves it
+// (the drive, the current, the sheet's initial velocity, and the timeline's drives and
+// currents, each as if it held for the whole run: a bound). Zero speeds are left out.
+std::vector<physics::Vec3> ice_travels(const SceneDesc& d);
+
 }  // namespace icedem::scene

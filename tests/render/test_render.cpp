@@ -657,6 +657,28 @@ TEST_F(RenderTest, ChartPlacementSeesTheSheetThatEachViewShows) {
   stbi_write_png("/tmp/sheet_views.png", s.width, s.height, 3, rgb.data(), s.width * 3);
 }
 
+// The chart keeps off where the ice will be, not only where it starts: with the sheet's box
+// drifting 10 m along +x over the run (SceneFrame::reach_hi, from the scene's drive and
+// duration), a top-view pixel 2.25 m downstream of the patch shows ice, and one 1.25 m
+// upstream does not; without the drift neither does.
+TEST_F(RenderTest, ChartPlacementCountsTheIcesDrift) {
+  Patch p = make_quad_patch();
+  const RenderSettings s = quad_settings(640, 360);
+  const Vec3f downstream{3.f, 0.6f, -0.1f}, upstream{-2.f, 0.6f, -0.1f};
+  {
+    Renderer r(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
+    const auto d = r.project(downstream), u = r.project(upstream);
+    ASSERT_TRUE(d[0] > 0 && d[0] < 320 && u[0] > 0 && u[0] < 320) << "not in the top view";
+    EXPECT_FALSE(r.shows_sheet(d[0], d[1], {0, 0, 0}));
+    EXPECT_FALSE(r.shows_sheet(u[0], u[1], {0, 0, 0}));
+  }
+  p.scene.reach_hi = {10.f, 0.f, 0.f};
+  Renderer r(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
+  const auto d = r.project(downstream), u = r.project(upstream);
+  EXPECT_TRUE(r.shows_sheet(d[0], d[1], {0, 0, 0})) << "the drifted sheet is not seen downstream";
+  EXPECT_FALSE(r.shows_sheet(u[0], u[1], {0, 0, 0}));
+}
+
 // A particle packed with a negative radius (its floe touches two legs or more) is drawn in
 // the jamming highlight (turquoise), its neighbour with the same key in the ramp's colour.
 TEST_F(RenderTest, JammedFloesAreHighlighted) {
