@@ -576,21 +576,32 @@ double tick_step(double span, int n) {
 
 }  // namespace
 
-bool Renderer::shows_sheet(float x, float y, Vec3f follow) const {
-  const std::vector<View> vs = views();
-  for (const View& v : vs) {
-    const float top = float(s_.height - v.y - v.h);
-    if (!(x >= v.x && x < v.x + v.w && y >= top && y < top + v.h)) continue;
-    float view[16], proj[16], inv[16];
+std::vector<Renderer::ViewRays> Renderer::view_rays(Vec3f follow) const {
+  std::vector<ViewRays> out;
+  for (const View& v : views()) {
+    ViewRays r;
+    r.v = v;
+    r.top = float(s_.height - v.y - v.h);
+    float view[16], proj[16];
     camera(v, view, proj, follow);
-    inverse_rigid(view, inv);
+    inverse_rigid(view, r.inv);
+    r.px = proj[0], r.py = proj[5];
+    out.push_back(r);
+  }
+  return out;
+}
+
+bool Renderer::sees_ice(const std::vector<ViewRays>& views, float x, float y) const {
+  for (const ViewRays& r : views) {
+    const View& v = r.v;
+    if (!(x >= v.x && x < v.x + v.w && y >= r.top && y < r.top + v.h)) continue;
     // The pixel's ray in view space (the symmetric perspective: x_ndc = proj[0] x / -z), then
     // in the scene's: from the eye along d, at a distance t of view depth.
-    const float nx = 2.f * (x - float(v.x)) / float(v.w) - 1.f, ny = 1.f - 2.f * (y - top) / float(v.h);
-    const float dv[3] = {nx / proj[0], ny / proj[5], -1.f};
-    const float eye[3] = {inv[12], inv[13], inv[14]};
+    const float nx = 2.f * (x - float(v.x)) / float(v.w) - 1.f, ny = 1.f - 2.f * (y - r.top) / float(v.h);
+    const float dv[3] = {nx / r.px, ny / r.py, -1.f};
+    const float eye[3] = {r.inv[12], r.inv[13], r.inv[14]};
     float d[3];
-    for (int r = 0; r < 3; ++r) d[r] = inv[r] * dv[0] + inv[4 + r] * dv[1] + inv[8 + r] * dv[2];
+    for (int k = 0; k < 3; ++k) d[k] = r.inv[k] * dv[0] + r.inv[4 + k] * dv[1] + r.inv[8 + k] * dv[2];
     // Slabs of the box: the ray meets it where the three intervals overlap, in front of the eye.
     const Vec3f &a0 = scene_.lo, &b0 = scene_.hi, &ra = scene_.reach_lo, &rb = scene_.reach_hi;
     const float lo[3] = {a0.x + ra.x, a0.y + ra.y, a0.z + ra.z}, hi[3] = {b0.x + rb.x, b0.y + rb.y, b0.z + rb.z};
@@ -600,15 +611,17 @@ bool Renderer::shows_sheet(float x, float y, Vec3f follow) const {
         if (eye[k] < lo[k] || eye[k] > hi[k]) return false;
         continue;
       }
-      float a = (lo[k] - eye[k]) / d[k], b = (hi[k] - eye[k]) / d[k];
-      if (a > b) std::swap(a, b);
-      t0 = std::max(t0, a);
-      t1 = std::min(t1, b);
+      float ta = (lo[k] - eye[k]) / d[k], tb = (hi[k] - eye[k]) / d[k];
+      if (ta > tb) std::swap(ta, tb);
+      t0 = std::max(t0, ta);
+      t1 = std::min(t1, tb);
     }
     return t0 <= t1;
   }
   return false;
 }
+
+bool Renderer::shows_sheet(float x, float y, Vec3f follow) const { return sees_ice(view_rays(follow), x, y); }
 
 OverlayLayout Renderer::layout_overlay(Vec3f follow) const {
   OverlayLayout L;
@@ -623,7 +636,8 @@ OverlayLayout Renderer::layout_overlay(Vec3f follow) const {
   const float pw = cw + 6 + lw, ph = std::max(ch, lh);
   // The corners it may take, each clear of the time and the colour legend; the one that
   // hides the least of the ice (the sheet's box, projected) wins, top right on a tie.
-  auto over_ice = [&](float x, float y) { return shows_sheet(x, y, follow); };
+  const std::vector<ViewRays> rays = view_rays(follow);  // once a frame, for the 288 points of each corner
+  auto over_ice = [&](float x, float y) { return sees_ice(rays, x, y); };
   const float m = 10;
   std::vector<std::array<float, 2>> corners{
       {W - pw - m, m}, {W - pw - m, H - ph - m}, {m, L.time_box[3] + 6}, {m, L.color_legend[1] - ph - 6}};

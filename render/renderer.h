@@ -163,6 +163,14 @@ class Renderer {
   double time_ = 0;
   void draw_overlay(double time, Vec3f follow);
   OverlayLayout layout_overlay(Vec3f follow) const;
+  // A view's camera as shows_sheet needs it: its viewport's top row, the inverse of its view
+  // matrix, and the perspective's x and y scales.
+  struct ViewRays {
+    View v;
+    float top = 0, inv[16] = {}, px = 1, py = 1;
+  };
+  std::vector<ViewRays> view_rays(Vec3f follow) const;
+  bool sees_ice(const std::vector<ViewRays>& views, float x, float y) const;
   OverlayLayout layout_;
   RenderSettings s_;
   SceneFrame scene_;
