@@ -4,10 +4,10 @@
 #include <stb/stb_easy_font.h>
 
 #include <algorithm>
-#include <limits>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -635,7 +635,7 @@ OverlayLayout Renderer::layout_overlay(Vec3f follow) const {
   const float lw = 86 * sc, lh = std::max(ch, (8 + 11 * float(std::min<std::size_t>(scene_.legs.size(), 8))) * sc);
   const float pw = cw + 6 + lw, ph = std::max(ch, lh);
   // The corners it may take, each clear of the time and the colour legend; the one that
-  // hides the least of the ice (the sheet's box, projected) wins, top right on a tie.
+  // hides the least of the ice (sees_ice: the sheet's box over the run's drift) wins, top right on a tie.
   const std::vector<ViewRays> rays = view_rays(follow);  // once a frame, for the 288 points of each corner
   auto over_ice = [&](float x, float y) { return sees_ice(rays, x, y); };
   const float m = 10;

@@ -654,7 +654,6 @@ TEST_F(RenderTest, ChartPlacementSeesTheSheetThatEachViewShows) {
     EXPECT_GT(seen, n / 10) << "view " << q << " shows little of the layer";
     EXPECT_LE(differ, n / 25) << "view " << q << ": " << differ << " of " << n << " pixels differ";
   }
-  stbi_write_png("/tmp/sheet_views.png", s.width, s.height, 3, rgb.data(), s.width * 3);
 }
 
 // The chart keeps off where the ice will be, not only where it starts: with the sheet's box
