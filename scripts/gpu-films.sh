@@ -22,6 +22,7 @@ quad="render.enabled=true render.layout=quad render.width=960 render.height=540 
 # name | scene | duration s | --set KEY=VALUE, space-separated
 stages=(
   "ridge-truss-30s-quad|ridge-truss|30|$quad"
+  "ridge-truss-60s-quad|ridge-truss|60|$quad"  # the keel's whole passage, the scene's 60 s: two calls, the second resuming on the warm machine
   "jackup-truss-75s-quad|jackup-truss|75|$quad"
   "jackup-truss-44s-quad|jackup-truss|44|$quad"  # to just past the jam of 41-43 s, where a call cannot hold 75 s
   "jackup-cylinders-75s-quad|jackup-cylinders|75|$quad"
