@@ -244,15 +244,7 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
     ortho(light_proj_, a[0], b[0], a[1], b[1], -b[2] - 1.f, -a[2] + 1.f);
   }
 
-  // Particles: one buffer of float4, one of float keys, read by the sphere shaders as storage
-  // buffers (vertex pulling: shaders/sphere.vert). Spheres are indexed quads, vertex i*4 + k
-  // corner k of particle i, drawn in chunks of kQuadChunk particles that share one index
-  // buffer, each chunk's vertices offset by its base vertex.
-  GLint vertex_blocks = 0;
-  glGetIntegerv(GL_MAX_VERTEX_SHADER_STORAGE_BLOCKS, &vertex_blocks);
-  if (vertex_blocks < 2)
-    throw std::runtime_error("OpenGL: this context reads " + std::to_string(vertex_blocks) +
-                             " storage buffers in a vertex shader; the sphere impostors need 2");
+  // Particles: one buffer of float4, one of float keys; spheres are instanced quads.
   vbo_pos_ = GlObject::make(GlKind::kBuffer);
   glBindBuffer(GL_ARRAY_BUFFER, vbo_pos_);
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n_ * 16), nullptr, GL_DYNAMIC_DRAW);
@@ -261,23 +253,14 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(n_ * 4), nullptr, GL_DYNAMIC_DRAW);
   vao_sphere_ = GlObject::make(GlKind::kVertexArray);
   glBindVertexArray(vao_sphere_);
-  {
-    const std::size_t chunk = std::min<std::size_t>(std::max<std::size_t>(n_, 1), kQuadChunk);
-    std::vector<std::uint32_t> quads(chunk * 6);
-    for (std::size_t i = 0; i < chunk; ++i) {  // the strip 0 1 2 3 as triangles (0 1 2) (2 1 3)
-      const auto v = static_cast<std::uint32_t>(4 * i);
-      const std::uint32_t tri[6] = {v, v + 1, v + 2, v + 2, v + 1, v + 3};
-      std::copy(tri, tri + 6, quads.begin() + static_cast<std::ptrdiff_t>(6 * i));
-    }
-    ebo_quads_ = GlObject::make(GlKind::kBuffer);
-    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo_quads_);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(quads.size() * 4), quads.data(), GL_STATIC_DRAW);
-    for (std::size_t first = 0; first < n_; first += chunk) {
-      quad_counts_.push_back(static_cast<GLsizei>(6 * std::min(chunk, n_ - first)));
-      quad_base_vertices_.push_back(static_cast<GLint>(4 * first));
-    }
-    quad_offsets_.assign(quad_counts_.size(), nullptr);
-  }
+  glBindBuffer(GL_ARRAY_BUFFER, vbo_pos_);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, 16, nullptr);
+  glVertexAttribDivisor(0, 1);
+  glBindBuffer(GL_ARRAY_BUFFER, vbo_key_);
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 1, GL_FLOAT, GL_FALSE, 4, nullptr);
+  glVertexAttribDivisor(1, 1);
 
   // Bonds: the same position buffer, per vertex, indexed by the bond pairs.
   vao_bond_ = GlObject::make(GlKind::kVertexArray);
@@ -459,10 +442,11 @@ void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
   common(prog_sphere_);
   glUniform1i(glGetUniformLocation(prog_sphere_, "color_mode"), static_cast<int>(s_.color));
   glUniform2f(glGetUniformLocation(prog_sphere_, "key_range"), s_.key_range[0], s_.key_range[1]);
+  glBindVertexArray(vao_sphere_);
   // Impostors: the quad's coverage is not the sphere's; the fragment shader sets each sample's
   // coverage from its own ray (shaders/sphere.frag), and shades once a pixel.
   span_mark(kSpheres, true);
-  draw_sphere_quads();
+  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(n_));
   span_mark(kSpheres, false);
   // Bonds, drawn over the spheres' upper halves (depth test against the spheres).
   if (nbonds_) {
@@ -495,15 +479,6 @@ void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
   glDrawArrays(GL_TRIANGLES, 0, 6);
   glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
   glDepthMask(GL_TRUE);
-}
-
-void Renderer::draw_sphere_quads() {
-  if (quad_counts_.empty()) return;
-  glBindVertexArray(vao_sphere_);
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kPositionBinding, vbo_pos_);
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, kKeyBinding, vbo_key_);
-  glMultiDrawElementsBaseVertex(GL_TRIANGLES, quad_counts_.data(), GL_UNSIGNED_INT, quad_offsets_.data(),
-                                static_cast<GLsizei>(quad_counts_.size()), quad_base_vertices_.data());
 }
 
 void Renderer::set_timing(bool on) {
@@ -557,7 +532,8 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
     glBindVertexArray(vao_mesh_);
     glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(ntri_ * 3), GL_UNSIGNED_INT, nullptr);
     glUseProgram(prog_shadow_sphere_);
-    draw_sphere_quads();
+    glBindVertexArray(vao_sphere_);
+    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(n_));
     glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
     glViewport(0, 0, s_.width, s_.height);
   }

@@ -185,16 +185,9 @@ class Renderer {
   GlObject shadow_tex_, shadow_fbo_;
   int shadow_size_ = 2048;
   float light_view_[16] = {}, light_proj_[16] = {};
-  GlObject vbo_pos_, vbo_key_, ebo_quads_, ebo_bond_, tbo_buf_, tbo_tex_;
+  GlObject vbo_pos_, vbo_key_, ebo_bond_, tbo_buf_, tbo_tex_;
   GlObject vbo_mesh_, ebo_mesh_, vbo_quad_, vbo_overlay_, pbo_;
   GlObject vao_sphere_, vao_bond_, vao_mesh_, vao_quad_, vao_overlay_;
-  // The sphere impostors' quads (draw_sphere_quads): the storage-buffer bindings of the
-  // shaders' particle arrays, and one draw of a shared index buffer per chunk of particles.
-  static constexpr unsigned kPositionBinding = 0, kKeyBinding = 1;
-  static constexpr std::size_t kQuadChunk = std::size_t{1} << 16;
-  std::vector<int> quad_counts_, quad_base_vertices_;
-  std::vector<const void*> quad_offsets_;
-  void draw_sphere_quads();
   std::string status_;
   bool status_alert_ = false;
   std::vector<double> chart_t_;

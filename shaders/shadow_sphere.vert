@@ -1,7 +1,6 @@
 #version 450 core
-// The sun's shadow map: each sphere as a disc facing the sun (orthographic projection), its
-// quad's corners pulled from the particle buffer as in sphere.vert.
-layout(std430, binding = 0) readonly buffer Positions { vec4 particle_pos_radius[]; };  // renderer.cpp: kPositionBinding
+// The sun's shadow map: each sphere as a disc facing the sun (orthographic projection).
+layout(location = 0) in vec4 pos_radius;
 uniform mat4 light_view;
 uniform mat4 light_proj;
 out vec2 v_offset;
@@ -9,10 +8,9 @@ out float v_radius;
 out float v_center_z;
 void main() {
   const vec2 corner[4] = vec2[](vec2(-1, -1), vec2(1, -1), vec2(-1, 1), vec2(1, 1));
-  const vec4 pos_radius = particle_pos_radius[gl_VertexID >> 2];
   vec4 c = light_view * vec4(pos_radius.xyz, 1.0);
   v_radius = abs(pos_radius.w);
-  v_offset = corner[gl_VertexID & 3] * v_radius;
+  v_offset = corner[gl_VertexID] * v_radius;
   v_center_z = c.z;
   gl_Position = light_proj * vec4(c.xy + v_offset, c.z + v_radius, 1.0);
 }

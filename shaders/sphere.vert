@@ -1,10 +1,8 @@
 #version 450 core
-// Sphere impostor: one camera-facing quad per particle, large enough to hold the sphere's
-// silhouette; the fragment shader ray-casts the sphere. The quads are indexed triangles whose
-// vertex i*4 + k is corner k of particle i, read from the particle buffers (vertex pulling:
-// instances of four vertices would fill a fraction of each vertex batch).
-layout(std430, binding = 0) readonly buffer Positions { vec4 particle_pos_radius[]; };  // renderer.cpp: kPositionBinding
-layout(std430, binding = 1) readonly buffer Keys { float particle_key[]; };  // kKeyBinding
+// Sphere impostor: one camera-facing quad per particle (instanced), large enough to hold the
+// sphere's silhouette; the fragment shader ray-casts the sphere.
+layout(location = 0) in vec4 pos_radius;  // per instance: centre (relative to the scene origin), radius
+layout(location = 1) in float color_key;  // per instance
 uniform mat4 view;
 uniform mat4 proj;
 out vec3 v_center;   // view space
@@ -26,9 +24,6 @@ bool tangents(float u, float w, float r, out vec2 s) {
 }
 void main() {
   const vec2 corner[4] = vec2[](vec2(-1, -1), vec2(1, -1), vec2(-1, 1), vec2(1, 1));
-  const int corner_id = gl_VertexID & 3;
-  const vec4 pos_radius = particle_pos_radius[gl_VertexID >> 2];  // centre (relative to the scene origin), radius
-  const float color_key = particle_key[gl_VertexID >> 2];
   vec4 c = view * vec4(pos_radius.xyz, 1.0);
   float r = abs(pos_radius.w);
   v_jammed = pos_radius.w < 0.0 ? 1 : 0;
@@ -40,13 +35,13 @@ void main() {
   vec2 sx, sy;
   vec3 p;
   if (zq < 0.0 && tangents(c.x, c.z, r, sx) && tangents(c.y, c.z, r, sy)) {
-    vec2 k = 0.5 * (corner[corner_id] + 1.0);  // 0 or 1 in each axis
+    vec2 k = 0.5 * (corner[gl_VertexID] + 1.0);  // 0 or 1 in each axis
     p = vec3(mix(sx.x, sx.y, k.x) * -zq, mix(sy.x, sy.y, k.y) * -zq, zq);
   } else {
     // The eye at or inside the sphere's reach: a quad pushed to the sphere's front and enlarged
     // so perspective never clips the disc.
     vec3 toward = normalize(-c.xyz);
-    p = c.xyz + toward * r + vec3(corner[corner_id] * r * 1.5, 0.0);
+    p = c.xyz + toward * r + vec3(corner[gl_VertexID] * r * 1.5, 0.0);
   }
   v_center = c.xyz;
   v_radius = r;
