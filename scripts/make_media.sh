@@ -16,9 +16,10 @@
 #   out/jackup-truss-75s  (the truss rig's 75 s run with its 540p film, docs/validation.md, on a GPU)
 #   out/jackup-truss-44s-quad (scripts/gpu-films.sh's stage jackup-truss-44s-quad, on a GPU)
 #   out/jackup-cylinders-34s-quad (scripts/gpu-films.sh's stage jackup-cylinders-34s-quad, on a GPU)
+#   out/ridge-truss-60s-quad (scripts/gpu-films.sh's stage ridge-truss-60s-quad, on a GPU: the keel's passage)
 # Usage: scripts/make_media.sh [quickstart_run] [jackup_run] [cone_side_run] [pack_cylinders_run]
 #                              [ridge_truss_run] [jz20_2_side_run] [jackup_truss_75s_run]
-#                              [jackup_truss_quad_run] [jackup_cylinders_quad_run]
+#                              [jackup_truss_quad_run] [jackup_cylinders_quad_run] [ridge_truss_passage_run]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 qs=${1:-out/quickstart}
@@ -30,6 +31,7 @@ jz=${6:-out/jz20-2-side}
 t75=${7:-out/jackup-truss-75s}
 tq=${8:-out/jackup-truss-44s-quad}
 cq=${9:-out/jackup-cylinders-34s-quad}
+rp=${10:-out/ridge-truss-60s-quad}
 mkdir -p media
 ffmpeg -loglevel error -y -ss 5 -i "$qs/video.mp4" -frames:v 1 -vf scale=960:-2 -q:v 3 media/quickstart-5s.jpg
 build/app/icedem render "$qs" --camera top --color floe --width 960 --height 540 --format mp4 --force >/dev/null  # this script's own render, remade
@@ -89,4 +91,14 @@ for rig in "jackup-truss|$tq" "jackup-cylinders|$cq"; do
   ffmpeg -loglevel error -y -ss "$start" -i "$run/video.mp4" -t 6 -c:v libx264 -crf 33 -preset slow -an \
     -movflags +faststart "media/$name-rear-peak-quad.mp4"
 done
+# The ridge's keel passing the rig: a still at the rear legs' peak and the 8 s before it (the
+# keel's crest and back half on the front leg, the rubble reaching the rear legs).
+if [ -f "$rp/video.mp4" ]; then
+  read -r peak _ <<<"$(rear_peak "$rp")"
+  start=$(python3 -c "import sys; print(f'{max(0.0, float(sys.argv[1]) - 7):.1f}')" "$peak")
+  echo "ridge-truss: the rear legs' peak at $peak s"
+  ffmpeg -loglevel error -y -ss "$peak" -i "$rp/video.mp4" -frames:v 1 -q:v 6 media/ridge-truss-passage-rear-peak-quad.jpg
+  ffmpeg -loglevel error -y -ss "$start" -i "$rp/video.mp4" -t 8 -c:v libx264 -crf 33 -preset slow -an \
+    -movflags +faststart media/ridge-truss-passage-quad.mp4
+fi
 du -ch media/* | tail -1
