@@ -262,16 +262,21 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
   glVertexAttribPointer(1, 1, GL_FLOAT, GL_FALSE, 4, nullptr);
   glVertexAttribDivisor(1, 1);
 
-  // Bonds: the same position buffer, per vertex, indexed by the bond pairs.
+  // Bonds: lines 2b, 2b + 1 drawn without attributes; the vertex shader reads bond b's index
+  // pair and its particles' positions from buffer textures (shaders/bond.vert), so it can
+  // cull the bonds that the spheres hide.
   vao_bond_ = GlObject::make(GlKind::kVertexArray);
-  glBindVertexArray(vao_bond_);
-  glBindBuffer(GL_ARRAY_BUFFER, vbo_pos_);
-  glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, 16, nullptr);
-  ebo_bond_ = GlObject::make(GlKind::kBuffer);
-  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo_bond_);
-  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(bond_pairs.size() * 4), bond_pairs.data(),
-               GL_STATIC_DRAW);
+  bond_pairs_buf_ = GlObject::make(GlKind::kBuffer);
+  glBindBuffer(GL_TEXTURE_BUFFER, bond_pairs_buf_);
+  const std::vector<std::uint32_t> no_pair(2, 0);  // a texture buffer of no texels is not allowed
+  const std::vector<std::uint32_t>& pairs = bond_pairs.empty() ? no_pair : bond_pairs;
+  glBufferData(GL_TEXTURE_BUFFER, static_cast<GLsizeiptr>(pairs.size() * 4), pairs.data(), GL_STATIC_DRAW);
+  bond_pairs_tex_ = GlObject::make(GlKind::kTexture);
+  glBindTexture(GL_TEXTURE_BUFFER, bond_pairs_tex_);
+  glTexBuffer(GL_TEXTURE_BUFFER, GL_RG32UI, bond_pairs_buf_);
+  pos_tex_ = GlObject::make(GlKind::kTexture);
+  glBindTexture(GL_TEXTURE_BUFFER, pos_tex_);
+  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, vbo_pos_);
   tbo_buf_ = GlObject::make(GlKind::kBuffer);
   glBindBuffer(GL_TEXTURE_BUFFER, tbo_buf_);
   const std::vector<float> zeros(std::max<std::size_t>(nbonds_, 1), 0.f);  // intact, undamaged
@@ -453,14 +458,21 @@ void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
     common(prog_bond_);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_BUFFER, tbo_tex_);
+    glActiveTexture(GL_TEXTURE2);
+    glBindTexture(GL_TEXTURE_BUFFER, bond_pairs_tex_);
+    glActiveTexture(GL_TEXTURE3);
+    glBindTexture(GL_TEXTURE_BUFFER, pos_tex_);
+    glActiveTexture(GL_TEXTURE0);
     glUniform1i(glGetUniformLocation(prog_bond_, "bond_state"), 0);
+    glUniform1i(glGetUniformLocation(prog_bond_, "bond_pairs"), 2);
+    glUniform1i(glGetUniformLocation(prog_bond_, "positions"), 3);
     glUniform1f(glGetUniformLocation(prog_bond_, "frame"), frame);
     glUniform1f(glGetUniformLocation(prog_bond_, "fade_frames"), s_.fade_frames);
     glBindVertexArray(vao_bond_);
     glLineWidth(1.5f);
     glDepthFunc(GL_LEQUAL);
     span_mark(kBonds, true);
-    glDrawElements(GL_LINES, static_cast<GLsizei>(nbonds_ * 2), GL_UNSIGNED_INT, nullptr);
+    glDrawArrays(GL_LINES, 0, static_cast<GLsizei>(nbonds_ * 2));
     span_mark(kBonds, false);
     glDepthFunc(GL_LESS);
   }

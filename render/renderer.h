@@ -185,7 +185,7 @@ class Renderer {
   GlObject shadow_tex_, shadow_fbo_;
   int shadow_size_ = 2048;
   float light_view_[16] = {}, light_proj_[16] = {};
-  GlObject vbo_pos_, vbo_key_, ebo_bond_, tbo_buf_, tbo_tex_;
+  GlObject vbo_pos_, vbo_key_, bond_pairs_buf_, tbo_buf_, tbo_tex_, bond_pairs_tex_, pos_tex_;
   GlObject vbo_mesh_, ebo_mesh_, vbo_quad_, vbo_overlay_, pbo_;
   GlObject vao_sphere_, vao_bond_, vao_mesh_, vao_quad_, vao_overlay_;
   std::string status_;

@@ -4,6 +4,9 @@ in vec2 v_offset;
 in float v_radius;
 in float v_center_z;
 uniform mat4 light_proj;
+// The disc lies in the sphere's sunward plane, so the cap's depth is never nearer than the
+// disc's: declared, this keeps early depth testing on while the shader writes the depth.
+layout(depth_greater) out float gl_FragDepth;
 void main() {
   float d2 = dot(v_offset, v_offset);
   if (d2 > v_radius * v_radius) discard;

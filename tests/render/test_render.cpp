@@ -172,6 +172,35 @@ TEST_F(RenderTest, IntactAndJustBrokenBondColours) {
   EXPECT_FALSE(gone[0] > 200 && gone[2] > 200 && gone[1] < 60);
 }
 
+// A bond between touching particles lies inside the two spheres (every point of it within a
+// radius of one centre), so it is not drawn (shaders/bond.vert): the patch with bonds between
+// all its touching neighbours, intact, softening and just broken, renders the frame of the
+// patch without them, pixel for pixel, from every preset; its bonds across gaps still show
+// (IntactAndJustBrokenBondColours).
+TEST_F(RenderTest, BondsHiddenInsideTheirSpheresAreNotDrawn) {
+  const Patch bare = make_patch();
+  Patch bonded = bare;
+  int added = 0;
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 6; ++i) {
+      const auto a = static_cast<std::uint32_t>(j * 6 + i);
+      const float state = added % 3 == 0   ? 0.4f
+                          : added % 3 == 1 ? 1.5f
+                                           : 2.0f + 3.0f;  // intact, softening, just broken
+      if (i + 1 < 6) bonded.pairs.insert(bonded.pairs.end(), {a, a + 1}), bonded.bond.push_back(state), ++added;
+      if (j + 1 < 4) bonded.pairs.insert(bonded.pairs.end(), {a, a + 6}), bonded.bond.push_back(state), ++added;
+    }
+  ASSERT_EQ(added, 38);  // 4 rows of 5 and 6 columns of 3
+  for (CameraPreset cam : {CameraPreset::kTop, CameraPreset::kOblique, CameraPreset::kSide}) {
+    const auto with = render(bonded, cam, 4.f), without = render(bare, cam, 4.f);
+    ASSERT_EQ(with.size(), without.size());
+    std::size_t differ = 0;
+    for (std::size_t k = 0; k < with.size(); k += 3)
+      differ += with[k] != without[k] || with[k + 1] != without[k + 1] || with[k + 2] != without[k + 2];
+    EXPECT_EQ(differ, 0u) << "camera preset " << static_cast<int>(cam);
+  }
+}
+
 TEST_F(RenderTest, CameraPresetsFrameTheLegs) {
   const Patch p = make_patch();
   for (CameraPreset cam : {CameraPreset::kTop, CameraPreset::kOblique, CameraPreset::kSide, CameraPreset::kLeg}) {
