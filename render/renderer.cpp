@@ -265,6 +265,13 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
   // Bonds: lines 2b, 2b + 1 drawn without attributes; the vertex shader reads bond b's index
   // pair and its particles' positions from buffer textures (shaders/bond.vert), so it can
   // cull the bonds that the spheres hide.
+  {
+    GLint texels = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &texels);
+    if (static_cast<std::size_t>(texels) < std::max(n_, nbonds_))
+      throw std::runtime_error("OpenGL: this context's buffer textures hold " + std::to_string(texels) +
+                               " texels; the bonds' lines read " + std::to_string(std::max(n_, nbonds_)));
+  }
   vao_bond_ = GlObject::make(GlKind::kVertexArray);
   bond_pairs_buf_ = GlObject::make(GlKind::kBuffer);
   glBindBuffer(GL_TEXTURE_BUFFER, bond_pairs_buf_);
