@@ -23,7 +23,7 @@ void main() {
   const bool hidden = distance(p.xyz, q.xyz) <= 1.01 * (abs(p.w) + abs(q.w));
   const bool faded = v >= 2.0 && frame - (v - 2.0) > fade_frames;
   if (hidden || faded) {
-    gl_Position = vec4(0.0, 0.0, 2.0, 1.0);  // beyond the far plane: the line is clipped away
+    gl_Position = vec4(2.0, 2.0, 2.0, 1.0);  // outside the clip volume in x, y and z: the line is clipped away
     return;
   }
   gl_Position = proj * view * vec4(((gl_VertexID & 1) == 0 ? p : q).xyz, 1.0);
