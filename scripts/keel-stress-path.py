@@ -1,0 +1,74 @@
+#!/usr/bin/env python3
+"""The keel round trip read through the shear box's stress path (docs/calibration.md).
+
+A direct shear box forces failure on its horizontal plane, which is not the plane of the
+greatest stress obliquity. For a rubble that fails in plane strain with friction angle phi and
+dilation angle psi, Davis (1968) gives what the box measures on that plane:
+
+    tan(phi_ds) = sin(phi) cos(psi) / (1 - sin(phi) sin(psi))
+
+So the box's phi_ds and its measured dilation (psi = atan(dilation / travel) at the peak,
+the mean over a specimen's tests) give the plane-strain phi, and with it the major stress of
+the plane-strain compression, sigma_1 = sigma_3 K_p + 2 c sqrt(K_p), K_p = tan^2(45 + phi/2),
+beside the measured peak and the shear fit's own prediction (phi_ds taken for phi).
+
+    scripts/keel-stress-path.py FILE.json...   (icedem calibrate --keel ... --round-trip --json)
+"""
+import json
+import math
+import statistics
+import sys
+
+
+def plane_strain_phi(phi_ds, psi):
+    """Davis's relation solved for phi (deg); None where no phi below 90 deg gives phi_ds."""
+    t = math.tan(math.radians(phi_ds))
+    s = t / (math.cos(math.radians(psi)) + t * math.sin(math.radians(psi)))
+    return math.degrees(math.asin(s)) if 0 < s < 1 else None
+
+
+def passive(phi):
+    return math.tan(math.radians(45 + phi / 2)) ** 2
+
+
+def rows(v):  # a table stored as columns or as a list of rows
+    return [dict(zip(v, r)) for r in zip(*v.values())] if isinstance(v, dict) else v
+
+
+def main(paths):
+    if not paths:
+        sys.exit(__doc__)
+    by_fit, by_davis = [], []
+    for path in paths:
+        try:
+            doc = json.load(open(path))
+        except (OSError, ValueError) as e:
+            sys.exit(f"keel-stress-path: {path}: {e}")
+        for s in doc["specimens"]:
+            points = rows(s["points"])
+            psi = statistics.mean(math.degrees(math.atan2(p["dilation_m"], p["travel_at_peak_m"])) for p in points)
+            c, phi_ds = s["cohesion_pa"], s["friction_angle_deg"]
+            phi = plane_strain_phi(phi_ds, psi)
+            cells = []
+            for x in rows(s["plane_strain_compression"]):
+                s3, s1 = x["confining_stress_pa"], x["peak_axial_stress_pa"]
+                fit = s3 * passive(phi_ds) + 2 * c * math.sqrt(passive(phi_ds))
+                by_fit.append(s1 / fit)
+                cell = f"sigma_3 {s3 / 1e3:.2f} kPa: measured {s1 / 1e3:.1f}, shear fit {fit / 1e3:.1f} (x{s1 / fit:.2f})"
+                if phi is not None:
+                    davis = s3 * passive(phi) + 2 * c * math.sqrt(passive(phi))
+                    by_davis.append(s1 / davis)
+                    cell += f", Davis {davis / 1e3:.1f} (x{s1 / davis:.2f})"
+                cells.append(cell)
+            phi_text = f"{phi:.1f}" if phi is not None else "none below 90"
+            print(f"{path} seed {s['seed']}: c {c / 1e3:.2f} kPa, phi_ds {phi_ds:.1f} deg, psi {psi:.1f} deg"
+                  f" -> plane-strain phi {phi_text} deg")
+            for cell in cells:
+                print("  " + cell)
+    for name, r in (("shear fit", by_fit), ("Davis", by_davis)):
+        if r:
+            print(f"measured / {name}: median {statistics.median(r):.2f}, {min(r):.2f}-{max(r):.2f} over {len(r)} peaks")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
