@@ -44,13 +44,17 @@ def main(paths):
             doc = json.load(open(path))
         except (OSError, ValueError) as e:
             sys.exit(f"keel-stress-path: {path}: {e}")
-        for s in doc["specimens"]:
-            points = rows(s["points"])
+        try:
+            specimens = [(s, rows(s["points"]), rows(s["plane_strain_compression"])) for s in doc["specimens"]]
+        except (KeyError, TypeError) as e:
+            sys.exit(f"keel-stress-path: {path}: no shear points and round trip of a specimen ({e}); "
+                     "give files of icedem calibrate --keel --round-trip --json")
+        for s, points, compressions in specimens:
             psi = statistics.mean(math.degrees(math.atan2(p["dilation_m"], p["travel_at_peak_m"])) for p in points)
             c, phi_ds = s["cohesion_pa"], s["friction_angle_deg"]
             phi = plane_strain_phi(phi_ds, psi)
             cells = []
-            for x in rows(s["plane_strain_compression"]):
+            for x in compressions:
                 s3, s1 = x["confining_stress_pa"], x["peak_axial_stress_pa"]
                 fit = s3 * passive(phi_ds) + 2 * c * math.sqrt(passive(phi_ds))
                 by_fit.append(s1 / fit)
