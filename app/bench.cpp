@@ -260,9 +260,8 @@ int run_bench(const BenchOptions& o) {
         const double n = o.render_frames;
         std::printf(
             "  where (ms a frame, timed frames %.3f): GPU %.3f = shadow %.3f + spheres %.3f + bonds %.3f + "
-            "rest of scene %.3f + resolve %.3f + overlay %.3f + readback %.3f; host: wait for the pixels %.3f, copy "
-            "out %.3f, "
-            "pack, issue and the rest %.3f\n",
+            "rest of scene %.3f + resolve %.3f + overlay %.3f + readback %.3f; "
+            "host: wait for the pixels %.3f, copy out %.3f, pack, issue and the rest %.3f\n",
             wall / n, sum.gpu_total_ms / n, sum.shadow_ms / n, sum.spheres_ms / n, sum.bonds_ms / n, sum.scene_ms / n,
             sum.resolve_ms / n, sum.overlay_ms / n, sum.readback_ms / n, sum.read_wait_ms / n, sum.copy_ms / n,
             (wall - sum.read_wait_ms - sum.copy_ms) / n);

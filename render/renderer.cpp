@@ -460,7 +460,8 @@ void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
   span_mark(kSpheres, true);
   glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(n_));
   span_mark(kSpheres, false);
-  // Bonds, drawn over the spheres' upper halves (depth test against the spheres).
+  // Bonds, depth-tested against the spheres; the vertex shader culls those inside their two
+  // spheres, so in practice only bonds whose particles have parted are rasterised.
   if (nbonds_) {
     common(prog_bond_);
     glActiveTexture(GL_TEXTURE0);

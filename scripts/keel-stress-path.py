@@ -35,20 +35,27 @@ def rows(v):  # a table stored as columns or as a list of rows
     return [dict(zip(v, r)) for r in zip(*v.values())] if isinstance(v, dict) else v
 
 
+def fail(message):
+    """Bad input: the message on stderr, exit status 2."""
+    print(f"keel-stress-path: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
 def main(paths):
     if not paths:
-        sys.exit(__doc__)
+        print(__doc__, file=sys.stderr)
+        sys.exit(2)
     by_fit, by_davis = [], []
     for path in paths:
         try:
             doc = json.load(open(path))
         except (OSError, ValueError) as e:
-            sys.exit(f"keel-stress-path: {path}: {e}")
+            fail(f"{path}: {e}")
         try:
             specimens = [(s, rows(s["points"]), rows(s["plane_strain_compression"])) for s in doc["specimens"]]
         except (KeyError, TypeError) as e:
-            sys.exit(f"keel-stress-path: {path}: no shear points and round trip of a specimen ({e}); "
-                     "give files of icedem calibrate --keel --round-trip --json")
+            fail(f"{path}: no shear points and round trip of a specimen ({e}); "
+                 "give files of icedem calibrate --keel --round-trip --json")
         for s, points, compressions in specimens:
             psi = statistics.mean(math.degrees(math.atan2(p["dilation_m"], p["travel_at_peak_m"])) for p in points)
             c, phi_ds = s["cohesion_pa"], s["friction_angle_deg"]
