@@ -91,10 +91,12 @@ GlObject program(const char* vs, const char* fs, const char* name, bool lit = fa
   return linked(std::move(p), name);  // the shaders go once linked
 }
 
-// A compute program (shaders/*.comp).
-GlObject compute_program(const char* cs, const char* name) {
+// A compute program (shaders/*.comp), after `prefix` (its #version and defines, for a shader
+// without a #version line of its own).
+GlObject compute_program(const char* cs, const char* name, const std::string& prefix = "") {
   GlObject p = GlObject::make(GlKind::kProgram);
-  const GlObject a = compile(GL_COMPUTE_SHADER, cs, name);
+  const std::string src = prefix + cs;
+  const GlObject a = compile(GL_COMPUTE_SHADER, src.c_str(), name);
   glAttachShader(p, a);
   return linked(std::move(p), name);
 }
@@ -171,47 +173,86 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
     : s_(s), scene_(scene), n_(particles), nbonds_(bond_pairs.size() / 2), ntri_(legs.triangles.size() / 3) {
   if (s.width % 2 || s.height % 2) throw std::invalid_argument("frame width and height must be even");
   chart_fx_.resize(scene.legs.size());
+  // The frame the overlay is drawn on and read back: a colour texture, which the spheres'
+  // shading pass writes as an image (shaders/sphere_shade.comp).
   fbo_ = GlObject::make(GlKind::kFramebuffer);
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
-  color_rb_ = GlObject::make(GlKind::kRenderbuffer);
-  glBindRenderbuffer(GL_RENDERBUFFER, color_rb_);
-  glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, s.width, s.height);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color_rb_);
+  color_tex_ = GlObject::make(GlKind::kTexture);
+  glBindTexture(GL_TEXTURE_2D, color_tex_);
+  glTexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, s.width, s.height);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, color_tex_, 0);
   depth_rb_ = GlObject::make(GlKind::kRenderbuffer);
   glBindRenderbuffer(GL_RENDERBUFFER, depth_rb_);
   glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, s.width, s.height);
   glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb_);
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
     throw std::runtime_error("OpenGL: framebuffer incomplete");
-  // Multisampling: the request capped by the context's limits for colour and depth.
+  // Multisampling: the request capped by the context's limits for colour and depth textures
+  // and by the eight samples the spheres' passes hold a pixel.
   if (s.samples < 1) throw std::invalid_argument("render samples must be at least 1");
   GLint max_samples = 1, max_depth = 1, max_color = 1;
   glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
   glGetIntegerv(GL_MAX_DEPTH_TEXTURE_SAMPLES, &max_depth);
   glGetIntegerv(GL_MAX_COLOR_TEXTURE_SAMPLES, &max_color);
-  samples_ = std::max(1, std::min({s.samples, int(max_samples), int(max_depth), int(max_color)}));
-  if (samples_ > 1) {
-    msaa_fbo_ = GlObject::make(GlKind::kFramebuffer);
-    glBindFramebuffer(GL_FRAMEBUFFER, msaa_fbo_);
-    msaa_color_rb_ = GlObject::make(GlKind::kRenderbuffer);
-    glBindRenderbuffer(GL_RENDERBUFFER, msaa_color_rb_);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples_, GL_RGBA8, s.width, s.height);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msaa_color_rb_);
-    msaa_depth_rb_ = GlObject::make(GlKind::kRenderbuffer);
-    glBindRenderbuffer(GL_RENDERBUFFER, msaa_depth_rb_);
-    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples_, GL_DEPTH_COMPONENT24, s.width, s.height);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msaa_depth_rb_);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-      throw std::runtime_error("OpenGL: multisampled framebuffer (" + std::to_string(samples_) +
-                               " samples) incomplete");
+  samples_ = std::max(1, std::min({s.samples, 8, int(max_samples), int(max_depth), int(max_color)}));
+  // The scene's framebuffer: what the graphics pipeline draws (seabed, legs, bonds' lines), in
+  // textures the spheres' passes read, multisampled where samples_ > 1.
+  scene_fbo_ = GlObject::make(GlKind::kFramebuffer);
+  glBindFramebuffer(GL_FRAMEBUFFER, scene_fbo_);
+  scene_color_tex_ = GlObject::make(GlKind::kTexture);
+  scene_depth_tex_ = GlObject::make(GlKind::kTexture);
+  const GLenum target = samples_ > 1 ? GL_TEXTURE_2D_MULTISAMPLE : GL_TEXTURE_2D;
+  for (auto [tex, format] : {std::pair{GLuint(scene_color_tex_), GLenum(GL_RGBA8)},
+                             std::pair{GLuint(scene_depth_tex_), GLenum(GL_DEPTH_COMPONENT32F)}}) {
+    glBindTexture(target, tex);
+    if (samples_ > 1) {
+      glTexStorage2DMultisample(target, samples_, format, s.width, s.height, GL_TRUE);
+    } else {
+      glTexStorage2D(target, 1, format, s.width, s.height);
+      glTexParameteri(target, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+      glTexParameteri(target, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    }
+  }
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, target, scene_color_tex_, 0);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, target, scene_depth_tex_, 0);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    throw std::runtime_error("OpenGL: the scene's framebuffer (" + std::to_string(samples_) + " samples) incomplete");
+  // The samples' positions in the pixel, as the rasteriser takes them: the spheres' rays go
+  // through the same points, so their silhouettes meet the legs' edges sample for sample.
+  for (int k = 0; k < samples_; ++k) {
+    if (samples_ > 1) {
+      glGetMultisamplefv(GL_SAMPLE_POSITION, static_cast<GLuint>(k), &sample_pos_[2 * k]);
+    } else {
+      sample_pos_[0] = sample_pos_[1] = 0.5f;
+    }
+  }
+  // The spheres' passes: each sample's nearest depth and its sphere.
+  {
+    const std::size_t bytes = static_cast<std::size_t>(s.width) * s.height * samples_ * 4;
+    GLint64 most = 0;
+    glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &most);
+    if (static_cast<std::size_t>(most) < bytes)
+      throw std::runtime_error("OpenGL: this context's storage buffers hold " + std::to_string(most) +
+                               " bytes; the spheres' passes need " + std::to_string(bytes) + " (" +
+                               std::to_string(s.width) + "x" + std::to_string(s.height) + ", " +
+                               std::to_string(samples_) + " samples): a smaller frame or fewer samples");
+    for (GlObject* b : {&splat_depth_buf_, &splat_nearest_buf_}) {
+      *b = GlObject::make(GlKind::kBuffer);
+      glBindBuffer(GL_SHADER_STORAGE_BUFFER, *b);
+      glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(bytes), nullptr, GL_DYNAMIC_COPY);
+    }
+    glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
   }
 
-  prog_sphere_ = program(shaders::sphere_vert, shaders::sphere_frag, "sphere", true);
+  const std::string sampled =
+      std::string("#version 450 core\n#define MULTISAMPLED ") + (samples_ > 1 ? "1" : "0") + "\n";
+  prog_sphere_clear_ = compute_program(shaders::sphere_clear_comp, "sphere clear", sampled);
+  prog_sphere_splat_ = compute_program(shaders::sphere_splat_comp, "sphere splat");
+  prog_sphere_shade_ = compute_program(shaders::sphere_shade_comp, "sphere shade", sampled + shaders::lighting_glsl);
   prog_bond_ = program(shaders::bond_vert, shaders::bond_frag, "bond");
   prog_bond_cull_ = compute_program(shaders::bond_cull_comp, "bond cull");
   prog_mesh_ = program(shaders::mesh_vert, shaders::mesh_frag, "mesh", true);
   prog_overlay_ = program(shaders::overlay_vert, shaders::overlay_frag, "overlay");
-  prog_water_ = program(shaders::mesh_vert, shaders::water_frag, "water");
   prog_shadow_sphere_ = program(shaders::shadow_sphere_vert, shaders::shadow_sphere_frag, "shadow sphere");
   prog_shadow_mesh_ = program(shaders::mesh_vert, shaders::shadow_mesh_frag, "shadow mesh");
 
@@ -337,6 +378,8 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
   // Water and seabed quads (two triangles each) well beyond the sheet.
   const float m = 0.6f * std::max(scene.hi.x - scene.lo.x, scene.hi.y - scene.lo.y) + 30.f;
   const float cx = 0.5f * (scene.lo.x + scene.hi.x), cy = 0.5f * (scene.lo.y + scene.hi.y);
+  water_rect_[0] = cx - m * 1.5f, water_rect_[1] = cy - m * 1.5f;  // the water quad's, for the spheres' shading
+  water_rect_[2] = cx + m * 1.5f, water_rect_[3] = cy + m * 1.5f;
   std::vector<float> q;
   for (float z : {scene.water_level, scene.seabed})
     for (auto [x, y] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, -1}, {1, 1}, {-1, 1}}) {
@@ -437,61 +480,57 @@ void Renderer::camera(const View& v, float view[16], float proj[16], Vec3f follo
   perspective(proj, 45.f * 3.14159265f / 180.f, float(v.w) / v.h, 0.5f, 10.f * span + 100.f);
 }
 
-// One view of the scene into its viewport of the (multisampled) frame.
+Renderer::ViewMatrices Renderer::view_matrices(const View& v, Vec3f follow) const {
+  ViewMatrices m;
+  camera(v, m.view, m.proj, follow);
+  inverse_rigid(m.view, m.view_inv);
+  multiply(light_view_, m.view_inv, m.light_from_view);
+  multiply(light_proj_, m.light_from_view, m.light_from_view);
+  // Light from above-left (the sun of the shadow map), in view space.
+  const V3 lw = nrm(V3{kSunDirection.x, kSunDirection.y, kSunDirection.z});
+  const float* w = m.view;
+  const V3 lv = nrm(V3{w[0] * lw.x + w[4] * lw.y + w[8] * lw.z, w[1] * lw.x + w[5] * lw.y + w[9] * lw.z,
+                       w[2] * lw.x + w[6] * lw.y + w[10] * lw.z});
+  m.light_dir[0] = lv.x, m.light_dir[1] = lv.y, m.light_dir[2] = lv.z;
+  return m;
+}
+
+void Renderer::view_uniforms(unsigned p, const ViewMatrices& m) const {
+  static constexpr float kWaterRgb[3] = {0.05f, 0.22f, 0.33f};
+  glUseProgram(p);
+  glUniformMatrix4fv(glGetUniformLocation(p, "view"), 1, GL_FALSE, m.view);
+  glUniformMatrix4fv(glGetUniformLocation(p, "proj"), 1, GL_FALSE, m.proj);
+  if (const GLint l = glGetUniformLocation(p, "light_dir"); l >= 0) glUniform3fv(l, 1, m.light_dir);
+  if (const GLint u = glGetUniformLocation(p, "shadow_map"); u >= 0) {  // a lit program
+    glUniform1i(u, 1);
+    glUniform1i(glGetUniformLocation(p, "shadows"), s_.depth_cues);
+    glUniformMatrix4fv(glGetUniformLocation(p, "view_inv"), 1, GL_FALSE, m.view_inv);
+    glUniformMatrix4fv(glGetUniformLocation(p, "light_from_view"), 1, GL_FALSE, m.light_from_view);
+    glUniform1f(glGetUniformLocation(p, "water_level"), scene_.water_level);
+  }
+  if (const GLint u = glGetUniformLocation(p, "water_color"); u >= 0) glUniform3fv(u, 1, kWaterRgb);
+}
+
+// What the graphics pipeline draws of one view, into its viewport of the scene's framebuffer.
 void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
   glViewport(v.x, v.y, v.w, v.h);
-  float view[16], proj[16];
-  camera(v, view, proj, follow);
-  float view_inv[16], light_from_view[16];
-  inverse_rigid(view, view_inv);
-  multiply(light_view_, view_inv, light_from_view);
-  multiply(light_proj_, light_from_view, light_from_view);
+  const ViewMatrices m = view_matrices(v, follow);
   glActiveTexture(GL_TEXTURE1);
   glBindTexture(GL_TEXTURE_2D, shadow_tex_);
   glActiveTexture(GL_TEXTURE0);
-  const float water_rgb[3] = {0.05f, 0.22f, 0.33f};
-  // Light from above-left (the sun of the shadow map), in view space.
-  const V3 lw = nrm(V3{kSunDirection.x, kSunDirection.y, kSunDirection.z});
-  const V3 lv =
-      nrm(V3{view[0] * lw.x + view[4] * lw.y + view[8] * lw.z, view[1] * lw.x + view[5] * lw.y + view[9] * lw.z,
-             view[2] * lw.x + view[6] * lw.y + view[10] * lw.z});
-  auto common = [&](GLuint p) {
-    glUseProgram(p);
-    glUniformMatrix4fv(glGetUniformLocation(p, "view"), 1, GL_FALSE, view);
-    glUniformMatrix4fv(glGetUniformLocation(p, "proj"), 1, GL_FALSE, proj);
-    const GLint l = glGetUniformLocation(p, "light_dir");
-    if (l >= 0) glUniform3f(l, lv.x, lv.y, lv.z);
-    if (const GLint u = glGetUniformLocation(p, "shadow_map"); u >= 0) {  // a lit program
-      glUniform1i(u, 1);
-      glUniform1i(glGetUniformLocation(p, "shadows"), s_.depth_cues);
-      glUniformMatrix4fv(glGetUniformLocation(p, "view_inv"), 1, GL_FALSE, view_inv);
-      glUniformMatrix4fv(glGetUniformLocation(p, "light_from_view"), 1, GL_FALSE, light_from_view);
-      glUniform1f(glGetUniformLocation(p, "water_level"), scene_.water_level);
-    }
-    if (const GLint u = glGetUniformLocation(p, "water_color"); u >= 0) glUniform3fv(u, 1, water_rgb);
-  };
   // Seabed, legs.
-  common(prog_mesh_);
+  view_uniforms(prog_mesh_, m);
   glBindVertexArray(vao_quad_);
   glUniform4f(glGetUniformLocation(prog_mesh_, "color"), 0.45f, 0.40f, 0.30f, 1.f);
   glDrawArrays(GL_TRIANGLES, 6, 6);
   glBindVertexArray(vao_mesh_);
   glUniform4f(glGetUniformLocation(prog_mesh_, "color"), 0.95f, 0.72f, 0.15f, 1.f);
   glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(ntri_ * 3), GL_UNSIGNED_INT, nullptr);
-  // Spheres.
-  common(prog_sphere_);
-  glUniform1i(glGetUniformLocation(prog_sphere_, "color_mode"), static_cast<int>(s_.color));
-  glUniform2f(glGetUniformLocation(prog_sphere_, "key_range"), s_.key_range[0], s_.key_range[1]);
-  glBindVertexArray(vao_sphere_);
-  // Impostors: the quad's coverage is not the sphere's; the fragment shader sets each sample's
-  // coverage from its own ray (shaders/sphere.frag), and shades once a pixel.
-  span_mark(kSpheres, true);
-  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(n_));
-  span_mark(kSpheres, false);
-  // Bonds, depth-tested against the spheres: only those the cull listed (in practice the
-  // bonds whose particles have parted), by an indirect draw whose vertex count it set.
+  // Bonds: only those the cull listed (in practice the bonds whose particles have parted), by
+  // an indirect draw whose vertex count it set; the spheres' passes take the nearer of a
+  // line and a sphere at each sample.
   if (nbonds_) {
-    common(prog_bond_);
+    view_uniforms(prog_bond_, m);
     bond_inputs(prog_bond_, frame);
     glActiveTexture(GL_TEXTURE4);
     glBindTexture(GL_TEXTURE_BUFFER, bond_drawn_tex_);
@@ -500,28 +539,63 @@ void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
     glBindBuffer(GL_DRAW_INDIRECT_BUFFER, bond_draw_cmd_buf_);
     glBindVertexArray(vao_bond_);
     glLineWidth(1.5f);
-    glDepthFunc(GL_LEQUAL);
     span_mark(kBonds, true);
     glDrawArraysIndirect(GL_LINES, nullptr);  // the lines of the bonds bond_cull.comp listed
     glBindBuffer(GL_DRAW_INDIRECT_BUFFER, 0);
     span_mark(kBonds, false);
-    glDepthFunc(GL_LESS);
   }
-  // Water: translucent, after the opaque scene.
-  glEnable(GL_BLEND);
-  glDepthMask(GL_FALSE);
-  glBindVertexArray(vao_quad_);
-  if (s_.depth_cues) {  // the sky's reflection over what the lit shaders tinted (premultiplied)
-    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    common(prog_water_);
-  } else {  // a flat tint
-    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-    common(prog_mesh_);
-    glUniform4f(glGetUniformLocation(prog_mesh_, "color"), 0.10f, 0.30f, 0.55f, 0.55f);
+}
+
+namespace {
+
+void set_view_box(GLuint p, const int vp[4], int frame_width, int samples, const float* sample_pos) {
+  glUniform4i(glGetUniformLocation(p, "viewport"), vp[0], vp[1], vp[2], vp[3]);
+  glUniform1i(glGetUniformLocation(p, "frame_width"), frame_width);
+  glUniform1i(glGetUniformLocation(p, "samples"), samples);
+  glUniform2fv(glGetUniformLocation(p, "sample_pos"), samples, sample_pos);
+}
+
+}  // namespace
+
+void Renderer::splat_view(const View& v, Vec3f follow) {
+  if (n_ == 0) return;
+  const ViewMatrices m = view_matrices(v, follow);
+  const int vp[4] = {v.x, v.y, v.w, v.h};
+  view_uniforms(prog_sphere_splat_, m);
+  set_view_box(prog_sphere_splat_, vp, s_.width, samples_, sample_pos_);
+  glUniform1ui(glGetUniformLocation(prog_sphere_splat_, "count"), static_cast<GLuint>(n_));
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, vbo_pos_);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, splat_depth_buf_);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, splat_nearest_buf_);
+  const GLuint groups = static_cast<GLuint>((n_ + 63) / 64);
+  for (int pass = 0; pass < 2; ++pass) {  // the nearest depth, then the sphere there
+    glUniform1i(glGetUniformLocation(prog_sphere_splat_, "pass"), pass);
+    glDispatchCompute(groups, 1, 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
   }
-  glDrawArrays(GL_TRIANGLES, 0, 6);
-  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-  glDepthMask(GL_TRUE);
+}
+
+void Renderer::shade_view(const View& v, Vec3f follow) {
+  const ViewMatrices m = view_matrices(v, follow);
+  const int vp[4] = {v.x, v.y, v.w, v.h};
+  const GLuint p = prog_sphere_shade_;
+  view_uniforms(p, m);
+  set_view_box(p, vp, s_.width, samples_, sample_pos_);
+  glUniform1i(glGetUniformLocation(p, "color_mode"), static_cast<int>(s_.color));
+  glUniform2f(glGetUniformLocation(p, "key_range"), s_.key_range[0], s_.key_range[1]);
+  glUniform4fv(glGetUniformLocation(p, "water_rect"), 1, water_rect_);
+  glActiveTexture(GL_TEXTURE1);
+  glBindTexture(GL_TEXTURE_2D, shadow_tex_);
+  glActiveTexture(GL_TEXTURE5);
+  glBindTexture(samples_ > 1 ? GL_TEXTURE_2D_MULTISAMPLE : GL_TEXTURE_2D, scene_color_tex_);
+  glActiveTexture(GL_TEXTURE0);
+  glUniform1i(glGetUniformLocation(p, "scene_color"), 5);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, vbo_pos_);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, splat_depth_buf_);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, splat_nearest_buf_);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, vbo_key_);
+  glBindImageTexture(0, color_tex_, 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA8);
+  glDispatchCompute(static_cast<GLuint>((v.w + 7) / 8), static_cast<GLuint>((v.h + 7) / 8), 1);
 }
 
 void Renderer::bond_inputs(unsigned prog, float frame) {
@@ -570,7 +644,7 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
   for (int& next : span_mark_next_) next = 0;
   frame_timed_ = timing_on_;  // read() reads the marks of a frame that wrote them
   mark(kStart);
-  glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
+  glBindFramebuffer(GL_FRAMEBUFFER, scene_fbo_);
   glViewport(0, 0, s_.width, s_.height);
   glClearColor(0.55f, 0.68f, 0.80f, 1.f);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
@@ -593,7 +667,7 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
     glUseProgram(prog_shadow_sphere_);
     glBindVertexArray(vao_sphere_);
     glDrawArraysInstanced(GL_TRIANGLES, 0, 3, static_cast<GLsizei>(n_));  // one triangle a disc
-    glBindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? GLuint(msaa_fbo_) : GLuint(fbo_));
+    glBindFramebuffer(GL_FRAMEBUFFER, scene_fbo_);
     glViewport(0, 0, s_.width, s_.height);
   }
   mark(kShadowDone);
@@ -614,13 +688,28 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
   }
   for (const View& v : views()) draw_view(v, frame, follow);
   mark(kViewsDone);
+  // The spheres: each sample's depth starts at the pipeline's, then each view's spheres are
+  // ray-cast into it and each view's pixels shaded and resolved into fbo_'s colour.
+  span_mark(kSpheres, true);
+  glUseProgram(prog_sphere_clear_);
+  glActiveTexture(GL_TEXTURE5);
+  glBindTexture(samples_ > 1 ? GL_TEXTURE_2D_MULTISAMPLE : GL_TEXTURE_2D, scene_depth_tex_);
+  glActiveTexture(GL_TEXTURE0);
+  glUniform1i(glGetUniformLocation(prog_sphere_clear_, "scene_depth"), 5);
+  glUniform2i(glGetUniformLocation(prog_sphere_clear_, "frame_size"), s_.width, s_.height);
+  glUniform1i(glGetUniformLocation(prog_sphere_clear_, "samples"), samples_);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, splat_depth_buf_);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, splat_nearest_buf_);
+  glDispatchCompute(static_cast<GLuint>((s_.width + 7) / 8), static_cast<GLuint>((s_.height + 7) / 8), 1);
+  glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+  for (const View& v : views()) splat_view(v, follow);
+  span_mark(kSpheres, false);
+  for (const View& v : views()) shade_view(v, follow);
+  // The frame's colour as an image, then drawn on (overlay) and read (glReadPixels).
+  glMemoryBarrier(GL_FRAMEBUFFER_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT | GL_PIXEL_BUFFER_BARRIER_BIT |
+                  GL_SHADER_STORAGE_BARRIER_BIT);  // and the next frame's clear after these reads
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   glViewport(0, 0, s_.width, s_.height);
-  if (samples_ > 1) {  // resolve: one colour a pixel, the mean of its samples
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, msaa_fbo_);
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo_);
-    glBlitFramebuffer(0, 0, s_.width, s_.height, 0, 0, s_.width, s_.height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
-  }
   mark(kResolved);
   if (s_.overlay) draw_overlay(time, follow);
   mark(kOverlaid);
@@ -871,6 +960,7 @@ void Renderer::draw_overlay(double time, Vec3f follow) {
   }
   glDisable(GL_DEPTH_TEST);
   glEnable(GL_BLEND);
+  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
   glUseProgram(prog_overlay_);
   glUniform2f(glGetUniformLocation(prog_overlay_, "viewport"), float(s_.width), float(s_.height));
   glBindVertexArray(vao_overlay_);
@@ -978,8 +1068,8 @@ void Renderer::read_timing(double wait_ms, double copy_ms) {
   };
   t.spheres_ms = span_ms(kSpheres);
   t.bonds_ms = span_ms(kBonds);
-  t.scene_ms = m[kViewsDone] - m[kShadowDone] - t.spheres_ms - t.bonds_ms;
-  t.resolve_ms = m[kResolved] - m[kViewsDone];
+  t.scene_ms = m[kViewsDone] - m[kShadowDone] - t.bonds_ms;
+  t.resolve_ms = m[kResolved] - m[kViewsDone] - t.spheres_ms;
   t.overlay_ms = m[kOverlaid] - m[kResolved];
   t.readback_ms = m[kRead] - m[kOverlaid];
   t.gpu_total_ms = m[kRead] - m[kStart];

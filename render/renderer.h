@@ -88,10 +88,10 @@ struct OverlayLayout {
 // times then say little, its totals still hold.)
 struct FrameTiming {
   double shadow_ms = 0;    // the sun's depth (depth cues on)
-  double spheres_ms = 0;   // the particles' impostors, every view
-  double bonds_ms = 0;     // the bonds' lines, every view
-  double scene_ms = 0;     // the rest of the views: seabed, legs, water
-  double resolve_ms = 0;   // the multisampled frame's resolve (samples > 1)
+  double spheres_ms = 0;   // the particles' depth and nearest-sphere passes (compute), every view
+  double bonds_ms = 0;     // the bonds' cull and lines, every view
+  double scene_ms = 0;     // the rest of the graphics pipeline's views: seabed, legs
+  double resolve_ms = 0;   // each pixel shaded (spheres, water) and its samples resolved (compute)
   double overlay_ms = 0;   // chart, legends, text
   double readback_ms = 0;  // glReadPixels into the pixel buffer
   double gpu_total_ms = 0;
@@ -167,7 +167,19 @@ class Renderer {
 
  private:
   void camera(const View& v, float view[16], float proj[16], Vec3f follow) const;
+  // A view's matrices and the sun's direction in its view space.
+  struct ViewMatrices {
+    float view[16], proj[16], view_inv[16], light_from_view[16], light_dir[3];
+  };
+  ViewMatrices view_matrices(const View& v, Vec3f follow) const;
+  // Uses `prog` and sets the view's uniforms it has (matrices, sun, shadow map, water).
+  void view_uniforms(unsigned prog, const ViewMatrices& m) const;
+  // What the graphics pipeline draws of a view: seabed, legs, bonds' lines.
   void draw_view(const View& v, float frame, Vec3f follow);
+  // The spheres of a view, by compute: their samples' depth and nearest sphere.
+  void splat_view(const View& v, Vec3f follow);
+  // A view's pixels: spheres shaded, water laid over, samples resolved into fbo_'s colour.
+  void shade_view(const View& v, Vec3f follow);
   // The bonds' buffer textures and their uniforms (frame, fade) for `prog`, in use: the cull
   // and the lines read the same inputs.
   void bond_inputs(unsigned prog, float frame);
@@ -188,13 +200,19 @@ class Renderer {
   std::size_t n_, nbonds_, ntri_;
   int samples_ = 1;
   // GL objects, deleted in reverse order when the renderer goes (or its constructor throws).
-  // The scene is drawn into the multisampled framebuffer (samples_ > 1), resolved into fbo_,
-  // and the overlay drawn there, unsampled (crisp text, exact colours), before readback.
-  GlObject fbo_, color_rb_, depth_rb_;
-  GlObject msaa_fbo_, msaa_color_rb_, msaa_depth_rb_;
+  // The graphics pipeline draws the seabed, the legs and the bonds' lines into the scene's
+  // framebuffer (multisampled where samples_ > 1); compute passes then ray-cast the spheres
+  // into each sample's depth and nearest sphere (sphere_clear, sphere_splat) and shade each
+  // pixel, the water laid over it, into fbo_'s colour (sphere_shade); the overlay is drawn
+  // there, unsampled (crisp text, exact colours), before readback.
+  GlObject fbo_, color_tex_, depth_rb_;
+  GlObject scene_fbo_, scene_color_tex_, scene_depth_tex_;
+  GlObject prog_sphere_clear_, prog_sphere_splat_, prog_sphere_shade_, splat_depth_buf_, splat_nearest_buf_;
+  float sample_pos_[16] = {};  // the scene framebuffer's sample positions in the pixel
+  float water_rect_[4] = {};   // the water quad's extent in the scene (x0, y0, x1, y1)
   GlObject prog_bond_cull_, bond_drawn_buf_, bond_drawn_tex_,
       bond_draw_cmd_buf_;  // the bonds a frame draws (bond_cull.comp)
-  GlObject prog_sphere_, prog_bond_, prog_mesh_, prog_overlay_, prog_water_, prog_shadow_sphere_, prog_shadow_mesh_;
+  GlObject prog_bond_, prog_mesh_, prog_overlay_, prog_shadow_sphere_, prog_shadow_mesh_;
   GlObject shadow_tex_, shadow_fbo_;
   int shadow_size_ = 2048;
   float light_view_[16] = {}, light_proj_[16] = {};
