@@ -334,7 +334,8 @@ class RunSession {
   void checkpoint() {
     take_samples();
     io::RunRecord rec{loads_->all(), jam_writer_ ? jam_writer_->all() : std::vector<JamStats>{}};
-    io::write_checkpoint((out_ / "checkpoint.bin").string(), st_->snapshot(), crc_, io::encode_record(rec));
+    // The state is copied off the stepper here; its file is written while the run steps on.
+    ckpt_writer_.write((out_ / "checkpoint.bin").string(), st_->snapshot(), crc_, io::encode_record(rec));
     log_->file() << "checkpoint at t = " << st_->time() << " s" << std::endl;
     last_ckpt_wall_ = std::chrono::steady_clock::now();
   }
@@ -395,6 +396,7 @@ class RunSession {
 
   int interrupted() {
     checkpoint();
+    ckpt_writer_.wait();
     if (video_) video_->finish();  // the part recorded so far stays a playable file
     if (tty_) std::printf("\n");
     log_->line("interrupted at t = ", st_->time(), " s; continue with: icedem run --resume ", out_.string());
@@ -427,6 +429,7 @@ class RunSession {
 
   void finish() {
     checkpoint();  // the final state: `--resume --duration` extends the run from here
+    ckpt_writer_.wait();
     if (video_) {
       video_->finish();
       log_->line("video: ", frames_.next - first_frame_, " frames in ", video_->output());
@@ -596,6 +599,7 @@ class RunSession {
   HostState snap_state_;  // sized like the state only when snapshots are written
   std::vector<std::pair<double, double>> zone_;
   Periodic ckpt_, snaps_, jams_, frames_;
+  io::CheckpointWriter ckpt_writer_;
   std::size_t next_event_ = 0, broken_ = 0;
   bool tty_ = false;
   double t_start_ = 0;

@@ -1,12 +1,15 @@
 #include "sim/io/checkpoint.h"
 
+#include <pthread.h>
 #include <zlib.h>
 
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "sim/io/run_folder.h"
@@ -149,6 +152,39 @@ void write_checkpoint(const std::string& path, const StepperSnapshot& s, std::ui
   } catch (const std::filesystem::filesystem_error& e) {
     throw CheckpointError(std::string("writing the checkpoint failed (disk full?): ") + e.what());
   }
+}
+
+CheckpointWriter::~CheckpointWriter() {
+  if (thread_.joinable()) thread_.join();
+  if (error_) {
+    try {
+      std::rethrow_exception(error_);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "icedem: %s\n", e.what());
+    }
+  }
+}
+
+void CheckpointWriter::write(std::string path, StepperSnapshot s, std::uint32_t scene_crc, std::string record) {
+  wait();
+  // The writer blocks every signal (it inherits the mask set here), so that a stop (SIGINT,
+  // SIGTERM) reaches the run's thread, and no write or fsync of the checkpoint is interrupted.
+  sigset_t all, old;
+  sigfillset(&all);
+  pthread_sigmask(SIG_BLOCK, &all, &old);
+  thread_ = std::thread([this, path = std::move(path), s = std::move(s), scene_crc, record = std::move(record)] {
+    try {
+      write_checkpoint(path, s, scene_crc, record);
+    } catch (...) {
+      error_ = std::current_exception();  // read by wait() after the join
+    }
+  });
+  pthread_sigmask(SIG_SETMASK, &old, nullptr);
+}
+
+void CheckpointWriter::wait() {
+  if (thread_.joinable()) thread_.join();
+  if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
 }
 
 std::string encode_record(const RunRecord& r) {

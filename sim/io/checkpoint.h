@@ -3,8 +3,10 @@
 // complete state, and a CRC-32 of it all. Written to a temporary file and renamed, so a
 // checkpoint is either complete or absent.
 #include <cstdint>
+#include <exception>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "sim/backend/stepper.h"
@@ -34,6 +36,28 @@ std::uint32_t crc32_of(const std::string& text);
 // previous checkpoint or the new one, never a part.
 void write_checkpoint(const std::string& path, const StepperSnapshot& s, std::uint32_t scene_crc,
                       const std::string& record = {});
+// Checkpoints written on a thread of their own, one at a time, so that the run steps on while
+// a state of some hundred megabytes is encoded, checksummed and flushed to disk (about 0.9 s
+// of the truss run's wall each, on the run's thread, 2026-12-24). write() takes the state
+// already copied off the stepper and returns once the previous write is done; a failed write
+// is thrown by the next write() or by wait(), as CheckpointError, so a run stops on it at its
+// next checkpoint or at its end, and the file on disk is the previous checkpoint, whole.
+class CheckpointWriter {
+ public:
+  CheckpointWriter() = default;
+  CheckpointWriter(const CheckpointWriter&) = delete;
+  CheckpointWriter& operator=(const CheckpointWriter&) = delete;
+  // Waits for a write under way; an error not yet thrown is written to stderr.
+  ~CheckpointWriter();
+  void write(std::string path, StepperSnapshot s, std::uint32_t scene_crc, std::string record);
+  // Returns when the last checkpoint handed over is on disk; throws its error.
+  void wait();
+
+ private:
+  std::thread thread_;
+  std::exception_ptr error_;
+};
+
 // Throws CheckpointError naming the file and what is wrong (truncated, corrupt, another
 // version, another scene).
 StepperSnapshot read_checkpoint(const std::string& path, std::uint32_t scene_crc, std::string* record = nullptr);

@@ -1,6 +1,7 @@
 // Claims: a run stopped at a checkpoint and resumed is bit-identical to an uninterrupted one;
 // the checkpoint holds the stepper's bond pairs as they are (particles, rest length, strength);
-// a corrupt, truncated or foreign checkpoint is refused with a message.
+// a corrupt, truncated or foreign checkpoint is refused with a message; the background writer
+// writes the state it was handed while the stepper moves on, and reports a failed write.
 #include <gtest/gtest.h>
 
 #include "tests/support/fixtures.h"
@@ -128,6 +129,44 @@ TEST_P(CheckpointTest, CorruptTruncatedOrForeignCheckpointRefused) {
     f << "not a checkpoint at all";
   }
   expect_refused("foreign");
+}
+
+// The run's checkpoints are written on a thread of their own (io::CheckpointWriter): the file
+// holds the state handed over, not the one the stepper has moved on to meanwhile, with its
+// record; a write that fails (its folder gone) is thrown by wait() naming the file, and the
+// checkpoint written before it is still whole.
+TEST_P(CheckpointTest, BackgroundWriterWritesTheStateItWasHandedAndReportsAFailedWrite) {
+  BenchSheet b = make_bench_sheet(500);
+  auto st = make_stepper(backend_, b.state, b.params);
+  st->step(20);
+  HostState at20 = b.state;
+  st->download(at20);
+  const std::string path = (dir_ / "state.ckpt").string();
+  {
+    io::CheckpointWriter w;
+    w.write(path, st->snapshot(), 77u, "the record");
+    st->step(30);  // while the file is written
+    w.wait();
+  }
+  std::string record;
+  const StepperSnapshot snap = io::read_checkpoint(path, 77u, &record);
+  EXPECT_EQ(record, "the record");
+  EXPECT_EQ(snap.steps, 20);
+  ASSERT_EQ(snap.state.x.size(), at20.x.size());
+  for (std::size_t i = 0; i < at20.x.size(); ++i)
+    ASSERT_EQ(std::memcmp(&snap.state.x[i], &at20.x[i], sizeof(at20.x[i])), 0) << "position of particle " << i;
+
+  const std::string lost = (dir_ / "gone" / "state.ckpt").string();
+  io::CheckpointWriter w;
+  w.write(lost, st->snapshot(), 77u, {});
+  try {
+    w.wait();
+    ADD_FAILURE() << "a write into a missing folder was not reported";
+  } catch (const io::CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find(lost), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(w.wait()) << "an error is reported once";
+  EXPECT_EQ(io::read_checkpoint(path, 77u).steps, 20) << "the earlier checkpoint is gone or changed";
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, CheckpointTest, ::testing::Values("cpu", "cuda"),
