@@ -244,10 +244,10 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
     glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
   }
 
-  const std::string sampled =
-      std::string("#version 450 core\n#define MULTISAMPLED ") + (samples_ > 1 ? "1" : "0") + "\n";
+  const std::string sampled = std::string("#version 450 core\n#define MULTISAMPLED ") + (samples_ > 1 ? "1" : "0") +
+                              "\n#define SAMPLES " + std::to_string(samples_) + "\n";
   prog_sphere_clear_ = compute_program(shaders::sphere_clear_comp, "sphere clear", sampled);
-  prog_sphere_splat_ = compute_program(shaders::sphere_splat_comp, "sphere splat");
+  prog_sphere_splat_ = compute_program(shaders::sphere_splat_comp, "sphere splat", sampled);
   prog_sphere_shade_ = compute_program(shaders::sphere_shade_comp, "sphere shade", sampled + shaders::lighting_glsl);
   prog_bond_ = program(shaders::bond_vert, shaders::bond_frag, "bond");
   prog_bond_cull_ = compute_program(shaders::bond_cull_comp, "bond cull");
@@ -551,7 +551,6 @@ namespace {
 void set_view_box(GLuint p, const int vp[4], int frame_width, int samples, const float* sample_pos) {
   glUniform4i(glGetUniformLocation(p, "viewport"), vp[0], vp[1], vp[2], vp[3]);
   glUniform1i(glGetUniformLocation(p, "frame_width"), frame_width);
-  glUniform1i(glGetUniformLocation(p, "samples"), samples);
   glUniform2fv(glGetUniformLocation(p, "sample_pos"), samples, sample_pos);
 }
 
@@ -697,7 +696,6 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
   glActiveTexture(GL_TEXTURE0);
   glUniform1i(glGetUniformLocation(prog_sphere_clear_, "scene_depth"), 5);
   glUniform2i(glGetUniformLocation(prog_sphere_clear_, "frame_size"), s_.width, s_.height);
-  glUniform1i(glGetUniformLocation(prog_sphere_clear_, "samples"), samples_);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, splat_depth_buf_);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, splat_nearest_buf_);
   glDispatchCompute(static_cast<GLuint>((s_.width + 7) / 8), static_cast<GLuint>((s_.height + 7) / 8), 1);

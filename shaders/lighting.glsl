@@ -15,7 +15,7 @@ float sunlight(vec3 p_view, float bias) {
   vec2 texel = 1.0 / vec2(textureSize(shadow_map, 0));
   float lit = 0.0;
   for (int i = -1; i <= 1; ++i)
-    for (int j = -1; j <= 1; ++j) lit += texture(shadow_map, vec3(l.xy + vec2(i, j) * texel, l.z - bias));
+    for (int j = -1; j <= 1; ++j) lit += textureLod(shadow_map, vec3(l.xy + vec2(i, j) * texel, l.z - bias), 0.0);
   return lit / 9.0;
 }
 

@@ -7,7 +7,8 @@
 // shading as much as at their silhouettes), with the sun's shadow taps and the water's tint
 // at the pixel centre's ray (or the first covered sample's where that misses): they vary
 // slowly across a pixel. The water's colour is taken once a pixel too, at its centre's ray.
-// Prepended by the renderer: #version, MULTISAMPLED where the frame has samples, lighting.glsl.
+// Prepended by the renderer: #version, MULTISAMPLED where the frame has samples, SAMPLES (the
+// samples a pixel: the loops unroll and the arrays below stay in registers), lighting.glsl.
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(std430, binding = 0) readonly buffer Positions { vec4 pos_radius[]; };  // negative radius: jammed
 layout(std430, binding = 1) readonly buffer Depth { uint depth_bits[]; };
@@ -23,8 +24,7 @@ uniform mat4 view;
 uniform mat4 proj;
 uniform ivec4 viewport;  // x, y, width, height in the frame's pixels
 uniform int frame_width;
-uniform int samples;
-uniform vec2 sample_pos[8];
+uniform vec2 sample_pos[SAMPLES];
 uniform int color_mode;   // 0 bond state (damage), 1 floe, 2 speed, 3 depth
 uniform vec2 key_range;   // fixed range of the key across frames
 uniform vec3 light_dir;   // view space, unit
@@ -66,10 +66,10 @@ float window_depth(vec3 p) { return (proj[2][2] * p.z + proj[3][2]) / -p.z * 0.5
 void main() {
   const ivec2 px = viewport.xy + ivec2(gl_GlobalInvocationID.xy);
   if (any(greaterThanEqual(px, viewport.xy + viewport.zw))) return;
-  const uint base_k = uint((px.y * frame_width + px.x) * samples);
-  vec3 col[8];
-  uint id[8];
-  for (int s = 0; s < samples; ++s) {
+  const uint base_k = uint((px.y * frame_width + px.x) * SAMPLES);
+  vec3 col[SAMPLES];
+  uint id[SAMPLES];
+  for (int s = 0; s < SAMPLES; ++s) {
     id[s] = nearest[base_k + s];
 #if MULTISAMPLED
     col[s] = texelFetch(scene_color, px, s).rgb;
@@ -79,7 +79,7 @@ void main() {
   }
   const vec3 center_ray = ray(vec2(px) + 0.5);
   // The spheres, each once.
-  for (int s = 0; s < samples; ++s) {
+  for (int s = 0; s < SAMPLES; ++s) {
     const uint i = id[s];
     if (i >= 0xfffffffeu) continue;  // no sphere, or one shaded already
     const vec4 pr = pos_radius[i];
@@ -88,7 +88,7 @@ void main() {
     const bool jammed = pr.w < 0.0;
     vec3 acc = vec3(0.0);
     float covered = 0.0;
-    for (int t = s; t < samples; ++t)
+    for (int t = s; t < SAMPLES; ++t)
       if (id[t] == i) {
         add_terms(ray(vec2(px) + sample_pos[t]), c, r, jammed, acc);
         covered += 1.0;
@@ -106,7 +106,7 @@ void main() {
     acc /= covered;
     vec3 shaded = base * (acc.x + acc.y * sunlight(p, 0.002)) + vec3(0.0, 0.85, 0.75) * acc.z;
     shaded = clamp(through_water(shaded, p), 0.0, 1.0);
-    for (int t = s; t < samples; ++t)
+    for (int t = s; t < SAMPLES; ++t)
       if (id[t] == i) {
         col[t] = shaded;
         id[t] = 0xfffffffeu;  // done
@@ -133,7 +133,7 @@ void main() {
     water = vec4(vec3(0.10, 0.30, 0.55) * (0.4 + 0.6 * abs(dot(n, light_dir))) * a, a);
   }
   vec3 sum = vec3(0.0);
-  for (int s = 0; s < samples; ++s) {
+  for (int s = 0; s < SAMPLES; ++s) {
     const vec3 d = ray(vec2(px) + sample_pos[s]);
     const float dn = dot(d, n);
     if (abs(dn) > 1e-6) {
@@ -147,5 +147,5 @@ void main() {
     }
     sum += col[s];
   }
-  imageStore(frame_out, px, vec4(sum / float(samples), 1.0));
+  imageStore(frame_out, px, vec4(sum / float(SAMPLES), 1.0));
 }

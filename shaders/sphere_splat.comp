@@ -1,4 +1,3 @@
-#version 450 core
 // The spheres of one view, ray-cast by compute instead of the graphics pipeline: the H100 and
 // the H200 run vertex and fragment shaders on few of their SMs, and on them the instanced
 // impostor quads took 6.8 ms of the 1080p truss frame at four samples (2026-12-24, H200). One
@@ -10,6 +9,7 @@
 //   pass 1: which sphere lies at that depth (the last to write of spheres at equal depth).
 // sphere_shade.comp then shades each pixel from these. The projection is the renderer's
 // symmetric perspective: x_ndc = proj[0][0] x / -z, y_ndc = proj[1][1] y / -z.
+// Prepended by the renderer: #version, and SAMPLES (the samples a pixel).
 layout(local_size_x = 64) in;
 layout(std430, binding = 0) readonly buffer Positions { vec4 pos_radius[]; };  // negative radius: jammed
 layout(std430, binding = 1) buffer Depth { uint depth_bits[]; };               // a sample's nearest depth
@@ -18,8 +18,7 @@ uniform mat4 view;
 uniform mat4 proj;
 uniform ivec4 viewport;  // x, y, width, height in the frame's pixels
 uniform int frame_width;
-uniform int samples;
-uniform vec2 sample_pos[8];  // within the pixel, [0, 1)
+uniform vec2 sample_pos[SAMPLES];  // within the pixel, [0, 1)
 uniform uint count;
 uniform int pass;
 
@@ -54,7 +53,7 @@ void main() {
   const vec2 to_ray = vec2(1.0 / proj[0][0], 1.0 / proj[1][1]);
   for (int y = a.y; y <= b.y; ++y)
     for (int x = a.x; x <= b.x; ++x)
-      for (int s = 0; s < samples; ++s) {
+      for (int s = 0; s < SAMPLES; ++s) {
         const vec2 ndc = (vec2(x, y) + sample_pos[s] - vec2(viewport.xy)) / vec2(viewport.zw) * 2.0 - 1.0;
         const vec3 d = normalize(vec3(ndc * to_ray, -1.0));
         const float bd = dot(d, c), disc = bd * bd - cc;
@@ -62,7 +61,7 @@ void main() {
         const vec3 p = (bd - sqrt(disc)) * d;
         const float depth = (proj[2][2] * p.z + proj[3][2]) / -p.z * 0.5 + 0.5;
         if (depth < 0.0 || depth > 1.0) continue;
-        const uint k = uint((y * frame_width + x) * samples + s);
+        const uint k = uint((y * frame_width + x) * SAMPLES + s);
         if (pass == 0)
           atomicMin(depth_bits[k], floatBitsToUint(depth));
         else if (floatBitsToUint(depth) == depth_bits[k])
