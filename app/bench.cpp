@@ -238,9 +238,10 @@ int run_bench(const BenchOptions& o) {
         const double ms =
             1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / o.render_frames;
         if (samples == 1) plain_ms = ms;
-        std::printf("render %dx%d, %d sample(s) a pixel, depth cues %s, %s: %.3f ms a frame%s\n", o.render_width,
-                    o.render_height, rec.samples(), cues ? "on" : "off", rec.uses_interop() ? "interop" : "upload", ms,
-                    samples == 1 ? "" : (" (" + std::to_string(ms / plain_ms).substr(0, 5) + " x plain)").c_str());
+        std::printf("render %dx%d, %d sample(s) a pixel, depth cues %s, spheres %s, %s: %.3f ms a frame%s\n",
+                    o.render_width, o.render_height, rec.samples(), cues ? "on" : "off",
+                    rec.compute_spheres() ? "by compute" : "as impostors", rec.uses_interop() ? "interop" : "upload",
+                    ms, samples == 1 ? "" : (" (" + std::to_string(ms / plain_ms).substr(0, 5) + " x plain)").c_str());
         // Where the time goes, in frames of their own (the timed loop above runs without the
         // queries): the GPU's passes and the host's readback, means over the frames.
         rec.set_timing(true);

@@ -220,7 +220,8 @@ int rerender(const RerenderOptions& o) {
   setup.settings.fade_frames = std::max(2.f, float(fade_s / std::max(1e-9, d.output.snapshot_interval)));
   render::Renderer ren(setup.settings, setup.frame, setup.legs, s0.size(), setup.bond_pairs);
   std::cout << "rendering " << (still < files.size() ? 1 : files.size()) << " snapshot(s) on " << ctx.description()
-            << ", " << ren.samples() << " sample(s) a pixel\n";
+            << ", " << ren.samples() << " sample(s) a pixel, spheres "
+            << (ren.compute_spheres() ? "by compute passes" : "as impostors") << "\n";
   // The output: a name of its own, never an earlier render's (unless --force), and a log.
   const bool one = still < files.size();
   const std::string base = (one ? "still_" : "render_") + (r.layout == "quad" ? std::string("quad") : r.camera) + "_" +
@@ -235,6 +236,7 @@ int rerender(const RerenderOptions& o) {
   }
   log << "icedem render " << dir.string() << "\ncamera " << r.camera << ", colour " << r.color << ", " << r.width << "x"
       << r.height << ", " << ren.samples() << " sample(s) a pixel, depth cues " << (r.depth_cues ? "on" : "off")
+      << ", spheres " << (ren.compute_spheres() ? "by compute passes" : "as impostors")
       << "\nrenderer: " << ctx.description() << "\n";
   std::unique_ptr<render::FrameSink> sink;
   if (one)

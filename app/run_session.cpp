@@ -314,8 +314,9 @@ class RunSession {
     video_ = std::make_unique<VideoRecorder>(d_, sim_.state, *st_, out_.string(), true, part);
     if (r_.resuming) video_->add_history(loads_->all());  // the chart covers the whole run
     log_->line("rendering ", d_.render.width, "x", d_.render.height, " at ", d_.render.fps,
-               " frames per simulated second, ", video_->samples(), " sample(s) a pixel, on ",
-               video_->context_description(), " into ", video_->output());
+               " frames per simulated second, ", video_->samples(), " sample(s) a pixel, spheres ",
+               video_->compute_spheres() ? "by compute passes" : "as impostors", ", on ", video_->context_description(),
+               " into ", video_->output());
     if (!r_.resuming) frame();
   }
   // Every load sample taken from the stepper goes to loads.csv and, when filming, to the

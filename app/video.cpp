@@ -61,6 +61,7 @@ RenderSetup render_setup(const scene::SceneDesc& d, const HostState& state) {
   rs.settings.color = render::parse_color(r.color);
   rs.settings.samples = r.samples;
   rs.settings.depth_cues = r.depth_cues;
+  rs.settings.spheres = render::parse_sphere_draw(r.spheres);
   for (const auto& k : r.keyframes) rs.settings.path.push_back({k.time, rel(k.eye), rel(k.target)});
   // Fixed colour ranges across frames: damage 0..1, speed 0..2 drive speeds, depth 0..2 h.
   if (rs.settings.color == render::ColorMode::kSpeed)

@@ -49,7 +49,8 @@ class VideoRecorder {
   void set_jam(const JamStats& j, double particle_mass);
   void finish();
   const std::string& context_description() const { return ctx_->description(); }
-  int samples() const { return renderer_->samples(); }  // multisampling in use
+  int samples() const { return renderer_->samples(); }                   // multisampling in use
+  bool compute_spheres() const { return renderer_->compute_spheres(); }  // else impostors
   // Times each frame's passes (bench --render; docs/performance.md): render::Renderer::set_timing.
   void set_timing(bool on) { renderer_->set_timing(on); }
   const render::FrameTiming& timing() const { return renderer_->timing(); }

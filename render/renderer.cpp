@@ -41,6 +41,13 @@ Layout parse_layout(const std::string& s) {
   throw std::invalid_argument("unknown layout '" + s + "' (single, quad)");
 }
 
+SphereDraw parse_sphere_draw(const std::string& s) {
+  if (s == "auto") return SphereDraw::kAuto;
+  if (s == "compute") return SphereDraw::kCompute;
+  if (s == "raster") return SphereDraw::kRaster;
+  throw std::invalid_argument("unknown way to draw the spheres '" + s + "' (auto, compute, raster)");
+}
+
 std::vector<Renderer::View> Renderer::views() const {
   const int W = s_.width, H = s_.height;
   if (s_.layout == Layout::kSingle) return {{s_.camera, 0, 0, W, H}};
@@ -81,10 +88,12 @@ GlObject linked(GlObject p, const char* name) {
   return p;
 }
 
-// A program; `lit`: the fragment shader (no #version line of its own) gets lighting.glsl.
-GlObject program(const char* vs, const char* fs, const char* name, bool lit = false) {
+// A program; `lit`: the fragment shader (no #version line of its own) gets lighting.glsl and
+// then `more`.
+GlObject program(const char* vs, const char* fs, const char* name, bool lit = false, const char* more = "") {
   GlObject p = GlObject::make(GlKind::kProgram);
-  const std::string frag = lit ? std::string("#version 450 core\n") + shaders::lighting_glsl + fs : std::string(fs);
+  const std::string frag =
+      lit ? std::string("#version 450 core\n") + shaders::lighting_glsl + more + fs : std::string(fs);
   const GlObject a = compile(GL_VERTEX_SHADER, vs, name), b = compile(GL_FRAGMENT_SHADER, frag.c_str(), name);
   glAttachShader(p, a);
   glAttachShader(p, b);
@@ -226,8 +235,14 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
       sample_pos_[0] = sample_pos_[1] = 0.5f;
     }
   }
-  // The spheres' passes: each sample's nearest depth and its sphere.
+  // How the spheres are drawn (RenderSettings::spheres): kAuto takes the impostors on llvmpipe.
   {
+    const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+    const bool mesa_cpu = renderer && std::strstr(renderer, "llvmpipe");
+    compute_spheres_ = s.spheres == SphereDraw::kCompute || (s.spheres == SphereDraw::kAuto && !mesa_cpu);
+  }
+  // The spheres' passes: each sample's nearest depth and its sphere.
+  if (compute_spheres_) {
     const std::size_t bytes = static_cast<std::size_t>(s.width) * s.height * samples_ * 4;
     GLint64 most = 0;
     glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &most);
@@ -246,9 +261,15 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
 
   const std::string sampled = std::string("#version 450 core\n#define MULTISAMPLED ") + (samples_ > 1 ? "1" : "0") +
                               "\n#define SAMPLES " + std::to_string(samples_) + "\n";
-  prog_sphere_clear_ = compute_program(shaders::sphere_clear_comp, "sphere clear", sampled);
-  prog_sphere_splat_ = compute_program(shaders::sphere_splat_comp, "sphere splat", sampled);
-  prog_sphere_shade_ = compute_program(shaders::sphere_shade_comp, "sphere shade", sampled + shaders::lighting_glsl);
+  if (compute_spheres_) {
+    prog_sphere_clear_ = compute_program(shaders::sphere_clear_comp, "sphere clear", sampled);
+    prog_sphere_splat_ = compute_program(shaders::sphere_splat_comp, "sphere splat", sampled);
+    prog_sphere_shade_ = compute_program(shaders::sphere_shade_comp, "sphere shade",
+                                         sampled + shaders::lighting_glsl + shaders::sphere_shading_glsl);
+  } else {
+    prog_sphere_ = program(shaders::sphere_vert, shaders::sphere_frag, "sphere", true, shaders::sphere_shading_glsl);
+    prog_water_ = program(shaders::mesh_vert, shaders::water_frag, "water", true);
+  }
   prog_bond_ = program(shaders::bond_vert, shaders::bond_frag, "bond");
   prog_bond_cull_ = compute_program(shaders::bond_cull_comp, "bond cull");
   prog_mesh_ = program(shaders::mesh_vert, shaders::mesh_frag, "mesh", true);
@@ -501,14 +522,13 @@ void Renderer::view_uniforms(unsigned p, const ViewMatrices& m) const {
   glUniformMatrix4fv(glGetUniformLocation(p, "view"), 1, GL_FALSE, m.view);
   glUniformMatrix4fv(glGetUniformLocation(p, "proj"), 1, GL_FALSE, m.proj);
   if (const GLint l = glGetUniformLocation(p, "light_dir"); l >= 0) glUniform3fv(l, 1, m.light_dir);
-  if (const GLint u = glGetUniformLocation(p, "shadow_map"); u >= 0) {  // a lit program
-    glUniform1i(u, 1);
-    glUniform1i(glGetUniformLocation(p, "shadows"), s_.depth_cues);
-    glUniformMatrix4fv(glGetUniformLocation(p, "view_inv"), 1, GL_FALSE, m.view_inv);
-    glUniformMatrix4fv(glGetUniformLocation(p, "light_from_view"), 1, GL_FALSE, m.light_from_view);
-    glUniform1f(glGetUniformLocation(p, "water_level"), scene_.water_level);
-  }
-  if (const GLint u = glGetUniformLocation(p, "water_color"); u >= 0) glUniform3fv(u, 1, kWaterRgb);
+  // lighting.glsl's, those a program uses (the others are compiled out: location -1, ignored).
+  glUniform1i(glGetUniformLocation(p, "shadow_map"), 1);
+  glUniform1i(glGetUniformLocation(p, "shadows"), s_.depth_cues);
+  glUniformMatrix4fv(glGetUniformLocation(p, "view_inv"), 1, GL_FALSE, m.view_inv);
+  glUniformMatrix4fv(glGetUniformLocation(p, "light_from_view"), 1, GL_FALSE, m.light_from_view);
+  glUniform1f(glGetUniformLocation(p, "water_level"), scene_.water_level);
+  glUniform3fv(glGetUniformLocation(p, "water_color"), 1, kWaterRgb);
 }
 
 // What the graphics pipeline draws of one view, into its viewport of the scene's framebuffer.
@@ -526,9 +546,19 @@ void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
   glBindVertexArray(vao_mesh_);
   glUniform4f(glGetUniformLocation(prog_mesh_, "color"), 0.95f, 0.72f, 0.15f, 1.f);
   glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(ntri_ * 3), GL_UNSIGNED_INT, nullptr);
+  if (!compute_spheres_) {  // the impostors (shaders/sphere.vert, sphere.frag)
+    view_uniforms(prog_sphere_, m);
+    glUniform1i(glGetUniformLocation(prog_sphere_, "color_mode"), static_cast<int>(s_.color));
+    glUniform2f(glGetUniformLocation(prog_sphere_, "key_range"), s_.key_range[0], s_.key_range[1]);
+    glBindVertexArray(vao_sphere_);
+    span_mark(kSpheres, true);
+    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(n_));
+    span_mark(kSpheres, false);
+    glDepthFunc(GL_LEQUAL);  // a bond's line over its sphere where they meet
+  }
   // Bonds: only those the cull listed (in practice the bonds whose particles have parted), by
-  // an indirect draw whose vertex count it set; the spheres' passes take the nearer of a
-  // line and a sphere at each sample.
+  // an indirect draw whose vertex count it set; with compute spheres the spheres' passes take
+  // the nearer of a line and a sphere at each sample.
   if (nbonds_) {
     view_uniforms(prog_bond_, m);
     bond_inputs(prog_bond_, frame);
@@ -543,6 +573,23 @@ void Renderer::draw_view(const View& v, float frame, Vec3f follow) {
     glDrawArraysIndirect(GL_LINES, nullptr);  // the lines of the bonds bond_cull.comp listed
     glBindBuffer(GL_DRAW_INDIRECT_BUFFER, 0);
     span_mark(kBonds, false);
+  }
+  glDepthFunc(GL_LESS);
+  if (!compute_spheres_) {  // the water: translucent, after the opaque scene
+    glEnable(GL_BLEND);
+    glDepthMask(GL_FALSE);
+    glBindVertexArray(vao_quad_);
+    if (s_.depth_cues) {  // the sky's reflection over what the lit shaders tinted (premultiplied)
+      glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+      view_uniforms(prog_water_, m);
+    } else {  // a flat tint
+      glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+      view_uniforms(prog_mesh_, m);
+      glUniform4f(glGetUniformLocation(prog_mesh_, "color"), 0.10f, 0.30f, 0.55f, 0.55f);
+    }
+    glDrawArrays(GL_TRIANGLES, 0, 6);
+    glDisable(GL_BLEND);
+    glDepthMask(GL_TRUE);
   }
 }
 
@@ -638,6 +685,28 @@ void Renderer::span_mark(Span s, bool begin) {
   glQueryCounter(span_marks_[s][next++], GL_TIMESTAMP);
 }
 
+// The spheres by compute: each sample's depth starts at the pipeline's, then each view's
+// spheres are ray-cast into it and each view's pixels shaded and resolved into fbo_'s colour.
+void Renderer::draw_spheres(Vec3f follow) {
+  span_mark(kSpheres, true);
+  glUseProgram(prog_sphere_clear_);
+  glActiveTexture(GL_TEXTURE5);
+  glBindTexture(samples_ > 1 ? GL_TEXTURE_2D_MULTISAMPLE : GL_TEXTURE_2D, scene_depth_tex_);
+  glActiveTexture(GL_TEXTURE0);
+  glUniform1i(glGetUniformLocation(prog_sphere_clear_, "scene_depth"), 5);
+  glUniform2i(glGetUniformLocation(prog_sphere_clear_, "frame_size"), s_.width, s_.height);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, splat_depth_buf_);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, splat_nearest_buf_);
+  glDispatchCompute(static_cast<GLuint>((s_.width + 7) / 8), static_cast<GLuint>((s_.height + 7) / 8), 1);
+  glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+  for (const View& v : views()) splat_view(v, follow);
+  span_mark(kSpheres, false);
+  for (const View& v : views()) shade_view(v, follow);
+  // The frame's colour as an image, then drawn on (overlay) and read (glReadPixels).
+  glMemoryBarrier(GL_FRAMEBUFFER_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT | GL_PIXEL_BUFFER_BARRIER_BIT |
+                  GL_SHADER_STORAGE_BARRIER_BIT);  // and the next frame's clear after these reads
+}
+
 void Renderer::draw(double time, float frame, Vec3f follow) {
   time_ = time;
   for (int& next : span_mark_next_) next = 0;
@@ -687,25 +756,13 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
   }
   for (const View& v : views()) draw_view(v, frame, follow);
   mark(kViewsDone);
-  // The spheres: each sample's depth starts at the pipeline's, then each view's spheres are
-  // ray-cast into it and each view's pixels shaded and resolved into fbo_'s colour.
-  span_mark(kSpheres, true);
-  glUseProgram(prog_sphere_clear_);
-  glActiveTexture(GL_TEXTURE5);
-  glBindTexture(samples_ > 1 ? GL_TEXTURE_2D_MULTISAMPLE : GL_TEXTURE_2D, scene_depth_tex_);
-  glActiveTexture(GL_TEXTURE0);
-  glUniform1i(glGetUniformLocation(prog_sphere_clear_, "scene_depth"), 5);
-  glUniform2i(glGetUniformLocation(prog_sphere_clear_, "frame_size"), s_.width, s_.height);
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, splat_depth_buf_);
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, splat_nearest_buf_);
-  glDispatchCompute(static_cast<GLuint>((s_.width + 7) / 8), static_cast<GLuint>((s_.height + 7) / 8), 1);
-  glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
-  for (const View& v : views()) splat_view(v, follow);
-  span_mark(kSpheres, false);
-  for (const View& v : views()) shade_view(v, follow);
-  // The frame's colour as an image, then drawn on (overlay) and read (glReadPixels).
-  glMemoryBarrier(GL_FRAMEBUFFER_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT | GL_PIXEL_BUFFER_BARRIER_BIT |
-                  GL_SHADER_STORAGE_BARRIER_BIT);  // and the next frame's clear after these reads
+  if (compute_spheres_) {
+    draw_spheres(follow);
+  } else {  // resolve: one colour a pixel, the mean of its samples
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, scene_fbo_);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo_);
+    glBlitFramebuffer(0, 0, s_.width, s_.height, 0, 0, s_.width, s_.height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  }
   glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
   glViewport(0, 0, s_.width, s_.height);
   mark(kResolved);
@@ -1066,8 +1123,13 @@ void Renderer::read_timing(double wait_ms, double copy_ms) {
   };
   t.spheres_ms = span_ms(kSpheres);
   t.bonds_ms = span_ms(kBonds);
-  t.scene_ms = m[kViewsDone] - m[kShadowDone] - t.bonds_ms;
-  t.resolve_ms = m[kResolved] - m[kViewsDone] - t.spheres_ms;
+  if (compute_spheres_) {  // the spheres' passes after the views
+    t.scene_ms = m[kViewsDone] - m[kShadowDone] - t.bonds_ms;
+    t.resolve_ms = m[kResolved] - m[kViewsDone] - t.spheres_ms;
+  } else {  // the impostors within the views
+    t.scene_ms = m[kViewsDone] - m[kShadowDone] - t.spheres_ms - t.bonds_ms;
+    t.resolve_ms = m[kResolved] - m[kViewsDone];
+  }
   t.overlay_ms = m[kOverlaid] - m[kResolved];
   t.readback_ms = m[kRead] - m[kOverlaid];
   t.gpu_total_ms = m[kRead] - m[kStart];

@@ -41,7 +41,14 @@ struct CameraKey {
 
 ColorMode parse_color(const std::string& s);
 CameraPreset parse_camera(const std::string& s);
+// How the spheres are drawn: by compute passes (every SM of a GPU: its graphics units are few
+// on the H100 and H200) or as the graphics pipeline's instanced impostors (cheaper on Mesa's
+// llvmpipe, whose compute path costs more a pixel); kAuto takes the impostors on llvmpipe and
+// the compute passes elsewhere. Both shade alike (shaders/sphere_shading.glsl).
+enum class SphereDraw { kAuto, kCompute, kRaster };
+
 Layout parse_layout(const std::string& s);
+SphereDraw parse_sphere_draw(const std::string& s);  // auto | compute | raster
 
 struct SceneFrame {
   Vec3f lo, hi;  // bounds of the ice sheet (initial), relative to the origin
@@ -68,6 +75,7 @@ struct RenderSettings {
   int samples = 4;                           // multisampling: samples a pixel asked for (1: none)
   bool overlay = true;                       // time, legend, chart and status drawn over the scene
   bool depth_cues = true;                    // the sun's shadows and the water's depth tint and sky
+  SphereDraw spheres = SphereDraw::kAuto;
 };
 
 // Where the overlay's parts go in the frame (pixels from the top left).
@@ -162,6 +170,9 @@ class Renderer {
   int height() const { return s_.height; }
   // Samples a pixel the frames are drawn with: the request, capped by what the context offers.
   int samples() const { return samples_; }
+  // Whether the spheres are drawn by the compute passes (else as impostors): the setting,
+  // kAuto resolved for this context.
+  bool compute_spheres() const { return compute_spheres_; }
   // The overlay's layout of the last frame drawn.
   const OverlayLayout& overlay_layout() const { return layout_; }
 
@@ -180,6 +191,8 @@ class Renderer {
   void splat_view(const View& v, Vec3f follow);
   // A view's pixels: spheres shaded, water laid over, samples resolved into fbo_'s colour.
   void shade_view(const View& v, Vec3f follow);
+  // The compute passes of every view (compute_spheres_).
+  void draw_spheres(Vec3f follow);
   // The bonds' buffer textures and their uniforms (frame, fade) for `prog`, in use: the cull
   // and the lines read the same inputs.
   void bond_inputs(unsigned prog, float frame);
@@ -199,12 +212,15 @@ class Renderer {
   SceneFrame scene_;
   std::size_t n_, nbonds_, ntri_;
   int samples_ = 1;
+  bool compute_spheres_ = true;
   // GL objects, deleted in reverse order when the renderer goes (or its constructor throws).
   // The graphics pipeline draws the seabed, the legs and the bonds' lines into the scene's
-  // framebuffer (multisampled where samples_ > 1); compute passes then ray-cast the spheres
-  // into each sample's depth and nearest sphere (sphere_clear, sphere_splat) and shade each
-  // pixel, the water laid over it, into fbo_'s colour (sphere_shade); the overlay is drawn
-  // there, unsampled (crisp text, exact colours), before readback.
+  // framebuffer (multisampled where samples_ > 1). With compute spheres, compute passes then
+  // ray-cast the spheres into each sample's depth and nearest sphere (sphere_clear,
+  // sphere_splat) and shade each pixel, the water laid over it, into fbo_'s colour
+  // (sphere_shade); else the pipeline draws the impostors and the water too, and the scene is
+  // resolved into fbo_ by a blit. The overlay is drawn there, unsampled (crisp text, exact
+  // colours), before readback.
   GlObject fbo_, color_tex_, depth_rb_;
   GlObject scene_fbo_, scene_color_tex_, scene_depth_tex_;
   GlObject prog_sphere_clear_, prog_sphere_splat_, prog_sphere_shade_, splat_depth_buf_, splat_nearest_buf_;
@@ -213,6 +229,7 @@ class Renderer {
   GlObject prog_bond_cull_, bond_drawn_buf_, bond_drawn_tex_,
       bond_draw_cmd_buf_;  // the bonds a frame draws (bond_cull.comp)
   GlObject prog_bond_, prog_mesh_, prog_overlay_, prog_shadow_sphere_, prog_shadow_mesh_;
+  GlObject prog_sphere_, prog_water_;  // the raster way: impostors, the water's surface
   GlObject shadow_tex_, shadow_fbo_;
   int shadow_size_ = 2048;
   float light_view_[16] = {}, light_proj_[16] = {};

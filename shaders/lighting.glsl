@@ -30,3 +30,18 @@ vec3 through_water(vec3 col, vec3 p_view) {
   float path = below * length(e - p);
   return mix(water_color, col, exp(-path / 1.5));
 }
+
+// The water's surface seen along the view-space unit ray d, the surface's normal n: the sky
+// reflected by Fresnel's law (Schlick, F0 = 0.02) with the sun's glint (light l), over a faint
+// base tint so the surface reads at steep views; without depth cues a flat tint. Premultiplied
+// alpha.
+vec4 water_surface(vec3 d, vec3 n, vec3 l) {
+  if (!shadows) return vec4(vec3(0.10, 0.30, 0.55) * (0.4 + 0.6 * abs(dot(n, l))) * 0.55, 0.55);
+  float c = clamp(dot(-d, n), 0.0, 1.0);
+  float fresnel = 0.02 + 0.98 * pow(1.0 - c, 5.0);
+  vec3 r = reflect(d, n);
+  float up = clamp(dot(r, n), 0.0, 1.0);
+  vec3 sky = mix(vec3(0.80, 0.86, 0.92), vec3(0.45, 0.60, 0.80), up);
+  float glint = 0.6 * pow(max(dot(r, l), 0.0), 300.0);
+  return vec4(water_color * 0.12 + sky * fresnel + vec3(glint), clamp(0.12 + fresnel, 0.0, 1.0));
+}

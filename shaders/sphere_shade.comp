@@ -8,7 +8,8 @@
 // at the pixel centre's ray (or the first covered sample's where that misses): they vary
 // slowly across a pixel. The water's colour is taken once a pixel too, at its centre's ray.
 // Prepended by the renderer: #version, MULTISAMPLED where the frame has samples, SAMPLES (the
-// samples a pixel: the loops unroll and the arrays below stay in registers), lighting.glsl.
+// samples a pixel: the loops unroll and the arrays below stay in registers), lighting.glsl and
+// sphere_shading.glsl.
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(std430, binding = 0) readonly buffer Positions { vec4 pos_radius[]; };  // negative radius: jammed
 layout(std430, binding = 1) readonly buffer Depth { uint depth_bits[]; };
@@ -25,38 +26,8 @@ uniform mat4 proj;
 uniform ivec4 viewport;  // x, y, width, height in the frame's pixels
 uniform int frame_width;
 uniform vec2 sample_pos[SAMPLES];
-uniform int color_mode;   // 0 bond state (damage), 1 floe, 2 speed, 3 depth
-uniform vec2 key_range;   // fixed range of the key across frames
-uniform vec3 light_dir;   // view space, unit
 uniform vec4 water_rect;  // the water quad's extent in the scene (x0, y0, x1, y1)
 
-vec3 ramp(float t) {  // intact white-blue ice -> yellow -> red (damage), or a cool-warm ramp
-  t = clamp(t, 0.0, 1.0);
-  vec3 a = vec3(0.86, 0.92, 0.97), b = vec3(0.98, 0.80, 0.25), c = vec3(0.85, 0.12, 0.10);
-  return t < 0.5 ? mix(a, b, t * 2.0) : mix(b, c, t * 2.0 - 1.0);
-}
-vec3 hash_color(float id) {
-  float h = fract(sin(id * 12.9898) * 43758.5453);
-  vec3 k = vec3(1.0, 2.0 / 3.0, 1.0 / 3.0);
-  vec3 p = abs(fract(vec3(h) + k) * 6.0 - 3.0);
-  return mix(vec3(1.0), clamp(p - 1.0, 0.0, 1.0), 0.55) * 0.95;
-}
-// One ray's shading terms, added to `acc`: the colour of a point is base * (acc.x + acc.y *
-// sun) + jam * acc.z, lit by the sun, darkened towards the silhouette (edges of floes stay
-// legible, a cheap occlusion term) and, in a floe touching two legs or more (jamming), mixed
-// with turquoise, strongest at the rim (an outline). Linear in these sums, so the mean of the
-// samples' colours is the colour of their mean terms.
-void add_terms(vec3 d, vec3 center, float radius, bool jammed, inout vec3 acc) {
-  float b = dot(d, center), c = dot(center, center) - radius * radius;
-  float t = b - sqrt(max(b * b - c, 0.0));
-  vec3 n = (t * d - center) / radius;
-  float diff = max(dot(n, light_dir), 0.0);
-  // Clamped: where the ray meets the sphere head on, rounding can take dot(n, -d) past 1, and
-  // pow of a negative base is undefined (NaN: a black dot at every sphere's centre).
-  float rim = pow(clamp(1.0 - dot(n, -d), 0.0, 1.0), 3.0);
-  float keep = (1.0 - 0.35 * rim) * (jammed ? 0.55 - 0.5 * rim : 1.0);
-  acc += vec3(0.35 * keep, 0.65 * diff * keep, jammed ? 0.45 + 0.5 * rim : 0.0);
-}
 vec3 ray(vec2 window) {  // view-space unit direction through a point of the frame's pixels
   vec2 ndc = (window - vec2(viewport.xy)) / vec2(viewport.zw) * 2.0 - 1.0;
   return normalize(vec3(ndc / vec2(proj[0][0], proj[1][1]), -1.0));
@@ -117,21 +88,7 @@ void main() {
   // from the pixel centre's ray, its depth each sample's own.
   const vec3 n = normalize(mat3(view) * vec3(0.0, 0.0, 1.0));
   const vec3 q0 = (view * vec4(0.0, 0.0, water_level, 1.0)).xyz;
-  vec4 water;
-  if (shadows) {
-    const vec3 dc = center_ray;
-    float cf = clamp(dot(-dc, n), 0.0, 1.0);
-    float fresnel = 0.02 + 0.98 * pow(1.0 - cf, 5.0);
-    vec3 rf = reflect(dc, n);
-    float up = clamp(dot(rf, n), 0.0, 1.0);
-    vec3 sky = mix(vec3(0.80, 0.86, 0.92), vec3(0.45, 0.60, 0.80), up);
-    float glint = 0.6 * pow(max(dot(rf, light_dir), 0.0), 300.0);
-    float a = clamp(0.12 + fresnel, 0.0, 1.0);
-    water = vec4(water_color * 0.12 + sky * fresnel + vec3(glint), a);  // premultiplied
-  } else {
-    float a = 0.55;
-    water = vec4(vec3(0.10, 0.30, 0.55) * (0.4 + 0.6 * abs(dot(n, light_dir))) * a, a);
-  }
+  const vec4 water = water_surface(center_ray, n, light_dir);  // premultiplied
   vec3 sum = vec3(0.0);
   for (int s = 0; s < SAMPLES; ++s) {
     const vec3 d = ray(vec2(px) + sample_pos[s]);

@@ -88,8 +88,9 @@ struct RenderDesc {
   std::string color = "bond_state";
   std::string format = "mp4";  // mp4 | png
   int crf = 20;
-  int samples = 4;         // multisampling (antialiasing), samples a pixel; capped by the GL context
-  bool depth_cues = true;  // the sun's shadows, the water's depth tint and sky reflection
+  int samples = 4;               // multisampling (antialiasing), samples a pixel; capped by the GL context
+  bool depth_cues = true;        // the sun's shadows, the water's depth tint and sky reflection
+  std::string spheres = "auto";  // auto | compute | raster: how the renderer draws the spheres
 };
 
 struct SceneDesc {

@@ -708,6 +708,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
     r.crf = s.integer("crf", 20, 0, 51);
     r.samples = s.integer("samples", 4, 1, 32);
     r.depth_cues = s.boolean("depth_cues", true);
+    r.spheres = s.text("spheres", "auto", {"auto", "compute", "raster"});
     s.finish();
   }
   top.node("extends");
@@ -878,7 +879,8 @@ std::string scene_to_toml(const SceneDesc& d) {
                                  {"format", r.format},
                                  {"crf", r.crf},
                                  {"samples", r.samples},
-                                 {"depth_cues", r.depth_cues}});
+                                 {"depth_cues", r.depth_cues},
+                                 {"spheres", r.spheres}});
   if (!keys.empty()) t["render"].as_table()->insert("keyframes", std::move(keys));
   std::ostringstream o;
   o << "# Resolved scene: every key with the value used (defaults included).\n" << t << "\n";

@@ -79,11 +79,12 @@ Patch make_patch() {
 }
 
 std::vector<std::uint8_t> render(const Patch& p, CameraPreset cam, float frame, Renderer** out = nullptr,
-                                 std::unique_ptr<Renderer>* keep = nullptr) {
+                                 std::unique_ptr<Renderer>* keep = nullptr, SphereDraw spheres = SphereDraw::kAuto) {
   RenderSettings s;
   s.width = 320;
   s.height = 240;
   s.camera = cam;
+  s.spheres = spheres;
   auto r = std::make_unique<Renderer>(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
   r->upload(p.pos.data(), p.key.data(), p.bond.data());
   r->draw(1.0, frame, {0, 0, 0});
@@ -477,41 +478,92 @@ TEST_F(RenderTest, MultisamplingApproachesTheSupersampledFrame) {
   scene.seabed = -5.f;
   const MeshData no_legs;
   const int w = 320, h = 180;
-  auto frame = [&](int scale, int samples, int* used) {
-    RenderSettings s;
-    s.width = scale * w;
-    s.height = scale * h;
-    s.camera = CameraPreset::kOblique;
-    s.samples = samples;
-    s.overlay = false;
-    Renderer r(s, scene, no_legs, key.size(), {});
-    *used = r.samples();
-    r.upload(pos.data(), key.data(), nullptr);
-    r.draw(0.0, 0.f, {0, 0, 0});
-    std::vector<std::uint8_t> rgb;
-    r.read(rgb);
-    return rgb;
+  for (SphereDraw way : {SphereDraw::kRaster, SphereDraw::kCompute}) {
+    auto frame = [&](int scale, int samples, int* used) {
+      RenderSettings s;
+      s.width = scale * w;
+      s.height = scale * h;
+      s.camera = CameraPreset::kOblique;
+      s.samples = samples;
+      s.overlay = false;
+      s.spheres = way;
+      Renderer r(s, scene, no_legs, key.size(), {});
+      *used = r.samples();
+      r.upload(pos.data(), key.data(), nullptr);
+      r.draw(0.0, 0.f, {0, 0, 0});
+      std::vector<std::uint8_t> rgb;
+      r.read(rgb);
+      return rgb;
+    };
+    int used = 0;
+    const auto big = frame(4, 1, &used);
+    std::vector<double> ref(static_cast<std::size_t>(w) * h * 3, 0.0);  // 4 x 4 box filter
+    for (int y = 0; y < 4 * h; ++y)
+      for (int x = 0; x < 4 * w; ++x)
+        for (int c = 0; c < 3; ++c)
+          ref[(static_cast<std::size_t>(y / 4) * w + x / 4) * 3 + c] +=
+              big[(static_cast<std::size_t>(y) * 4 * w + x) * 3 + c] / 16.0;
+    auto error = [&](const std::vector<std::uint8_t>& rgb) {
+      double e = 0;
+      for (std::size_t k = 0; k < rgb.size(); ++k) e += std::abs(rgb[k] - ref[k]);
+      return e / rgb.size();
+    };
+    const double aliased = error(frame(1, 1, &used));
+    const double msaa = error(frame(1, 4, &used));
+    if (used < 4) GTEST_SKIP() << "this GL context offers " << used << " samples a pixel, not 4";
+    std::printf("%s: mean difference from the 16-sample reference: 1 sample %.2f/255, %d samples %.2f/255\n",
+                way == SphereDraw::kCompute ? "compute passes" : "impostors", aliased, used, msaa);
+    EXPECT_GT(aliased, 2.0) << "the frame does not alias: the test shows nothing";
+    EXPECT_LT(msaa, 0.5 * aliased);
+  }
+}
+
+// The two ways of drawing the spheres (render.spheres: compute passes, impostors of the
+// graphics pipeline) draw the same frame: the patch from the top (its bonds' lines, the leg,
+// the water and the shadows) and in the quad layout, within the reference image's tolerance
+// (mean difference under 3/255, under 1% of channels off by more than 40); and a frame
+// with the particles' colours swapped is not within it (the comparison sees the spheres).
+TEST_F(RenderTest, ComputeAndImpostorSpheresDrawTheSameFrame) {
+  auto compare = [](const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
+    double sum = 0;
+    std::size_t off = 0;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      const int d = std::abs(int(a[k]) - int(b[k]));
+      sum += d;
+      off += d > 40;
+    }
+    return std::pair{sum / a.size(), double(off) / a.size()};
   };
-  int used = 0;
-  const auto big = frame(4, 1, &used);
-  std::vector<double> ref(static_cast<std::size_t>(w) * h * 3, 0.0);  // 4 x 4 box filter
-  for (int y = 0; y < 4 * h; ++y)
-    for (int x = 0; x < 4 * w; ++x)
-      for (int c = 0; c < 3; ++c)
-        ref[(static_cast<std::size_t>(y / 4) * w + x / 4) * 3 + c] +=
-            big[(static_cast<std::size_t>(y) * 4 * w + x) * 3 + c] / 16.0;
-  auto error = [&](const std::vector<std::uint8_t>& rgb) {
-    double e = 0;
-    for (std::size_t k = 0; k < rgb.size(); ++k) e += std::abs(rgb[k] - ref[k]);
-    return e / rgb.size();
-  };
-  const double aliased = error(frame(1, 1, &used));
-  const double msaa = error(frame(1, 4, &used));
-  if (used < 4) GTEST_SKIP() << "this GL context offers " << used << " samples a pixel, not 4";
-  std::printf("mean difference from the 16-sample reference: 1 sample %.2f/255, %d samples %.2f/255\n", aliased, used,
-              msaa);
-  EXPECT_GT(aliased, 2.0) << "the frame does not alias: the test shows nothing";
-  EXPECT_LT(msaa, 0.5 * aliased);
+  Patch p = make_quad_patch();
+  Renderer* r = nullptr;
+  std::unique_ptr<Renderer> keep;
+  const auto raster = render(p, CameraPreset::kTop, 4.f, &r, &keep, SphereDraw::kRaster);
+  ASSERT_FALSE(r->compute_spheres());
+  const auto compute = render(p, CameraPreset::kTop, 4.f, &r, &keep, SphereDraw::kCompute);
+  ASSERT_TRUE(r->compute_spheres());
+  const auto [mean, off] = compare(raster, compute);
+  std::printf("top view: mean difference %.3f/255, %.4f of channels off by more than 40\n", mean, off);
+  EXPECT_LT(mean, 3.0);
+  EXPECT_LT(off, 0.01);
+  for (auto& k : p.key) k = 1.f - k;  // the ramp reversed: the spheres' colours change
+  const auto swapped = render(p, CameraPreset::kTop, 4.f, nullptr, nullptr, SphereDraw::kCompute);
+  EXPECT_GT(compare(raster, swapped).second, 0.01) << "the comparison does not see the spheres";
+
+  std::vector<std::vector<std::uint8_t>> quad;
+  for (SphereDraw way : {SphereDraw::kRaster, SphereDraw::kCompute}) {
+    RenderSettings s = quad_settings(640, 360);
+    s.spheres = way;
+    const Patch q = make_quad_patch();
+    Renderer rq(s, q.scene, q.leg, q.pos.size() / 4, q.pairs);
+    rq.upload(q.pos.data(), q.key.data(), q.bond.data());
+    rq.draw(1.0, 4.f, {0, 0, 0});
+    quad.emplace_back();
+    rq.read(quad.back());
+  }
+  const auto [qmean, qoff] = compare(quad[0], quad[1]);
+  std::printf("quad layout: mean difference %.3f/255, %.4f of channels off by more than 40\n", qmean, qoff);
+  EXPECT_LT(qmean, 3.0);
+  EXPECT_LT(qoff, 0.01);
 }
 
 // The overlay can be read on any frame: with a full chart (three legs, 12 s of loads, one
