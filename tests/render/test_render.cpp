@@ -116,6 +116,19 @@ std::array<int, 3> pixel(const std::vector<std::uint8_t>& rgb, int w, std::array
   return {rgb[o], rgb[o + 1], rgb[o + 2]};
 }
 
+// Two frames' difference: the mean over channels (of 255) and the share of channels off by
+// more than 40 (the reference image's tolerance: drivers differ in rasterisation details).
+std::pair<double, double> image_difference(const std::uint8_t* a, const std::uint8_t* b, std::size_t n) {
+  double sum = 0;
+  std::size_t off = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const int d = std::abs(int(a[k]) - int(b[k]));
+    sum += d;
+    off += d > 40;
+  }
+  return {sum / n, double(off) / n};
+}
+
 }  // namespace
 
 class RenderTest : public ::testing::Test {
@@ -138,17 +151,11 @@ TEST_F(RenderTest, SmallStateMatchesReferenceImage) {
   ASSERT_NE(img, nullptr) << "missing reference " << ref;
   ASSERT_EQ(w, 320);
   ASSERT_EQ(h, 240);
-  double sum = 0;
-  std::size_t off = 0;
-  for (std::size_t k = 0; k < rgb.size(); ++k) {
-    const int d = std::abs(int(rgb[k]) - int(img[k]));
-    sum += d;
-    off += d > 40;
-  }
+  const auto [mean, off] = image_difference(rgb.data(), img, rgb.size());
   stbi_image_free(img);
   // Drivers differ in rasterisation details: mean error under 3/255, under 1% of channels off by > 40.
-  EXPECT_LT(sum / rgb.size(), 3.0);
-  EXPECT_LT(double(off) / rgb.size(), 0.01);
+  EXPECT_LT(mean, 3.0);
+  EXPECT_LT(off, 0.01);
 }
 
 TEST_F(RenderTest, IntactAndJustBrokenBondColours) {
@@ -525,14 +532,7 @@ TEST_F(RenderTest, MultisamplingApproachesTheSupersampledFrame) {
 // with the particles' colours swapped is not within it (the comparison sees the spheres).
 TEST_F(RenderTest, ComputeAndImpostorSpheresDrawTheSameFrame) {
   auto compare = [](const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
-    double sum = 0;
-    std::size_t off = 0;
-    for (std::size_t k = 0; k < a.size(); ++k) {
-      const int d = std::abs(int(a[k]) - int(b[k]));
-      sum += d;
-      off += d > 40;
-    }
-    return std::pair{sum / a.size(), double(off) / a.size()};
+    return image_difference(a.data(), b.data(), a.size());
   };
   Patch p = make_quad_patch();
   Renderer* r = nullptr;
