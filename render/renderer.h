@@ -96,10 +96,10 @@ struct OverlayLayout {
 // times then say little, its totals still hold.)
 struct FrameTiming {
   double shadow_ms = 0;    // the sun's depth (depth cues on)
-  double spheres_ms = 0;   // the particles' depth and nearest-sphere passes (compute), every view
+  double spheres_ms = 0;   // the compute passes' depth and nearest sphere, or the impostors; every view
   double bonds_ms = 0;     // the bonds' cull and lines, every view
-  double scene_ms = 0;     // the rest of the graphics pipeline's views: seabed, legs
-  double resolve_ms = 0;   // each pixel shaded (spheres, water) and its samples resolved (compute)
+  double scene_ms = 0;     // the rest of the graphics pipeline's views: seabed, legs (the water with impostors)
+  double resolve_ms = 0;   // each pixel shaded (spheres, water) and resolved by compute, or the resolving blit
   double overlay_ms = 0;   // chart, legends, text
   double readback_ms = 0;  // glReadPixels into the pixel buffer
   double gpu_total_ms = 0;
