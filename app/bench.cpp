@@ -224,48 +224,54 @@ int run_bench(const BenchOptions& o) {
       auto st = make_stepper(b, sim.state, sim.params, sim.options);
       st->step(std::max(1, o.warmup));
       st->finish();
-      double plain_ms = 0;
-      for (const auto& [samples, cues] : {std::pair{1, false}, {4, true}}) {
-        scene::SceneDesc dv = d;
-        dv.render.width = o.render_width;
-        dv.render.height = o.render_height;
-        dv.render.samples = samples;
-        dv.render.depth_cues = cues;
-        VideoRecorder rec(dv, sim.state, *st, "", true);
-        for (int k = 0; k < 3; ++k) rec.render_film_frame(*st);
-        const auto t0 = std::chrono::steady_clock::now();
-        for (int k = 0; k < o.render_frames; ++k) rec.render_film_frame(*st);
-        const double ms =
-            1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / o.render_frames;
-        if (samples == 1) plain_ms = ms;
-        std::printf("render %dx%d, %d sample(s) a pixel, depth cues %s, spheres %s, %s: %.3f ms a frame%s\n",
-                    o.render_width, o.render_height, rec.samples(), cues ? "on" : "off",
-                    rec.compute_spheres() ? "by compute" : "as impostors", rec.uses_interop() ? "interop" : "upload",
-                    ms, samples == 1 ? "" : (" (" + std::to_string(ms / plain_ms).substr(0, 5) + " x plain)").c_str());
-        // Where the time goes, in frames of their own (the timed loop above runs without the
-        // queries): the GPU's passes and the host's readback, means over the frames.
-        rec.set_timing(true);
-        render::FrameTiming sum;
-        double wall = 0;
-        for (int k = 0; k < o.render_frames; ++k) {
-          const auto f0 = std::chrono::steady_clock::now();
-          rec.render_film_frame(*st);
-          wall += 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - f0).count();
-          const render::FrameTiming& t = rec.timing();
-          sum.shadow_ms += t.shadow_ms, sum.spheres_ms += t.spheres_ms, sum.bonds_ms += t.bonds_ms;
-          sum.scene_ms += t.scene_ms;
-          sum.resolve_ms += t.resolve_ms, sum.overlay_ms += t.overlay_ms, sum.readback_ms += t.readback_ms;
-          sum.gpu_total_ms += t.gpu_total_ms, sum.read_wait_ms += t.read_wait_ms, sum.copy_ms += t.copy_ms;
+      const std::vector<std::string> ways =
+          o.render_spheres.empty() ? std::vector<std::string>{d.render.spheres} : o.render_spheres;
+      for (const std::string& way : ways) {
+        double plain_ms = 0;
+        for (const auto& [samples, cues] : {std::pair{1, false}, {4, true}}) {
+          scene::SceneDesc dv = d;
+          dv.render.spheres = way;
+          dv.render.width = o.render_width;
+          dv.render.height = o.render_height;
+          dv.render.samples = samples;
+          dv.render.depth_cues = cues;
+          VideoRecorder rec(dv, sim.state, *st, "", true);
+          for (int k = 0; k < 3; ++k) rec.render_film_frame(*st);
+          const auto t0 = std::chrono::steady_clock::now();
+          for (int k = 0; k < o.render_frames; ++k) rec.render_film_frame(*st);
+          const double ms =
+              1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / o.render_frames;
+          if (samples == 1) plain_ms = ms;
+          std::printf("render %dx%d, %d sample(s) a pixel, depth cues %s, spheres %s, %s: %.3f ms a frame%s\n",
+                      o.render_width, o.render_height, rec.samples(), cues ? "on" : "off",
+                      rec.compute_spheres() ? "by compute" : "as impostors", rec.uses_interop() ? "interop" : "upload",
+                      ms,
+                      samples == 1 ? "" : (" (" + std::to_string(ms / plain_ms).substr(0, 5) + " x plain)").c_str());
+          // Where the time goes, in frames of their own (the timed loop above runs without the
+          // queries): the GPU's passes and the host's readback, means over the frames.
+          rec.set_timing(true);
+          render::FrameTiming sum;
+          double wall = 0;
+          for (int k = 0; k < o.render_frames; ++k) {
+            const auto f0 = std::chrono::steady_clock::now();
+            rec.render_film_frame(*st);
+            wall += 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - f0).count();
+            const render::FrameTiming& t = rec.timing();
+            sum.shadow_ms += t.shadow_ms, sum.spheres_ms += t.spheres_ms, sum.bonds_ms += t.bonds_ms;
+            sum.scene_ms += t.scene_ms;
+            sum.resolve_ms += t.resolve_ms, sum.overlay_ms += t.overlay_ms, sum.readback_ms += t.readback_ms;
+            sum.gpu_total_ms += t.gpu_total_ms, sum.read_wait_ms += t.read_wait_ms, sum.copy_ms += t.copy_ms;
+          }
+          rec.set_timing(false);
+          const double n = o.render_frames;
+          std::printf(
+              "  where (ms a frame, timed frames %.3f): GPU %.3f = shadow %.3f + spheres %.3f + bonds %.3f + "
+              "rest of scene %.3f + resolve %.3f + overlay %.3f + readback %.3f; "
+              "host: wait for the pixels %.3f, copy out %.3f, pack, issue and the rest %.3f\n",
+              wall / n, sum.gpu_total_ms / n, sum.shadow_ms / n, sum.spheres_ms / n, sum.bonds_ms / n, sum.scene_ms / n,
+              sum.resolve_ms / n, sum.overlay_ms / n, sum.readback_ms / n, sum.read_wait_ms / n, sum.copy_ms / n,
+              (wall - sum.read_wait_ms - sum.copy_ms) / n);
         }
-        rec.set_timing(false);
-        const double n = o.render_frames;
-        std::printf(
-            "  where (ms a frame, timed frames %.3f): GPU %.3f = shadow %.3f + spheres %.3f + bonds %.3f + "
-            "rest of scene %.3f + resolve %.3f + overlay %.3f + readback %.3f; "
-            "host: wait for the pixels %.3f, copy out %.3f, pack, issue and the rest %.3f\n",
-            wall / n, sum.gpu_total_ms / n, sum.shadow_ms / n, sum.spheres_ms / n, sum.bonds_ms / n, sum.scene_ms / n,
-            sum.resolve_ms / n, sum.overlay_ms / n, sum.readback_ms / n, sum.read_wait_ms / n, sum.copy_ms / n,
-            (wall - sum.read_wait_ms - sum.copy_ms) / n);
       }
     }
   }

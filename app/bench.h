@@ -16,6 +16,9 @@ struct BenchOptions {
   int phase_steps = 20;
   int render_width = 0, render_height = 0;  // > 0: also time the frames of --scene at this size
   int render_frames = 20;
+  // Draw the spheres of the --render frames each of these ways (render.spheres: "auto",
+  // "compute", "raster"), side by side in one run; empty: the scene's own.
+  std::vector<std::string> render_spheres;
   std::vector<double> skins;  // also time the --run state with these skin fractions (of the diameter)
   // Time each sheet and --scene case in each of these bond-share modes ("auto", "gathered",
   // "recomputed"), side by side in one run; empty: the case's own mode only.

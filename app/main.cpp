@@ -76,6 +76,9 @@ int main(int argc, char** argv) {
   b->add_option("--render", render_size,
                 "Also time the frames of --scene at WIDTHxHEIGHT: without and with antialiasing and depth cues");
   b->add_option("--render-frames", bench.render_frames, "Frames timed for each --render variant")->check(count);
+  b->add_option("--render-spheres", bench.render_spheres,
+                "Time the --render frames with the spheres drawn each of these ways (render.spheres), side by side")
+      ->check(CLI::IsMember({"auto", "compute", "raster"}));
   bool no_phases = false;
   b->add_option("--bond-shares", bench.bond_shares,
                 "Time each sheet and --scene case in each of these bond-share modes, side by side")

@@ -98,7 +98,7 @@ step big.txt 180 "$bin/icedem" bench --backend cuda -n 16000000 --steps 200 --no
 [ -n "$base" ] && step big.txt 120 "$base" bench --backend cuda -n 16000000 --steps 200 --no-phases
 for size in 1920x1080 3840x2160; do
   step frames.txt 60 "$bin/icedem" bench --backend cuda -n 1000 --steps 20 --no-phases --scene scenes/jackup-truss.toml \
-    --render "$size" --render-frames 20
+    --render "$size" --render-frames 20 --render-spheres compute raster  # both ways, side by side
 done
 # The baseline's frame in the same call (its own renderer and scenes), for the ratio.
 [ -n "$base" ] && step frames.txt 60 "$base" bench --backend cuda -n 1000 --steps 20 --no-phases \
