@@ -263,11 +263,13 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
                               "\n#define SAMPLES " + std::to_string(samples_) + "\n";
   if (compute_spheres_) {
     prog_sphere_clear_ = compute_program(shaders::sphere_clear_comp, "sphere clear", sampled);
-    prog_sphere_splat_ = compute_program(shaders::sphere_splat_comp, "sphere splat", sampled);
+    prog_sphere_splat_ =
+        compute_program(shaders::sphere_splat_comp, "sphere splat", sampled + shaders::sphere_bounds_glsl);
     prog_sphere_shade_ = compute_program(shaders::sphere_shade_comp, "sphere shade",
                                          sampled + shaders::lighting_glsl + shaders::sphere_shading_glsl);
   } else {
-    prog_sphere_ = program(shaders::sphere_vert, shaders::sphere_frag, "sphere", true, shaders::sphere_shading_glsl);
+    const std::string vert = std::string("#version 450 core\n") + shaders::sphere_bounds_glsl + shaders::sphere_vert;
+    prog_sphere_ = program(vert.c_str(), shaders::sphere_frag, "sphere", true, shaders::sphere_shading_glsl);
     prog_water_ = program(shaders::mesh_vert, shaders::water_frag, "water", true);
   }
   prog_bond_ = program(shaders::bond_vert, shaders::bond_frag, "bond");

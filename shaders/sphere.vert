@@ -1,6 +1,6 @@
-#version 450 core
 // Sphere impostor: one camera-facing quad per particle (instanced), large enough to hold the
-// sphere's silhouette; the fragment shader ray-casts the sphere.
+// sphere's silhouette; the fragment shader ray-casts the sphere. Prepended by the renderer:
+// #version, sphere_bounds.glsl.
 layout(location = 0) in vec4 pos_radius;  // per instance: centre (relative to the scene origin), radius
 layout(location = 1) in float color_key;  // per instance
 uniform mat4 view;
@@ -10,18 +10,6 @@ out float v_radius;
 out vec3 v_quad;     // view-space position of this quad corner
 out float v_key;
 flat out int v_jammed;  // a negative radius: its floe touches two legs or more
-// The slopes (x / -z) of the two lines from the eye that touch a circle of centre (u, w),
-// w < 0, and radius r in one plane through the view axis: tan(a -+ b), tan a = u / -w, sin b =
-// r / |(u, w)|. False where the eye is inside the circle or a tangent is 90 degrees off axis.
-bool tangents(float u, float w, float r, out vec2 s) {
-  float d2 = u * u + w * w - r * r;
-  if (d2 <= 0.0 || w >= 0.0) return false;
-  float ta = u / -w, tb = r / sqrt(d2);
-  float lo = 1.0 + ta * tb, hi = 1.0 - ta * tb;
-  if (lo <= 0.0 || hi <= 0.0) return false;
-  s = vec2((ta - tb) / lo, (ta + tb) / hi);
-  return true;
-}
 void main() {
   const vec2 corner[4] = vec2[](vec2(-1, -1), vec2(1, -1), vec2(-1, 1), vec2(1, 1));
   vec4 c = view * vec4(pos_radius.xyz, 1.0);

@@ -9,7 +9,7 @@
 //   pass 1: which sphere lies at that depth (the last to write of spheres at equal depth).
 // sphere_shade.comp then shades each pixel from these. The projection is the renderer's
 // symmetric perspective: x_ndc = proj[0][0] x / -z, y_ndc = proj[1][1] y / -z.
-// Prepended by the renderer: #version, and SAMPLES (the samples a pixel).
+// Prepended by the renderer: #version, SAMPLES (the samples a pixel), sphere_bounds.glsl.
 layout(local_size_x = 64) in;
 layout(std430, binding = 0) readonly buffer Positions { vec4 pos_radius[]; };  // negative radius: jammed
 layout(std430, binding = 1) buffer Depth { uint depth_bits[]; };               // a sample's nearest depth
@@ -21,18 +21,6 @@ uniform int frame_width;
 uniform vec2 sample_pos[SAMPLES];  // within the pixel, [0, 1)
 uniform uint count;
 uniform int pass;
-
-// The slopes (x / -z) of the two lines from the eye that touch a circle of centre (u, w),
-// w < 0, and radius r in one plane through the view axis (as the impostors' quads had them).
-bool tangents(float u, float w, float r, out vec2 s) {
-  float d2 = u * u + w * w - r * r;
-  if (d2 <= 0.0 || w >= 0.0) return false;
-  float ta = u / -w, tb = r / sqrt(d2);
-  float lo = 1.0 + ta * tb, hi = 1.0 - ta * tb;
-  if (lo <= 0.0 || hi <= 0.0) return false;
-  s = vec2((ta - tb) / lo, (ta + tb) / hi);
-  return true;
-}
 
 void main() {
   const uint i = gl_GlobalInvocationID.x;
