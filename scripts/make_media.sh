@@ -100,5 +100,17 @@ if [ -f "$rp/video.mp4" ]; then
   ffmpeg -loglevel error -y -ss "$peak" -i "$rp/video.mp4" -frames:v 1 -q:v 6 media/ridge-truss-passage-rear-peak-quad.jpg
   ffmpeg -loglevel error -y -ss "$start" -i "$rp/video.mp4" -t 8 -c:v libx264 -crf 33 -preset slow -an \
     -movflags +faststart media/ridge-truss-passage-quad.mp4
+  # The sheet behind the ridge at 57.1 s: from the film segment that holds that moment (a run
+  # resumed at T writes video_from_Ts.mp4 beside video.mp4).
+  at=57.1 seg="$rp/video.mp4" from=0
+  for f in "$rp"/video_from_*s.mp4; do
+    [ -f "$f" ] || continue
+    t0=$(basename "$f" .mp4); t0=${t0#video_from_}; t0=${t0%s}
+    if python3 -c "import sys; t, a, f = map(float, sys.argv[1:]); sys.exit(not f < t <= a)" "$t0" "$at" "$from"; then
+      seg=$f from=$t0
+    fi
+  done
+  offset=$(python3 -c "import sys; print(f'{float(sys.argv[1]) - float(sys.argv[2]):.2f}')" "$at" "$from")
+  ffmpeg -loglevel error -y -ss "$offset" -i "$seg" -frames:v 1 -q:v 9 media/ridge-truss-57s-quad.jpg
 fi
 du -ch media/* | tail -1
