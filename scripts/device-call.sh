@@ -2,15 +2,17 @@
 # One device call (run from the tree's root on the GPU machine, after `. .gl/prologue.sh`):
 # unpacks the binaries that scripts/device-pack.sh put in .gpu/, runs bench/gpu_checks.sh once
 # a machine (CHECKS seconds; 0: none), then continues the stages of scripts/gpu-validation.sh
-# (WHAT = validation) or scripts/gpu-films.sh (WHAT = films) for the rest of TOTAL seconds.
+# (WHAT = validation), scripts/gpu-films.sh (WHAT = films) or scripts/gpu-study.sh (WHAT =
+# study, the single-leg study at full size) for the rest of TOTAL seconds.
 # Their folders live in /tmp on the device, so a later call on the same (warm) machine
 # continues interrupted members and films from their checkpoints; on a fresh machine the
 # validation stages start from the kept ensembles (docs/validation/ensembles/) and from
 # .gpu/val-back.tar.xz when one was carried. Results come back in $OUT: checks.tar.xz,
-# val.tar.xz (no checkpoints), and the films with their results.
-#   bash scripts/device-call.sh TOTAL CHECKS [validation|films]
+# val.tar.xz (no checkpoints), the films with their results, study.tar.xz (the study's
+# results; a study stage is a few minutes and starts again from nothing when a call cut it).
+#   bash scripts/device-call.sh TOTAL CHECKS [validation|films|study]
 set -u
-total=${1:?usage: scripts/device-call.sh TOTAL CHECKS [validation|films]}
+total=${1:?usage: scripts/device-call.sh TOTAL CHECKS [validation|films|study]}
 checks=${2:?usage}
 what=${3:-validation}
 : "${OUT:?device-call: OUT, the folder that comes back from the device, is not set}"
@@ -51,8 +53,11 @@ case "$what" in
   films)
     bash scripts/gpu-films.sh $bin/icedem /tmp/icedem-films "$left" "$OUT"
     ;;
+  study)
+    bash scripts/gpu-study.sh $bin/icedem /tmp/icedem-study "$left" "$OUT/study.tar.xz"
+    ;;
   *)
-    echo "device-call: $what: validation or films" >&2
+    echo "device-call: $what: validation, films or study" >&2
     exit 2
     ;;
 esac
