@@ -88,12 +88,16 @@ GlObject linked(GlObject p, const char* name) {
   return p;
 }
 
-// A program; `lit`: the fragment shader (no #version line of its own) gets lighting.glsl and
-// then `more`.
-GlObject program(const char* vs, const char* fs, const char* name, bool lit = false, const char* more = "") {
+// lighting.glsl's shadow map as the buffer the spheres' compute passes fill.
+constexpr const char* kShadowBuffer = "#define SHADOW_BUFFER 1\n";
+
+// A program; `lit`: the fragment shader (no #version line of its own) gets `defines`,
+// lighting.glsl and then `more`.
+GlObject program(const char* vs, const char* fs, const char* name, bool lit = false, const char* more = "",
+                 const char* defines = "") {
   GlObject p = GlObject::make(GlKind::kProgram);
   const std::string frag =
-      lit ? std::string("#version 450 core\n") + shaders::lighting_glsl + more + fs : std::string(fs);
+      lit ? std::string("#version 450 core\n") + defines + shaders::lighting_glsl + more + fs : std::string(fs);
   const GlObject a = compile(GL_VERTEX_SHADER, vs, name), b = compile(GL_FRAGMENT_SHADER, frag.c_str(), name);
   glAttachShader(p, a);
   glAttachShader(p, b);
@@ -265,8 +269,11 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
     prog_sphere_clear_ = compute_program(shaders::sphere_clear_comp, "sphere clear", sampled);
     prog_sphere_splat_ =
         compute_program(shaders::sphere_splat_comp, "sphere splat", sampled + shaders::sphere_bounds_glsl);
-    prog_sphere_shade_ = compute_program(shaders::sphere_shade_comp, "sphere shade",
-                                         sampled + shaders::lighting_glsl + shaders::sphere_shading_glsl);
+    prog_sphere_shade_ =
+        compute_program(shaders::sphere_shade_comp, "sphere shade",
+                        sampled + kShadowBuffer + shaders::lighting_glsl + shaders::sphere_shading_glsl);
+    prog_shadow_clear_ = compute_program(shaders::shadow_clear_comp, "shadow clear", "#version 450 core\n");
+    prog_shadow_splat_ = compute_program(shaders::shadow_splat_comp, "shadow splat", "#version 450 core\n");
   } else {
     const std::string vert = std::string("#version 450 core\n") + shaders::sphere_bounds_glsl + shaders::sphere_vert;
     prog_sphere_ = program(vert.c_str(), shaders::sphere_frag, "sphere", true, shaders::sphere_shading_glsl);
@@ -274,7 +281,7 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
   }
   prog_bond_ = program(shaders::bond_vert, shaders::bond_frag, "bond");
   prog_bond_cull_ = compute_program(shaders::bond_cull_comp, "bond cull");
-  prog_mesh_ = program(shaders::mesh_vert, shaders::mesh_frag, "mesh", true);
+  prog_mesh_ = program(shaders::mesh_vert, shaders::mesh_frag, "mesh", true, "", compute_spheres_ ? kShadowBuffer : "");
   prog_overlay_ = program(shaders::overlay_vert, shaders::overlay_frag, "overlay");
   prog_shadow_sphere_ = program(shaders::shadow_sphere_vert, shaders::shadow_sphere_frag, "shadow sphere");
   prog_shadow_mesh_ = program(shaders::mesh_vert, shaders::shadow_mesh_frag, "shadow mesh");
@@ -298,6 +305,23 @@ Renderer::Renderer(const RenderSettings& s, const SceneFrame& scene, const MeshD
   glReadBuffer(GL_NONE);
   if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
     throw std::runtime_error("OpenGL: shadow map framebuffer incomplete");
+  // With the spheres by compute, so is their shadow (shaders/shadow_splat.comp): the legs'
+  // depth is read from the texture without comparison into a buffer of the map's texels, where
+  // the spheres are kept and the lit shaders compare (lighting.glsl, SHADOW_BUFFER).
+  if (compute_spheres_) {
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_NONE);
+    const std::size_t bytes = static_cast<std::size_t>(shadow_size_) * shadow_size_ * 4;
+    GLint64 most = 0;
+    glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &most);
+    if (static_cast<std::size_t>(most) < bytes)
+      throw std::runtime_error("OpenGL: this context's storage buffers hold " + std::to_string(most) +
+                               " bytes; the shadow map by compute needs " + std::to_string(bytes) + " (" +
+                               std::to_string(shadow_size_) + " texels square): render.spheres = \"raster\"");
+    shadow_buf_ = GlObject::make(GlKind::kBuffer);
+    glBindBuffer(GL_SHADER_STORAGE_BUFFER, shadow_buf_);
+    glBufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(bytes), nullptr, GL_DYNAMIC_COPY);
+    glBindBuffer(GL_SHADER_STORAGE_BUFFER, 0);
+  }
   {
     const float ex = scene.hi.x - scene.lo.x, ey = scene.hi.y - scene.lo.y;
     float lo[3] = {scene.lo.x - ex, scene.lo.y - ey, std::min(scene.lo.z, scene.water_level) - 1.f};
@@ -526,6 +550,7 @@ void Renderer::view_uniforms(unsigned p, const ViewMatrices& m) const {
   if (const GLint l = glGetUniformLocation(p, "light_dir"); l >= 0) glUniform3fv(l, 1, m.light_dir);
   // lighting.glsl's, those a program uses (the others are compiled out: location -1, ignored).
   glUniform1i(glGetUniformLocation(p, "shadow_map"), 1);
+  glUniform1i(glGetUniformLocation(p, "shadow_size"), shadow_size_);
   glUniform1i(glGetUniformLocation(p, "shadows"), s_.depth_cues);
   glUniformMatrix4fv(glGetUniformLocation(p, "view_inv"), 1, GL_FALSE, m.view_inv);
   glUniformMatrix4fv(glGetUniformLocation(p, "light_from_view"), 1, GL_FALSE, m.light_from_view);
@@ -709,6 +734,32 @@ void Renderer::draw_spheres(Vec3f follow) {
                   GL_SHADER_STORAGE_BARRIER_BIT);  // and the next frame's clear after these reads
 }
 
+// The spheres' shadow by compute: the map's texels start at the legs' depth, then each sphere
+// keeps its cap's depth where it is nearer the sun (shaders/shadow_clear.comp, shadow_splat.comp).
+void Renderer::shadow_spheres() {
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, shadow_buf_);
+  glUseProgram(prog_shadow_clear_);
+  glActiveTexture(GL_TEXTURE1);
+  glBindTexture(GL_TEXTURE_2D, shadow_tex_);
+  glActiveTexture(GL_TEXTURE0);
+  glUniform1i(glGetUniformLocation(prog_shadow_clear_, "mesh_depth"), 1);
+  glUniform1i(glGetUniformLocation(prog_shadow_clear_, "shadow_size"), shadow_size_);
+  const GLuint tiles = static_cast<GLuint>((shadow_size_ + 7) / 8);
+  glDispatchCompute(tiles, tiles, 1);
+  glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+  if (n_ > 0) {
+    glUseProgram(prog_shadow_splat_);
+    glUniformMatrix4fv(glGetUniformLocation(prog_shadow_splat_, "light_view"), 1, GL_FALSE, light_view_);
+    glUniformMatrix4fv(glGetUniformLocation(prog_shadow_splat_, "light_proj"), 1, GL_FALSE, light_proj_);
+    glUniform1i(glGetUniformLocation(prog_shadow_splat_, "shadow_size"), shadow_size_);
+    glUniform1ui(glGetUniformLocation(prog_shadow_splat_, "count"), static_cast<GLuint>(n_));
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, vbo_pos_);
+    glDispatchCompute(static_cast<GLuint>((n_ + 63) / 64), 1, 1);
+  }
+  // The lit shaders of the views read it (the graphics pipeline's and the shading pass's).
+  glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+}
+
 void Renderer::draw(double time, float frame, Vec3f follow) {
   time_ = time;
   for (int& next : span_mark_next_) next = 0;
@@ -734,9 +785,13 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
     glUseProgram(prog_shadow_mesh_);
     glBindVertexArray(vao_mesh_);
     glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(ntri_ * 3), GL_UNSIGNED_INT, nullptr);
-    glUseProgram(prog_shadow_sphere_);
-    glBindVertexArray(vao_sphere_);
-    glDrawArraysInstanced(GL_TRIANGLES, 0, 3, static_cast<GLsizei>(n_));  // one triangle a disc
+    if (compute_spheres_) {
+      shadow_spheres();
+    } else {
+      glUseProgram(prog_shadow_sphere_);
+      glBindVertexArray(vao_sphere_);
+      glDrawArraysInstanced(GL_TRIANGLES, 0, 3, static_cast<GLsizei>(n_));  // one triangle a disc
+    }
     glBindFramebuffer(GL_FRAMEBUFFER, scene_fbo_);
     glViewport(0, 0, s_.width, s_.height);
   }

@@ -193,6 +193,8 @@ class Renderer {
   void shade_view(const View& v, Vec3f follow);
   // The compute passes of every view (compute_spheres_).
   void draw_spheres(Vec3f follow);
+  // The spheres' shadow by compute into shadow_buf_, over the legs' depth (compute_spheres_).
+  void shadow_spheres();
   // The bonds' buffer textures and their uniforms (frame, fade) for `prog`, in use: the cull
   // and the lines read the same inputs.
   void bond_inputs(unsigned prog, float frame);
@@ -231,6 +233,7 @@ class Renderer {
   GlObject prog_bond_, prog_mesh_, prog_overlay_, prog_shadow_sphere_, prog_shadow_mesh_;
   GlObject prog_sphere_, prog_water_;  // the raster way: impostors, the water's surface
   GlObject shadow_tex_, shadow_fbo_;
+  GlObject prog_shadow_clear_, prog_shadow_splat_, shadow_buf_;  // the shadow map by compute (spheres by compute)
   int shadow_size_ = 2048;
   float light_view_[16] = {}, light_proj_[16] = {};
   GlObject vbo_pos_, vbo_key_, bond_pairs_buf_, tbo_buf_, tbo_tex_, bond_pairs_tex_, pos_tex_;

@@ -137,6 +137,8 @@ class RenderTest : public ::testing::Test {
     ctx_ = context();
     if (!ctx_) GTEST_SKIP() << "no EGL context on this machine";
   }
+  // ShadowsAndTheWaterDepthTint's claims with the spheres drawn one way.
+  void shadows_and_water_tint(SphereDraw way);
   std::unique_ptr<EglContext> ctx_;
 };
 
@@ -618,8 +620,16 @@ TEST_F(RenderTest, OverlayLabelsStayLegibleWithAFullChart) {
 // Depth cues: a particle held 1 m over the patch shades the patch where the sun's ray through
 // it lands (darker by a fifth with depth cues on; not with them off), and a sphere 0.4 m
 // under the water is drawn at least 15% nearer the water's colour than the same sphere above
-// it (the tint's 1/e path is 1.5 m: 23% at 0.4 m seen from straight above).
+// it (the tint's 1/e path is 1.5 m: 23% at 0.4 m seen from straight above). Both ways of
+// drawing the spheres: with the compute passes the spheres' shadow is splatted by compute too.
 TEST_F(RenderTest, ShadowsAndTheWaterDepthTint) {
+  for (const SphereDraw way : {SphereDraw::kRaster, SphereDraw::kCompute}) {
+    SCOPED_TRACE(way == SphereDraw::kCompute ? "compute passes" : "impostors");
+    shadows_and_water_tint(way);
+  }
+}
+
+void RenderTest::shadows_and_water_tint(SphereDraw way) {
   Patch p = make_patch();
   p.pos[4 * 24 + 0] = 0.0f, p.pos[4 * 24 + 1] = 0.0f, p.pos[4 * 24 + 2] = 0.9f;  // a loose one, over the patch
   const float len = std::sqrt(kSunDirection.x * kSunDirection.x + kSunDirection.y * kSunDirection.y +
@@ -634,7 +644,9 @@ TEST_F(RenderTest, ShadowsAndTheWaterDepthTint) {
     s.camera = CameraPreset::kTop;
     s.depth_cues = cues;
     s.overlay = false;
+    s.spheres = way;
     r = std::make_unique<Renderer>(s, p.scene, p.leg, p.pos.size() / 4, p.pairs);
+    ASSERT_EQ(r->compute_spheres(), way == SphereDraw::kCompute);
     r->upload(p.pos.data(), p.key.data(), p.bond.data());
     r->draw(1.0, 0.f, {0, 0, 0});
     r->read(rgb);
