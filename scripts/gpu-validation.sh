@@ -28,7 +28,11 @@ start=$(date +%s)
 # name | scene | members | at once | duration s | extra --set KEY=VALUE, space-separated (pile
 # modes: k = m (2 pi f)^2, m = 2.0e5 kg; the resolution pair: the 12 m sheet of
 # docs/validation.md "Resolution", at the scene's h/D = 2.56 and at h/D = 4 with the factors of
-# docs/validation/calibration-jz20-2-cone-hd4.json)
+# docs/validation/calibration-jz20-2-cone-hd4.json; beyond level ice, the spread of the single
+# runs of docs/validation.md: pack ice on the cylinder rig over the scene's 40 s, about 3
+# minutes a member on an H100, and the ridge on the truss rig to the end of the keel's passage
+# at 41 s, about 8 minutes a member, whose interrupted member resumes only on the same warm
+# machine: its checkpoint, 312 MB, does not come back)
 stages=(
   "jz20-2-compliant-1.59Hz|jz20-2-cone|5|1|30|"
   "jz20-2-rigid|jz20-2-cone|5|1|30|legs.0.compliant.enabled=false"
@@ -38,6 +42,8 @@ stages=(
   "jz20-2-compliant-3.20Hz|jz20-2-cone|3|1|30|legs.0.compliant.stiffness=8.085e7"
   "jz20-2-12m-hd2.56-16s|jz20-2-cone|3|1|16|sheet.length=12 sheet.x=8"
   "jz20-2-12m-hd4-16s|jz20-2-cone|3|1|16|sheet.length=12 sheet.x=8 sheet.particle_diameter=0.0575 ice.tensile_factor=1.0673 ice.shear_factor=0.6210 ice.compressive_factor=1.2420"
+  "pack-cylinders-40s|pack-cylinders|3|1|40|"
+  "ridge-truss-41s|ridge-truss|3|1|41|"
 )
 mkdir -p "$root"
 for s in "${stages[@]}"; do
