@@ -737,7 +737,6 @@ void Renderer::draw_spheres(Vec3f follow) {
 // The spheres' shadow by compute: the map's texels start at the legs' depth, then each sphere
 // keeps its cap's depth where it is nearer the sun (shaders/shadow_clear.comp, shadow_splat.comp).
 void Renderer::shadow_spheres() {
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, shadow_buf_);
   glUseProgram(prog_shadow_clear_);
   glActiveTexture(GL_TEXTURE1);
   glBindTexture(GL_TEXTURE_2D, shadow_tex_);
@@ -771,6 +770,9 @@ void Renderer::draw(double time, float frame, Vec3f follow) {
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   glEnable(GL_DEPTH_TEST);
   glDisable(GL_BLEND);
+  // lighting.glsl reads the shadow map's buffer with the spheres by compute (never unbound,
+  // though without depth cues it is not read).
+  if (compute_spheres_) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, shadow_buf_);
   if (s_.depth_cues) {  // the sun's depth: legs and spheres
     glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo_);
     glViewport(0, 0, shadow_size_, shadow_size_);
