@@ -25,7 +25,8 @@ namespace {
 
 struct Measured {
   std::string label, backend, device, bond_shares;
-  int particle_lanes = 1;  // CUDA threads a particle in the force pass
+  int particle_lanes = 1;   // CUDA threads a particle in the force pass
+  bool fused_kick = false;  // the kick taken by the force pass (it ran: recomputed shares)
   std::size_t particles = 0, bonds = 0;
   int steps = 0;
   double wall = 0, rate = 0, bytes_per_particle = 0, dt = 0;
@@ -69,8 +70,10 @@ Measured measure(const std::string& label, Backend b, const HostState& state, co
   m.particle_lanes = st->params().particle_lanes;
   if (params.particle_lanes != 0 && m.particle_lanes != params.particle_lanes)  // the CPU takes no lanes
     m.label += " (ran " + std::to_string(m.particle_lanes) + ")";
-  m.bytes = step_traffic(static_cast<double>(m.bonds) / m.particles,
-                         static_cast<double>(m.lists.list_slots) / m.particles, st->params().bond_shares);
+  m.bytes =
+      step_traffic(static_cast<double>(m.bonds) / m.particles, static_cast<double>(m.lists.list_slots) / m.particles,
+                   st->params().bond_shares, st->params().fused_kick);
+  m.fused_kick = st->params().fused_kick && st->params().bond_shares == physics::kSharesRecomputed;
   m.bandwidth = bandwidth;
   if (o.phases) m.phases = st->profile(o.phase_steps);
   return m;
@@ -106,14 +109,14 @@ std::string json_row(const Measured& m) {
   const PhaseTimes& p = m.phases;
   j << "    {\"case\": \"" << m.label << "\", \"backend\": \"" << m.backend << "\", \"device\": \"" << m.device
     << "\", \"bond_shares\": \"" << m.bond_shares << "\", \"particle_lanes\": " << m.particle_lanes
-    << ", \"particles\": " << m.particles << ", \"bonds\": " << m.bonds << ", \"steps\": " << m.steps
-    << ", \"wall_s\": " << m.wall << ", \"ms_per_step\": " << 1e3 * m.wall / m.steps
-    << ", \"particle_steps_per_s\": " << m.rate << ", \"device_bytes_per_particle\": " << m.bytes_per_particle
-    << ", \"dt\": " << m.dt << ", \"rebuilds\": " << m.lists.rebuilds
-    << ", \"rebuild_ms_in_timed_steps\": " << m.lists.rebuild_ms << ", \"list_slots\": " << m.lists.list_slots
-    << ", \"list_capacity\": " << m.lists.list_capacity << ", \"broken_bonds\": " << m.broken
-    << ", \"bytes_per_particle_step\": {\"particles\": " << m.bytes.particles << ", \"bonds\": " << m.bytes.bonds
-    << ", \"slots\": " << m.bytes.slots << ", \"total\": " << m.bytes.total
+    << ", \"fused_kick\": " << (m.fused_kick ? "true" : "false") << ", \"particles\": " << m.particles
+    << ", \"bonds\": " << m.bonds << ", \"steps\": " << m.steps << ", \"wall_s\": " << m.wall
+    << ", \"ms_per_step\": " << 1e3 * m.wall / m.steps << ", \"particle_steps_per_s\": " << m.rate
+    << ", \"device_bytes_per_particle\": " << m.bytes_per_particle << ", \"dt\": " << m.dt
+    << ", \"rebuilds\": " << m.lists.rebuilds << ", \"rebuild_ms_in_timed_steps\": " << m.lists.rebuild_ms
+    << ", \"list_slots\": " << m.lists.list_slots << ", \"list_capacity\": " << m.lists.list_capacity
+    << ", \"broken_bonds\": " << m.broken << ", \"bytes_per_particle_step\": {\"particles\": " << m.bytes.particles
+    << ", \"bonds\": " << m.bytes.bonds << ", \"slots\": " << m.bytes.slots << ", \"total\": " << m.bytes.total
     << "}, \"copy_bandwidth_B_per_s\": " << m.bandwidth
     << ", \"bandwidth_fraction\": " << m.bytes.total * m.rate / m.bandwidth
     << ", \"phases_ms\": {\"kick_drift\": " << p.kick_drift_ms << ", \"particle_step\": " << p.particle_step_ms
@@ -167,14 +170,23 @@ int run_bench(const BenchOptions& o) {
       m.params.bond_shares = s;
       by_shares.push_back(m);
     }
-    if (o.lanes.empty()) return by_shares;
-    std::vector<Mode> out;
+    std::vector<Mode> by_lanes;
+    if (o.lanes.empty()) by_lanes = by_shares;
     for (const Mode& m : by_shares)
       for (const int w : o.lanes) {
         Mode l = m;
         l.params.particle_lanes = w;
         l.suffix += w == 0 ? ", auto lanes" : ", " + std::to_string(w) + (w == 1 ? " lane" : " lanes");
-        out.push_back(l);
+        by_lanes.push_back(l);
+      }
+    if (o.fused_kick.empty()) return by_lanes;
+    std::vector<Mode> out;
+    for (const Mode& m : by_lanes)
+      for (const std::string& f : o.fused_kick) {
+        Mode k = m;
+        k.params.fused_kick = f == "on";
+        k.suffix += k.params.fused_kick ? ", fused" : ", unfused";
+        out.push_back(k);
       }
     return out;
   };

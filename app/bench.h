@@ -26,6 +26,9 @@ struct BenchOptions {
   // And with each of these CUDA threads a particle (physics::SimParams::particle_lanes; 0:
   // auto); empty: the case's own width only.
   std::vector<int> lanes;
+  // And with the kick fused into the force pass or not ("off", "on": physics::SimParams::
+  // fused_kick, which acts with recomputed shares); empty: the case's own.
+  std::vector<std::string> fused_kick;
 };
 
 int run_bench(const BenchOptions& o);

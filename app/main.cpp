@@ -87,6 +87,10 @@ int main(int argc, char** argv) {
                 "Time each sheet and --scene case with each of these CUDA threads a particle (0: auto; 1, 2, 4, "
                 "8, 16 or 32), side by side")
       ->check(CLI::IsMember({0, 1, 2, 4, 8, 16, 32}));
+  b->add_option("--fused-kick", bench.fused_kick,
+                "Time each sheet and --scene case with the kick fused into the force pass (on) and without "
+                "(off), side by side (numerics.fused_kick; it acts with recomputed shares)")
+      ->check(CLI::IsMember({"off", "on"}));
   b->add_flag("--no-phases", no_phases, "Skip the timing of the parts of the step");
   b->add_option("--phase-steps", bench.phase_steps, "Steps for each part's timing")->check(count);
 

@@ -13,7 +13,9 @@
 # must be new or empty. Writes
 # OUT_DIR/tests.txt, render.txt, bench.txt (truss and cylinder rigs' openings, quickstart, JZ20-2), lanes.txt
 # (the same cases at each width of numerics.particle_lanes), big.txt (the
-# 1.6e7-particle sheet), frames.txt (1080p and 4K frames of the truss scene) and gpu.txt.
+# 1.6e7-particle sheet), fused.txt (the kick fused into the force pass against its own pass:
+# the rigs' openings and the 1.6e7 sheet), frames.txt (1080p and 4K frames of the truss scene)
+# and gpu.txt.
 set -u
 out=${1:?usage: bench/gpu_checks.sh OUT_DIR SECONDS BIN_DIR [BASELINE_ICEDEM BASELINE_SCENES_DIR]}
 budget=${2:?usage}
@@ -62,6 +64,19 @@ step() {
 step tests.txt 120 "$bin/icedem_tests" --gtest_filter='*/cuda:*Cuda*' --gtest_brief=1
 step render.txt 60 env ICEDEM_TEST_DATA="$PWD/tests/data" "$bin/icedem_gpu_render_tests" --gtest_brief=1
 step render.txt 60 env ICEDEM_GOLDEN_DIR="$PWD/tests/golden" "$bin/icedem_render_tests" --gtest_brief=1
+# The kick fused into the force pass (numerics.fused_kick, recomputed shares) against the kick's
+# pass of its own, both in each run and again in the other order: the rigs' openings, then the
+# 1.6e7-particle sheet.
+for round in 1 2; do
+  fk=(off on)
+  [ "$round" = 2 ] && fk=(on off)
+  for scene in jackup-truss jackup-cylinders; do
+    step fused.txt 90 "$bin/icedem" bench --backend cuda -n 100000 --steps 400 --no-phases --scene "scenes/$scene.toml" \
+      --bond-shares recomputed --fused-kick "${fk[@]}" --json "$out/$scene-fused-r$round.json"
+  done
+done
+step fused.txt 150 "$bin/icedem" bench --backend cuda -n 16000000 --steps 200 --no-phases --bond-shares recomputed \
+  --fused-kick off on --json "$out/sheet16M-fused.json"
 
 # scene | particles of the bench sheet beside it | timed steps
 # (the cylinder rig: legs of 4 m diameter on a scene past "auto"'s threshold, whose cost with recomputed
@@ -105,5 +120,5 @@ done
   --scene "$base_scenes/jackup-truss.toml" --render 1920x1080 --render-frames 20
 echo "wall $(($(date +%s) - start)) s of $budget" >>"$out/gpu.txt"
 grep -hE "PASSED|FAILED|SKIPPED|^== skipped" "$out"/tests.txt "$out"/render.txt
-grep -hE "^== skipped|particle-steps|cuda  " "$out"/bench.txt "$out"/lanes.txt "$out"/big.txt | cut -c1-130
+grep -hE "^== skipped|particle-steps|cuda  " "$out"/fused.txt "$out"/bench.txt "$out"/lanes.txt "$out"/big.txt | cut -c1-130
 grep -h "render " "$out"/frames.txt

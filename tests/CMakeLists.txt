@@ -19,7 +19,8 @@ add_executable(icedem_tests
   unit/test_physics_laws.cpp
   unit/test_bond_mechanics.cpp
   backend/test_drift_direction.cpp
-  backend/test_particle_lanes.cpp)
+  backend/test_particle_lanes.cpp
+  backend/test_fused_kick.cpp)
 target_link_libraries(icedem_tests PRIVATE icedem_sim icedem_calibration nlohmann_json::nlohmann_json GTest::gtest
                                            GTest::gtest_main)
 target_compile_definitions(icedem_tests PRIVATE ICEDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

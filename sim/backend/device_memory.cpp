@@ -1,6 +1,9 @@
 #include "sim/backend/device_memory.h"
 
+#include <cstring>
+#include <iterator>
 #include <stdexcept>
+#include <vector>
 
 #include "sim/backend/kernels/views.h"
 #include "sim/core/fields.h"
@@ -39,6 +42,13 @@ double count_of(fields::Per per, const DeviceSizes& z) {
 }  // namespace
 
 // Whether a run of `particles` particles with these shares holds the row.
+// The table's rows, with the fused kick's after them.
+std::vector<fields::Row> fused_rows(bool fused) {
+  std::vector<fields::Row> rows(std::begin(fields::kRows), std::end(fields::kRows));
+  if (fused) rows.insert(rows.end(), std::begin(fields::kFusedRows), std::end(fields::kFusedRows));
+  return rows;
+}
+
 bool held(const fields::Row& r, physics::BondShares s, std::size_t particles) {
   s = bond_shares_on(Backend::kCuda, s, particles);  // the estimates are of the device
   return (r.shares & (s == physics::kSharesRecomputed ? fields::kRecomputed : fields::kGathered)) != 0;
@@ -46,7 +56,9 @@ bool held(const fields::Row& r, physics::BondShares s, std::size_t particles) {
 
 std::size_t estimate_device_bytes(const DeviceSizes& z) {
   double b = 0;
-  for (const fields::Row& r : fields::kRows) {
+  const bool fused =
+      z.fused_kick && bond_shares_on(Backend::kCuda, z.bond_shares, z.particles) == physics::kSharesRecomputed;
+  for (const fields::Row& r : fused_rows(fused)) {
     if (!held(r, z.bond_shares, z.particles)) continue;
     const double n = count_of(r.per, z);
     // A per-item array of no items is not allocated, but CSR row starts hold their closing
@@ -69,13 +81,19 @@ DeviceSizes expected_sizes(std::size_t particles, std::size_t bonds, const physi
   return z;
 }
 
-StepTraffic step_traffic(double bonds_per_particle, double slots_per_particle, physics::BondShares shares) {
+StepTraffic step_traffic(double bonds_per_particle, double slots_per_particle, physics::BondShares shares,
+                         bool fused_kick) {
   if (shares == physics::kSharesAuto)
     throw std::invalid_argument("step_traffic: the mode that ran, not \"auto\" (which depends on the size)");
+  const bool fused = fused_kick && shares == physics::kSharesRecomputed;
   StepTraffic t;
-  for (const fields::Row& r : fields::kRows) {
+  for (const fields::Row& r : fused_rows(fused)) {
     if (!held(r, shares, 0)) continue;
-    const double per_item = double(r.bytes) * r.width * r.rw;
+    double rw = r.rw;
+    if (fused)
+      for (const fields::RowTraffic& o : fields::kFusedTraffic)
+        if (std::strcmp(o.name, r.name) == 0) rw = o.rw;
+    const double per_item = double(r.bytes) * r.width * rw;
     if (r.per == fields::kPerParticle) t.particles += per_item;
     if (r.per == fields::kPerBond) t.bonds += bonds_per_particle * per_item;
     if (r.per == fields::kPerSlot) t.slots += slots_per_particle * per_item;

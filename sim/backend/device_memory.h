@@ -26,7 +26,8 @@ DeviceSizes expected_sizes(std::size_t particles, std::size_t bonds, const physi
 struct StepTraffic {
   double particles = 0, bonds = 0, slots = 0, total = 0;
 };
+// With fused_kick (and recomputed shares) a step is the force pass alone (fields::kFusedTraffic).
 StepTraffic step_traffic(double bonds_per_particle, double slots_per_particle,
-                         physics::BondShares shares = physics::kSharesGathered);
+                         physics::BondShares shares = physics::kSharesGathered, bool fused_kick = false);
 
 }  // namespace icedem

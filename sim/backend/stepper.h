@@ -176,6 +176,7 @@ struct DeviceSizes {
   std::size_t particles = 0, bonds = 0, slots = 0, cells = 0, legs = 0, members = 0, buckets = 0, bucket_entries = 0;
   std::size_t scratch_bytes = 0;  // the backend's own sort and scan scratch (no row of the table)
   physics::BondShares bond_shares = physics::kSharesGathered;
+  bool fused_kick = false;  // physics::SimParams::fused_kick (held only with recomputed shares)
 };
 
 struct StepperOptions {

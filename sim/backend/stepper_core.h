@@ -47,9 +47,13 @@ class StepperCore final : public Stepper {
     }
   }
 
+  // With the kick fused (particles_.fuses_kick()), every force pass but the call's last takes
+  // the next step's kick and drift, so that a step is one pass; the last is a plain force
+  // pass, so that between calls the state is as without (forces stored, the half kick due).
   void step(int nsteps) override {
+    const bool fuse = particles_.fuses_kick();
     for (int s = 0; s < nsteps; ++s) {
-      kick_drift();
+      if (!fuse || s == 0) kick_drift();  // else the last pass took it
       ++counters_.steps;
       if (counters_.steps % kCheckInterval == 0) {
         // Act on the check launched kCheckInterval steps ago (the device is ahead of the
@@ -60,7 +64,7 @@ class StepperCore final : public Stepper {
         check_pending_ = true;
         check_step_ = counters_.steps;
       }
-      compute_forces(true);
+      compute_forces(true, fuse && s + 1 < nsteps);
     }
   }
   void finish() override { exec_.sync(); }
@@ -109,6 +113,7 @@ class StepperCore final : public Stepper {
     z.bucket_entries = structures_.bucket_entries();
     z.scratch_bytes = exec_.scratch_bytes();
     z.bond_shares = p_.bond_shares;
+    z.fused_kick = p_.fused_kick;
     return z;
   }
   std::size_t device_bytes() const override {
@@ -292,32 +297,37 @@ class StepperCore final : public Stepper {
   // The fused particle step (the gather of the bond shares computed by their owners is left
   // to the next kick, where they are gathered); then the freshly written bond states and
   // contact springs are current.
-  void particle_step(double dt, bool record, int parts) {
-    structures_.settle();  // a LegStep no kick has taken (the profiler's repeated passes)
+  // `fuse`: the pass also takes the next step's kick and drift (KickDrift's, into the next
+  // buffers; the drive's travel counted here as kick_drift counts it).
+  void particle_step(double dt, bool record, int parts, bool fuse = false) {
+    structures_.settle();  // a LegStep no kick has taken (the fused kick's; the profiler's repeated passes)
     const kernels::ParticleView pv = particles_.view();
     const kernels::BondView bv = particles_.force_pass_view();
-    exec_.for_each_lanes(pv.n, p_.particle_lanes,
-                         kernels::ParticleStep{pv,
-                                               bv,
-                                               list_.view(),
-                                               structures_.view(record),
-                                               p_.bond,
-                                               p_.contact,
-                                               p_.structure,
-                                               p_.water,
-                                               p_.step.gravity,
-                                               p_.particle.mass,
-                                               p_.particle.inertia,
-                                               p_.particle.radius,
-                                               p_.step.damp_lin,
-                                               p_.step.damp_rot,
-                                               p_.step.edge_stiffness,
-                                               p_.step.edge_damping_ratio,
-                                               anchor_shift_,
-                                               drive_now(),
-                                               dt,
-                                               parts,
-                                               physics::pulverised_depth(p_.particle.radius)});
+    exec_.for_each_lanes(
+        pv.n, p_.particle_lanes,
+        kernels::ParticleStep{pv,
+                              bv,
+                              list_.view(),
+                              structures_.view(record),
+                              p_.bond,
+                              p_.contact,
+                              p_.structure,
+                              p_.water,
+                              p_.step.gravity,
+                              p_.particle.mass,
+                              p_.particle.inertia,
+                              p_.particle.radius,
+                              p_.step.damp_lin,
+                              p_.step.damp_rot,
+                              p_.step.edge_stiffness,
+                              p_.step.edge_damping_ratio,
+                              anchor_shift_,
+                              drive_now(),
+                              dt,
+                              parts,
+                              physics::pulverised_depth(p_.particle.radius),
+                              kernels::FusedKick{fuse ? 1 : 0, h_m(), h_i(), drive_now(),
+                                                 static_cast<float>(physics::kMaxCrush * p_.particle.radius)}});
     // The other particles' shares of the bonds are gathered by the next KickDrift (or by
     // gather_if_pending where the host reads the forces first), unless they computed them.
     const bool bonds = (parts & kernels::kPartBonds) && bv.n;
@@ -325,14 +335,20 @@ class StepperCore final : public Stepper {
     gather_pending_ = bonds && !particles_.recomputes_shares();
     list_.swap_springs();
     kick_pending_ = dt > 0;
+    if (fuse) {
+      particles_.kinematics_computed();
+      anchor_shift_ += p_.step.dt * drive_now();
+      kick_pending_ = false;
+    }
   }
 
   // kick = false at set-up: forces of the initial state, no history increments, no kick.
-  void compute_forces(bool kick) {
+  // fuse: the pass takes the next kick and drift too (step).
+  void compute_forces(bool kick, bool fuse = false) {
     const double dt = kick ? p_.step.dt : 0.0;
     const bool store = kick && sample_every_ > 0 && counters_.steps % sample_every_ == 0;
     const bool record = structures_.legs() > 0 && kick;  // every step counts in the load interval
-    particle_step(dt, record, kernels::kPartAll);
+    particle_step(dt, record, kernels::kPartAll, fuse);
     if (record) structures_.after_force_pass(store, time(), p_.step.dt);
   }
 

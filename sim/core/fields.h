@@ -175,4 +175,26 @@ inline constexpr Row kRows[] = {
     Row{"status", kOnce, 120, 1, 1, 0, kSnapshot, 0, "StepStatus"},
 };
 
+// The kick fused into the force pass (physics::SimParams::fused_kick, with recomputed shares):
+// the buffers it writes the next step's kinematics into (current after the pass), and the
+// reads and writes a step of the rows it changes. A step is then the force pass alone: x, v
+// and w read once by it (and every 10th step by the check), not also read and written by the
+// kick; the flags and the crushed depth read once; no crushing step; no force or torque
+// stored (the plain pass that ends each `step` call writes them, a step in hundreds).
+inline constexpr Row kFusedRows[] = {
+    Row{"x_next", kPerParticle, sizeof(physics::Vec3), 1, 1, 0, kScratch, 1, "the next step's position, m",
+        kRecomputed},
+    Row{"v_next", kPerParticle, sizeof(physics::Vec3), 1, 1, 0, kScratch, 1, "the next step's half-step velocity",
+        kRecomputed},
+    Row{"w_next", kPerParticle, sizeof(physics::Vec3), 1, 1, 0, kScratch, 1, "the next step's angular velocity",
+        kRecomputed},
+    Row{"crush_next", kPerParticle, sizeof(float), 1, 1, 0, kScratch, 1, "the next step's crushed depth", kRecomputed},
+};
+struct RowTraffic {
+  const char* name;
+  double rw;
+};
+inline constexpr RowTraffic kFusedTraffic[] = {{"x", 1.1},        {"v", 1.1},   {"w", 1.1},   {"flags", 1},
+                                               {"crush_step", 0}, {"force", 0}, {"torque", 0}};
+
 }  // namespace icedem::fields

@@ -158,6 +158,7 @@ physics::SimParams make_params(const IceMaterial& m, double diameter, const Nume
   p.max_neighbors = n.max_neighbors;
   p.bond_shares = n.bond_shares;
   p.particle_lanes = n.particle_lanes;
+  p.fused_kick = n.fused_kick;
   apply_water(p, water);
   if (plate) apply_plate_model(p, m, diameter, plate->thickness, plate->layers);
   if (p.water.enabled && p.water.model == physics::kBuoyancyPlate && !plate)

@@ -129,6 +129,11 @@ struct SimParams {
   // contacts) are spread over the lanes and added in the one-thread order, so the width moves
   // no result. The CPU runs its block form whatever the width.
   int particle_lanes = 0;
+  // With recomputed shares, the force pass also takes the next step's kick and drift (each
+  // particle's force is whole when its own sums end), into second buffers of x, v, w and the
+  // crushed depth: one pass a step instead of the kick's and the force pass's, the same bits
+  // (docs/performance.md, "The kick fused into the force pass"). Ignored with gathered shares.
+  bool fused_kick = false;
 };
 
 inline constexpr int kMaxParticleLanes = 32;  // a warp

@@ -658,6 +658,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
       s.fail(s.node("particle_lanes"), "particle_lanes",
              "must be 0 (auto) or a power of two up to " + std::to_string(physics::kMaxParticleLanes) + " (is " +
                  std::to_string(d.numerics.particle_lanes) + ")");
+    d.numerics.fused_kick = s.boolean("fused_kick", false);
     d.numerics.drive_ramp = d.drive.ramp;
     s.finish();
   }
@@ -858,7 +859,8 @@ std::string scene_to_toml(const SceneDesc& d) {
                                    {"linear_damping", d.numerics.damp_lin},
                                    {"rotational_damping", d.numerics.damp_rot},
                                    {"bond_shares", physics::bond_shares_name(d.numerics.bond_shares)},
-                                   {"particle_lanes", d.numerics.particle_lanes}});
+                                   {"particle_lanes", d.numerics.particle_lanes},
+                                   {"fused_kick", d.numerics.fused_kick}});
   t.insert("output", toml::table{{"load_interval", d.output.load_interval},
                                  {"snapshot_interval", d.output.snapshot_interval},
                                  {"checkpoint_interval", d.output.checkpoint_interval},

@@ -56,8 +56,9 @@ struct Running {
   BenchSheet b = loose_sheet();
   StepperOptions o = compliant_leg(b);
   std::unique_ptr<Stepper> st;
-  Running(Backend backend, int steps, physics::BondShares shares = physics::kSharesGathered) {
+  Running(Backend backend, int steps, physics::BondShares shares = physics::kSharesGathered, bool fused = false) {
     b.params.bond_shares = shares;
+    b.params.fused_kick = fused;
     st = make_stepper(backend, b.state, b.params, o);
     st->step(steps);
     st->take_load_samples();
@@ -81,6 +82,18 @@ TEST_P(FieldsTest, EveryDeviceBufferHasARow) {
     // share (7 floats): 5 B a bond more for the same sizes.
     const double more = shares == physics::kSharesRecomputed ? 1.0 : -1.0;
     EXPECT_EQ(double(estimate_device_bytes(z)) - double(estimate_device_bytes(other)), more * 5.0 * double(z.bonds));
+  }
+  // The fused kick holds the next step's x, v, w (doubles) and crushed depth: 76 B a particle
+  // more, with recomputed shares; with gathered ones it holds nothing (it does not act).
+  for (const physics::BondShares shares : {physics::kSharesGathered, physics::kSharesRecomputed}) {
+    Running r(backend_, 300, shares, true);
+    const DeviceSizes z = r.st->device_sizes();
+    EXPECT_TRUE(z.fused_kick);
+    EXPECT_EQ(r.st->device_bytes(), estimate_device_bytes(z) + z.scratch_bytes) << "fused, shares mode " << shares;
+    DeviceSizes unfused = z;
+    unfused.fused_kick = false;
+    const double more = shares == physics::kSharesRecomputed ? 76.0 : 0.0;
+    EXPECT_EQ(double(estimate_device_bytes(z)) - double(estimate_device_bytes(unfused)), more * double(z.particles));
   }
 }
 
@@ -107,6 +120,16 @@ TEST(FieldsTable, TrafficMatchesTheKernelsCount) {
   EXPECT_NEAR(r.particles, 354.4, 1e-9);
   EXPECT_NEAR(r.bonds, 6.0 * 90, 1e-9);
   EXPECT_NEAR(r.slots, 2.0 * 36, 1e-9);
+  // The kick fused into the force pass (recomputed shares): the kick's reads and writes of
+  // x, v and w (144), of the flags (1) and of the crushing step (4) are gone, and so are the
+  // force and torque (96); the next x, v, w (72) and crushed depth (4) are written once:
+  // 354.4 - 245 + 76 = 185.4. The bonds and slots as before; with gathered shares, nothing
+  // changes.
+  const StepTraffic f = step_traffic(6.0, 2.0, physics::kSharesRecomputed, true);
+  EXPECT_NEAR(f.particles, 185.4, 1e-9);
+  EXPECT_NEAR(f.bonds, 6.0 * 90, 1e-9);
+  EXPECT_NEAR(f.slots, 2.0 * 36, 1e-9);
+  EXPECT_NEAR(step_traffic(6.0, 2.0, physics::kSharesGathered, true).total, t.total, 1e-9);
 }
 
 TEST_P(FieldsTest, PackUnpackCarriesWholeParticles) {

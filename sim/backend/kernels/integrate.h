@@ -90,6 +90,16 @@ struct BondBlockScratch {
   }
 };
 
+// The kick and drift that the force pass takes for the next step when the kick is fused
+// (the same values KickDrift would take: h = dt / 2 over the mass and the inertia, the drive
+// now, kMaxCrush R).
+struct FusedKick {
+  int on;
+  double h_m, h_i;
+  Vec3 drive;
+  float crush_max;
+};
+
 // What each part of ParticleStep computes; all on in a run, masked only by the profiler.
 enum StepPart : int { kPartBonds = 1, kPartContacts = 2, kPartStructure = 4, kPartAll = 7 };
 
@@ -116,6 +126,7 @@ struct ParticleStep {
   double dt;
   int parts;
   float pulverised_at;  // physics::pulverised_depth(radius): a particle crushed this deep is dust
+  FusedKick kick;       // on: the next step's kick and drift taken here (physics::SimParams::fused_kick)
 
   // The pair's crushed depths, summed in the pair's order (i < j) so both particles get the
   // same sum and so the same force.
@@ -253,9 +264,30 @@ struct ParticleStep {
           b.in_start[i + 1] - r0, [&](int m) { return incoming_bond(i, b.in_bond[r0 + m], self); }, f, t, grow);
     }
     if (!write) return;
+    if (kick.on) return kick_drift_next(i, fl, f, t, grow);
     if (grow > 0.f) p.crush_step[i] = grow;  // zero otherwise since the kick (KickDrift)
     p.force[i] = f;
     p.torque[i] = t;
+  }
+  // The fused kick (recomputed shares: the particle's force is whole when its own sums end):
+  // what the next KickDrift would do with this force, in its order, written to the next
+  // buffers (the pass's other particles still read x, v, w and the crushed depth): the second
+  // half kick of this step, the first of the next, the drift and the crushing asked for.
+  ICEDEM_HD ICEDEM_INLINE void kick_drift_next(int i, unsigned char fl, Vec3 f, Vec3 t, float grow) const {
+    Vec3 v = p.v[i], w = p.w[i];
+    physics::half_kick(fl, v, w, f, t, kick.h_m, kick.h_i, kick.drive);
+    physics::half_kick(fl, v, w, f, t, kick.h_m, kick.h_i, kick.drive);
+    Vec3 x = p.x[i];
+    physics::drift(x, v, dt);
+    p.x_next[i] = x;
+    p.v_next[i] = v;
+    p.w_next[i] = w;
+    float c = p.crush[i];
+    if (grow > 0.f) {
+      c += grow;
+      c = c < kick.crush_max ? c : kick.crush_max;
+    }
+    p.crush_next[i] = c;
   }
   // One item after another, on one thread.
   struct AddInTurn {

@@ -29,6 +29,12 @@ struct ParticleView {
   ICEDEM_PARTICLE_FIELDS(ICEDEM_VIEW_POINTER)
 #undef ICEDEM_VIEW_POINTER
   Vec3f* x_ref;
+  // The fused kick's next x, v, w and crushed depth (physics::SimParams::fused_kick; null
+  // without it): written by the force pass, current after it.
+  Vec3* x_next;
+  Vec3* v_next;
+  Vec3* w_next;
+  float* crush_next;
   int n;
 };
 

@@ -4,6 +4,7 @@
 // integration over them (velocity Verlet, the fused force pass, the bond gather).
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sim/backend/kernels/integrate.h"
@@ -18,7 +19,10 @@ class Particles {
 
  public:
   Particles(Exec& exec, const HostState& s, const physics::SimParams& p)
-      : exec_(exec), n_(static_cast<int>(s.size())), recompute_(p.bond_shares == physics::kSharesRecomputed) {
+      : exec_(exec),
+        n_(static_cast<int>(s.size())),
+        recompute_(p.bond_shares == physics::kSharesRecomputed),
+        fused_(recompute_ && p.fused_kick) {
     check_sizes(s);
 #define ICEDEM_UPLOAD(name, T, init, use, rw, doc) name##_.upload(s.name);
     ICEDEM_PARTICLE_FIELDS(ICEDEM_UPLOAD)
@@ -27,6 +31,12 @@ class Particles {
     force_.zero();  // the set-up force pass computes them
     torque_.zero();
     x_ref_.resize(n_);
+    if (fused_) {
+      x_next_.resize(n_);
+      v_next_.resize(n_);
+      w_next_.resize(n_);
+      crush_next_.resize(n_);
+    }
     if (p.water.enabled && p.water.model == physics::kBuoyancyPlate)
       for (int i = 0; i < n_; ++i)
         if (!(s.slab_lo[i] + s.slab_hi[i] > 0.f))
@@ -93,8 +103,22 @@ class Particles {
     ICEDEM_PARTICLE_FIELDS(ICEDEM_VIEW)
 #undef ICEDEM_VIEW
     v.x_ref = x_ref_.data();
+    v.x_next = fused_ ? x_next_.data() : nullptr;
+    v.v_next = fused_ ? v_next_.data() : nullptr;
+    v.w_next = fused_ ? w_next_.data() : nullptr;
+    v.crush_next = fused_ ? crush_next_.data() : nullptr;
     v.n = n_;
     return v;
+  }
+  // Whether the force pass may take the next kick and drift (physics::SimParams::fused_kick,
+  // with recomputed shares).
+  bool fuses_kick() const { return fused_; }
+  // After a force pass that took the kick: the x, v, w and crushed depth it wrote are current.
+  void kinematics_computed() {
+    std::swap(x_, x_next_);
+    std::swap(v_, v_next_);
+    std::swap(w_, w_next_);
+    std::swap(crush_, crush_next_);
   }
   // The bonds as they stand (the current state buffer), for every kernel but the force pass.
   kernels::BondView bond_view() { return bond_view_for(cur_); }
@@ -114,7 +138,7 @@ class Particles {
 #undef ICEDEM_BYTES
     auto add = [&b](const auto&... bufs) { ((b += bufs.bytes()), ...); };
     add(x_ref_, bi_, bj_, own_start_, in_start_, in_bond_, rest_, strength_, bstate_[0], bstate_[1], bstatus_[0],
-        bstatus_[1], partner_);
+        bstatus_[1], partner_, x_next_, v_next_, w_next_, crush_next_);
     return b;
   }
 
@@ -223,12 +247,15 @@ class Particles {
   Exec& exec_;
   int n_;
   bool recompute_;  // physics::kSharesRecomputed
+  bool fused_;      // physics::SimParams::fused_kick, with recomputed shares
   int cur_ = 0;     // the bond state buffer that holds the current states
   int nbonds_ = 0;
 #define ICEDEM_BUFFER(name, T, init, use, rw, doc) Buf<T> name##_;
   ICEDEM_PARTICLE_FIELDS(ICEDEM_BUFFER)
 #undef ICEDEM_BUFFER
   Buf<physics::Vec3f> x_ref_;
+  Buf<physics::Vec3> x_next_, v_next_, w_next_;  // the fused kick's (fused_ only)
+  Buf<float> crush_next_;
   Buf<int> bi_, bj_, own_start_, in_start_, in_bond_;
   Buf<double> rest_;
   Buf<float> strength_;   // BondPair::strength

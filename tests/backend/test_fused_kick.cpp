@@ -1,0 +1,111 @@
+// Claims about `numerics.fused_kick` (physics::SimParams::fused_kick: with recomputed shares
+// the force pass takes the next step's kick and drift, so that a step is one pass):
+// - on a torn sheet (bonds softening and breaking, broken ones acting as contacts) the fused
+//   run gives the bits of the unfused one, x, v, w, the crushed depth and every bond's
+//   history, whether it is stepped in one call or in calls of a few steps (the last pass of
+//   each call is a plain one);
+// - on the quickstart (the cylinder, water, the drive's ramp, the edge springs) every load
+//   sample of the leg and the state after it are the unfused run's bit for bit;
+// - with gathered shares the key changes nothing (no fused pass: its force is not whole).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include "sim/backend/stepper.h"
+#include "sim/core/bench_sheet.h"
+#include "sim/scene/scene_toml.h"
+#include "sim/scene/setup.h"
+#include "tests/support/fixtures.h"
+
+using namespace icedem;
+
+namespace {
+
+class FusedKickTest : public test_support::BackendSuite {};
+
+// Particles and bonds whose state differs between two downloads, bit for bit.
+std::size_t states_that_differ(const HostState& a, const HostState& b) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    n += std::memcmp(&a.x[i], &b.x[i], sizeof(physics::Vec3)) != 0 ||
+         std::memcmp(&a.v[i], &b.v[i], sizeof(physics::Vec3)) != 0 ||
+         std::memcmp(&a.w[i], &b.w[i], sizeof(physics::Vec3)) != 0 || a.crush[i] != b.crush[i] ||
+         a.crush_step[i] != b.crush_step[i] || std::memcmp(&a.force[i], &b.force[i], sizeof(physics::Vec3)) != 0;
+  for (std::size_t k = 0; k < a.bond_state.size(); ++k) {
+    const physics::BondState &p = a.bond_state[k], &q = b.bond_state[k];
+    n += p.status != q.status || std::memcmp(&p.shear, &q.shear, sizeof(p.shear)) != 0 ||
+         std::memcmp(&p.bend, &q.bend, sizeof(p.bend)) != 0 || p.twist != q.twist || p.r_max != q.r_max;
+  }
+  return n;
+}
+
+TEST_P(FusedKickTest, TornSheetGivesTheUnfusedBits) {
+  BenchSheet b = make_bench_sheet(10000);
+  auto run = [&](physics::BondShares shares, bool fused, int chunk) {
+    physics::SimParams p = b.params;
+    p.bond_shares = shares;
+    p.fused_kick = fused;
+    auto st = make_stepper(backend_, b.state, p);
+    for (int done = 0; done < 1000; done += chunk) st->step(std::min(chunk, 1000 - done));
+    HostState out = b.state;
+    st->download(out);
+    return out;
+  };
+  const HostState plain = run(physics::kSharesRecomputed, false, 1000);
+  std::size_t broken = 0;
+  for (const auto& s : plain.bond_state) broken += s.status == physics::kBondBroken;
+  EXPECT_GT(broken, 50u) << "the comparison should exercise fracture and broken-bond contacts";
+  for (const int chunk : {1000, 7, 1}) {
+    SCOPED_TRACE(chunk);
+    EXPECT_EQ(states_that_differ(plain, run(physics::kSharesRecomputed, true, chunk)), 0u)
+        << "particles and bonds whose state differs with the kick fused, in calls of " << chunk << " steps";
+  }
+  EXPECT_EQ(states_that_differ(run(physics::kSharesGathered, false, 1000), run(physics::kSharesGathered, true, 1000)),
+            0u)
+      << "gathered shares: the key changed the run";
+  std::printf("fused kick: %zu particles, %zu broken bonds, the same bits in calls of 1000, 7 and 1 steps\n",
+              plain.size(), broken);
+}
+
+TEST_P(FusedKickTest, LegLoadsOfTheQuickstartAreTheUnfusedOnes) {
+  const scene::SceneDesc d = scene::load_scene(ICEDEM_SOURCE_DIR "/scenes/quickstart.toml", {"render.enabled=false"});
+  auto run = [&](bool fused, std::vector<LoadSample>& loads) {
+    scene::Simulation sim = scene::build_simulation(d);
+    sim.params.bond_shares = physics::kSharesRecomputed;
+    sim.params.fused_kick = fused;
+    auto st = make_stepper(backend_, sim.state, sim.params, sim.options);
+    const int chunk = static_cast<int>(0.05 / sim.params.step.dt);
+    for (int c = 0; c < 30; ++c) {
+      st->step(chunk);
+      for (const LoadSample& s : st->take_load_samples()) loads.push_back(s);
+    }
+    HostState out = sim.state;
+    st->download(out);
+    return out;
+  };
+  std::vector<LoadSample> plain_loads, fused_loads;
+  const HostState plain = run(false, plain_loads), fused = run(true, fused_loads);
+  ASSERT_EQ(plain_loads.size(), fused_loads.size());
+  std::size_t loaded = 0, differ = 0;
+  for (std::size_t k = 0; k < plain_loads.size(); ++k) {
+    const LegLoad &a = plain_loads[k].legs[0], &b = fused_loads[k].legs[0];
+    loaded += a.force.x != 0.0;
+    differ += std::memcmp(&a.force, &b.force, sizeof(a.force)) != 0 ||
+              std::memcmp(&a.moment, &b.moment, sizeof(a.moment)) != 0 ||
+              std::memcmp(&a.max_force, &b.max_force, sizeof(a.max_force)) != 0 ||
+              std::memcmp(&a.mean_force, &b.mean_force, sizeof(a.mean_force)) != 0 ||
+              std::memcmp(&a.offset, &b.offset, sizeof(a.offset)) != 0;
+  }
+  EXPECT_GT(loaded, 5u) << "the ice never reached the cylinder";
+  EXPECT_EQ(differ, 0u) << "load samples that differ with the kick fused";
+  EXPECT_EQ(states_that_differ(plain, fused), 0u) << "particles and bonds whose state differs with the kick fused";
+  std::printf("quickstart, 1.5 s: %zu load samples (%zu loaded), %zu differ\n", plain_loads.size(), loaded, differ);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, FusedKickTest, ::testing::Values("cpu", "cuda"),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
