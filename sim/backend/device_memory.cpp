@@ -78,6 +78,7 @@ DeviceSizes expected_sizes(std::size_t particles, std::size_t bonds, const physi
   z.legs = st.legs.size();
   z.members = st.members.size();
   z.bond_shares = p.bond_shares;
+  z.fused_kick = p.fused_kick;
   return z;
 }
 

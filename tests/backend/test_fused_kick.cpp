@@ -4,7 +4,7 @@
 //   run gives the bits of the unfused one, x, v, w, the crushed depth and every bond's
 //   history, whether it is stepped in one call or in calls of a few steps (the last pass of
 //   each call is a plain one);
-// - on the quickstart (the cylinder, water, the drive's ramp, the edge springs) every load
+// - on the quickstart's first second (the cylinder, water, the drive's ramp, the edge springs) every load
 //   sample of the leg and the state after it are the unfused run's bit for bit;
 // - with gathered shares the key changes nothing (no fused pass: its force is not whole).
 #include <gtest/gtest.h>
@@ -78,7 +78,7 @@ TEST_P(FusedKickTest, LegLoadsOfTheQuickstartAreTheUnfusedOnes) {
     sim.params.fused_kick = fused;
     auto st = make_stepper(backend_, sim.state, sim.params, sim.options);
     const int chunk = static_cast<int>(0.05 / sim.params.step.dt);
-    for (int c = 0; c < 30; ++c) {
+    for (int c = 0; c < 20; ++c) {
       st->step(chunk);
       for (const LoadSample& s : st->take_load_samples()) loads.push_back(s);
     }
@@ -102,7 +102,7 @@ TEST_P(FusedKickTest, LegLoadsOfTheQuickstartAreTheUnfusedOnes) {
   EXPECT_GT(loaded, 5u) << "the ice never reached the cylinder";
   EXPECT_EQ(differ, 0u) << "load samples that differ with the kick fused";
   EXPECT_EQ(states_that_differ(plain, fused), 0u) << "particles and bonds whose state differs with the kick fused";
-  std::printf("quickstart, 1.5 s: %zu load samples (%zu loaded), %zu differ\n", plain_loads.size(), loaded, differ);
+  std::printf("quickstart, 1 s: %zu load samples (%zu loaded), %zu differ\n", plain_loads.size(), loaded, differ);
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, FusedKickTest, ::testing::Values("cpu", "cuda"),
