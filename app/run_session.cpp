@@ -206,11 +206,17 @@ class RunSession {
       for (const auto& f : foreign) list += (list.empty() ? "" : ", ") + f;
       log_->line("note: --force kept what icedem did not write in ", out_.string(), ": ", list);
     }
+    const bool recomputed = st_->params().bond_shares == physics::kSharesRecomputed;
     log_->line("backend ", backend_name(st_->backend()), " on ", st_->device_name(), ", bond shares ",
                physics::bond_shares_name(st_->params().bond_shares),
                st_->backend() == Backend::kCuda
                    ? ", " + std::to_string(st_->params().particle_lanes) + " lanes a particle"
-                   : std::string());
+                   : std::string(),
+               st_->params().fused_kick && recomputed ? ", the kick fused into the force pass" : "");
+    if (st_->params().fused_kick && !recomputed)
+      log_->line("note: numerics.fused_kick acts with recomputed bond shares only; with ",
+                 physics::bond_shares_name(st_->params().bond_shares),
+                 " shares the kick keeps its own pass (set numerics.bond_shares = \"recomputed\" to fuse it)");
     log_->line(sim_.state.size(), " particles, ", sim_.state.bonds.size(), " bonds, ", d_.structure.legs.size(),
                d_.structure.legs.size() == 1 ? " leg" : " legs", ", dt ", p_.step.dt, " s, duration ", d_.time.duration,
                " s");

@@ -7,7 +7,8 @@
 # after set-up (their time within the run's wall time); an existing run folder is
 # not overwritten without --force; a summary of a time window goes to its own file; a loads.csv
 # without the interval columns is refused (exit 2) with the missing column named; the log
-# names the bond shares' mode that ran (gathered on the CPU under the default "auto"); `bench
+# names the bond shares' mode that ran (gathered on the CPU under the default "auto") and the
+# fused kick where it acts (and that it does not, with gathered shares); `bench
 # --bond-shares gathered recomputed` times each case in both modes, rows and JSON named by mode.
 set -eu
 icedem=$1
@@ -35,6 +36,17 @@ grep -q "list builds: $builds over the run" "$tmp/a/log.txt" || { echo "FAIL: th
 # numerics.bond_shares = "auto" resolves to the CPU's mode, and the log says which ran.
 grep -q "^backend cpu on .*, bond shares gathered$" "$tmp/a/log.txt" || { echo "FAIL: the log does not state the bond shares' mode"; exit 1; }
 grep -Eq "^bond_shares = [\"']auto[\"']" "$tmp/a/resolved.toml" || { echo "FAIL: resolved.toml does not keep bond_shares = auto"; exit 1; }
+# numerics.fused_kick is named in the log where it acts (recomputed shares), and where it
+# cannot (gathered shares) the log says so; resolved.toml keeps it.
+"$icedem" run "$scene" --out "$tmp/k" --backend cpu --duration 0.01 --set render.enabled=false \
+  --set numerics.fused_kick=true >/dev/null
+grep -q "^note: numerics.fused_kick acts with recomputed bond shares only" "$tmp/k/log.txt" ||
+  { echo "FAIL: a fused kick that cannot act is not named in the log"; exit 1; }
+grep -q "^fused_kick = true" "$tmp/k/resolved.toml" || { echo "FAIL: resolved.toml does not keep fused_kick"; exit 1; }
+"$icedem" run "$scene" --out "$tmp/r" --backend cpu --duration 0.01 --set render.enabled=false \
+  --set numerics.fused_kick=true --set numerics.bond_shares=recomputed >/dev/null
+grep -q "^backend cpu on .*, bond shares recomputed, the kick fused into the force pass$" "$tmp/r/log.txt" ||
+  { echo "FAIL: the log does not state the fused kick"; exit 1; }
 # The fastest particle after the ramp is named with where it was when the check found it: its
 # speed there is the summary's largest speed after the ramp, its nearest leg the cylinder.
 "$icedem" run "$scene" --out "$tmp/f" --backend cpu --set render.enabled=false --set drive.ramp=0.05 >/dev/null
