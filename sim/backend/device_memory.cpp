@@ -41,14 +41,14 @@ double count_of(fields::Per per, const DeviceSizes& z) {
 
 }  // namespace
 
-// Whether a run of `particles` particles with these shares holds the row.
 // The table's rows, with the fused kick's after them.
-std::vector<fields::Row> fused_rows(bool fused) {
+static std::vector<fields::Row> fused_rows(bool fused) {
   std::vector<fields::Row> rows(std::begin(fields::kRows), std::end(fields::kRows));
   if (fused) rows.insert(rows.end(), std::begin(fields::kFusedRows), std::end(fields::kFusedRows));
   return rows;
 }
 
+// Whether a run of `particles` particles with these shares holds the row.
 bool held(const fields::Row& r, physics::BondShares s, std::size_t particles) {
   s = bond_shares_on(Backend::kCuda, s, particles);  // the estimates are of the device
   return (r.shares & (s == physics::kSharesRecomputed ? fields::kRecomputed : fields::kGathered)) != 0;
