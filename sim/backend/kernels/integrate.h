@@ -264,7 +264,7 @@ struct ParticleStep {
           b.in_start[i + 1] - r0, [&](int m) { return incoming_bond(i, b.in_bond[r0 + m], self); }, f, t, grow);
     }
     if (!write) return;
-    if (kick.on) return kick_drift_next(i, fl, f, t, grow);
+    if (kick.on) return kick_drift_next(i, self, fl, f, t, grow);
     if (grow > 0.f) p.crush_step[i] = grow;  // zero otherwise since the kick (KickDrift)
     p.force[i] = f;
     p.torque[i] = t;
@@ -272,12 +272,14 @@ struct ParticleStep {
   // The fused kick (recomputed shares: the particle's force is whole when its own sums end):
   // what the next KickDrift would do with this force, in its order, written to the next
   // buffers (the pass's other particles still read x, v, w and the crushed depth): the second
-  // half kick of this step, the first of the next, the drift and the crushing asked for.
-  ICEDEM_HD ICEDEM_INLINE void kick_drift_next(int i, unsigned char fl, Vec3 f, Vec3 t, float grow) const {
-    Vec3 v = p.v[i], w = p.w[i];
+  // half kick of this step, the first of the next, the drift and the crushing asked for. The
+  // kinematics are the pass's own (`self`: x, v, w as read at its start), not read again.
+  ICEDEM_HD ICEDEM_INLINE void kick_drift_next(int i, const Kin& self, unsigned char fl, Vec3 f, Vec3 t,
+                                               float grow) const {
+    Vec3 v = self.v, w = self.w;
     physics::half_kick(fl, v, w, f, t, kick.h_m, kick.h_i, kick.drive);
     physics::half_kick(fl, v, w, f, t, kick.h_m, kick.h_i, kick.drive);
-    Vec3 x = p.x[i];
+    Vec3 x = self.x;
     physics::drift(x, v, dt);
     p.x_next[i] = x;
     p.v_next[i] = v;
