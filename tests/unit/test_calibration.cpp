@@ -229,7 +229,12 @@ TEST(Calibration, EveryStudyCaseTakesTheFactorsCalibratedForItsValue) {
         Study{"quickstart-study-strength-3x6s-cpu.study.json", "ice.flexural_strength", "flexural_strength_pa"},
         // truss-leg-small: the same ice and resolution, so the quickstart's calibrations.
         Study{"truss-leg-small-study-thickness-3x6s-cpu.study.json", "sheet.thickness", "thickness_m"},
-        Study{"truss-leg-small-study-strength-3x6s-cpu.study.json", "ice.flexural_strength", "flexural_strength_pa"}}) {
+        Study{"truss-leg-small-study-strength-3x6s-cpu.study.json", "ice.flexural_strength", "flexural_strength_pa"},
+        // The full-size study (truss-leg, cylinder-leg): the quickstart's ice (Table 3, D = 0.25 m),
+        // so its calibrations (the scenes' own JSON files hold the same factors).
+        Study{"truss-leg-study-thickness-3x10s-h200.study.json", "sheet.thickness", "thickness_m"},
+        Study{"truss-leg-study-strength-3x10s-h200.study.json", "ice.flexural_strength", "flexural_strength_pa"},
+        Study{"cylinder-leg-study-thickness-3x10s-h200.study.json", "sheet.thickness", "thickness_m"}}) {
     SCOPED_TRACE(st.file);
     const nlohmann::json study = read(dir / st.file);
     for (const auto& c : study.at("cases")) {
@@ -256,7 +261,7 @@ TEST(Calibration, EveryStudyCaseTakesTheFactorsCalibratedForItsValue) {
       ++checked;
     }
   }
-  EXPECT_EQ(checked, 12);
+  EXPECT_EQ(checked, 21);
 }
 
 TEST(KeelShear, ServoHoldsTheNormalStressAndFreezeBondsAddStrength) {
