@@ -213,7 +213,9 @@ class RunSession {
                    ? ", " + std::to_string(st_->params().particle_lanes) + " lanes a particle"
                    : std::string(),
                st_->params().fused_kick && recomputed ? ", the kick fused into the force pass" : "");
-    if (st_->params().fused_kick && !recomputed)
+    // The default fuses the kick where the shares are recomputed; a scene that asks for both
+    // the fused kick and gathered shares is told that the kick keeps its own pass.
+    if (st_->params().fused_kick && d_.numerics.bond_shares == physics::kSharesGathered)
       log_->line("note: numerics.fused_kick acts with recomputed bond shares only; with ",
                  physics::bond_shares_name(st_->params().bond_shares),
                  " shares the kick keeps its own pass (set numerics.bond_shares = \"recomputed\" to fuse it)");

@@ -42,8 +42,8 @@ struct NumericsSettings {
   double grid_margin_z = 2.0;                              // m above and below it
   double drive_ramp = 1.0;                                 // s over which the drive speed rises from zero
   physics::BondShares bond_shares = physics::kSharesAuto;  // who computes a bond's other share
-  int particle_lanes = 0;   // CUDA threads a particle in the force pass (0: auto; physics::SimParams)
-  bool fused_kick = false;  // the force pass takes the next kick and drift (recomputed shares; physics::SimParams)
+  int particle_lanes = 0;  // CUDA threads a particle in the force pass (0: auto; physics::SimParams)
+  bool fused_kick = true;  // the force pass takes the next kick and drift (recomputed shares; physics::SimParams)
 };
 
 struct WaterSettings {

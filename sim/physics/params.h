@@ -133,7 +133,7 @@ struct SimParams {
   // particle's force is whole when its own sums end), into second buffers of x, v, w and the
   // crushed depth: one pass a step instead of the kick's and the force pass's, the same bits
   // (docs/performance.md, "The kick fused into the force pass"). Ignored with gathered shares.
-  bool fused_kick = false;
+  bool fused_kick = true;
 };
 
 inline constexpr int kMaxParticleLanes = 32;  // a warp

@@ -658,7 +658,7 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
       s.fail(s.node("particle_lanes"), "particle_lanes",
              "must be 0 (auto) or a power of two up to " + std::to_string(physics::kMaxParticleLanes) + " (is " +
                  std::to_string(d.numerics.particle_lanes) + ")");
-    d.numerics.fused_kick = s.boolean("fused_kick", false);
+    d.numerics.fused_kick = s.boolean("fused_kick", NumericsSettings{}.fused_kick);
     d.numerics.drive_ramp = d.drive.ramp;
     s.finish();
   }

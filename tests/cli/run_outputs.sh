@@ -36,15 +36,22 @@ grep -q "list builds: $builds over the run" "$tmp/a/log.txt" || { echo "FAIL: th
 # numerics.bond_shares = "auto" resolves to the CPU's mode, and the log says which ran.
 grep -q "^backend cpu on .*, bond shares gathered$" "$tmp/a/log.txt" || { echo "FAIL: the log does not state the bond shares' mode"; exit 1; }
 grep -Eq "^bond_shares = [\"']auto[\"']" "$tmp/a/resolved.toml" || { echo "FAIL: resolved.toml does not keep bond_shares = auto"; exit 1; }
-# numerics.fused_kick is named in the log where it acts (recomputed shares), and where it
-# cannot (gathered shares) the log says so; resolved.toml keeps it.
+# numerics.fused_kick (on by default) is named in the log where it acts (recomputed shares);
+# where a scene asks for gathered shares with it, the log says that the kick keeps its own
+# pass; under "auto" shares that resolve to gathered ones (the default run above) no note is
+# written. resolved.toml keeps the key.
+grep -q "^note: numerics.fused_kick" "$tmp/a/log.txt" && { echo "FAIL: a default run notes the fused kick"; exit 1; }
+grep -q "^fused_kick = true" "$tmp/a/resolved.toml" || { echo "FAIL: resolved.toml does not keep fused_kick (default true)"; exit 1; }
 "$icedem" run "$scene" --out "$tmp/k" --backend cpu --duration 0.01 --set render.enabled=false \
-  --set numerics.fused_kick=true >/dev/null
+  --set numerics.bond_shares=gathered >/dev/null
 grep -q "^note: numerics.fused_kick acts with recomputed bond shares only" "$tmp/k/log.txt" ||
-  { echo "FAIL: a fused kick that cannot act is not named in the log"; exit 1; }
-grep -q "^fused_kick = true" "$tmp/k/resolved.toml" || { echo "FAIL: resolved.toml does not keep fused_kick"; exit 1; }
+  { echo "FAIL: a fused kick that cannot act under gathered shares is not named in the log"; exit 1; }
+"$icedem" run "$scene" --out "$tmp/u" --backend cpu --duration 0.01 --set render.enabled=false \
+  --set numerics.bond_shares=recomputed --set numerics.fused_kick=false >/dev/null
+grep -q "^backend cpu on .*, bond shares recomputed$" "$tmp/u/log.txt" ||
+  { echo "FAIL: the log names a fused kick that was turned off"; exit 1; }
 "$icedem" run "$scene" --out "$tmp/r" --backend cpu --duration 0.01 --set render.enabled=false \
-  --set numerics.fused_kick=true --set numerics.bond_shares=recomputed >/dev/null
+  --set numerics.bond_shares=recomputed >/dev/null
 grep -q "^backend cpu on .*, bond shares recomputed, the kick fused into the force pass$" "$tmp/r/log.txt" ||
   { echo "FAIL: the log does not state the fused kick"; exit 1; }
 # The fastest particle after the ramp is named with where it was when the check found it: its
