@@ -265,6 +265,7 @@ class StepperCore final : public Stepper {
   }
   double h_m() const { return 0.5 * p_.step.dt / p_.particle.mass; }
   double h_i() const { return 0.5 * p_.step.dt / p_.particle.inertia; }
+  float crush_max() const { return static_cast<float>(physics::kMaxCrush * p_.particle.radius); }  // m
 
   void gather_if_pending() {
     if (!gather_pending_) return;
@@ -285,10 +286,9 @@ class StepperCore final : public Stepper {
   // edge springs' anchors move with the drive (docs/model.md, "Drive and boundaries").
   void kick_drift() {
     const physics::Vec3 drive = drive_now();
-    exec_.for_each(particles_.size(),
-                   kernels::KickDrift{particles_.view(), particles_.bond_view(), drive, p_.step.dt, h_m(), h_i(),
-                                      static_cast<float>(physics::kMaxCrush * p_.particle.radius),
-                                      kick_pending_ ? 1 : 0, gather_pending_ ? 1 : 0, structures_.take_pending()});
+    exec_.for_each(particles_.size(), kernels::KickDrift{particles_.view(), particles_.bond_view(), drive, p_.step.dt,
+                                                         h_m(), h_i(), crush_max(), kick_pending_ ? 1 : 0,
+                                                         gather_pending_ ? 1 : 0, structures_.take_pending()});
     anchor_shift_ += p_.step.dt * drive;
     kick_pending_ = false;
     gather_pending_ = false;
@@ -326,8 +326,7 @@ class StepperCore final : public Stepper {
                               dt,
                               parts,
                               physics::pulverised_depth(p_.particle.radius),
-                              kernels::FusedKick{fuse ? 1 : 0, h_m(), h_i(), drive_now(),
-                                                 static_cast<float>(physics::kMaxCrush * p_.particle.radius)}});
+                              kernels::FusedKick{fuse ? 1 : 0, h_m(), h_i(), drive_now(), crush_max()}});
     // The other particles' shares of the bonds are gathered by the next KickDrift (or by
     // gather_if_pending where the host reads the forces first), unless they computed them.
     const bool bonds = (parts & kernels::kPartBonds) && bv.n;

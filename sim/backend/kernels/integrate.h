@@ -14,6 +14,13 @@ namespace icedem::kernels {
 
 // The shares of the bonds a particle does not own, computed by their owners in the force
 // pass, added to its force, torque and crushing in its incoming-bond order.
+// A particle's crushed depth after the crushing a force pass asked for (docs/model.md,
+// "Crushing"), up to kMaxCrush R: KickDrift's and the fused kick's, one arithmetic.
+ICEDEM_HD ICEDEM_INLINE float crushed_after(float crush, float grow, float crush_max) {
+  const float c = crush + grow;
+  return c < crush_max ? c : crush_max;
+}
+
 ICEDEM_HD ICEDEM_INLINE void add_partner_share(const PartnerLoad& l, Vec3& f, Vec3& t, float& grow) {
   f += to_d(l.force);
   t += to_d(l.torque);
@@ -55,8 +62,7 @@ struct KickDrift {
     physics::drift(p.x[i], v, dt);
     // The crushing the last force pass asked for (docs/model.md, "Crushing"), up to kMaxCrush R.
     if (grow > 0.f) {
-      const float c = p.crush[i] + grow;
-      p.crush[i] = c < crush_max ? c : crush_max;
+      p.crush[i] = crushed_after(p.crush[i], grow, crush_max);
       p.crush_step[i] = 0.f;
     }
   }
@@ -284,12 +290,7 @@ struct ParticleStep {
     p.x_next[i] = x;
     p.v_next[i] = v;
     p.w_next[i] = w;
-    float c = p.crush[i];
-    if (grow > 0.f) {
-      c += grow;
-      c = c < kick.crush_max ? c : kick.crush_max;
-    }
-    p.crush_next[i] = c;
+    p.crush_next[i] = grow > 0.f ? crushed_after(p.crush[i], grow, kick.crush_max) : p.crush[i];
   }
   // One item after another, on one thread.
   struct AddInTurn {
