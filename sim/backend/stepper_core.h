@@ -299,8 +299,9 @@ class StepperCore final : public Stepper {
   // contact springs are current.
   // `fuse`: the pass also takes the next step's kick and drift (KickDrift's, into the next
   // buffers; the drive's travel counted here as kick_drift counts it).
-  void particle_step(double dt, bool record, int parts, bool fuse = false) {
-    structures_.settle();  // a LegStep no kick has taken (the fused kick's; the profiler's repeated passes)
+  // `then`: the pass's own LegStep, run once every particle's loads are in (the fused kick's).
+  void particle_step(double dt, bool record, int parts, bool fuse = false, const kernels::PendingLegStep& then = {}) {
+    structures_.settle();  // a LegStep no kick has taken (the profiler's repeated passes)
     const kernels::ParticleView pv = particles_.view();
     const kernels::BondView bv = particles_.force_pass_view();
     exec_.for_each_lanes(
@@ -326,7 +327,8 @@ class StepperCore final : public Stepper {
                               dt,
                               parts,
                               physics::pulverised_depth(p_.particle.radius),
-                              kernels::FusedKick{fuse ? 1 : 0, h_m(), h_i(), drive_now(), crush_max()}});
+                              kernels::FusedKick{fuse ? 1 : 0, h_m(), h_i(), drive_now(), crush_max()}},
+        then);
     // The other particles' shares of the bonds are gathered by the next KickDrift (or by
     // gather_if_pending where the host reads the forces first), unless they computed them.
     const bool bonds = (parts & kernels::kPartBonds) && bv.n;
@@ -347,6 +349,12 @@ class StepperCore final : public Stepper {
     const double dt = kick ? p_.step.dt : 0.0;
     const bool store = kick && sample_every_ > 0 && counters_.steps % sample_every_ == 0;
     const bool record = structures_.legs() > 0 && kick;  // every step counts in the load interval
+    // A pass that takes the next kick also takes its own LegStep, which that kick would have
+    // run: one launch a step. Any other leaves it to the next KickDrift.
+    if (record && fuse) {
+      particle_step(dt, record, kernels::kPartAll, fuse, structures_.for_the_pass(store, time(), p_.step.dt));
+      return;
+    }
     particle_step(dt, record, kernels::kPartAll, fuse);
     if (record) structures_.after_force_pass(store, time(), p_.step.dt);
   }

@@ -93,6 +93,16 @@ ICEDEM_HD ICEDEM_INLINE void atomic_add_fixed(long long* p, double v) {
 #endif
 }
 
+// Reads *p and leaves 0 there in one atomic step: a fixed-point sum taken by the thread that
+// runs after every block of a pass (on the GPU through L2, never a block's stale L1 line).
+ICEDEM_HD ICEDEM_INLINE long long atomic_take(long long* p) {
+#if defined(__CUDA_ARCH__)
+  return static_cast<long long>(atomicExch(reinterpret_cast<unsigned long long*>(p), 0ull));
+#else
+  return __atomic_exchange_n(p, 0LL, __ATOMIC_RELAXED);
+#endif
+}
+
 // Sets *p to v if it still holds `expected`; returns the old value.
 ICEDEM_HD ICEDEM_INLINE int atomic_cas(int* p, int expected, int v) {
 #if defined(__CUDA_ARCH__)

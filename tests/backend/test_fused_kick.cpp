@@ -6,12 +6,15 @@
 //   each call is a plain one);
 // - on the quickstart's first second (the cylinder, water, the drive's ramp, the edge springs) every load
 //   sample of the leg and the state after it are the unfused run's bit for bit;
+//   so does the cylinder on a spring (compliant: the leg's motion, advanced after each pass);
 // - with gathered shares the key changes nothing (no fused pass: its force is not whole).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <cmath>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "sim/backend/stepper.h"
@@ -70,13 +73,22 @@ TEST_P(FusedKickTest, TornSheetGivesTheUnfusedBits) {
               plain.size(), broken);
 }
 
-TEST_P(FusedKickTest, LegLoadsOfTheQuickstartAreTheUnfusedOnes) {
-  const scene::SceneDesc d = scene::load_scene(ICEDEM_SOURCE_DIR "/scenes/quickstart.toml", {"render.enabled=false"});
+// The quickstart's first second with the kick fused and without, compared sample by sample
+// (the leg's loads, interval means and maxima, its offset): the fused pass takes its own
+// LegStep, run after every particle's loads are in, where the unfused pass leaves it to the
+// next kick. `compliant`: the cylinder on a soft spring, so that it moves under the loads.
+void expect_quickstart_loads_unfused(Backend backend, bool compliant) {
+  std::vector<std::string> sets{"render.enabled=false"};
+  if (compliant)
+    for (const char* kv : {"legs.0.compliant.mass=2.0e4", "legs.0.compliant.stiffness=2.0e6",
+                           "legs.0.compliant.damping_ratio=0.02", "legs.0.compliant.direction=[1.0, 0.0, 0.0]"})
+      sets.emplace_back(kv);
+  const scene::SceneDesc d = scene::load_scene(ICEDEM_SOURCE_DIR "/scenes/quickstart.toml", sets);
   auto run = [&](bool fused, std::vector<LoadSample>& loads) {
     scene::Simulation sim = scene::build_simulation(d);
     sim.params.bond_shares = physics::kSharesRecomputed;
     sim.params.fused_kick = fused;
-    auto st = make_stepper(backend_, sim.state, sim.params, sim.options);
+    auto st = make_stepper(backend, sim.state, sim.params, sim.options);
     const int chunk = static_cast<int>(0.05 / sim.params.step.dt);
     for (int c = 0; c < 20; ++c) {
       st->step(chunk);
@@ -90,9 +102,11 @@ TEST_P(FusedKickTest, LegLoadsOfTheQuickstartAreTheUnfusedOnes) {
   const HostState plain = run(false, plain_loads), fused = run(true, fused_loads);
   ASSERT_EQ(plain_loads.size(), fused_loads.size());
   std::size_t loaded = 0, differ = 0;
+  double moved = 0.0;
   for (std::size_t k = 0; k < plain_loads.size(); ++k) {
     const LegLoad &a = plain_loads[k].legs[0], &b = fused_loads[k].legs[0];
     loaded += a.force.x != 0.0;
+    moved = std::max(moved, std::abs(a.offset.x));
     differ += std::memcmp(&a.force, &b.force, sizeof(a.force)) != 0 ||
               std::memcmp(&a.moment, &b.moment, sizeof(a.moment)) != 0 ||
               std::memcmp(&a.max_force, &b.max_force, sizeof(a.max_force)) != 0 ||
@@ -102,8 +116,17 @@ TEST_P(FusedKickTest, LegLoadsOfTheQuickstartAreTheUnfusedOnes) {
   EXPECT_GT(loaded, 5u) << "the ice never reached the cylinder";
   EXPECT_EQ(differ, 0u) << "load samples that differ with the kick fused";
   EXPECT_EQ(states_that_differ(plain, fused), 0u) << "particles and bonds whose state differs with the kick fused";
-  std::printf("quickstart, 1 s: %zu load samples (%zu loaded), %zu differ\n", plain_loads.size(), loaded, differ);
+  if (compliant)
+    EXPECT_GT(moved, 1e-6) << "the compliant cylinder never moved (m)";
+  else
+    EXPECT_EQ(moved, 0.0) << "the rigid cylinder moved (m)";
+  std::printf("quickstart, 1 s%s: %zu load samples (%zu loaded), %zu differ, largest offset %.3g m\n",
+              compliant ? ", compliant cylinder" : "", plain_loads.size(), loaded, differ, moved);
 }
+
+TEST_P(FusedKickTest, LegLoadsOfTheQuickstartAreTheUnfusedOnes) { expect_quickstart_loads_unfused(backend_, false); }
+
+TEST_P(FusedKickTest, CompliantLegMovesAsWithoutTheFusedKick) { expect_quickstart_loads_unfused(backend_, true); }
 
 INSTANTIATE_TEST_SUITE_P(Backends, FusedKickTest, ::testing::Values("cpu", "cuda"),
                          [](const auto& info) { return info.param; });

@@ -96,10 +96,12 @@ struct Exec {
     }
   }
 
-  // The force pass with `lanes` CUDA threads a particle: the CPU runs its block form.
+  // The force pass with `lanes` CUDA threads a particle: the CPU runs its block form, then
+  // `then` (the pass's own LegStep, where it runs one: run = 1) once every particle is done.
   template <class F>
-  void for_each_lanes(int n, int /*lanes*/, const F& f) {
+  void for_each_lanes(int n, int /*lanes*/, const F& f, const kernels::PendingLegStep& then = {}) {
     for_each_block(n, f);
+    if (then.run) then.leg(0);
   }
 
   // Stable sort of (key, value) by key: equal keys keep their input order, as CUB's radix sort.

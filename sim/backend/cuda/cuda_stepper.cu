@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <string>
-#include <type_traits>
 
 // Blocks of 256 threads that an SM must hold at once: the fused particle step is capped at
 // 128 registers (two blocks) so that enough warps hide its memory latency.
@@ -19,13 +18,9 @@
 
 namespace icedem::cuda {
 
+// A thread an item (the particle step has kernels of its own: particle_lanes.cuh).
 template <class F>
-constexpr int min_blocks() {
-  return std::is_same_v<F, kernels::ParticleStep> ? ICEDEM_PARTICLE_MIN_BLOCKS : 1;
-}
-
-template <class F>
-__global__ void __launch_bounds__(256, min_blocks<F>()) for_each_kernel(int n, F f) {
+__global__ void __launch_bounds__(256, 1) for_each_kernel(int n, F f) {
   const int i = blockIdx.x * blockDim.x + threadIdx.x;
   if (i < n) f(i);
 }
@@ -42,6 +37,8 @@ struct Exec {
     ICEDEM_CUDA_CHECK(cudaEventCreateWithFlags(&copied_, cudaEventDisableTiming));
     ICEDEM_CUDA_CHECK(cudaEventCreate(&t0_));
     ICEDEM_CUDA_CHECK(cudaEventCreate(&t1_));
+    tickets_.resize(1);
+    tickets_.zero();
   }
   Exec(const Exec&) = delete;
   Exec& operator=(const Exec&) = delete;
@@ -65,14 +62,22 @@ struct Exec {
   void for_each_block(int n, const F& f) {
     for_each(n, f);
   }
-  // The particle step with `lanes` threads a particle (particle_lanes.cuh); 1: operator().
-  void for_each_lanes(int n, int lanes, const kernels::ParticleStep& f) {
-    if (lanes <= 1) return for_each(n, f);
-    if (n <= 0) return;
+  // The particle step with `lanes` threads a particle (particle_lanes.cuh; 1: operator()),
+  // then `then` (the pass's own LegStep, where it runs one) by the last block to finish.
+  void for_each_lanes(int n, int lanes, const kernels::ParticleStep& f, const kernels::PendingLegStep& then = {}) {
+    kernels::check_functor<kernels::ParticleStep>();
+    if (n <= 0) {
+      if (then.run) for_each(1, then.leg);
+      return;
+    }
     int log2 = 0;
     while ((1 << log2) < lanes) ++log2;
     const long long threads = static_cast<long long>(n) << log2;
-    particle_lanes_kernel<<<static_cast<unsigned>((threads + kBlock - 1) / kBlock), kBlock>>>(n, log2, f);
+    const unsigned blocks = static_cast<unsigned>((threads + kBlock - 1) / kBlock);
+    if (log2 == 0)
+      particle_step_kernel<<<blocks, kBlock>>>(n, f, then, tickets_.data());
+    else
+      particle_lanes_kernel<<<blocks, kBlock>>>(n, log2, f, then, tickets_.data());
     ICEDEM_CUDA_CHECK(cudaGetLastError());
   }
 
@@ -127,6 +132,7 @@ struct Exec {
   std::size_t bytes_ = 0;
   cudaEvent_t copied_{}, t0_{}, t1_{};
   DeviceBuffer<unsigned char> temp_;
+  DeviceBuffer<unsigned> tickets_;  // blocks of the force pass done (particle_lanes.cuh, then_after_every_block)
 };
 
 int device_count() {

@@ -34,20 +34,50 @@ struct AddOverLanes {
   }
 };
 
+// With `then.run`, the last block of the pass to finish runs the pass's own LegStep on one
+// thread, once every block's leg loads are in their sums: each thread fences its writes
+// before its block takes a ticket, the block that takes the last ticket fences again and
+// reads the sums atomically (physics::atomic_take), the "last block" use of __threadfence
+// in the CUDA C++ Programming Guide. The tickets return to 0 for the next pass (the passes
+// of one stream run in turn). Every thread of the block comes here: none may leave before.
+__device__ __forceinline__ void then_after_every_block(const kernels::PendingLegStep& then, unsigned* tickets) {
+  if (!then.run) return;
+  __threadfence();
+  __syncthreads();
+  __shared__ bool last;
+  if (threadIdx.x == 0) last = atomicAdd(tickets, 1u) == gridDim.x - 1;
+  __syncthreads();
+  if (threadIdx.x != 0 || !last) return;
+  __threadfence();
+  then.leg(0);
+  *tickets = 0;
+}
+
+// One thread a particle (operator(), the GPU form), then `then`.
+__global__ void __launch_bounds__(256, ICEDEM_PARTICLE_MIN_BLOCKS)
+    particle_step_kernel(int n, kernels::ParticleStep f, kernels::PendingLegStep then, unsigned* tickets) {
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) f(i);
+  then_after_every_block(then, tickets);
+}
+
 // Threads [tile x width, tile x width + width) compute particle `tile`; a block of 256
 // threads holds whole tiles, so a tile never straddles a warp, and a tile past the last
-// particle leaves as one.
+// particle skips the work as one. Then `then`.
 __global__ void __launch_bounds__(256, ICEDEM_PARTICLE_MIN_BLOCKS)
-    particle_lanes_kernel(int n, int width_log2, kernels::ParticleStep f) {
+    particle_lanes_kernel(int n, int width_log2, kernels::ParticleStep f, kernels::PendingLegStep then,
+                          unsigned* tickets) {
   const int tid = blockIdx.x * blockDim.x + threadIdx.x;
   const int i = tid >> width_log2;
-  if (i >= n) return;
-  const int width = 1 << width_log2;
-  const int lane = threadIdx.x & (width - 1);
-  const unsigned mask = width == 32 ? 0xffffffffu : ((1u << width) - 1u) << ((threadIdx.x & 31) & ~(width - 1));
-  kernels::StructureView legs = f.s;
-  if (lane != 0) legs.record = 0;
-  f.sums(i, f.kin(i), legs, AddOverLanes{lane, width, mask}, lane == 0);
+  if (i < n) {
+    const int width = 1 << width_log2;
+    const int lane = threadIdx.x & (width - 1);
+    const unsigned mask = width == 32 ? 0xffffffffu : ((1u << width) - 1u) << ((threadIdx.x & 31) & ~(width - 1));
+    kernels::StructureView legs = f.s;
+    if (lane != 0) legs.record = 0;
+    f.sums(i, f.kin(i), legs, AddOverLanes{lane, width, mask}, lane == 0);
+  }
+  then_after_every_block(then, tickets);
 }
 
 }  // namespace icedem::cuda

@@ -74,10 +74,8 @@ struct LegStep {
     double shear_x = 0, shear_y = 0, over_x = 0, over_y = 0;
     for (int l = 0; l < n_legs; ++l) {
       double F[6];
-      for (int c = 0; c < 6; ++c) {
-        F[c] = static_cast<double>(load_sums[6 * l + c]) / physics::kFixedScale;
-        load_sums[6 * l + c] = 0;
-      }
+      for (int c = 0; c < 6; ++c)
+        F[c] = static_cast<double>(physics::atomic_take(load_sums + 6 * l + c)) / physics::kFixedScale;
       physics::advance_leg(dyn[l], F, leg_offset[l], leg_velocity[l], dt);
       double* iv = interval + static_cast<long long>(l) * f::kLegIntervalDoubles;
       for (int c = 0; c < 6; ++c) {

@@ -53,17 +53,13 @@ class Structures {
   // that it has no launch of its own; `settle` runs it alone where the host or a kernel
   // other than the kick needs the legs' state first.
   void after_force_pass(bool store, double time, double dt) {
-    settle();
-    if (store && slot_ == fields::kSampleSlots) flush();
-    pending_ =
-        kernels::LegStep{load_sums_.data(), interval_.data(), samples_.data(), leg_offset_.data(), leg_velocity_.data(),
-                         leg_dyn_.data(),   n_legs_,          slot_,           store ? 1 : 0,      dt};
+    pending_ = leg_step(store, time, dt);
     has_pending_ = true;
-    if (store) {
-      slot_time_.push_back(time);
-      ++slot_;
-    }
   }
+  // The same work for the force pass about to be launched to take itself (the fused kick's
+  // pass: Exec::for_each_lanes runs it once every particle's loads are in), so that it has no
+  // launch of its own either.
+  kernels::PendingLegStep for_the_pass(bool store, double time, double dt) { return {leg_step(store, time, dt), 1}; }
   // The pending LegStep for the kick to run (leg_pending = 0: none), and none pending after.
   kernels::PendingLegStep take_pending() {
     const kernels::PendingLegStep t{pending_, has_pending_ ? 1 : 0};
@@ -113,6 +109,20 @@ class Structures {
   }
 
  private:
+  // The LegStep of the force pass of `time` (a store step keeps its sample in the next slot,
+  // after the full slots went to the host); a LegStep still pending runs first.
+  kernels::LegStep leg_step(bool store, double time, double dt) {
+    settle();
+    if (store && slot_ == fields::kSampleSlots) flush();
+    const kernels::LegStep ls{
+        load_sums_.data(), interval_.data(), samples_.data(), leg_offset_.data(), leg_velocity_.data(),
+        leg_dyn_.data(),   n_legs_,          slot_,           store ? 1 : 0,      dt};
+    if (store) {
+      slot_time_.push_back(time);
+      ++slot_;
+    }
+    return ls;
+  }
   // Buckets the members on a uniform grid (cells of 4 radii, at least 1 m) over their bounding
   // boxes, inflated by the particle radius and the search margin (room for compliant motion).
   void bucket(const Structure& st, double radius) {
