@@ -234,7 +234,8 @@ TEST(Calibration, EveryStudyCaseTakesTheFactorsCalibratedForItsValue) {
         // so its calibrations (the scenes' own JSON files hold the same factors).
         Study{"truss-leg-study-thickness-3x10s-h200.study.json", "sheet.thickness", "thickness_m"},
         Study{"truss-leg-study-strength-3x10s-h200.study.json", "ice.flexural_strength", "flexural_strength_pa"},
-        Study{"cylinder-leg-study-thickness-3x10s-h200.study.json", "sheet.thickness", "thickness_m"}}) {
+        Study{"cylinder-leg-study-thickness-3x10s-h200.study.json", "sheet.thickness", "thickness_m"},
+        Study{"cylinder-leg-study-strength-3x10s-h100.study.json", "ice.flexural_strength", "flexural_strength_pa"}}) {
     SCOPED_TRACE(st.file);
     const nlohmann::json study = read(dir / st.file);
     for (const auto& c : study.at("cases")) {
@@ -261,7 +262,7 @@ TEST(Calibration, EveryStudyCaseTakesTheFactorsCalibratedForItsValue) {
       ++checked;
     }
   }
-  EXPECT_EQ(checked, 21);
+  EXPECT_EQ(checked, 24);
 }
 
 TEST(KeelShear, ServoHoldsTheNormalStressAndFreezeBondsAddStrength) {
