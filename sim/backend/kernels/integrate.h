@@ -12,8 +12,6 @@
 
 namespace icedem::kernels {
 
-// The shares of the bonds a particle does not own, computed by their owners in the force
-// pass, added to its force, torque and crushing in its incoming-bond order.
 // A particle's crushed depth after the crushing a force pass asked for (docs/model.md,
 // "Crushing"), up to kMaxCrush R: KickDrift's and the fused kick's, one arithmetic.
 ICEDEM_HD ICEDEM_INLINE float crushed_after(float crush, float grow, float crush_max) {
@@ -21,6 +19,8 @@ ICEDEM_HD ICEDEM_INLINE float crushed_after(float crush, float grow, float crush
   return c < crush_max ? c : crush_max;
 }
 
+// The shares of the bonds a particle does not own, computed by their owners in the force
+// pass, added to its force, torque and crushing in its incoming-bond order.
 ICEDEM_HD ICEDEM_INLINE void add_partner_share(const PartnerLoad& l, Vec3& f, Vec3& t, float& grow) {
   f += to_d(l.force);
   t += to_d(l.torque);
