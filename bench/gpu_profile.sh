@@ -6,18 +6,18 @@
 # gives the step's wall time, so that the step minus its kernels is the launch overhead.
 # Each case in each bond-share mode (with the fused kick where the mode is recomputed).
 #
-#   bench/gpu_profile.sh ICEDEM OUT_DIR [SCENE|N|STEPS ...]
+#   bench/gpu_profile.sh ICEDEM OUT_DIR [SCENE|N|STEPS|NCU_STEPS ...]
 #
 # Run from the tree's root (the scenes). OUT_DIR must be new or empty. Writes, per case and
-# mode, CASE-MODE.durations.csv (ncu's CSV: one row a kernel launch), CASE-MODE.sections.txt
+# mode, CASE-MODE.durations.csv (NCU_STEPS steps a case; the bench alone STEPS) (ncu's CSV: one row a kernel launch), CASE-MODE.sections.txt
 # and CASE-MODE.bench.json, and profile.txt, the summary: per kernel name, launches and mean
 # microseconds, and the bench's microseconds a step.
 set -u
-icedem=${1:?usage: bench/gpu_profile.sh ICEDEM OUT_DIR [SCENE|N|STEPS ...]}
+icedem=${1:?usage: bench/gpu_profile.sh ICEDEM OUT_DIR [SCENE|N|STEPS|NCU_STEPS ...]}
 out=${2:?usage}
 shift 2
 cases=("$@")
-[ ${#cases[@]} -eq 0 ] && cases=("quickstart|3420|300" "jz20-2-cone|85056|200")
+[ ${#cases[@]} -eq 0 ] && cases=("quickstart|3420|2000|100" "jz20-2-cone|85056|1000|60")
 command -v ncu >/dev/null || { echo "gpu_profile: no ncu on this machine" >&2; exit 2; }
 if [ -e "$out" ] && [ -n "$(ls -A "$out" 2>/dev/null)" ]; then
   echo "gpu_profile: $out is not empty; give a new folder" >&2
@@ -26,21 +26,22 @@ fi
 mkdir -p "$out" || exit 2
 summary=$out/profile.txt
 for c in "${cases[@]}"; do
-  IFS='|' read -r scene n steps <<<"$c"
+  IFS='|' read -r scene n steps ncu_steps <<<"$c"
+  skip=$((ncu_steps + 20 + ncu_steps / 2))  # the force pass's launches: into the scene's case with its legs
   for mode in gathered recomputed; do
     tag=$scene-$mode
-    args=(bench --backend cuda -n "$n" --steps "$steps" --warmup 20 --no-phases --scene "scenes/$scene.toml"
-      --bond-shares "$mode")
+    args=(bench --backend cuda -n "$n" --warmup 20 --no-phases --scene "scenes/$scene.toml" --bond-shares "$mode")
     [ "$mode" = recomputed ] && args+=(--fused-kick on)
-    "$icedem" "${args[@]}" --json "$out/$tag.bench.json" >"$out/$tag.bench.txt" 2>&1
+    "$icedem" "${args[@]}" --steps "$steps" --json "$out/$tag.bench.json" >"$out/$tag.bench.txt" 2>&1
+    args+=(--steps "$ncu_steps")
     ncu --clock-control none --csv --metrics gpu__time_duration.sum "$icedem" "${args[@]}" \
       >"$out/$tag.durations.csv" 2>"$out/$tag.ncu.err"
-    ncu --clock-control none --kernel-name regex:particle_ --launch-skip 400 --launch-count 2 \
+    ncu --clock-control none --kernel-name regex:particle_ --launch-skip "$skip" --launch-count 2 \
       --section SpeedOfLight --section Occupancy --section LaunchStats --section WarpStateStats \
       --section SchedulerStats --section MemoryWorkloadAnalysis "$icedem" "${args[@]}" \
       >"$out/$tag.sections.txt" 2>&1
     {
-      echo "== $tag (n $n, $steps steps a case)"
+      echo "== $tag (n $n; bench $steps steps a case, ncu $ncu_steps)"
       python3 - "$out/$tag.durations.csv" "$out/$tag.bench.json" <<'PY'
 import csv, json, sys, collections
 rows = [r for r in csv.reader(l for l in open(sys.argv[1]) if l.startswith('"'))]
