@@ -7,6 +7,8 @@
 // - on the quickstart's first second (the cylinder, water, the drive's ramp, the edge springs) every load
 //   sample of the leg and the state after it are the unfused run's bit for bit;
 //   so does the cylinder on a spring (compliant: the leg's motion, advanced after each pass);
+// - so do three legs loaded at once, one of them compliant, and the rig's base shear and
+//   overturning moment (the GPU's fused pass takes the legs on threads of their own);
 // - with gathered shares the key changes nothing (no fused pass: its force is not whole).
 #include <gtest/gtest.h>
 
@@ -73,17 +75,20 @@ TEST_P(FusedKickTest, TornSheetGivesTheUnfusedBits) {
               plain.size(), broken);
 }
 
-// The quickstart's first second with the kick fused and without, compared sample by sample
-// (the leg's loads, interval means and maxima, its offset): the fused pass takes its own
-// LegStep, run after every particle's loads are in, where the unfused pass leaves it to the
-// next kick. `compliant`: the cylinder on a soft spring, so that it moves under the loads.
-void expect_quickstart_loads_unfused(Backend backend, bool compliant) {
-  std::vector<std::string> sets{"render.enabled=false"};
-  if (compliant)
-    for (const char* kv : {"legs.0.compliant.mass=2.0e4", "legs.0.compliant.stiffness=2.0e6",
-                           "legs.0.compliant.damping_ratio=0.02", "legs.0.compliant.direction=[1.0, 0.0, 0.0]"})
-      sets.emplace_back(kv);
-  const scene::SceneDesc d = scene::load_scene(ICEDEM_SOURCE_DIR "/scenes/quickstart.toml", sets);
+// A scene's first second with the kick fused and without, compared sample by sample (every
+// leg's loads, interval means and maxima and offset, and the rig's base shear and overturning
+// moment): the fused pass takes its own LegStep, run after every particle's loads are in
+// (on the GPU by the pass's last block, a thread a leg), where the unfused pass leaves it to
+// the next kick (one thread). `compliant`: which legs stand on a soft spring, so that they
+// move under the loads.
+void expect_loads_unfused(Backend backend, const char* scene_file, std::vector<std::string> sets,
+                          const std::vector<int>& compliant) {
+  sets.emplace_back("render.enabled=false");
+  for (int l : compliant)
+    for (const char* kv : {"compliant.mass=2.0e4", "compliant.stiffness=2.0e6", "compliant.damping_ratio=0.02",
+                           "compliant.direction=[1.0, 0.0, 0.0]"})
+      sets.push_back("legs." + std::to_string(l) + "." + kv);
+  const scene::SceneDesc d = scene::load_scene(std::string(ICEDEM_SOURCE_DIR "/scenes/") + scene_file, sets);
   auto run = [&](bool fused, std::vector<LoadSample>& loads) {
     scene::Simulation sim = scene::build_simulation(d);
     sim.params.bond_shares = physics::kSharesRecomputed;
@@ -101,32 +106,54 @@ void expect_quickstart_loads_unfused(Backend backend, bool compliant) {
   std::vector<LoadSample> plain_loads, fused_loads;
   const HostState plain = run(false, plain_loads), fused = run(true, fused_loads);
   ASSERT_EQ(plain_loads.size(), fused_loads.size());
-  std::size_t loaded = 0, differ = 0;
-  double moved = 0.0;
+  ASSERT_FALSE(plain_loads.empty());
+  const std::size_t legs = plain_loads[0].legs.size();
+  std::vector<std::size_t> loaded(legs, 0);
+  std::size_t differ = 0;
+  std::vector<double> moved(legs, 0.0);
   for (std::size_t k = 0; k < plain_loads.size(); ++k) {
-    const LegLoad &a = plain_loads[k].legs[0], &b = fused_loads[k].legs[0];
-    loaded += a.force.x != 0.0;
-    moved = std::max(moved, std::abs(a.offset.x));
-    differ += std::memcmp(&a.force, &b.force, sizeof(a.force)) != 0 ||
-              std::memcmp(&a.moment, &b.moment, sizeof(a.moment)) != 0 ||
-              std::memcmp(&a.max_force, &b.max_force, sizeof(a.max_force)) != 0 ||
-              std::memcmp(&a.mean_force, &b.mean_force, sizeof(a.mean_force)) != 0 ||
-              std::memcmp(&a.offset, &b.offset, sizeof(a.offset)) != 0;
+    for (std::size_t l = 0; l < legs; ++l) {
+      const LegLoad &a = plain_loads[k].legs[l], &b = fused_loads[k].legs[l];
+      loaded[l] += a.force.x != 0.0;
+      moved[l] = std::max(moved[l], std::abs(a.offset.x));
+      differ += std::memcmp(&a.force, &b.force, sizeof(a.force)) != 0 ||
+                std::memcmp(&a.moment, &b.moment, sizeof(a.moment)) != 0 ||
+                std::memcmp(&a.max_force, &b.max_force, sizeof(a.max_force)) != 0 ||
+                std::memcmp(&a.mean_force, &b.mean_force, sizeof(a.mean_force)) != 0 ||
+                std::memcmp(&a.offset, &b.offset, sizeof(a.offset)) != 0;
+    }
+    const RigLoad &a = plain_loads[k].rig, &b = fused_loads[k].rig;
+    differ += std::memcmp(&a, &b, sizeof(RigLoad)) != 0;
   }
-  EXPECT_GT(loaded, 5u) << "the ice never reached the cylinder";
-  EXPECT_EQ(differ, 0u) << "load samples that differ with the kick fused";
+  for (std::size_t l = 0; l < legs; ++l) {
+    EXPECT_GT(loaded[l], 5u) << "the ice never reached leg " << l;
+    const bool springs = std::find(compliant.begin(), compliant.end(), static_cast<int>(l)) != compliant.end();
+    if (springs)
+      EXPECT_GT(moved[l], 1e-6) << "compliant leg " << l << " never moved (m)";
+    else
+      EXPECT_EQ(moved[l], 0.0) << "rigid leg " << l << " moved (m)";
+    std::printf("%s, 1 s: leg %zu%s: %zu load samples (%zu loaded), largest offset %.3g m\n", scene_file, l,
+                springs ? " (compliant)" : "", plain_loads.size(), loaded[l], moved[l]);
+  }
+  EXPECT_EQ(differ, 0u) << "load samples (legs and rig) that differ with the kick fused";
   EXPECT_EQ(states_that_differ(plain, fused), 0u) << "particles and bonds whose state differs with the kick fused";
-  if (compliant)
-    EXPECT_GT(moved, 1e-6) << "the compliant cylinder never moved (m)";
-  else
-    EXPECT_EQ(moved, 0.0) << "the rigid cylinder moved (m)";
-  std::printf("quickstart, 1 s%s: %zu load samples (%zu loaded), %zu differ, largest offset %.3g m\n",
-              compliant ? ", compliant cylinder" : "", plain_loads.size(), loaded, differ, moved);
 }
 
-TEST_P(FusedKickTest, LegLoadsOfTheQuickstartAreTheUnfusedOnes) { expect_quickstart_loads_unfused(backend_, false); }
+TEST_P(FusedKickTest, LegLoadsOfTheQuickstartAreTheUnfusedOnes) {
+  expect_loads_unfused(backend_, "quickstart.toml", {}, {});
+}
 
-TEST_P(FusedKickTest, CompliantLegMovesAsWithoutTheFusedKick) { expect_quickstart_loads_unfused(backend_, true); }
+TEST_P(FusedKickTest, CompliantLegMovesAsWithoutTheFusedKick) {
+  expect_loads_unfused(backend_, "quickstart.toml", {}, {0});
+}
+
+// Three cylinders abreast at the edge of a short sheet, the middle one compliant: every leg
+// loaded from the start, so that the pass's last block takes three legs at once.
+TEST_P(FusedKickTest, ThreeLegsAndTheRigAsWithoutTheFusedKick) {
+  expect_loads_unfused(
+      backend_, "triangle-small.toml",
+      {"sheet.length=8.0", "legs.0.x=8.55", "legs.1.x=8.55", "legs.2.x=8.55", "legs.1.y=2.5", "legs.2.y=-2.5"}, {1});
+}
 
 INSTANTIATE_TEST_SUITE_P(Backends, FusedKickTest, ::testing::Values("cpu", "cuda"),
                          [](const auto& info) { return info.param; });
