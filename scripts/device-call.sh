@@ -41,6 +41,12 @@ left=$((total - ($(date +%s) - start)))
 case "$what" in
   validation)
     root=/tmp/icedem-val
+    # Without the kept ensembles (scripts/device-slim.sh away films moves them) every kept
+    # stage would start again from nothing: only the stages STAGES names then.
+    if [ ! -d $root ] && ! ls docs/validation/ensembles/*/.icedem-ensemble >/dev/null 2>&1 && [ -z "${STAGES:-}" ]; then
+      echo "device-call: docs/validation/ensembles/ is not here (slimmed away?); name the stages to run in STAGES" >&2
+      exit 2
+    fi
     if [ ! -d $root ]; then
       mkdir -p $root
       cp -a docs/validation/ensembles/. $root/

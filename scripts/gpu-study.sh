@@ -37,7 +37,8 @@ strength=(--vary ice.flexural_strength=0.6e6,0.85e6,1.1e6 --link ice.tensile_fac
   --link ice.shear_factor=0.7672,0.8104,0.6126 --link ice.compressive_factor=1.5343,1.6208,1.2252)
 # name | scene | what: a study axis (speed, thickness, strength) or "whole LEG" | estimate s
 # (the study stages measured on an H200 at 3ccc9cf, with a margin of 12-15%: thickness 124-125
-# s, speed and strength 82-83 s; the whole-sheet stages not yet measured)
+# s, speed and strength 82-83 s; the whole-sheet stages on an H100 at 9e9b33d, members of 52-55 s:
+# about 165 s a stage)
 stages=(
   "truss-leg-thickness|truss-leg|thickness|140"
   "cylinder-leg-thickness|cylinder-leg|thickness|140"
@@ -45,8 +46,8 @@ stages=(
   "cylinder-leg-speed|cylinder-leg|speed|95"
   "truss-leg-strength|truss-leg|strength|95"
   "cylinder-leg-strength|cylinder-leg|strength|95"
-  "truss-leg-whole-sheet|jackup-truss|whole leg1|160"
-  "cylinder-leg-whole-sheet|jackup-cylinders|whole leg1|160"
+  "truss-leg-whole-sheet|jackup-truss|whole leg1|185"
+  "cylinder-leg-whole-sheet|jackup-cylinders|whole leg1|185"
 )
 complete() {  # DIR: every case (a study) or every member (an ensemble) finished
   python3 - "$1" <<'PY'

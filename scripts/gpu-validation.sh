@@ -14,6 +14,8 @@
 # checkpoint.bin files are not needed for finished members. The ensembles kept in
 # docs/validation/ensembles/ are such folders: copy them into OUT_ROOT first
 # (cp -a docs/validation/ensembles/. OUT_ROOT/) and their stages continue where they stopped.
+# STAGES (names, space-separated) picks stages; the others are not started. Without the kept
+# ensembles in OUT_ROOT, a call without STAGES would start their stages again from nothing.
 set -u
 icedem=${1:?usage: scripts/gpu-validation.sh ICEDEM OUT_ROOT SECONDS}
 root=${2:?usage}
@@ -48,6 +50,7 @@ stages=(
 mkdir -p "$root"
 for s in "${stages[@]}"; do
   IFS='|' read -r name scene members parallel duration extra <<<"$s"
+  if [ -n "${STAGES:-}" ] && ! grep -qw -- "$name" <<<"$STAGES"; then continue; fi
   dir="$root/$name"
   if [ -s "$dir/ensemble.json" ] && python3 -c "import json,sys; e=json.load(open(sys.argv[1])); sys.exit(0 if len(e['members_ok']) == e['members'] else 1)" "$dir/ensemble.json"; then
     echo "stage $name: complete"
