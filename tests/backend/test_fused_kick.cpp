@@ -8,7 +8,7 @@
 //   sample of the leg and the state after it are the unfused run's bit for bit;
 //   so does the cylinder on a spring (compliant: the leg's motion, advanced after each pass);
 // - so do three legs loaded at once, one of them compliant, and the rig's base shear and
-//   overturning moment (the GPU's fused pass takes the legs on threads of their own);
+//   overturning moment;
 // - with gathered shares the key changes nothing (no fused pass: its force is not whole).
 #include <gtest/gtest.h>
 
@@ -78,9 +78,8 @@ TEST_P(FusedKickTest, TornSheetGivesTheUnfusedBits) {
 // A scene's first second with the kick fused and without, compared sample by sample (every
 // leg's loads, interval means and maxima and offset, and the rig's base shear and overturning
 // moment): the fused pass takes its own LegStep, run after every particle's loads are in
-// (on the GPU by the pass's last block, a thread a leg), where the unfused pass leaves it to
-// the next kick (one thread). `compliant`: which legs stand on a soft spring, so that they
-// move under the loads.
+// (on the GPU by the pass's last block), where the unfused pass leaves it to the next kick. `compliant`: which legs
+// stand on a soft spring, so that they move under the loads.
 void expect_loads_unfused(Backend backend, const char* scene_file, std::vector<std::string> sets,
                           const std::vector<int>& compliant) {
   sets.emplace_back("render.enabled=false");
@@ -111,20 +110,39 @@ void expect_loads_unfused(Backend backend, const char* scene_file, std::vector<s
   std::vector<std::size_t> loaded(legs, 0);
   std::size_t differ = 0;
   std::vector<double> moved(legs, 0.0);
+  // Where samples differ: in which quantities, and by how much at most (relative), to tell a
+  // rounding apart from a load that went missing.
+  std::size_t differ_legs = 0, differ_rig = 0;
+  double largest = 0.0;
+  auto rel = [&largest](double a, double b) {
+    if (a != b) largest = std::max(largest, std::abs(a - b) / std::max(std::abs(a), std::abs(b)));
+  };
   for (std::size_t k = 0; k < plain_loads.size(); ++k) {
     for (std::size_t l = 0; l < legs; ++l) {
       const LegLoad &a = plain_loads[k].legs[l], &b = fused_loads[k].legs[l];
       loaded[l] += a.force.x != 0.0;
       moved[l] = std::max(moved[l], std::abs(a.offset.x));
-      differ += std::memcmp(&a.force, &b.force, sizeof(a.force)) != 0 ||
-                std::memcmp(&a.moment, &b.moment, sizeof(a.moment)) != 0 ||
-                std::memcmp(&a.max_force, &b.max_force, sizeof(a.max_force)) != 0 ||
-                std::memcmp(&a.mean_force, &b.mean_force, sizeof(a.mean_force)) != 0 ||
-                std::memcmp(&a.offset, &b.offset, sizeof(a.offset)) != 0;
+      const bool d = std::memcmp(&a.force, &b.force, sizeof(a.force)) != 0 ||
+                     std::memcmp(&a.moment, &b.moment, sizeof(a.moment)) != 0 ||
+                     std::memcmp(&a.max_force, &b.max_force, sizeof(a.max_force)) != 0 ||
+                     std::memcmp(&a.mean_force, &b.mean_force, sizeof(a.mean_force)) != 0 ||
+                     std::memcmp(&a.offset, &b.offset, sizeof(a.offset)) != 0;
+      differ += d;
+      differ_legs += d;
+      for (const auto& [p, q] : {std::pair{a.force, b.force}, std::pair{a.moment, b.moment},
+                                 std::pair{a.max_force, b.max_force}, std::pair{a.mean_force, b.mean_force}})
+        rel(p.x, q.x), rel(p.y, q.y), rel(p.z, q.z);
     }
     const RigLoad &a = plain_loads[k].rig, &b = fused_loads[k].rig;
-    differ += std::memcmp(&a, &b, sizeof(RigLoad)) != 0;
+    const bool d = std::memcmp(&a, &b, sizeof(RigLoad)) != 0;
+    differ += d;
+    differ_rig += d;
+    rel(a.mean_shear, b.mean_shear), rel(a.max_shear, b.max_shear);
+    rel(a.mean_overturning, b.mean_overturning), rel(a.max_overturning, b.max_overturning);
   }
+  if (differ)
+    std::printf("%s: %zu leg and %zu rig samples differ, by %.3g at most (relative)\n", scene_file, differ_legs,
+                differ_rig, largest);
   for (std::size_t l = 0; l < legs; ++l) {
     EXPECT_GT(loaded[l], 5u) << "the ice never reached leg " << l;
     const bool springs = std::find(compliant.begin(), compliant.end(), static_cast<int>(l)) != compliant.end();
@@ -148,7 +166,7 @@ TEST_P(FusedKickTest, CompliantLegMovesAsWithoutTheFusedKick) {
 }
 
 // Three cylinders abreast at the edge of a short sheet, the middle one compliant: every leg
-// loaded from the start, so that the pass's last block takes three legs at once.
+// loaded from the start, and the rig's sums over them.
 TEST_P(FusedKickTest, ThreeLegsAndTheRigAsWithoutTheFusedKick) {
   expect_loads_unfused(
       backend_, "triangle-small.toml",

@@ -29,8 +29,7 @@ struct Exec {
   template <class T>
   using Buffer = DeviceBuffer<T>;
   static constexpr Backend kBackend = Backend::kCuda;
-  static constexpr int kBlock = 256;                            // threads per block, as the paper
-  static constexpr std::size_t kMaxBlockLoadBytes = 16 * 1024;  // a block's leg loads (1/3 of the default 48 KiB)
+  static constexpr int kBlock = 256;  // threads per block, as the paper
 
   Exec() {
     ICEDEM_CUDA_CHECK(cudaGetDevice(&device_));
@@ -75,14 +74,10 @@ struct Exec {
     while ((1 << log2) < lanes) ++log2;
     const long long threads = static_cast<long long>(n) << log2;
     const unsigned blocks = static_cast<unsigned>((threads + kBlock - 1) / kBlock);
-    // Each block's own sums of the legs' loads (BlockLoads) where they fit the shared memory
-    // a block may take without opting in; the pass's sums straight otherwise.
-    const int sums = f.s.record && 6 * f.s.n_legs * sizeof(long long) <= kMaxBlockLoadBytes ? 6 * f.s.n_legs : 0;
-    const std::size_t shared = sums * sizeof(long long);
     if (log2 == 0)
-      particle_step_kernel<<<blocks, kBlock, shared>>>(n, f, then, tickets_.data(), sums);
+      particle_step_kernel<<<blocks, kBlock>>>(n, f, then, tickets_.data());
     else
-      particle_lanes_kernel<<<blocks, kBlock, shared>>>(n, log2, f, then, tickets_.data(), sums);
+      particle_lanes_kernel<<<blocks, kBlock>>>(n, log2, f, then, tickets_.data());
     ICEDEM_CUDA_CHECK(cudaGetLastError());
   }
 

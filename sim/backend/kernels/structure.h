@@ -49,14 +49,23 @@ ICEDEM_HD ICEDEM_INLINE void structure_force(const StructureView& s, const physi
   }
 }
 
-// After every force pass with legs (on one thread; or cuda's pass's last block, a thread a
-// leg and then one for the rig: particle_lanes.cuh). Reads the step's loads from the fixed-point
+// One thread, after every force pass with legs. Reads the step's loads from the fixed-point
 // sums (and zeroes them for the next step), advances compliant legs, and adds the step to the
 // load interval: sums for the means, per-component maxima and minima, the largest horizontal
 // force of each leg and the largest base shear and overturning moment of the rig. On `store`
 // steps it writes the sample of slot `slot` (sim/core/fields.h's layout: the step's loads,
 // the interval's means and extremes) and starts the next interval.
 struct LegStep {
+  // |(x, y)| with each product and the sum rounded on its own (no fused multiply-add on the
+  // GPU, where nvcc may contract x x + y y either way round in each kernel it is inlined
+  // into): the same bits in every kernel that runs a LegStep, and the CPU's (which has none).
+  ICEDEM_HD static double magnitude(double x, double y) {
+#if defined(__CUDA_ARCH__)
+    return sqrt(__dadd_rn(__dmul_rn(x, x), __dmul_rn(y, y)));
+#else
+    return sqrt(x * x + y * y);
+#endif
+  }
   long long* load_sums;  // n_legs * 6, fixed point
   double* interval;      // (n_legs + 1) rows of fields::kLegIntervalDoubles; the last is the rig's
   double* samples;       // [slot][n_legs + 1][fields::kLegSampleDoubles]
@@ -65,61 +74,43 @@ struct LegStep {
   const physics::LegDynamics* dyn;
   int n_legs, slot, store;
   double dt;
-  // What one leg adds to the rig's base shear and overturning moment (x and y).
-  struct RigShare {
-    double shear_x, shear_y, over_x, over_y;
-  };
-  // The steps the interval holds with this one (the rig row's count, read before rig_part).
-  ICEDEM_HD double steps_with_this() const {
-    return interval[static_cast<long long>(n_legs) * fields::kLegIntervalDoubles + fields::kRigSteps] + 1.0;
-  }
-  // Leg l's part: its loads taken from the sums, the leg advanced, its interval (and on
-  // `store` steps its sample) written. Legs are apart: their parts may run at once.
-  ICEDEM_HD RigShare leg_part(int l, double steps) const {
+  ICEDEM_HD void operator()(int) const {
     namespace f = fields;
+    double* rig = interval + static_cast<long long>(n_legs) * f::kLegIntervalDoubles;
+    const double steps = rig[f::kRigSteps] + 1.0;
     const bool first = steps == 1.0;
     auto keep_max = [first](double& m, double v) { m = (first || v > m) ? v : m; };
     auto keep_min = [first](double& m, double v) { m = (first || v < m) ? v : m; };
-    double F[6];
-    for (int c = 0; c < 6; ++c)
-      F[c] = static_cast<double>(physics::atomic_take(load_sums + 6 * l + c)) / physics::kFixedScale;
-    physics::advance_leg(dyn[l], F, leg_offset[l], leg_velocity[l], dt);
-    double* iv = interval + static_cast<long long>(l) * f::kLegIntervalDoubles;
-    for (int c = 0; c < 6; ++c) {
-      iv[f::kIntervalSum + c] += F[c];
-      keep_max(iv[f::kIntervalMax + c], F[c]);
-      keep_min(iv[f::kIntervalMin + c], F[c]);
-    }
-    keep_max(iv[f::kIntervalMaxHorizontal], sqrt(F[0] * F[0] + F[1] * F[1]));
-    if (store) {
-      double* o = samples + (static_cast<long long>(slot) * (n_legs + 1) + l) * f::kLegSampleDoubles;
+    double shear_x = 0, shear_y = 0, over_x = 0, over_y = 0;
+    for (int l = 0; l < n_legs; ++l) {
+      double F[6];
+      for (int c = 0; c < 6; ++c)
+        F[c] = static_cast<double>(physics::atomic_take(load_sums + 6 * l + c)) / physics::kFixedScale;
+      physics::advance_leg(dyn[l], F, leg_offset[l], leg_velocity[l], dt);
+      double* iv = interval + static_cast<long long>(l) * f::kLegIntervalDoubles;
       for (int c = 0; c < 6; ++c) {
-        o[f::kSampleNow + c] = F[c];
-        o[f::kSampleMean + c] = iv[f::kIntervalSum + c] / steps;
-        o[f::kSampleMax + c] = iv[f::kIntervalMax + c];
-        o[f::kSampleMin + c] = iv[f::kIntervalMin + c];
+        iv[f::kIntervalSum + c] += F[c];
+        keep_max(iv[f::kIntervalMax + c], F[c]);
+        keep_min(iv[f::kIntervalMin + c], F[c]);
       }
-      o[f::kSampleOffset + 0] = leg_offset[l].x;
-      o[f::kSampleOffset + 1] = leg_offset[l].y;
-      o[f::kSampleOffset + 2] = leg_offset[l].z;
-      o[f::kSampleMaxHorizontal] = iv[f::kIntervalMaxHorizontal];
-      for (int c = 0; c < f::kLegIntervalDoubles; ++c) iv[c] = 0;
+      keep_max(iv[f::kIntervalMaxHorizontal], magnitude(F[0], F[1]));
+      shear_x += F[0], shear_y += F[1], over_x += F[3], over_y += F[4];
+      if (store) {
+        double* o = samples + (static_cast<long long>(slot) * (n_legs + 1) + l) * f::kLegSampleDoubles;
+        for (int c = 0; c < 6; ++c) {
+          o[f::kSampleNow + c] = F[c];
+          o[f::kSampleMean + c] = iv[f::kIntervalSum + c] / steps;
+          o[f::kSampleMax + c] = iv[f::kIntervalMax + c];
+          o[f::kSampleMin + c] = iv[f::kIntervalMin + c];
+        }
+        o[f::kSampleOffset + 0] = leg_offset[l].x;
+        o[f::kSampleOffset + 1] = leg_offset[l].y;
+        o[f::kSampleOffset + 2] = leg_offset[l].z;
+        o[f::kSampleMaxHorizontal] = iv[f::kIntervalMaxHorizontal];
+        for (int c = 0; c < f::kLegIntervalDoubles; ++c) iv[c] = 0;
+      }
     }
-    return RigShare{F[0], F[1], F[3], F[4]};
-  }
-  // The legs' shares summed in leg order (from {0, 0, 0, 0}, one leg after another).
-  ICEDEM_HD static void add_share(RigShare& sum, const RigShare& s) {
-    sum.shear_x += s.shear_x, sum.shear_y += s.shear_y, sum.over_x += s.over_x, sum.over_y += s.over_y;
-  }
-  // The rig's part, after every leg's (`sum`: their shares, add_share): the rig's interval
-  // (and on `store` steps its sample) written.
-  ICEDEM_HD void rig_part(const RigShare& sum, double steps) const {
-    namespace f = fields;
-    const bool first = steps == 1.0;
-    auto keep_max = [first](double& m, double v) { m = (first || v > m) ? v : m; };
-    double* rig = interval + static_cast<long long>(n_legs) * f::kLegIntervalDoubles;
-    const double shear = sqrt(sum.shear_x * sum.shear_x + sum.shear_y * sum.shear_y),
-                 over = sqrt(sum.over_x * sum.over_x + sum.over_y * sum.over_y);
+    const double shear = magnitude(shear_x, shear_y), over = magnitude(over_x, over_y);
     rig[f::kRigShearSum] += shear;
     keep_max(rig[f::kRigShearMax], shear);
     rig[f::kRigOverturningSum] += over;
@@ -134,14 +125,6 @@ struct LegStep {
       o[f::kSampleRigSteps] = steps;
       for (int c = 0; c < f::kLegIntervalDoubles; ++c) rig[c] = 0;
     }
-  }
-  // On one thread: the legs in turn, then the rig (cuda's pass may run the legs' parts on
-  // threads of their own and then the rig's: the same bits, particle_lanes.cuh).
-  ICEDEM_HD void operator()(int) const {
-    const double steps = steps_with_this();
-    RigShare sum{0, 0, 0, 0};
-    for (int l = 0; l < n_legs; ++l) add_share(sum, leg_part(l, steps));
-    rig_part(sum, steps);
   }
 };
 
