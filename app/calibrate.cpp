@@ -72,8 +72,21 @@ int calibrate_scene(const std::string& path, const std::vector<std::string>& set
 
 int calibrate_keel(const std::string& path, const std::vector<std::string>& sets, const std::string& backend,
                    const std::string& json, bool force, int specimens, const std::vector<int>& box, bool round_trip,
-                   bool solve_share, int max_trials, const std::string& curve) {
+                   bool solve_share, int max_trials, const std::string& curve, const std::vector<double>& normal_kpa) {
   if (json_refused(json, force)) return 2;
+  if (!normal_kpa.empty()) {
+    std::vector<double> sorted = normal_kpa;
+    std::sort(sorted.begin(), sorted.end());
+    const char* why = sorted.size() < 2                                        ? "needs at least two stresses"
+                      : !(sorted.front() > 0) || !std::isfinite(sorted.back()) ? "needs positive, finite stresses"
+                      : std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end()
+                          ? "needs stresses apart (one is given twice)"
+                          : nullptr;
+    if (why) {
+      std::fprintf(stderr, "icedem calibrate: %s: --normal-stresses %s (kPa)\n", path.c_str(), why);
+      return 2;
+    }
+  }
   if (!curve.empty() && std::filesystem::exists(curve)) {  // never over a file, whoever wrote it
     std::fprintf(stderr, "icedem calibrate: --curve: %s exists; give a new file name\n", curve.c_str());
     return 2;
@@ -123,6 +136,10 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
     std::fflush(stdout);
   };
   setup.normal_stresses = {0.5 * overburden, overburden, 2.0 * overburden};
+  if (!normal_kpa.empty()) {
+    setup.normal_stresses.clear();
+    for (double s : normal_kpa) setup.normal_stresses.push_back(1e3 * s);
+  }
   std::ofstream curve_file;
   int curve_specimen = 0;  // the specimen being sheared, for the curve's rows
   if (!curve.empty()) {
@@ -145,16 +162,22 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
       curve_file.flush();
     };
   }
+  std::string stresses;  // "1, 2 and 4"
+  for (std::size_t k = 0; k < setup.normal_stresses.size(); ++k) {
+    char v[32];
+    std::snprintf(v, sizeof v, "%.3g", setup.normal_stresses[k] / 1e3);
+    stresses += (k == 0 ? "" : k + 1 == setup.normal_stresses.size() ? " and " : ", ") + std::string(v);
+  }
   std::printf(
       "keel rubble of %s: blocks %g m (D = %g m), tilt %g deg, porosity %g, freeze bonds %s; direct shear of a "
-      "%d x %d x %d block box at %.3g, %.3g and %.3g kPa (about the keel's overburden, %.3g kPa)\n",
+      "%d x %d x %d block box at %s kPa (%s; the keel's overburden %.3g kPa)\n",
       path.c_str(), block, D, r.block_tilt_deg, r.porosity,
       r.freeze_bond_strength > 0 ? ("at " + std::to_string(r.freeze_bond_strength) + " of the ice's strength" +
                                     (r.freeze_settled ? ", formed after each test's consolidation" : ", as built"))
                                        .c_str()
                                  : "none",
-      setup.blocks_long, setup.blocks_wide, setup.blocks_high, setup.normal_stresses[0] / 1e3,
-      setup.normal_stresses[1] / 1e3, setup.normal_stresses[2] / 1e3, overburden / 1e3);
+      setup.blocks_long, setup.blocks_wide, setup.blocks_high, stresses.c_str(),
+      normal_kpa.empty() ? "about the keel's overburden" : "--normal-stresses", overburden / 1e3);
   const Backend b = parse_backend(backend);
   // One specimen a seed (the ridge's seed, then seed + 1, ...): blocks, turns and removals
   // differ, the rubble's description does not.
@@ -182,7 +205,13 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
       RidgeSpec rs = r;
       rs.seed = r.seed + static_cast<std::uint64_t>(n);
       curve_specimen = n;
-      const KeelStrength k = keel_direct_shear(d.ice, D, built[static_cast<std::size_t>(n)], b, setup);
+      KeelStrength k;
+      try {
+        k = keel_direct_shear(d.ice, D, built[static_cast<std::size_t>(n)], b, setup);
+      } catch (const std::runtime_error& e) {  // a test with nothing to fit: named with its specimen
+        throw std::runtime_error("calibrate: " + path + ": specimen " + std::to_string(n + 1) + " (seed " +
+                                 std::to_string(rs.seed) + "): " + e.what());
+      }
       std::printf(
           "specimen %d (seed %llu): box %.2f x %.2f x %.2f m, %d particles in %d blocks, porosity %.3f, %d freeze "
           "bonds\n",

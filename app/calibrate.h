@@ -27,8 +27,10 @@ int calibrate_scene(const std::string& scene, const std::vector<std::string>& se
 // specimen), printed as a [ridge] table; the report and the JSON are the last trial's.
 // `curve`: every shear test's readings into this new CSV file (ShearCurveRow: travel,
 // stresses, the platen's rise and the force on each fixture), a row a reading.
+// `normal_kpa`: the shear tests' normal stresses (kPa, at least two, positive and apart);
+// empty: half, once and twice the keel's buoyant overburden (at least 2 kPa).
 int calibrate_keel(const std::string& scene, const std::vector<std::string>& sets, const std::string& backend,
                    const std::string& json = "", bool force = false, int specimens = 1,
                    const std::vector<int>& box = {8, 4, 4}, bool round_trip = false, bool solve_share = false,
-                   int max_trials = 6, const std::string& curve = "");
+                   int max_trials = 6, const std::string& curve = "", const std::vector<double>& normal_kpa = {});
 }  // namespace icedem::app

@@ -218,6 +218,12 @@ int main(int argc, char** argv) {
                 "keel_cohesion");
   cal->add_option("--max-trials", cal_max_trials, "With --solve-share: trials of every specimen at most")
       ->check(CLI::Range(1, 20));
+  std::vector<double> cal_normal_kpa;
+  cal->add_option("--normal-stresses", cal_normal_kpa,
+                  "With --keel: the shear tests' normal stresses in kPa, at least two (default: half, once and twice "
+                  "the keel's buoyant overburden)")
+      ->delimiter(',')
+      ->needs(keel_flag);
   std::string cal_curve;
   cal->add_option(
          "--curve", cal_curve,
@@ -333,10 +339,10 @@ int main(int argc, char** argv) {
     }
     if (*sh) return icedem::app::shielding(sh_rig, sh_refs, sh_window, sh_from);
     if (*cal)
-      return cal_keel
-                 ? icedem::app::calibrate_keel(cal_scene, cal_sets, cal_backend, cal_json, cal_force, cal_specimens,
-                                               cal_box, cal_round_trip, cal_solve_share, cal_max_trials, cal_curve)
-                 : icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
+      return cal_keel ? icedem::app::calibrate_keel(cal_scene, cal_sets, cal_backend, cal_json, cal_force,
+                                                    cal_specimens, cal_box, cal_round_trip, cal_solve_share,
+                                                    cal_max_trials, cal_curve, cal_normal_kpa)
+                      : icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
     if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);
     if (*val) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <unordered_map>
@@ -558,6 +559,16 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
       }
     }
     pt.mean_normal_stress = readings ? sum_sigma / readings : 0.0;
+    // A test whose shear never rose (the platen bore on nothing, or the rubble never took the
+    // shear) has no peak to fit: refused, never fitted into a cohesion of NaN.
+    if (!(pt.peak_shear > 0.0) || !(pt.normal_stress > 0.0)) {
+      char m[200];
+      std::snprintf(m, sizeof m,
+                    "shear test %zu at %.3g kPa: no shear peak (the specimen's %zu particles carried no load across "
+                    "the plane; a bigger box, --box)",
+                    k + 1, sigma / 1e3, s.size());
+      throw std::runtime_error(m);
+    }
     out.points.push_back(pt);
     if (setup.progress)
       setup.progress(k, setup.normal_stresses.size(), pt,

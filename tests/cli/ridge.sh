@@ -5,7 +5,9 @@
 # the key) and gives the ISO 19906 ridge action (keel passive failure plus the consolidated
 # layer's crushing) beside the leg's level-ice references; `calibrate --keel` refuses a scene
 # without a ridge, never replaces a file it did not write, and refuses a box of other than three
-# block counts in [2, 64], and `--curve` writes only a new file, with --keel. With ridge.freeze = "settled" the keel freezes where it settled before
+# block counts in [2, 64], and `--curve` writes only a new file, with --keel; `--normal-stresses`
+# sets the shear tests' stresses (at least two, positive, apart), and a specimen that carries
+# no shear is refused. With ridge.freeze = "settled" the keel freezes where it settled before
 # the run (the summary counts the freeze bonds, and the run's bonds are the scene's plus those),
 # and a run stopped at a checkpoint and resumed ends in the same state, bit for bit, as one
 # that ran through; a freeze key of another value is refused, naming it. `calibrate --keel
@@ -70,6 +72,38 @@ rc=$?
 [ $rc -ne 0 ] && [ ! -e "$tmp/new.csv" ] && grep -q -- "--keel" "$tmp/k5.txt" ||
   { cat "$tmp/k5.txt"; fail "calibrate --curve without --keel: exit $rc"; }
 echo "ok   calibrate --curve refuses an existing file and needs --keel"
+# --normal-stresses (kPa): at least two, positive and apart, with --keel; the shear tests then
+# bear those stresses (the servo holds each within a fifth of its value at the peak), and a
+# specimen too small to carry any shear is refused, not fitted into a NaN cohesion.
+for bad in 3 3,3 3,-1; do
+  "$icedem" calibrate "$scene" --keel --normal-stresses "$bad" >"$tmp/n1.txt" 2>&1
+  rc=$?
+  [ $rc -eq 2 ] && grep -q -- "--normal-stresses" "$tmp/n1.txt" ||
+    { cat "$tmp/n1.txt"; fail "calibrate --keel --normal-stresses $bad: exit $rc without naming the option"; }
+done
+"$icedem" calibrate "$scene" --normal-stresses 1,2 >"$tmp/n2.txt" 2>&1
+rc=$?
+[ $rc -ne 0 ] && grep -q -- "--keel" "$tmp/n2.txt" || { cat "$tmp/n2.txt"; fail "--normal-stresses without --keel: exit $rc"; }
+"$icedem" calibrate "$scene" --keel --box 4x2x3 --set ridge.porosity=0.45 --normal-stresses 1.5,3 \
+  --json "$tmp/normal.json" >"$tmp/n3.txt" 2>&1
+rc=$?
+[ $rc -le 1 ] || { cat "$tmp/n3.txt"; fail "calibrate --keel --normal-stresses 1.5,3: exit $rc"; }
+python3 - "$tmp/normal.json" <<'PY' || exit 1
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["normal_stresses_asked_pa"] == [1500.0, 3000.0], d["normal_stresses_asked_pa"]
+pts = d["specimens"][0]["points"]
+assert len(pts) == 2, pts
+for asked, p in zip((1500.0, 3000.0), pts):
+    assert abs(p["normal_stress_pa"] - asked) < 0.2 * asked, (asked, p["normal_stress_pa"])
+print("ok   --normal-stresses: tests at", [round(p["normal_stress_pa"]) for p in pts], "Pa for 1500 and 3000 asked")
+PY
+"$icedem" calibrate "$scene" --keel --box 4x2x2 --set ridge.porosity=0.6 --normal-stresses 1.5,3 \
+  --json "$tmp/empty.json" >"$tmp/n4.txt" 2>&1
+rc=$?
+[ $rc -ne 0 ] && [ ! -e "$tmp/empty.json" ] && grep -q "no shear peak" "$tmp/n4.txt" ||
+  { cat "$tmp/n4.txt"; fail "a specimen that carries no shear: exit $rc, or a calibration written"; }
+echo "ok   calibrate --keel refuses a specimen that carries no shear (no calibration written)"
 # ridge.freeze = "settled": the ice floats alone for freeze_time, then the keel freezes; the
 # checkpoint carries the freeze bonds, so a resumed run continues the same run.
 frozen=(--backend cpu --set render.enabled=false --set output.snapshot_interval=0 --set ridge.freeze=settled
