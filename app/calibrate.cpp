@@ -208,9 +208,9 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
       KeelStrength k;
       try {
         k = keel_direct_shear(d.ice, D, built[static_cast<std::size_t>(n)], b, setup);
-      } catch (const std::runtime_error& e) {  // a test with nothing to fit: named with its specimen
-        throw std::runtime_error("calibrate: " + path + ": specimen " + std::to_string(n + 1) + " (seed " +
-                                 std::to_string(rs.seed) + "): " + e.what());
+      } catch (const std::invalid_argument& e) {  // a specimen that cannot be tested, named (exit 2)
+        throw std::invalid_argument("calibrate: " + path + ": specimen " + std::to_string(n + 1) + " (seed " +
+                                    std::to_string(rs.seed) + "): " + e.what());
       }
       std::printf(
           "specimen %d (seed %llu): box %.2f x %.2f x %.2f m, %d particles in %d blocks, porosity %.3f, %d freeze "

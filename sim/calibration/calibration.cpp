@@ -567,7 +567,7 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
                     "shear test %zu at %.3g kPa: no shear peak (the specimen's %zu particles carried no load across "
                     "the plane; a bigger box, --box)",
                     k + 1, sigma / 1e3, s.size());
-      throw std::runtime_error(m);
+      throw std::invalid_argument(m);  // a specimen that cannot be tested: bad input, as a box too small
     }
     out.points.push_back(pt);
     if (setup.progress)

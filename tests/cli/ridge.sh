@@ -101,8 +101,8 @@ PY
 "$icedem" calibrate "$scene" --keel --box 4x2x2 --set ridge.porosity=0.6 --normal-stresses 1.5,3 \
   --json "$tmp/empty.json" >"$tmp/n4.txt" 2>&1
 rc=$?
-[ $rc -ne 0 ] && [ ! -e "$tmp/empty.json" ] && grep -q "no shear peak" "$tmp/n4.txt" ||
-  { cat "$tmp/n4.txt"; fail "a specimen that carries no shear: exit $rc, or a calibration written"; }
+[ $rc -eq 2 ] && [ ! -e "$tmp/empty.json" ] && grep -q "no shear peak" "$tmp/n4.txt" ||
+  { cat "$tmp/n4.txt"; fail "a specimen that carries no shear: exit $rc (not 2), or a calibration written"; }
 echo "ok   calibrate --keel refuses a specimen that carries no shear (no calibration written)"
 # ridge.freeze = "settled": the ice floats alone for freeze_time, then the keel freezes; the
 # checkpoint carries the freeze bonds, so a resumed run continues the same run.
