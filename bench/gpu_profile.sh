@@ -47,16 +47,16 @@ import csv, json, sys, collections
 rows = [r for r in csv.reader(l for l in open(sys.argv[1]) if l.startswith('"'))]
 head, rows = rows[0], rows[1:]
 k, v, u = head.index("Kernel Name"), head.index("Metric Value"), head.index("Metric Unit")
-scale = {"nsecond": 1e-3, "usecond": 1.0, "msecond": 1e3}
+scale = {"ns": 1e-3, "nsecond": 1e-3, "us": 1.0, "usecond": 1.0, "ms": 1e3, "msecond": 1e3}
 d = collections.OrderedDict()
 for r in rows:
-    name = r[k].split("(")[0].split("<")[0]
+    name = r[k].split("(")[0].replace("void ", "")  # the functor stays: for_each_kernel<icedem::KickDrift>
     d.setdefault(name, []).append(float(r[v].replace(",", "")) * scale.get(r[u], float("nan")))
 for name, t in d.items():
     print(f"  {name:40s} {len(t):6d} launches, mean {sum(t)/len(t):8.2f} us, min {min(t):8.2f}")
 # The bench runs three cases in turn (the sheet, the scene with its legs, without), each of
 # as many steps: the force pass's launches in thirds, one a case.
-passes = [t for name, t in d.items() if name.startswith("particle_")]
+passes = [t for name, t in d.items() if "particle_" in name]
 if passes:
     t = passes[0]
     third = len(t) // 3
