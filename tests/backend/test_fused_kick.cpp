@@ -78,8 +78,8 @@ TEST_P(FusedKickTest, TornSheetGivesTheUnfusedBits) {
 // A scene's first second with the kick fused and without, compared sample by sample (every
 // leg's loads, interval means and maxima and offset, and the rig's base shear and overturning
 // moment): the fused pass takes its own LegStep, run after every particle's loads are in
-// (on the GPU by the pass's last block), where the unfused pass leaves it to the next kick. `compliant`: which legs
-// stand on a soft spring, so that they move under the loads.
+// (on the GPU by the pass's last block), where the unfused pass leaves it to the next kick.
+// `compliant`: which legs stand on a soft spring, so that they move under the loads.
 void expect_loads_unfused(Backend backend, const char* scene_file, std::vector<std::string> sets,
                           const std::vector<int>& compliant) {
   sets.emplace_back("render.enabled=false");
