@@ -33,8 +33,9 @@ start=$(date +%s)
 # docs/validation/calibration-jz20-2-cone-hd4.json; beyond level ice, the spread of the single
 # runs of docs/validation.md: pack ice on the cylinder rig over the scene's 40 s, about 3
 # minutes a member on an H100, and the ridge on the truss rig to the end of the keel's passage
-# at 41 s, about 8 minutes a member, whose interrupted member resumes only on the same warm
-# machine: its checkpoint, 312 MB, does not come back)
+# at 41 s, 549 s a member at 941fccd, so that one member fills a call of 10 minutes: run it
+# as `scripts/device-call.sh 580 0 validation`, one call a member; an interrupted member
+# resumes only on the same warm machine: its checkpoint, 312 MB, does not come back)
 stages=(
   "jz20-2-compliant-1.59Hz|jz20-2-cone|5|1|30|"
   "jz20-2-rigid|jz20-2-cone|5|1|30|legs.0.compliant.enabled=false"
