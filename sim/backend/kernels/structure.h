@@ -74,56 +74,74 @@ struct LegStep {
   const physics::LegDynamics* dyn;
   int n_legs, slot, store;
   double dt;
+  // On the GPU this runs on one thread after every other (the fused pass's last block), so its
+  // time is its chain of memory round trips: every value a leg needs (its six sums, its
+  // interval row, its offset and velocity) is read into registers before anything is written,
+  // so that the reads go out together rather than each after the last write (the pointers may
+  // alias as far as the compiler knows). The arithmetic and its order are those of one value at
+  // a time.
   ICEDEM_HD void operator()(int) const {
     namespace f = fields;
     double* rig = interval + static_cast<long long>(n_legs) * f::kLegIntervalDoubles;
-    const double steps = rig[f::kRigSteps] + 1.0;
+    double rg[5];
+    for (int c = 0; c < 5; ++c) rg[c] = rig[c];  // kRigShearSum ... kRigSteps
+    const double steps = rg[f::kRigSteps] + 1.0;
     const bool first = steps == 1.0;
     auto keep_max = [first](double& m, double v) { m = (first || v > m) ? v : m; };
     auto keep_min = [first](double& m, double v) { m = (first || v < m) ? v : m; };
     double shear_x = 0, shear_y = 0, over_x = 0, over_y = 0;
     for (int l = 0; l < n_legs; ++l) {
-      double F[6];
-      for (int c = 0; c < 6; ++c)
-        F[c] = static_cast<double>(physics::atomic_take(load_sums + 6 * l + c)) / physics::kFixedScale;
-      physics::advance_leg(dyn[l], F, leg_offset[l], leg_velocity[l], dt);
+      long long fixed[6];
+      for (int c = 0; c < 6; ++c) fixed[c] = physics::atomic_take(load_sums + 6 * l + c);
       double* iv = interval + static_cast<long long>(l) * f::kLegIntervalDoubles;
+      double v[f::kLegIntervalDoubles];
+      for (int c = 0; c < f::kLegIntervalDoubles; ++c) v[c] = iv[c];
+      Vec3 offset = leg_offset[l], velocity = leg_velocity[l];
+      const physics::LegDynamics d = dyn[l];
+      double F[6];
+      for (int c = 0; c < 6; ++c) F[c] = static_cast<double>(fixed[c]) / physics::kFixedScale;
+      physics::advance_leg(d, F, offset, velocity, dt);
       for (int c = 0; c < 6; ++c) {
-        iv[f::kIntervalSum + c] += F[c];
-        keep_max(iv[f::kIntervalMax + c], F[c]);
-        keep_min(iv[f::kIntervalMin + c], F[c]);
+        v[f::kIntervalSum + c] += F[c];
+        keep_max(v[f::kIntervalMax + c], F[c]);
+        keep_min(v[f::kIntervalMin + c], F[c]);
       }
-      keep_max(iv[f::kIntervalMaxHorizontal], magnitude(F[0], F[1]));
+      keep_max(v[f::kIntervalMaxHorizontal], magnitude(F[0], F[1]));
       shear_x += F[0], shear_y += F[1], over_x += F[3], over_y += F[4];
+      if (d.compliant != physics::kLegRigid) leg_offset[l] = offset, leg_velocity[l] = velocity;
       if (store) {
         double* o = samples + (static_cast<long long>(slot) * (n_legs + 1) + l) * f::kLegSampleDoubles;
         for (int c = 0; c < 6; ++c) {
           o[f::kSampleNow + c] = F[c];
-          o[f::kSampleMean + c] = iv[f::kIntervalSum + c] / steps;
-          o[f::kSampleMax + c] = iv[f::kIntervalMax + c];
-          o[f::kSampleMin + c] = iv[f::kIntervalMin + c];
+          o[f::kSampleMean + c] = v[f::kIntervalSum + c] / steps;
+          o[f::kSampleMax + c] = v[f::kIntervalMax + c];
+          o[f::kSampleMin + c] = v[f::kIntervalMin + c];
         }
-        o[f::kSampleOffset + 0] = leg_offset[l].x;
-        o[f::kSampleOffset + 1] = leg_offset[l].y;
-        o[f::kSampleOffset + 2] = leg_offset[l].z;
-        o[f::kSampleMaxHorizontal] = iv[f::kIntervalMaxHorizontal];
+        o[f::kSampleOffset + 0] = offset.x;
+        o[f::kSampleOffset + 1] = offset.y;
+        o[f::kSampleOffset + 2] = offset.z;
+        o[f::kSampleMaxHorizontal] = v[f::kIntervalMaxHorizontal];
         for (int c = 0; c < f::kLegIntervalDoubles; ++c) iv[c] = 0;
+      } else {
+        for (int c = 0; c < f::kLegIntervalDoubles; ++c) iv[c] = v[c];
       }
     }
     const double shear = magnitude(shear_x, shear_y), over = magnitude(over_x, over_y);
-    rig[f::kRigShearSum] += shear;
-    keep_max(rig[f::kRigShearMax], shear);
-    rig[f::kRigOverturningSum] += over;
-    keep_max(rig[f::kRigOverturningMax], over);
-    rig[f::kRigSteps] = steps;
+    rg[f::kRigShearSum] += shear;
+    keep_max(rg[f::kRigShearMax], shear);
+    rg[f::kRigOverturningSum] += over;
+    keep_max(rg[f::kRigOverturningMax], over);
+    rg[f::kRigSteps] = steps;
     if (store) {
       double* o = samples + (static_cast<long long>(slot) * (n_legs + 1) + n_legs) * f::kLegSampleDoubles;
-      o[f::kSampleRigShearMean] = rig[f::kRigShearSum] / steps;
-      o[f::kSampleRigShearMax] = rig[f::kRigShearMax];
-      o[f::kSampleRigOverturningMean] = rig[f::kRigOverturningSum] / steps;
-      o[f::kSampleRigOverturningMax] = rig[f::kRigOverturningMax];
+      o[f::kSampleRigShearMean] = rg[f::kRigShearSum] / steps;
+      o[f::kSampleRigShearMax] = rg[f::kRigShearMax];
+      o[f::kSampleRigOverturningMean] = rg[f::kRigOverturningSum] / steps;
+      o[f::kSampleRigOverturningMax] = rg[f::kRigOverturningMax];
       o[f::kSampleRigSteps] = steps;
       for (int c = 0; c < f::kLegIntervalDoubles; ++c) rig[c] = 0;
+    } else {
+      for (int c = 0; c < 5; ++c) rig[c] = rg[c];
     }
   }
 };
