@@ -83,8 +83,9 @@ struct LegStep {
   ICEDEM_HD void operator()(int) const {
     namespace f = fields;
     double* rig = interval + static_cast<long long>(n_legs) * f::kLegIntervalDoubles;
-    double rg[5];
-    for (int c = 0; c < 5; ++c) rg[c] = rig[c];  // kRigShearSum ... kRigSteps
+    constexpr int kRigUsed = f::kRigSteps + 1;  // the rig's row: kRigShearSum ... kRigSteps
+    double rg[kRigUsed];
+    for (int c = 0; c < kRigUsed; ++c) rg[c] = rig[c];
     const double steps = rg[f::kRigSteps] + 1.0;
     const bool first = steps == 1.0;
     auto keep_max = [first](double& m, double v) { m = (first || v > m) ? v : m; };
@@ -141,7 +142,7 @@ struct LegStep {
       o[f::kSampleRigSteps] = steps;
       for (int c = 0; c < f::kLegIntervalDoubles; ++c) rig[c] = 0;
     } else {
-      for (int c = 0; c < 5; ++c) rig[c] = rg[c];
+      for (int c = 0; c < kRigUsed; ++c) rig[c] = rg[c];
     }
   }
 };
