@@ -562,12 +562,12 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
     // A test whose shear never rose (the platen bore on nothing, or the rubble never took the
     // shear) has no peak to fit: refused, never fitted into a cohesion of NaN.
     if (!(pt.peak_shear > 0.0) || !(pt.normal_stress > 0.0)) {
-      char m[200];
-      std::snprintf(m, sizeof m,
+      char why[200];
+      std::snprintf(why, sizeof why,
                     "shear test %zu at %.3g kPa: no shear peak (the specimen's %zu particles carried no load across "
                     "the plane; a bigger box, --box)",
                     k + 1, sigma / 1e3, s.size());
-      throw std::invalid_argument(m);  // a specimen that cannot be tested: bad input, as a box too small
+      throw std::invalid_argument(why);  // a specimen that cannot be tested: bad input, as a box too small
     }
     out.points.push_back(pt);
     if (setup.progress)
