@@ -8,6 +8,8 @@
 // body forces) are computed by every lane alike; only lane 0 records the legs' loads and
 // writes the particle's force. A small state then keeps the card's SMs busy where one thread
 // a particle would leave most of them idle (docs/performance.md, "Lanes a particle").
+#include <cuda/atomic>
+
 #include "sim/backend/kernels/integrate.h"
 
 namespace icedem::cuda {
@@ -35,20 +37,26 @@ struct AddOverLanes {
 };
 
 // With `then.run`, the last block of the pass to finish runs the pass's own LegStep on one
-// thread, once every block's leg loads are in their sums: each thread fences its writes
-// before its block takes a ticket, the block that takes the last ticket fences again and
-// reads the sums atomically (physics::atomic_take), the "last block" use of __threadfence
-// in the CUDA C++ Programming Guide. The tickets return to 0 for the next pass (the passes
-// of one stream run in turn). Every thread of the block comes here: none may leave before.
+// thread, once every block's leg loads are in their sums. Each block meets at a barrier, then
+// its thread 0 fences (release, device scope) and takes a ticket; the block that takes the
+// last ticket fences again (acquire) and reads the sums atomically (physics::atomic_take).
+// The barrier orders the block's other threads' atomic adds before thread 0's release, the
+// pattern of cooperative groups' grid sync (one fence a block, by its first thread); a
+// release/acquire pair rather than __threadfence()'s sequentially consistent fence, which
+// the GPU carries out as the costlier MEMBAR.SC (docs/performance.md, "The legs' tail in
+// the fused pass"). The tickets return to 0 for the next pass (the passes of one stream run
+// in turn). Every thread of the block comes here: none may leave before.
 __device__ __forceinline__ void then_after_every_block(const kernels::PendingLegStep& then, unsigned* tickets) {
   if (!then.run) return;
-  __threadfence();
   __syncthreads();
   __shared__ bool last;
-  if (threadIdx.x == 0) last = atomicAdd(tickets, 1u) == gridDim.x - 1;
+  if (threadIdx.x == 0) {
+    ::cuda::atomic_thread_fence(::cuda::memory_order_release, ::cuda::thread_scope_device);
+    last = atomicAdd(tickets, 1u) == gridDim.x - 1;
+  }
   __syncthreads();
   if (threadIdx.x != 0 || !last) return;
-  __threadfence();
+  ::cuda::atomic_thread_fence(::cuda::memory_order_acquire, ::cuda::thread_scope_device);
   then.leg(0);
   *tickets = 0;
 }
