@@ -4,8 +4,9 @@
 # its legs and one in the case without them, with the source counters (warp stall samples and
 # instructions executed a SASS instruction, mapped to the CUDA lines where the binary was
 # built with -lineinfo) beside the speed-of-light, occupancy, launch and warp-state sections.
-# Writes legs.ncu-rep and no-legs.ncu-rep, each one's details page (details-*.txt) and its
-# source page as CSV (source-*.csv), for reading the two side by side.
+# Writes legs.ncu-rep and no-legs.ncu-rep, each one's details page (details-*.txt), its
+# source page as CSV (source-*.csv, some MB) and that page summed by file and line
+# (source-*-summary.txt, bench/source_counters_summary.py), for reading the two side by side.
 #
 #   bench/gpu_source_profile.sh ICEDEM OUT_DIR [SCENE N STEPS SHARES]
 #
@@ -42,6 +43,7 @@ for c in legs no-legs; do
   ncu --import "$out/$c.ncu-rep" --page details >"$out/details-$c.txt" 2>&1
   ncu --import "$out/$c.ncu-rep" --page source --csv --print-source cuda,sass >"$out/source-$c.csv" 2>"$out/source-$c.err" ||
     ncu --import "$out/$c.ncu-rep" --page source --csv --print-source sass >"$out/source-$c.csv" 2>>"$out/source-$c.err"
+  python3 "$(dirname "$0")/source_counters_summary.py" "$out/source-$c.csv" 40 >"$out/source-$c-summary.txt" 2>&1
 done
 for c in legs no-legs; do
   echo "== $c: $(grep -m1 -o 'particle_[a-z_]*' "$out/details-$c.txt")"
