@@ -1,4 +1,5 @@
-// Claims: a run stopped at a checkpoint and resumed is bit-identical to an uninterrupted one;
+// Claims: a run stopped at a checkpoint and resumed is bit-identical to an uninterrupted one,
+// its leg's load samples among the bits (a compliant leg, and a rigid one with the fused kick);
 // the checkpoint holds the stepper's bond pairs as they are (particles, rest length, strength);
 // a corrupt, truncated or foreign checkpoint is refused with a message; the background writer
 // writes the state it was handed while the stepper moves on, and reports a failed write.
@@ -6,6 +7,7 @@
 
 #include "tests/support/fixtures.h"
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -31,30 +33,35 @@ class CheckpointTest : public test_support::BackendSuite {
   std::filesystem::path dir_;
 };
 
-StepperOptions with_leg(const BenchSheet& b) {
+StepperOptions with_leg(const BenchSheet& b, bool compliant = true) {
   StepperOptions o;
   LegSpec leg;
   leg.cylinder = {1.0, -5.0, 5.0};
-  leg.x = b.spec.length + 0.52;  // just beyond the edge that the outer bands drive into it
+  // Touching the reach of the edge that the outer bands drive into it: bonded to the middle
+  // band, the edge advances some 7 mm in the 1000 steps, a third of them in contact.
+  double reach = 0;
+  for (const auto& x : b.state.x) reach = std::max(reach, x.x);
+  leg.x = reach + 0.5 * b.spec.diameter + 0.5 * leg.cylinder.diameter;
   leg.y = 0.15 * b.spec.width;
-  leg.compliant = {true, 1.0e4, 1.0e6, 0.05, {1, 0, 0}};
+  if (compliant) leg.compliant = {true, 1.0e4, 1.0e6, 0.05, {1, 0, 0}};
   add_leg(o.structure, leg);
   o.sample_every = 7;
   return o;
 }
-}  // namespace
 
-// A torn sheet hitting a compliant leg, 1000 steps straight vs 537 + checkpoint + 463 (the
-// checkpoint falls between status checks, with a check pending).
-TEST_P(CheckpointTest, ResumedRunIsBitIdentical) {
-  BenchSheet b = make_bench_sheet(3000);
-  const StepperOptions o = with_leg(b);
+// 1000 steps straight vs 537 + checkpoint + 463 (the checkpoint falls between status checks,
+// with a check pending): the same particles, bonds and load samples, bit for bit.
+void expect_resume_bit_identical(Backend backend_, const BenchSheet& b, const StepperOptions& o,
+                                 const std::filesystem::path& dir_) {
   auto straight = make_stepper(backend_, b.state, b.params, o);
   straight->step(1000);
   HostState a = b.state;
   straight->download(a);
   const auto loads_a = straight->take_load_samples();
   ASSERT_GT(loads_a.size(), 100u);
+  const auto loaded =
+      std::count_if(loads_a.begin(), loads_a.end(), [](const LoadSample& l) { return l.legs[0].force.x != 0; });
+  ASSERT_GT(loaded, 10) << "the ice must reach the leg for its loads to be compared";
 
   auto first = make_stepper(backend_, b.state, b.params, o);
   first->step(537);
@@ -95,8 +102,25 @@ TEST_P(CheckpointTest, ResumedRunIsBitIdentical) {
   ASSERT_EQ(loads_a.size(), loads_b.size());
   for (std::size_t k = 0; k < loads_a.size(); ++k) {
     ASSERT_EQ(loads_a[k].legs[0].force.x, loads_b[k].legs[0].force.x) << "load sample " << k;
+    ASSERT_EQ(loads_a[k].legs[0].max_force.x, loads_b[k].legs[0].max_force.x) << "load sample " << k;
     ASSERT_EQ(loads_a[k].legs[0].offset.x, loads_b[k].legs[0].offset.x) << "leg displacement " << k;
   }
+}
+}  // namespace
+
+// A torn sheet hitting a compliant leg.
+TEST_P(CheckpointTest, ResumedRunIsBitIdentical) {
+  const BenchSheet b = make_bench_sheet(3000);
+  expect_resume_bit_identical(backend_, b, with_leg(b), dir_);
+}
+
+// The same sheet on a rigid leg, with recomputed shares and the kick fused into the force
+// pass (each pass takes its leg's step, the kick's work).
+TEST_P(CheckpointTest, ResumedRunIsBitIdenticalWithARigidLegAndTheFusedKick) {
+  BenchSheet b = make_bench_sheet(3000);
+  b.params.bond_shares = physics::kSharesRecomputed;
+  b.params.fused_kick = true;
+  expect_resume_bit_identical(backend_, b, with_leg(b, false), dir_);
 }
 
 TEST_P(CheckpointTest, CorruptTruncatedOrForeignCheckpointRefused) {
