@@ -1,6 +1,7 @@
 #pragma once
 // Plain-data parameters read by the kernels. SI units throughout.
 #include <cstring>
+#include <initializer_list>
 
 #include "sim/physics/vec.h"
 #include "sim/physics/water.h"
