@@ -2,8 +2,8 @@
 # The checks a change to the CUDA path owes before its issue is closed, on a machine with a
 # GPU, within a wall-time budget: the `gpu` tests (CPU-vs-CUDA among them), the CUDA-GL interop
 # and renderer tests, and the benchmarks side by side with a baseline binary, alternating,
-# each binary with its own commit's scene files; the checked binary times each case in both
-# bond-share modes. Steps that no longer fit the budget are
+# each binary with its own commit's scene files; both binaries time each case in both
+# bond-share modes (the baseline where it takes --bond-shares). Steps that no longer fit the budget are
 # listed as skipped, never cut short silently.
 #
 #   bench/gpu_checks.sh OUT_DIR SECONDS BIN_DIR [BASELINE_ICEDEM BASELINE_SCENES_DIR]
@@ -96,16 +96,21 @@ for c in "${lane_cases[@]}"; do
     --lanes "${down[@]}" --json "$out/$scene-lanes-r2.json"
 done
 # Both bond-share modes in each run (the order swapped in the second round): which one "auto"
-# should take for a scene of this size with these legs.
+# should take for a scene of this size with these legs. The baseline times both too where it
+# takes --bond-shares (its default alone where it does not), so that each mode has its ratio.
+base_shares=0
+[ -n "$base" ] && "$base" bench --help 2>&1 | grep -q -- '--bond-shares' && base_shares=1
 for round in 1 2; do
   modes=(gathered recomputed)
   [ "$round" = 2 ] && modes=(recomputed gathered)
+  base_modes=()
+  [ "$base_shares" = 1 ] && base_modes=(--bond-shares "${modes[@]}")
   for c in "${cases[@]}"; do
     IFS='|' read -r scene n steps <<<"$c"
     step bench.txt 90 "$bin/icedem" bench --backend cuda -n "$n" --steps "$steps" --scene "scenes/$scene.toml" \
       --bond-shares "${modes[@]}" --json "$out/$scene-checked-r$round.json"
     [ -n "$base" ] && step bench.txt 60 "$base" bench --backend cuda -n "$n" --steps "$steps" --no-phases \
-      --scene "$base_scenes/$scene.toml"
+      --scene "$base_scenes/$scene.toml" "${base_modes[@]}"
   done
 done
 step big.txt 180 "$bin/icedem" bench --backend cuda -n 16000000 --steps 200 --no-phases --bond-shares gathered recomputed \
