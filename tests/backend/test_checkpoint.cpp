@@ -38,7 +38,8 @@ StepperOptions with_leg(const BenchSheet& b, bool compliant = true) {
   LegSpec leg;
   leg.cylinder = {1.0, -5.0, 5.0};
   // Touching the reach of the edge that the outer bands drive into it: bonded to the middle
-  // band, the edge advances some 7 mm in the 1000 steps, a third of them in contact.
+  // band, the edge advances some 7 mm in the 1000 steps (the rigid leg: 42 of its 142 samples
+  // loaded).
   double reach = 0;
   for (const auto& x : b.state.x) reach = std::max(reach, x.x);
   leg.x = reach + 0.5 * b.spec.diameter + 0.5 * leg.cylinder.diameter;
@@ -51,9 +52,9 @@ StepperOptions with_leg(const BenchSheet& b, bool compliant = true) {
 
 // 1000 steps straight vs 537 + checkpoint + 463 (the checkpoint falls between status checks,
 // with a check pending): the same particles, bonds and load samples, bit for bit.
-void expect_resume_bit_identical(Backend backend_, const BenchSheet& b, const StepperOptions& o,
-                                 const std::filesystem::path& dir_) {
-  auto straight = make_stepper(backend_, b.state, b.params, o);
+void expect_resume_bit_identical(Backend backend, const BenchSheet& b, const StepperOptions& o,
+                                 const std::filesystem::path& dir) {
+  auto straight = make_stepper(backend, b.state, b.params, o);
   straight->step(1000);
   HostState a = b.state;
   straight->download(a);
@@ -63,10 +64,10 @@ void expect_resume_bit_identical(Backend backend_, const BenchSheet& b, const St
       std::count_if(loads_a.begin(), loads_a.end(), [](const LoadSample& l) { return l.legs[0].force.x != 0; });
   ASSERT_GT(loaded, 10) << "the ice must reach the leg for its loads to be compared";
 
-  auto first = make_stepper(backend_, b.state, b.params, o);
+  auto first = make_stepper(backend, b.state, b.params, o);
   first->step(537);
   auto loads_b = first->take_load_samples();
-  const std::string path = (dir_ / "state.ckpt").string();
+  const std::string path = (dir / "state.ckpt").string();
   io::write_checkpoint(path, first->snapshot(), 1234u);
   first.reset();
 
@@ -83,7 +84,7 @@ void expect_resume_bit_identical(Backend backend_, const BenchSheet& b, const St
   s.bond_state = snap.state.bond_state;
   StepperOptions o2 = o;
   o2.resume = &snap;
-  auto second = make_stepper(backend_, s, b.params, o2);
+  auto second = make_stepper(backend, s, b.params, o2);
   EXPECT_EQ(second->list_stats().steps, 537);
   second->step(463);
   HostState c = b.state;
