@@ -300,7 +300,9 @@ class StepperCore final : public Stepper {
   // `fuse`: the pass also takes the next step's kick and drift (KickDrift's, into the next
   // buffers; the drive's travel counted here as kick_drift counts it).
   // `then`: the pass's own LegStep, run once every particle's loads are in (the fused kick's).
-  void particle_step(double dt, bool record, int parts, bool fuse = false, const kernels::PendingLegStep& then = {}) {
+  // `before`: the last pass's LegStep, run beside the particles (rigid legs: compute_forces).
+  void particle_step(double dt, bool record, int parts, bool fuse = false, const kernels::PendingLegStep& then = {},
+                     const kernels::PendingLegStep& before = {}) {
     structures_.settle();  // a LegStep no kick has taken (the profiler's repeated passes)
     const kernels::ParticleView pv = particles_.view();
     const kernels::BondView bv = particles_.force_pass_view();
@@ -328,7 +330,7 @@ class StepperCore final : public Stepper {
                               parts,
                               physics::pulverised_depth(p_.particle.radius),
                               kernels::FusedKick{fuse ? 1 : 0, h_m(), h_i(), drive_now(), crush_max()}},
-        then);
+        then, before);
     // The other particles' shares of the bonds are gathered by the next KickDrift (or by
     // gather_if_pending where the host reads the forces first), unless they computed them.
     const bool bonds = (parts & kernels::kPartBonds) && bv.n;
@@ -349,13 +351,19 @@ class StepperCore final : public Stepper {
     const double dt = kick ? p_.step.dt : 0.0;
     const bool store = kick && sample_every_ > 0 && counters_.steps % sample_every_ == 0;
     const bool record = structures_.legs() > 0 && kick;  // every step counts in the load interval
-    // A pass that takes the next kick also takes its own LegStep, which that kick would have
-    // run: one launch a step. Any other leaves it to the next KickDrift.
-    if (record && fuse) {
+    // Where every leg is rigid, the pass runs the last pass's LegStep (one that no kick took:
+    // the fused kick's passes) beside its particles, on a block of its own, and leaves its own
+    // to the next pass or kick: its loads change no leg the next pass meets. Otherwise a pass
+    // that takes the next kick also takes its own LegStep once every particle's loads are in,
+    // which that kick would have run; any other leaves it to the next KickDrift. One launch a
+    // step either way.
+    if (record && fuse && !structures_.defers()) {
       particle_step(dt, record, kernels::kPartAll, fuse, structures_.for_the_pass(store, time(), p_.step.dt));
       return;
     }
-    particle_step(dt, record, kernels::kPartAll, fuse);
+    const kernels::PendingLegStep before =
+        structures_.defers() ? structures_.take_pending() : kernels::PendingLegStep{};
+    particle_step(dt, record, kernels::kPartAll, fuse, {}, before);
     if (record) structures_.after_force_pass(store, time(), p_.step.dt);
   }
 

@@ -116,7 +116,8 @@ TEST_P(CheckpointTest, ResumedRunIsBitIdentical) {
 }
 
 // The same sheet on a rigid leg, with recomputed shares and the kick fused into the force
-// pass (each pass takes its leg's step, the kick's work).
+// pass: each pass runs the last pass's leg step beside its particles, the two passes' loads
+// in the two halves of the sums (Structures::defers).
 TEST_P(CheckpointTest, ResumedRunIsBitIdenticalWithARigidLegAndTheFusedKick) {
   BenchSheet b = make_bench_sheet(3000);
   b.params.bond_shares = physics::kSharesRecomputed;

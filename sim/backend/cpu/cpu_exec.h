@@ -96,10 +96,14 @@ struct Exec {
     }
   }
 
-  // The force pass with `lanes` CUDA threads a particle: the CPU runs its block form, then
-  // `then` (the pass's own LegStep, where it runs one: run = 1) once every particle is done.
+  // The force pass with `lanes` CUDA threads a particle: the CPU runs `before` (the last
+  // pass's LegStep, which the GPU runs beside the particles: it reads none of their writes),
+  // the pass's block form, then `then` (the pass's own LegStep, where it runs one: run = 1)
+  // once every particle is done.
   template <class F>
-  void for_each_lanes(int n, int /*lanes*/, const F& f, const kernels::PendingLegStep& then = {}) {
+  void for_each_lanes(int n, int /*lanes*/, const F& f, const kernels::PendingLegStep& then = {},
+                      const kernels::PendingLegStep& before = {}) {
+    if (before.run) before.leg(0);
     for_each_block(n, f);
     if (then.run) then.leg(0);
   }

@@ -63,9 +63,18 @@ struct Exec {
     for_each(n, f);
   }
   // The particle step with `lanes` threads a particle (particle_lanes.cuh; 1: operator()),
-  // then `then` (the pass's own LegStep, where it runs one) by the last block to finish.
-  void for_each_lanes(int n, int lanes, const kernels::ParticleStep& f, const kernels::PendingLegStep& then = {}) {
+  // `before` (the last pass's LegStep) on one more block beside the particles' blocks, and
+  // `then` (the pass's own LegStep, where it runs one) by the last block to finish. A pass
+  // takes one of the two at most (the stepper's compute_forces): the block of `before` takes
+  // no ticket.
+  void for_each_lanes(int n, int lanes, const kernels::ParticleStep& f, const kernels::PendingLegStep& then = {},
+                      const kernels::PendingLegStep& before = {}) {
     kernels::check_functor<kernels::ParticleStep>();
+    if (before.run && (then.run || n <= 0)) {
+      for_each(1, before.leg);
+      for_each_lanes(n, lanes, f, then);
+      return;
+    }
     if (n <= 0) {
       if (then.run) for_each(1, then.leg);
       return;
@@ -73,11 +82,11 @@ struct Exec {
     int log2 = 0;
     while ((1 << log2) < lanes) ++log2;
     const long long threads = static_cast<long long>(n) << log2;
-    const unsigned blocks = static_cast<unsigned>((threads + kBlock - 1) / kBlock);
+    const unsigned blocks = static_cast<unsigned>((threads + kBlock - 1) / kBlock) + (before.run ? 1u : 0u);
     if (log2 == 0)
-      particle_step_kernel<<<blocks, kBlock>>>(n, f, then, tickets_.data());
+      particle_step_kernel<<<blocks, kBlock>>>(n, f, then, before, tickets_.data());
     else
-      particle_lanes_kernel<<<blocks, kBlock>>>(n, log2, f, then, tickets_.data());
+      particle_lanes_kernel<<<blocks, kBlock>>>(n, log2, f, then, before, tickets_.data());
     ICEDEM_CUDA_CHECK(cudaGetLastError());
   }
 

@@ -61,9 +61,22 @@ __device__ __forceinline__ void then_after_every_block(const kernels::PendingLeg
   *tickets = 0;
 }
 
+// With `before.run`, the grid's last block is one more than the particles need: its first
+// thread runs the last pass's LegStep (rigid legs only: it moves no leg that this pass's
+// contacts read, and it takes the other half of the sums, which the last pass left), beside
+// the particles rather than after them. It returns before any ticket (a pass with `before`
+// has no `then`).
+__device__ __forceinline__ bool ran_before(const kernels::PendingLegStep& before) {
+  if (!before.run || blockIdx.x != gridDim.x - 1) return false;
+  if (threadIdx.x == 0) before.leg(0);
+  return true;
+}
+
 // One thread a particle (operator(), the GPU form), then `then`.
 __global__ void __launch_bounds__(256, ICEDEM_PARTICLE_MIN_BLOCKS)
-    particle_step_kernel(int n, kernels::ParticleStep f, kernels::PendingLegStep then, unsigned* tickets) {
+    particle_step_kernel(int n, kernels::ParticleStep f, kernels::PendingLegStep then, kernels::PendingLegStep before,
+                         unsigned* tickets) {
+  if (ran_before(before)) return;
   const int i = blockIdx.x * blockDim.x + threadIdx.x;
   if (i < n) f(i);
   then_after_every_block(then, tickets);
@@ -74,7 +87,8 @@ __global__ void __launch_bounds__(256, ICEDEM_PARTICLE_MIN_BLOCKS)
 // particle skips the work as one. Then `then`.
 __global__ void __launch_bounds__(256, ICEDEM_PARTICLE_MIN_BLOCKS)
     particle_lanes_kernel(int n, int width_log2, kernels::ParticleStep f, kernels::PendingLegStep then,
-                          unsigned* tickets) {
+                          kernels::PendingLegStep before, unsigned* tickets) {
+  if (ran_before(before)) return;
   const int tid = blockIdx.x * blockDim.x + threadIdx.x;
   const int i = tid >> width_log2;
   if (i < n) {

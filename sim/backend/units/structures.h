@@ -39,12 +39,17 @@ class Structures {
 
   int legs() const { return n_legs_; }
   bool any() const { return n_members_ > 0; }
+  // Whether a force pass may run the last pass's LegStep beside its own particles (`before`
+  // of Exec::for_each_lanes): only where every leg is rigid, so that the LegStep moves no leg
+  // that the pass's contacts read. The two passes' loads then go to the two halves of the
+  // sums (`parity_`), so that the LegStep takes the last pass's while this pass adds its own.
+  bool defers() const { return defers_; }
 
   kernels::StructureView view(bool record) {
-    return {members_.data(),   bucket_start_.data(), bucket_members_.data(),
-            bucket_grid_,      leg_offset_.data(),   leg_velocity_.data(),
-            load_sums_.data(), reference_,           n_members_,
-            n_legs_,           record ? 1 : 0};
+    return {members_.data(), bucket_start_.data(), bucket_members_.data(),
+            bucket_grid_,    leg_offset_.data(),   leg_velocity_.data(),
+            sums(),          reference_,           n_members_,
+            n_legs_,         record ? 1 : 0};
   }
 
   // After every force pass of a step (a record step): add the step's loads to the load
@@ -52,9 +57,11 @@ class Structures {
   // The work (LegStep) is left pending for the next KickDrift to take (`take_pending`), so
   // that it has no launch of its own; `settle` runs it alone where the host or a kernel
   // other than the kick needs the legs' state first.
+  // Where the legs defer (defers()), the next pass adds its loads to the other half of the sums.
   void after_force_pass(bool store, double time, double dt) {
     pending_ = leg_step(store, time, dt);
     has_pending_ = true;
+    if (defers_) parity_ ^= 1;
   }
   // The same work for the force pass about to be launched to take itself (the fused kick's
   // pass: Exec::for_each_lanes runs it once every particle's loads are in), so that it has no
@@ -115,14 +122,17 @@ class Structures {
     settle();
     if (store && slot_ == fields::kSampleSlots) flush();
     const kernels::LegStep ls{
-        load_sums_.data(), interval_.data(), samples_.data(), leg_offset_.data(), leg_velocity_.data(),
-        leg_dyn_.data(),   n_legs_,          slot_,           store ? 1 : 0,      dt};
+        sums(),          interval_.data(), samples_.data(), leg_offset_.data(), leg_velocity_.data(),
+        leg_dyn_.data(), n_legs_,          slot_,           store ? 1 : 0,      dt};
     if (store) {
       slot_time_.push_back(time);
       ++slot_;
     }
     return ls;
   }
+  // The half of the sums that the pass about to run adds its loads to (always the first where
+  // the legs do not defer).
+  long long* sums() { return load_sums_.data() + static_cast<std::ptrdiff_t>(parity_) * 6 * n_legs_; }
   // Buckets the members on a uniform grid (cells of 4 radii, at least 1 m) over their bounding
   // boxes, inflated by the particle radius and the search margin (room for compliant motion).
   void bucket(const Structure& st, double radius) {
@@ -192,13 +202,14 @@ class Structures {
                          : c.enabled            ? physics::kLegCompliant
                                                 : physics::kLegRigid;
       dyn.push_back({c.mass, c.stiffness, damping, dir, motion, leg.prescribed.velocity, c.preload});
+      defers_ = defers_ && motion == physics::kLegRigid;
     }
     leg_dyn_.upload(dyn);
     leg_offset_.resize(n_legs_);
     leg_velocity_.resize(n_legs_);
     leg_offset_.zero();
     leg_velocity_.zero();
-    load_sums_.resize(static_cast<std::size_t>(n_legs_) * 6);
+    load_sums_.resize(static_cast<std::size_t>(n_legs_) * 6 * (defers_ ? 2 : 1));
     load_sums_.zero();
     const std::size_t rows = n_legs_ ? static_cast<std::size_t>(n_legs_) + 1 : 0;  // the legs and the rig
     interval_.resize(rows * fields::kLegIntervalDoubles);
@@ -251,6 +262,8 @@ class Structures {
 
   Exec& exec_;
   int n_members_ = 0, n_legs_ = 0, slot_ = 0;
+  bool defers_ = true;  // every leg rigid (defers())
+  int parity_ = 0;      // the half of load_sums_ that the next pass adds to (sums())
   kernels::LegStep pending_{};
   bool has_pending_ = false;  // pending_ has not run yet
   physics::Vec3 reference_{0, 0, 0};
