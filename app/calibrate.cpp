@@ -217,15 +217,21 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
           "bonds\n",
           n + 1, static_cast<unsigned long long>(rs.seed), k.box_length, k.box_width, k.box_height, k.particles,
           k.blocks, k.porosity, k.freeze_bonds);
-      std::printf("%14s %14s %14s %16s %14s %18s %22s %14s %12s %14s\n", "sigma_n kPa", "tau_peak kPa", "drag off kPa",
-                  "travel at peak m", "dilation m", "consolidation m", "porosity consolidated", "settled bonds",
-                  "plane bonds", "plane c kPa");
+      std::printf("%14s %14s %14s %16s %14s %18s %22s %14s %12s %14s %14s %14s\n", "sigma_n kPa", "tau_peak kPa",
+                  "drag off kPa", "travel at peak m", "dilation m", "consolidation m", "porosity consolidated",
+                  "settled bonds", "plane bonds", "plane c kPa", "dy/dx at peak", "Taylor deg");
       nlohmann::json pts = nlohmann::json::array();
+      // A NaN (a rate with too few readings) is null in the JSON.
+      auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
       for (const ShearPoint& q : k.points) {
-        std::printf("%14.3f %14.3f %14.3f %16.4f %14.4f %18.4f %22.3f %14d %12d %14.3f\n", q.normal_stress / 1e3,
-                    q.peak_shear / 1e3, q.peak_drag_shear / 1e3, q.travel_at_peak, q.dilation, q.consolidation,
-                    q.porosity_consolidated, q.settled_freeze_bonds, q.plane_freeze_bonds, q.plane_bond_cohesion / 1e3);
+        const double taylor = taylor_friction_angle_deg(q.peak_shear, q.normal_stress, q.dilation_rate);
+        std::printf("%14.3f %14.3f %14.3f %16.4f %14.4f %18.4f %22.3f %14d %12d %14.3f %14.4f %14.1f\n",
+                    q.normal_stress / 1e3, q.peak_shear / 1e3, q.peak_drag_shear / 1e3, q.travel_at_peak, q.dilation,
+                    q.consolidation, q.porosity_consolidated, q.settled_freeze_bonds, q.plane_freeze_bonds,
+                    q.plane_bond_cohesion / 1e3, q.dilation_rate, taylor);
         pts.push_back({{"normal_stress_pa", q.normal_stress},
+                       {"dilation_rate_at_peak", num(q.dilation_rate)},
+                       {"taylor_friction_angle_deg", num(taylor)},
                        {"peak_shear_pa", q.peak_shear},
                        {"peak_drag_shear_pa", q.peak_drag_shear},
                        {"travel_at_peak_m", q.travel_at_peak},
@@ -277,13 +283,16 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
           const double sn = failure_plane_normal_stress(q.peak_axial_stress, q.confining_stress);
           const bool inside = sn >= by_sigma.front().normal_stress && sn <= by_sigma.back().normal_stress;
           const double phi_s = shear_secant(sn);
+          const double rowe = rowe_friction_angle_deg(q.peak_axial_stress, q.confining_stress, q.dilatancy);
           std::printf(
               "  round trip: sigma_3 %.3g kPa: sigma_1 %.3g kPa measured, %.3g kPa from the shear fit (ratio %.2f); "
               "cohesionless: %.1f deg on its failure plane at sigma_n %.3g kPa, the shear tests' atan(tau / sigma) "
-              "%.1f deg there%s\n",
+              "%.1f deg there%s; dilatancy D %.3f at the peak, Rowe's angle %.1f deg\n",
               q.confining_stress / 1e3, q.peak_axial_stress / 1e3, predicted / 1e3, q.peak_axial_stress / predicted,
-              phi_c, sn / 1e3, phi_s, inside ? "" : " (the nearest test's: outside their stresses)");
+              phi_c, sn / 1e3, phi_s, inside ? "" : " (the nearest test's: outside their stresses)", q.dilatancy, rowe);
           trip.push_back({{"confining_stress_pa", q.confining_stress},
+                          {"dilatancy_at_peak", num(q.dilatancy)},
+                          {"rowe_friction_angle_deg", num(rowe)},
                           {"peak_axial_stress_pa", q.peak_axial_stress},
                           {"strain_at_peak", q.strain_at_peak},
                           {"consolidation_m", q.consolidation},

@@ -12,6 +12,12 @@ the mean over a specimen's tests) give the plane-strain phi, and with it the maj
 the plane-strain compression, sigma_1 = sigma_3 K_p + 2 c sqrt(K_p), K_p = tan^2(45 + phi/2),
 beside the measured peak and the shear fit's own prediction (phi_ds taken for phi).
 
+Where the files hold the rates at the peaks (dilation_rate_at_peak, dilatancy_at_peak), the
+same peaks are also read through stress-dilatancy: Taylor's energy correction for the shear
+tests, tan(phi) = tau / sigma - dy/dx, and Rowe's relation for the compressions,
+sigma_1 / sigma_3 = tan^2(45 + phi_f / 2) D; the two angles over the specimens, with their
+95% intervals, at the lower and the upper stress.
+
     scripts/keel-stress-path.py FILE.json...   (icedem calibrate --keel ... --round-trip --json)
 """
 import json
@@ -25,6 +31,20 @@ def plane_strain_phi(phi_ds, psi):
     t = math.tan(math.radians(phi_ds))
     s = t / (math.cos(math.radians(psi)) + t * math.sin(math.radians(psi)))
     return math.degrees(math.asin(s)) if 0 < s < 1 else None
+
+
+# Student's t, two-sided 95%, by degrees of freedom (the standard table).
+T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
+        12: 2.179, 15: 2.131, 20: 2.086, 30: 2.042}
+
+
+def mean_interval(values):
+    """Mean and the half-width of its 95% interval (t; the next smaller tabled dof)."""
+    m = statistics.mean(values)
+    if len(values) < 2:
+        return m, float("nan")
+    dof = max(k for k in T975 if k <= len(values) - 1)
+    return m, T975[dof] * statistics.stdev(values) / math.sqrt(len(values))
 
 
 def passive(phi):
@@ -46,6 +66,7 @@ def main(paths):
         print(__doc__, file=sys.stderr)
         sys.exit(2)
     by_fit, by_davis = [], []
+    taylor, rowe = {"lower": [], "upper": []}, {"lower": [], "upper": []}
     for path in paths:
         try:
             doc = json.load(open(path))
@@ -76,9 +97,33 @@ def main(paths):
                   f" -> plane-strain phi {phi_text} deg")
             for cell in cells:
                 print("  " + cell)
+            if all(p.get("taylor_friction_angle_deg") is not None for p in points) and all(
+                    x.get("rowe_friction_angle_deg") is not None for x in compressions) and compressions:
+                # The lower and the upper half of each test's stresses (by sigma_n, by sigma_3).
+                by_sigma = sorted(points, key=lambda p: p["normal_stress_pa"])
+                by_s3 = sorted(compressions, key=lambda x: x["confining_stress_pa"])
+                for i, p in enumerate(by_sigma):
+                    taylor["lower" if i < len(by_sigma) / 2 else "upper"].append(p["taylor_friction_angle_deg"])
+                for i, x in enumerate(by_s3):
+                    rowe["lower" if i < len(by_s3) / 2 else "upper"].append(x["rowe_friction_angle_deg"])
+                t = ", ".join(f"{p['taylor_friction_angle_deg']:.1f} (dy/dx {p['dilation_rate_at_peak']:.3f})"
+                              f" at {p['normal_stress_pa'] / 1e3:.2f}" for p in by_sigma)
+                r = ", ".join(f"{x['rowe_friction_angle_deg']:.1f} (D {x['dilatancy_at_peak']:.3f})"
+                              f" at sigma_3 {x['confining_stress_pa'] / 1e3:.2f}" for x in by_s3)
+                print(f"  stress-dilatancy: shear tests' Taylor angles {t} kPa; compressions' Rowe angles {r} kPa")
     for name, r in (("shear fit", by_fit), ("Davis", by_davis)):
         if r:
             print(f"measured / {name}: median {statistics.median(r):.2f}, {min(r):.2f}-{max(r):.2f} over {len(r)} peaks")
+    for half in ("lower", "upper"):
+        if taylor[half] and rowe[half]:
+            (tm, th), (rm, rh) = mean_interval(taylor[half]), mean_interval(rowe[half])
+            print(f"stress-dilatancy, {half} stresses: Taylor {tm:.1f} +- {th:.1f} deg over {len(taylor[half])} shear"
+                  f" tests, Rowe {rm:.1f} +- {rh:.1f} deg over {len(rowe[half])} compressions")
+    every_t, every_r = taylor["lower"] + taylor["upper"], rowe["lower"] + rowe["upper"]
+    if every_t and every_r:
+        (tm, th), (rm, rh) = mean_interval(every_t), mean_interval(every_r)
+        print(f"stress-dilatancy, all: Taylor {tm:.1f} +- {th:.1f} deg over {len(every_t)}, Rowe {rm:.1f} +- {rh:.1f}"
+              f" deg over {len(every_r)}")
 
 
 if __name__ == "__main__":

@@ -509,7 +509,8 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
     pt.porosity_consolidated = 1.0 - (1.0 - out.porosity) * out.box_height / (out.box_height - pt.consolidation);
     double sum_sigma = 0;
     int readings = 0;
-    HostState now = settled;  // the rubble at each reading, for the damping's drag
+    std::vector<std::array<double, 2>> rise;  // (travel, the platen's rise) at each reading
+    HostState now = settled;                  // the rubble at each reading, for the damping's drag
     for (long long n = 0; n < steps; n += kChunk) {
       stp->step(kChunk);
       const std::vector<LoadSample> samples = stp->take_load_samples();
@@ -541,6 +542,7 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
       const double tau = (T - upper_drag) / area;
       sum_sigma += Nz / area;
       ++readings;
+      rise.push_back({moved, samples.back().legs[platen].offset.z});  // along -z: a rise is positive
       if (setup.curve) {
         ShearCurveRow row;
         row.test = k;
@@ -559,6 +561,7 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
       }
     }
     pt.mean_normal_stress = readings ? sum_sigma / readings : 0.0;
+    pt.dilation_rate = slope_near(rise, pt.travel_at_peak, kPeakRateTravel);
     // A test whose shear never rose (the platen bore on nothing, or the rubble never took the
     // shear) has no peak to fit: refused, never fitted into a cohesion of NaN.
     if (!(pt.peak_shear > 0.0) || !(pt.normal_stress > 0.0)) {
@@ -640,6 +643,22 @@ void fit_compression_line(KeelBiaxial& k) {
   if (!(b > 0)) return;
   k.friction_angle_deg = 2.0 * std::atan(std::sqrt(b)) * 180.0 / M_PI - 90.0;
   k.cohesion = a / (2.0 * std::sqrt(b));
+}
+
+double taylor_friction_angle_deg(double tau, double sigma, double dilation_rate) {
+  return std::atan(tau / sigma - dilation_rate) * 180.0 / M_PI;
+}
+
+double rowe_friction_angle_deg(double s1, double s3, double dilatancy) {
+  if (!(dilatancy > 0)) return std::nan("");
+  return 2.0 * std::atan(std::sqrt(s1 / (s3 * dilatancy))) * 180.0 / M_PI - 90.0;
+}
+
+double slope_near(const std::vector<std::array<double, 2>>& xy, double x0, double half_width) {
+  std::vector<std::array<double, 2>> near;
+  for (const auto& q : xy)
+    if (std::abs(q[0] - x0) <= half_width) near.push_back(q);
+  return near.size() >= 3 ? least_squares_line(near).slope : std::nan("");
 }
 
 double secant_friction_angle_deg(double s1, double s3) { return std::asin((s1 - s3) / (s1 + s3)) * 180.0 / M_PI; }
@@ -744,6 +763,8 @@ KeelBiaxial keel_biaxial(const IceMaterial& m, double D, const KeelSpecimen& spe
     auto stp = lab_stepper(backend, settled, p, box(z_top, x_end, true), true,
                            setup.strain * (z_top - zb) + kConsolidationReach * (zt - zb));
     const long long steps = static_cast<long long>(setup.strain * h0 / (setup.speed * dt)) + 1;
+    const double length0 = x_end - xl;         // the specimen's length as the compression starts
+    std::vector<std::array<double, 2>> swell;  // (axial strain, the wall's outward strain) at each reading
     double best = -1e300;
     for (long long n = 0; n < steps; n += kChunk) {
       stp->step(kChunk);
@@ -756,6 +777,7 @@ KeelBiaxial keel_biaxial(const IceMaterial& m, double D, const KeelSpecimen& spe
       const double squeezed = setup.speed * stp->time();
       const double length = x_end + samples.back().legs[kWall].offset.x - xl, height = h0 - squeezed;
       const double s1 = Fz / (length * W), s3 = Fx / (height * W);
+      swell.push_back({squeezed / h0, (length - length0) / length0});
       if (s1 - s3 > best) {  // the peak of the deviator
         best = s1 - s3;
         pt.peak_axial_stress = s1;
@@ -763,6 +785,7 @@ KeelBiaxial keel_biaxial(const IceMaterial& m, double D, const KeelSpecimen& spe
         pt.strain_at_peak = squeezed / h0;
       }
     }
+    pt.dilatancy = slope_near(swell, pt.strain_at_peak, kPeakRateStrain);
     out.points.push_back(pt);
     if (setup.progress)
       setup.progress(k, setup.confining_stresses.size(), pt,

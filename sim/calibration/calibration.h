@@ -1,6 +1,7 @@
 #pragma once
 // Virtual laboratory tests on bonded specimens at a scene's resolution, and the calibration
 // of bond strengths against target macro strengths (docs/calibration.md).
+#include <array>
 #include <cmath>
 #include <functional>
 #include <string>
@@ -98,6 +99,9 @@ struct ShearPoint {
   // at its shear strength share tau A_b, over the plane's area.
   int plane_freeze_bonds = 0;
   double plane_bond_cohesion = 0;  // Pa
+  // The platen's rise per metre of travel at the peak (slope_near over kPeakRateTravel either
+  // side of it; NaN with too few readings): the dilation rate dy/dx of Taylor's correction.
+  double dilation_rate = std::nan("");
 };
 
 // Freeze bonds (bonds joining two bodies) that hold and cross the plane z = z_plane: their
@@ -181,6 +185,10 @@ struct BiaxialPoint {
   double consolidation = 0;                  // m: how far the platen pressed the rubble down at sigma_3
   double consolidated_confining_stress = 0;  // Pa, on the servo wall over the consolidation's last 0.05 s
   int settled_freeze_bonds = 0;              // as ShearPoint's
+  // Rowe's dilatancy at the peak, D = -d eps_3 / d eps_1 (compression positive: the servo
+  // wall's outward strain per axial strain, slope_near over kPeakRateStrain either side of the
+  // peak; D > 1 where the rubble dilates, 1 at constant volume; NaN with too few readings).
+  double dilatancy = std::nan("");
 };
 struct BiaxialSetup {
   std::vector<double> confining_stresses{5e3, 10e3};  // Pa
@@ -206,6 +214,23 @@ double failure_plane_normal_stress(double sigma_1, double sigma_3);
 void fit_compression_line(KeelBiaxial& k);
 // sigma_1 at failure of a Mohr-Coulomb material under the confining stress sigma_3 (Pa).
 double mohr_coulomb_major_stress(double cohesion, double friction_angle_deg, double sigma_3);
+
+// Stress-dilatancy: the friction a peak shows once the work that its dilation does against
+// the confinement is taken off, a reading of the rubble that should not depend on the test's
+// stress path where the peak angles do (docs/calibration.md, "Through stress-dilatancy").
+// The shear box, Taylor's energy correction (D. W. Taylor, 1948, Fundamentals of Soil
+// Mechanics, Wiley, ch. 14): tan(phi) = tau / sigma - dy/dx.
+double taylor_friction_angle_deg(double tau, double sigma, double dilation_rate);
+// Plane-strain compression, Rowe's relation (P. W. Rowe, 1962, Proc. R. Soc. A 269, 500-527):
+// sigma_1 / sigma_3 = tan^2(45 deg + phi_f / 2) D, so phi_f = 2 atan(sqrt(sigma_1 / (sigma_3 D)))
+// - 90 deg; NaN for D <= 0 or NaN.
+double rowe_friction_angle_deg(double sigma_1, double sigma_3, double dilatancy);
+// The least-squares slope dy/dx of the readings (x, y) with |x - x0| <= half_width; NaN with
+// fewer than three of them: a rate at a test's peak.
+double slope_near(const std::vector<std::array<double, 2>>& xy, double x0, double half_width);
+// The windows of the rates at the peaks: 0.05 m of the shear box's travel (a tenth of a
+// block) and 1% of the compression's axial strain, either side.
+constexpr double kPeakRateTravel = 0.05, kPeakRateStrain = 0.01;
 
 // The acceptance of a keel's fitted cohesion against its target: within 2 kPa or 20%.
 constexpr double kKeelCohesionTolerance = 2e3, kKeelCohesionRelTolerance = 0.2;

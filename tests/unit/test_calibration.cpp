@@ -286,6 +286,8 @@ TEST(KeelShear, ServoHoldsTheNormalStressAndFreezeBondsAddStrength) {
   }
   // Dense rubble dilates as it shears: the platen rises from where the consolidation left it.
   for (const auto& q : loose.points) EXPECT_GT(q.dilation, 0.0);
+  // The rate at the peak has its readings (the test's travel is many windows long).
+  for (const auto& q : loose.points) EXPECT_TRUE(std::isfinite(q.dilation_rate)) << "no dilation rate at the peak";
 }
 
 // The shear curves (icedem calibrate --curve): every reading of each test, whose largest
@@ -363,6 +365,23 @@ TEST(KeelCompression, MohrCoulombLineAndPlaneStrainPeaks) {
   fit_compression_line(made);
   EXPECT_NEAR(made.cohesion, 7e3, 1e-6);
   EXPECT_NEAR(made.friction_angle_deg, 38.0, 1e-9);
+  // Stress-dilatancy. Taylor: tau / sigma = 1.2 with the platen rising 0.2 m a metre leaves
+  // tan(phi) = 1, 45 deg. Rowe: sigma_1 = 3 sigma_3 at constant volume (D = 1) is 30 deg, as
+  // the cohesionless reading; dilating at D = 1.5 it leaves K = 2, 2 atan(sqrt 2) - 90 =
+  // 19.47 deg; a D of 0 (no lateral strain) has no angle.
+  EXPECT_NEAR(taylor_friction_angle_deg(1.2e3, 1e3, 0.2), 45.0, 1e-9);
+  EXPECT_NEAR(taylor_friction_angle_deg(1.0e3, 1e3, 0.0), 45.0, 1e-9);
+  EXPECT_NEAR(rowe_friction_angle_deg(12e3, 4e3, 1.0), 30.0, 1e-9);
+  EXPECT_NEAR(rowe_friction_angle_deg(12e3, 4e3, 1.5), 2.0 * std::atan(std::sqrt(2.0)) * 180.0 / M_PI - 90.0, 1e-9);
+  EXPECT_NEAR(rowe_friction_angle_deg(12e3, 4e3, 1.5), 19.47, 0.01);
+  EXPECT_TRUE(std::isnan(rowe_friction_angle_deg(12e3, 4e3, 0.0)));
+  // The rate at a peak: the slope of the readings within the window only (the one far off
+  // does not count), none from fewer than three.
+  std::vector<std::array<double, 2>> line;
+  for (int i = 0; i <= 10; ++i) line.push_back({0.1 * i, 2.0 * 0.1 * i + 1.0});
+  line.push_back({5.0, -40.0});
+  EXPECT_NEAR(slope_near(line, 0.5, 0.25), 2.0, 1e-9);
+  EXPECT_TRUE(std::isnan(slope_near(line, 0.5, 0.05)));
   KeelBiaxial flat;  // sigma_1 falling with sigma_3: no Mohr-Coulomb material
   flat.points = {{2e3, 50e3, 0, 0, 2e3}, {8e3, 40e3, 0, 0, 8e3}};
   fit_compression_line(flat);
@@ -388,6 +407,10 @@ TEST(KeelCompression, MohrCoulombLineAndPlaneStrainPeaks) {
     EXPECT_GE(q.consolidation, 0.0);
     EXPECT_NEAR(q.consolidated_confining_stress / bx.confining_stresses[0], 1.0, 0.15);
     EXPECT_GT(q.strain_at_peak, 0.0);
+    // The wall's strain has readings around the peak, and the rubble does not lose volume
+    // faster than the platen squeezes it (D = 0 would be a wall that stood still).
+    EXPECT_TRUE(std::isfinite(q.dilatancy)) << "no dilatancy at the peak";
+    EXPECT_GT(q.dilatancy, 0.0);
   }
   EXPECT_GT(frozen.points[0].peak_axial_stress, loose.points[0].peak_axial_stress)
       << "freeze bonds did not strengthen the rubble in compression";
