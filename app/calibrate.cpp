@@ -72,8 +72,13 @@ int calibrate_scene(const std::string& path, const std::vector<std::string>& set
 
 int calibrate_keel(const std::string& path, const std::vector<std::string>& sets, const std::string& backend,
                    const std::string& json, bool force, int specimens, const std::vector<int>& box, bool round_trip,
-                   bool solve_share, int max_trials, const std::string& curve, const std::vector<double>& normal_kpa) {
+                   bool solve_share, int max_trials, const std::string& curve, const std::vector<double>& normal_kpa,
+                   double rate_window) {
   if (json_refused(json, force)) return 2;
+  if (!(rate_window > 0)) {
+    std::fprintf(stderr, "icedem calibrate: %s: --peak-rate-window %g: must be positive\n", path.c_str(), rate_window);
+    return 2;
+  }
   if (!normal_kpa.empty()) {
     std::vector<double> sorted = normal_kpa;
     std::sort(sorted.begin(), sorted.end());
@@ -129,6 +134,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
   const double below = std::max(D, r.keel_depth - hc * d.ice.density / d.water.density);
   const double overburden = std::max(2e3, (1.0 - r.porosity) * (d.water.density - d.ice.density) * 9.81 * below);
   ShearBoxSetup setup;
+  setup.peak_rate_travel = rate_window * kPeakRateTravel;
   setup.blocks_long = box[0], setup.blocks_wide = box[1], setup.blocks_high = box[2];
   setup.progress = [](std::size_t test, std::size_t tests, const ShearPoint& q, double wall) {
     std::printf("  test %zu of %zu: sigma %.3g kPa, peak %.3g kPa at %.3f m of travel (%.0f s)\n", test + 1, tests,
@@ -251,6 +257,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
         // The same specimen compressed in plane strain: a second test of another path, read
         // through the shear fit's Mohr-Coulomb line (docs/calibration.md, "the round trip").
         BiaxialSetup bx;
+        bx.peak_rate_strain = rate_window * kPeakRateStrain;
         bx.confining_stresses = {0.5 * overburden, 2.0 * overburden};
         bx.progress = [](std::size_t t, std::size_t n, const BiaxialPoint& q, double wall) {
           std::printf(
@@ -385,28 +392,31 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
   }
   if (!json.empty()) {
     const KeelStrength& k = runs.front();
-    const nlohmann::json j{{"icedem_calibration", 1},
-                           {"test", "keel_direct_shear"},
-                           {"scene", path},
-                           {"backend", b == Backend::kCuda ? "cuda" : "cpu"},
-                           {"particle_diameter_m", D},
-                           {"block_size_m", block},
-                           {"block_tilt_deg", r.block_tilt_deg},
-                           {"porosity_asked", r.porosity},
-                           {"freeze_bond_strength", solve_share ? solve.trials.back().share : r.freeze_bond_strength},
-                           {"freeze_share_trials", trials},
-                           {"freeze_gap_m", r.freeze_gap},
-                           {"freeze", r.freeze_settled ? "settled" : "as_built"},
-                           {"ice_friction", d.ice.friction},
-                           {"box_m", {k.box_length, k.box_width, k.box_height}},
-                           {"box_blocks", box},
-                           {"normal_stresses_asked_pa", setup.normal_stresses},
-                           {"specimens", specimens_json},
-                           {"cohesion_pa", {{"mean", c[0]}, {"std", c[1]}, {"ci95_half", c[2]}}},
-                           {"friction_angle_deg", {{"mean", phi[0]}, {"std", phi[1]}, {"ci95_half", phi[2]}}},
-                           {"plane_bond_cohesion_pa", {{"mean", plane[0]}, {"std", plane[1]}, {"ci95_half", plane[2]}}},
-                           {"targets", {{"keel_cohesion_pa", c_target}, {"keel_friction_angle_deg", phi_target}}},
-                           {"within_tolerance", c_ok && phi_ok}};
+    const nlohmann::json j{
+        {"icedem_calibration", 1},
+        {"test", "keel_direct_shear"},
+        {"scene", path},
+        {"backend", b == Backend::kCuda ? "cuda" : "cpu"},
+        {"particle_diameter_m", D},
+        {"block_size_m", block},
+        {"block_tilt_deg", r.block_tilt_deg},
+        {"porosity_asked", r.porosity},
+        {"freeze_bond_strength", solve_share ? solve.trials.back().share : r.freeze_bond_strength},
+        {"freeze_share_trials", trials},
+        {"freeze_gap_m", r.freeze_gap},
+        {"freeze", r.freeze_settled ? "settled" : "as_built"},
+        {"ice_friction", d.ice.friction},
+        {"box_m", {k.box_length, k.box_width, k.box_height}},
+        {"box_blocks", box},
+        {"normal_stresses_asked_pa", setup.normal_stresses},
+        {"peak_rate_windows",
+         {{"shear_travel_m", setup.peak_rate_travel}, {"compression_strain", rate_window * kPeakRateStrain}}},
+        {"specimens", specimens_json},
+        {"cohesion_pa", {{"mean", c[0]}, {"std", c[1]}, {"ci95_half", c[2]}}},
+        {"friction_angle_deg", {{"mean", phi[0]}, {"std", phi[1]}, {"ci95_half", phi[2]}}},
+        {"plane_bond_cohesion_pa", {{"mean", plane[0]}, {"std", plane[1]}, {"ci95_half", plane[2]}}},
+        {"targets", {{"keel_cohesion_pa", c_target}, {"keel_friction_angle_deg", phi_target}}},
+        {"within_tolerance", c_ok && phi_ok}};
     io::write_file_atomic(json, j.dump(2) + "\n");
     std::printf("keel calibration written to %s\n", json.c_str());
   }

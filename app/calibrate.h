@@ -29,8 +29,11 @@ int calibrate_scene(const std::string& scene, const std::vector<std::string>& se
 // stresses, the platen's rise and the force on each fixture), a row a reading.
 // `normal_kpa`: the shear tests' normal stresses (kPa, at least two, positive and apart);
 // empty: half, once and twice the keel's buoyant overburden (at least 2 kPa).
+// `rate_window`: a factor (positive) on the windows of the rates at the peaks
+// (kPeakRateTravel, kPeakRateStrain), for their sensitivity.
 int calibrate_keel(const std::string& scene, const std::vector<std::string>& sets, const std::string& backend,
                    const std::string& json = "", bool force = false, int specimens = 1,
                    const std::vector<int>& box = {8, 4, 4}, bool round_trip = false, bool solve_share = false,
-                   int max_trials = 6, const std::string& curve = "", const std::vector<double>& normal_kpa = {});
+                   int max_trials = 6, const std::string& curve = "", const std::vector<double>& normal_kpa = {},
+                   double rate_window = 1.0);
 }  // namespace icedem::app

@@ -224,6 +224,12 @@ int main(int argc, char** argv) {
                   "the keel's buoyant overburden)")
       ->delimiter(',')
       ->needs(keel_flag);
+  double cal_rate_window = 1.0;
+  cal->add_option("--peak-rate-window", cal_rate_window,
+                  "With --keel: a factor on the windows of the rates at the peaks (0.05 m of the shear's travel, 1% "
+                  "of the compression's strain, either side), for their sensitivity")
+      ->check(CLI::Range(0.01, 100.0))
+      ->needs(keel_flag);
   std::string cal_curve;
   cal->add_option(
          "--curve", cal_curve,
@@ -341,7 +347,7 @@ int main(int argc, char** argv) {
     if (*cal)
       return cal_keel ? icedem::app::calibrate_keel(cal_scene, cal_sets, cal_backend, cal_json, cal_force,
                                                     cal_specimens, cal_box, cal_round_trip, cal_solve_share,
-                                                    cal_max_trials, cal_curve, cal_normal_kpa)
+                                                    cal_max_trials, cal_curve, cal_normal_kpa, cal_rate_window)
                       : icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
     if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);

@@ -561,7 +561,7 @@ KeelStrength keel_direct_shear(const IceMaterial& m, double D, const KeelSpecime
       }
     }
     pt.mean_normal_stress = readings ? sum_sigma / readings : 0.0;
-    pt.dilation_rate = slope_near(rise, pt.travel_at_peak, kPeakRateTravel);
+    pt.dilation_rate = slope_near(rise, pt.travel_at_peak, setup.peak_rate_travel);
     // A test whose shear never rose (the platen bore on nothing, or the rubble never took the
     // shear) has no peak to fit: refused, never fitted into a cohesion of NaN.
     if (!(pt.peak_shear > 0.0) || !(pt.normal_stress > 0.0)) {
@@ -785,7 +785,7 @@ KeelBiaxial keel_biaxial(const IceMaterial& m, double D, const KeelSpecimen& spe
         pt.strain_at_peak = squeezed / h0;
       }
     }
-    pt.dilatancy = slope_near(swell, pt.strain_at_peak, kPeakRateStrain);
+    pt.dilatancy = slope_near(swell, pt.strain_at_peak, setup.peak_rate_strain);
     out.points.push_back(pt);
     if (setup.progress)
       setup.progress(k, setup.confining_stresses.size(), pt,

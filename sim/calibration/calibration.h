@@ -100,7 +100,8 @@ struct ShearPoint {
   int plane_freeze_bonds = 0;
   double plane_bond_cohesion = 0;  // Pa
   // The platen's rise per metre of travel at the peak (slope_near over kPeakRateTravel either
-  // side of it; NaN with too few readings): the dilation rate dy/dx of Taylor's correction.
+  // side of it, ShearBoxSetup::peak_rate_travel; NaN with too few readings): the dilation rate
+  // dy/dx of Taylor's correction.
   double dilation_rate = std::nan("");
 };
 
@@ -126,11 +127,18 @@ struct ShearCurveRow {
   double upper_drag = 0, total_drag = 0;
 };
 
+// The default windows of the rates at the peaks (ShearPoint::dilation_rate,
+// BiaxialPoint::dilatancy): 0.05 m of the shear box's travel (a tenth of a block) and 1% of
+// the compression's axial strain, either side; an assumption, with its sensitivity run in
+// docs/calibration.md ("Through stress-dilatancy").
+constexpr double kPeakRateTravel = 0.05, kPeakRateStrain = 0.01;
+
 struct ShearBoxSetup {
   int blocks_long = 8, blocks_wide = 4, blocks_high = 4;  // the box, in block sizes
   std::vector<double> normal_stresses{5e3, 10e3, 20e3};   // Pa
   double speed = 0.05;                                    // m/s, the upper half
   double travel_fraction = 0.1;                           // of the box's length
+  double peak_rate_travel = kPeakRateTravel;              // m either side of the peak, for its dilation rate
   // Called after each test (its index, the tests' count, its point, wall seconds so far).
   std::function<void(std::size_t, std::size_t, const ShearPoint&, double)> progress;
   // Called at every reading of every test (the shear curves; icedem calibrate --curve).
@@ -187,13 +195,15 @@ struct BiaxialPoint {
   int settled_freeze_bonds = 0;              // as ShearPoint's
   // Rowe's dilatancy at the peak, D = -d eps_3 / d eps_1 (compression positive: the servo
   // wall's outward strain per axial strain, slope_near over kPeakRateStrain either side of the
-  // peak; D > 1 where the rubble dilates, 1 at constant volume; NaN with too few readings).
+  // peak, BiaxialSetup::peak_rate_strain; D > 1 where the rubble dilates, 1 at constant volume;
+  // NaN with too few readings).
   double dilatancy = std::nan("");
 };
 struct BiaxialSetup {
   std::vector<double> confining_stresses{5e3, 10e3};  // Pa
   double speed = 0.05;                                // m/s, the platen
   double strain = 0.1;                                // the axial strain the test runs to
+  double peak_rate_strain = kPeakRateStrain;          // axial strain either side of the peak, for its dilatancy
   std::function<void(std::size_t, std::size_t, const BiaxialPoint&, double)> progress;  // as ShearBoxSetup's
 };
 struct KeelBiaxial {
@@ -228,9 +238,6 @@ double rowe_friction_angle_deg(double sigma_1, double sigma_3, double dilatancy)
 // The least-squares slope dy/dx of the readings (x, y) with |x - x0| <= half_width; NaN with
 // fewer than three of them: a rate at a test's peak.
 double slope_near(const std::vector<std::array<double, 2>>& xy, double x0, double half_width);
-// The windows of the rates at the peaks: 0.05 m of the shear box's travel (a tenth of a
-// block) and 1% of the compression's axial strain, either side.
-constexpr double kPeakRateTravel = 0.05, kPeakRateStrain = 0.01;
 
 // The acceptance of a keel's fitted cohesion against its target: within 2 kPa or 20%.
 constexpr double kKeelCohesionTolerance = 2e3, kKeelCohesionRelTolerance = 0.2;

@@ -7,7 +7,8 @@
 # without a ridge, never replaces a file it did not write, and refuses a box of other than three
 # block counts in [2, 64], and `--curve` writes only a new file, with --keel; `--normal-stresses`
 # sets the shear tests' stresses (at least two, positive, apart), and a specimen that carries
-# no shear is refused. With ridge.freeze = "settled" the keel freezes where it settled before
+# no shear is refused; `--peak-rate-window` scales the windows of the peaks' rates (refused
+# outside [0.01, 100]), whose values the JSON keeps beside each peak's rate. With ridge.freeze = "settled" the keel freezes where it settled before
 # the run (the summary counts the freeze bonds, and the run's bonds are the scene's plus those),
 # and a run stopped at a checkpoint and resumed ends in the same state, bit for bit, as one
 # that ran through; a freeze key of another value is refused, naming it. `calibrate --keel
@@ -84,8 +85,16 @@ done
 "$icedem" calibrate "$scene" --normal-stresses 1,2 >"$tmp/n2.txt" 2>&1
 rc=$?
 [ $rc -ne 0 ] && grep -q -- "--keel" "$tmp/n2.txt" || { cat "$tmp/n2.txt"; fail "--normal-stresses without --keel: exit $rc"; }
+# --peak-rate-window: a factor in [0.01, 100] on the windows of the peaks' rates, named when refused;
+# the run below takes 2 and its JSON holds the windows it used (0.1 m of travel, 2% of strain).
+for bad in 0 -1 abc; do
+  "$icedem" calibrate "$scene" --keel --peak-rate-window "$bad" >"$tmp/w1.txt" 2>&1
+  rc=$?
+  [ $rc -ne 0 ] && grep -q -- "--peak-rate-window" "$tmp/w1.txt" ||
+    { cat "$tmp/w1.txt"; fail "calibrate --keel --peak-rate-window $bad: exit $rc without naming the option"; }
+done
 "$icedem" calibrate "$scene" --keel --box 4x2x3 --set ridge.porosity=0.45 --normal-stresses 1.5,3 \
-  --json "$tmp/normal.json" >"$tmp/n3.txt" 2>&1
+  --peak-rate-window 2 --json "$tmp/normal.json" >"$tmp/n3.txt" 2>&1
 rc=$?
 [ $rc -le 1 ] || { cat "$tmp/n3.txt"; fail "calibrate --keel --normal-stresses 1.5,3: exit $rc"; }
 python3 - "$tmp/normal.json" <<'PY' || exit 1
@@ -97,6 +106,14 @@ assert len(pts) == 2, pts
 for asked, p in zip((1500.0, 3000.0), pts):
     assert abs(p["normal_stress_pa"] - asked) < 0.2 * asked, (asked, p["normal_stress_pa"])
 print("ok   --normal-stresses: tests at", [round(p["normal_stress_pa"]) for p in pts], "Pa for 1500 and 3000 asked")
+w = d["peak_rate_windows"]
+assert abs(w["shear_travel_m"] - 0.1) < 1e-12 and abs(w["compression_strain"] - 0.02) < 1e-12, w
+# Each peak has its dilation rate (a number, or null where too few readings lay around it)
+# and Taylor's angle with it.
+for p in pts:
+    assert "dilation_rate_at_peak" in p and "taylor_friction_angle_deg" in p, p
+    assert (p["dilation_rate_at_peak"] is None) == (p["taylor_friction_angle_deg"] is None), p
+print("ok   --peak-rate-window 2: windows", w, "; rates at the peaks", [p["dilation_rate_at_peak"] for p in pts])
 PY
 "$icedem" calibrate "$scene" --keel --box 4x2x2 --set ridge.porosity=0.6 --normal-stresses 1.5,3 \
   --json "$tmp/empty.json" >"$tmp/n4.txt" 2>&1
