@@ -71,12 +71,21 @@ int calibrate_scene(const std::string& path, const std::vector<std::string>& set
 }
 
 int calibrate_keel(const std::string& path, const std::vector<std::string>& sets, const std::string& backend,
-                   const std::string& json, bool force, int specimens, const std::vector<int>& box, bool round_trip,
-                   bool solve_share, int max_trials, const std::string& curve, const std::vector<double>& normal_kpa,
-                   double rate_window) {
+                   const KeelRunOptions& options) {
+  const std::string &json = options.json, &curve = options.curve;
+  const bool force = options.force, round_trip = options.round_trip, solve_share = options.solve_share;
+  const int specimens = options.specimens, max_trials = options.max_trials;
+  const std::vector<int>& box = options.box;
+  const std::vector<double>& normal_kpa = options.normal_kpa;
+  const double rate_window = options.rate_window;
   if (json_refused(json, force)) return 2;
   if (!(rate_window > 0)) {
     std::fprintf(stderr, "icedem calibrate: %s: --peak-rate-window %g: must be positive\n", path.c_str(), rate_window);
+    return 2;
+  }
+  if (!(options.bedding_deg >= 0 && options.bedding_deg <= 90)) {
+    std::fprintf(stderr, "icedem calibrate: %s: --bedding-deg %g: must be in [0, 90] degrees\n", path.c_str(),
+                 options.bedding_deg);
     return 2;
   }
   if (!normal_kpa.empty()) {
@@ -135,6 +144,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
   const double overburden = std::max(2e3, (1.0 - r.porosity) * (d.water.density - d.ice.density) * 9.81 * below);
   ShearBoxSetup setup;
   setup.peak_rate_travel = rate_window * kPeakRateTravel;
+  setup.bedding_deg = options.bedding_deg;
   setup.blocks_long = box[0], setup.blocks_wide = box[1], setup.blocks_high = box[2];
   setup.progress = [](std::size_t test, std::size_t tests, const ShearPoint& q, double wall) {
     std::printf("  test %zu of %zu: sigma %.3g kPa, peak %.3g kPa at %.3f m of travel (%.0f s)\n", test + 1, tests,
@@ -176,14 +186,19 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
   }
   std::printf(
       "keel rubble of %s: blocks %g m (D = %g m), tilt %g deg, porosity %g, freeze bonds %s; direct shear of a "
-      "%d x %d x %d block box at %s kPa (%s; the keel's overburden %.3g kPa)\n",
+      "%d x %d x %d block box at %s kPa (%s; the keel's overburden %.3g kPa)%s\n",
       path.c_str(), block, D, r.block_tilt_deg, r.porosity,
       r.freeze_bond_strength > 0 ? ("at " + std::to_string(r.freeze_bond_strength) + " of the ice's strength" +
                                     (r.freeze_settled ? ", formed after each test's consolidation" : ", as built"))
                                        .c_str()
                                  : "none",
       setup.blocks_long, setup.blocks_wide, setup.blocks_high, stresses.c_str(),
-      normal_kpa.empty() ? "about the keel's overburden" : "--normal-stresses", overburden / 1e3);
+      normal_kpa.empty() ? "about the keel's overburden" : "--normal-stresses", overburden / 1e3,
+      setup.bedding_deg > 0
+          ? ("; the layers turned " + std::to_string(static_cast<int>(std::lround(setup.bedding_deg))) +
+             " deg to the shear plane")
+                .c_str()
+          : "");
   const Backend b = parse_backend(backend);
   // One specimen a seed (the ridge's seed, then seed + 1, ...): blocks, turns and removals
   // differ, the rubble's description does not.
@@ -408,6 +423,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
         {"ice_friction", d.ice.friction},
         {"box_m", {k.box_length, k.box_width, k.box_height}},
         {"box_blocks", box},
+        {"bedding_deg", setup.bedding_deg},
         {"normal_stresses_asked_pa", setup.normal_stresses},
         {"peak_rate_windows",
          {{"shear_travel_m", setup.peak_rate_travel}, {"compression_strain", rate_window * kPeakRateStrain}}},

@@ -230,6 +230,12 @@ int main(int argc, char** argv) {
                   "of the compression's strain, either side), for their sensitivity")
       ->check(CLI::Range(0.01, 100.0))
       ->needs(keel_flag);
+  double cal_bedding = 0;
+  cal->add_option("--bedding-deg", cal_bedding,
+                  "With --keel: turn the specimen's lattice layers and blocks about the box's width axis, so that "
+                  "they cross the shear plane (90: across it, and along the compression's platen)")
+      ->check(CLI::Range(0.0, 90.0))
+      ->needs(keel_flag);
   std::string cal_curve;
   cal->add_option(
          "--curve", cal_curve,
@@ -345,9 +351,10 @@ int main(int argc, char** argv) {
     }
     if (*sh) return icedem::app::shielding(sh_rig, sh_refs, sh_window, sh_from);
     if (*cal)
-      return cal_keel ? icedem::app::calibrate_keel(cal_scene, cal_sets, cal_backend, cal_json, cal_force,
-                                                    cal_specimens, cal_box, cal_round_trip, cal_solve_share,
-                                                    cal_max_trials, cal_curve, cal_normal_kpa, cal_rate_window)
+      return cal_keel ? icedem::app::calibrate_keel(
+                            cal_scene, cal_sets, cal_backend,
+                            {cal_json, cal_force, cal_specimens, cal_box, cal_round_trip, cal_solve_share,
+                             cal_max_trials, cal_curve, cal_normal_kpa, cal_rate_window, cal_bedding})
                       : icedem::app::calibrate_scene(cal_scene, cal_sets, cal_backend, cal_json, cal_force);
     if (*ren) return icedem::app::rerender(rr);
     if (*inf) return icedem::app::info_scene(info_scene, info_sets);

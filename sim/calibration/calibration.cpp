@@ -350,15 +350,67 @@ KeelSpecimen keel_specimen(double D, const RidgeSpec& ridge, double bsize, doubl
   spec.length = setup.blocks_long * bsize;
   spec.width = setup.blocks_wide * bsize;
   spec.thickness = setup.blocks_high * bsize;
+  if (!(setup.bedding_deg >= 0 && setup.bedding_deg <= 90))
+    throw std::invalid_argument("shear box: the bedding angle must be in [0, 90] degrees");
   HostState lattice;
   build_sheet(spec, lattice);
   KeelSpecimen k;
   k.lo = {1e9, 1e9, 1e9}, k.hi = {-1e9, -1e9, -1e9};
+  auto extent = [](const HostState& s, physics::Vec3& lo, physics::Vec3& hi) {
+    for (const auto& x : s.x) {
+      lo = {std::min(lo.x, x.x), std::min(lo.y, x.y), std::min(lo.z, x.z)};
+      hi = {std::max(hi.x, x.x), std::max(hi.y, x.y), std::max(hi.z, x.z)};
+    }
+  };
+  extent(lattice, k.lo, k.hi);
   std::vector<RubbleSite> sites;
-  for (const auto& x : lattice.x) {
-    k.lo = {std::min(k.lo.x, x.x), std::min(k.lo.y, x.y), std::min(k.lo.z, x.z)};
-    k.hi = {std::max(k.hi.x, x.x), std::max(k.hi.y, x.y), std::max(k.hi.z, x.z)};
-    sites.push_back({x, 1, rubble_block(x.x, x.y, x.z, bsize, ridge.seed)});
+  if (setup.bedding_deg == 0) {
+    for (const auto& x : lattice.x) sites.push_back({x, 1, rubble_block(x.x, x.y, x.z, bsize, ridge.seed)});
+  } else {
+    // A lattice wide enough for the turned box, turned about y through its centre onto the
+    // box's; the sites inside the box (the lattice's extent above) are the specimen's, each
+    // of the block its lattice position falls in, so that the blocks turn with the layers.
+    // The turned layers meet the box's faces at any phase: of 8 x 8 shifts of the lattice
+    // (over one diameter along it and two layers across) the one that keeps the most sites
+    // is cut, and the box then closes on what it kept (its faces move in by less than a
+    // lattice spacing), so that no wall starts a gap away from the rubble.
+    const double th = setup.bedding_deg * M_PI / 180.0, c = std::cos(th), sn = std::sin(th);
+    SheetSpec wide = spec;
+    wide.length = spec.length * std::abs(c) + spec.thickness * std::abs(sn) + 4 * D;
+    wide.thickness = spec.length * std::abs(sn) + spec.thickness * std::abs(c) + 4 * D;
+    HostState turned;
+    build_sheet(wide, turned);
+    physics::Vec3 wlo{1e9, 1e9, 1e9}, whi{-1e9, -1e9, -1e9};
+    extent(turned, wlo, whi);
+    const physics::Vec3 wc = 0.5 * (wlo + whi), bc = 0.5 * (k.lo + k.hi);
+    const double tol = 1e-9 * D, layer = D * std::sqrt(2.0 / 3.0);
+    auto cut = [&](double du, double dw, std::vector<RubbleSite>* out) {
+      int kept = 0;
+      for (const auto& x : turned.x) {
+        const physics::Vec3 q = x - wc + physics::Vec3{du, 0, dw};
+        const physics::Vec3 p = bc + physics::Vec3{c * q.x + sn * q.z, q.y, -sn * q.x + c * q.z};
+        if (p.x < k.lo.x - tol || p.x > k.hi.x + tol || p.y < k.lo.y - tol || p.y > k.hi.y + tol ||
+            p.z < k.lo.z - tol || p.z > k.hi.z + tol)
+          continue;
+        ++kept;
+        if (out) out->push_back({p, 1, rubble_block(x.x, x.y, x.z, bsize, ridge.seed)});
+      }
+      return kept;
+    };
+    int most = -1;
+    double best_u = 0, best_w = 0;
+    for (int a = 0; a < 8; ++a)
+      for (int b = 0; b < 8; ++b) {
+        const double du = a * D / 8, dw = b * 2 * layer / 8;
+        const int n = cut(du, dw, nullptr);
+        if (n > most) most = n, best_u = du, best_w = dw;
+      }
+    cut(best_u, best_w, &sites);
+    k.lo = {1e9, 1e9, 1e9}, k.hi = {-1e9, -1e9, -1e9};
+    for (const RubbleSite& st : sites) {
+      k.lo = {std::min(k.lo.x, st.x.x), std::min(k.lo.y, st.x.y), std::min(k.lo.z, st.x.z)};
+      k.hi = {std::max(k.hi.x, st.x.x), std::max(k.hi.y, st.x.y), std::max(k.hi.z, st.x.z)};
+    }
   }
   const double reference = static_cast<double>(sites.size());
   const physics::Vec3 lo = k.lo, hi = k.hi;

@@ -139,6 +139,11 @@ struct ShearBoxSetup {
   double speed = 0.05;                                    // m/s, the upper half
   double travel_fraction = 0.1;                           // of the box's length
   double peak_rate_travel = kPeakRateTravel;              // m either side of the peak, for its dilation rate
+  // The specimen's fabric turned about the box's width axis (y): the lattice's layers and the
+  // blocks' seed lattice (rubble_block) stand at this angle to the shear plane before the box
+  // is cut from them; 0 (as the ridge builds its keel): the layers along the plane, 90: across
+  // it (and along the compression's platen, keel_biaxial). Degrees, in [0, 90].
+  double bedding_deg = 0;
   // Called after each test (its index, the tests' count, its point, wall seconds so far).
   std::function<void(std::size_t, std::size_t, const ShearPoint&, double)> progress;
   // Called at every reading of every test (the shear curves; icedem calibrate --curve).

@@ -8,7 +8,10 @@
 # block counts in [2, 64], and `--curve` writes only a new file, with --keel; `--normal-stresses`
 # sets the shear tests' stresses (at least two, positive, apart), and a specimen that carries
 # no shear is refused; `--peak-rate-window` scales the windows of the peaks' rates (refused
-# outside [0.01, 100]), whose values the JSON keeps beside each peak's rate. With ridge.freeze = "settled" the keel freezes where it settled before
+# outside [0.01, 100]), whose values the JSON keeps beside each peak's rate; `--bedding-deg`
+# turns the specimen's layers (refused outside [0, 90]) and the JSON records the angle (0 when
+# not given). With
+# ridge.freeze = "settled" the keel freezes where it settled before
 # the run (the summary counts the freeze bonds, and the run's bonds are the scene's plus those),
 # and a run stopped at a checkpoint and resumed ends in the same state, bit for bit, as one
 # that ran through; a freeze key of another value is refused, naming it. `calibrate --keel
@@ -93,6 +96,26 @@ for bad in 0 -1 abc; do
   [ $rc -ne 0 ] && grep -q -- "--peak-rate-window" "$tmp/w1.txt" ||
     { cat "$tmp/w1.txt"; fail "calibrate --keel --peak-rate-window $bad: exit $rc without naming the option"; }
 done
+# --bedding-deg: the specimen's layers turned across the shear plane, in [0, 90] degrees, named
+# when refused; a box turned by 90 shears and its JSON records the angle.
+for bad in -1 91 abc; do
+  "$icedem" calibrate "$scene" --keel --bedding-deg "$bad" >"$tmp/b1.txt" 2>&1
+  rc=$?
+  [ $rc -ne 0 ] && grep -q -- "--bedding-deg" "$tmp/b1.txt" ||
+    { cat "$tmp/b1.txt"; fail "calibrate --keel --bedding-deg $bad: exit $rc without naming the option"; }
+done
+"$icedem" calibrate "$scene" --keel --box 4x2x3 --set ridge.porosity=0.45 --normal-stresses 1.5,3 \
+  --bedding-deg 90 --json "$tmp/bedding.json" >"$tmp/b2.txt" 2>&1
+rc=$?
+[ $rc -le 1 ] || { cat "$tmp/b2.txt"; fail "calibrate --keel --bedding-deg 90: exit $rc"; }
+python3 - "$tmp/bedding.json" <<'PY' || exit 1
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["bedding_deg"] == 90, d["bedding_deg"]
+pts = d["specimens"][0]["points"]
+assert len(pts) == 2 and all(p["peak_shear_pa"] > 0 for p in pts), pts
+print("ok   --bedding-deg 90: two peaks", [round(p["peak_shear_pa"]) for p in pts], "Pa, the angle in the JSON")
+PY
 "$icedem" calibrate "$scene" --keel --box 4x2x3 --set ridge.porosity=0.45 --normal-stresses 1.5,3 \
   --peak-rate-window 2 --json "$tmp/normal.json" >"$tmp/n3.txt" 2>&1
 rc=$?
@@ -108,6 +131,7 @@ for asked, p in zip((1500.0, 3000.0), pts):
 print("ok   --normal-stresses: tests at", [round(p["normal_stress_pa"]) for p in pts], "Pa for 1500 and 3000 asked")
 w = d["peak_rate_windows"]
 assert abs(w["shear_travel_m"] - 0.1) < 1e-12 and abs(w["compression_strain"] - 0.02) < 1e-12, w
+assert d["bedding_deg"] == 0, d["bedding_deg"]
 # Each peak has its dilation rate (a number, or null where too few readings lay around it)
 # and Taylor's angle with it.
 for p in pts:

@@ -23,6 +23,7 @@
 //   the rubble consolidates.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -430,6 +431,52 @@ TEST(KeelShear, RubblePressedAgainstTheWallsByItsConsolidationIsSheared) {
     EXPECT_GT(q.consolidation, 0.0) << "turned rubble is loose as built: the platen presses it first";
     EXPECT_GT(q.peak_shear, 0.0);
   }
+}
+
+// The fabric turned (ShearBoxSetup::bedding_deg): untilted blocks keep the lattice's layers,
+// which lie along the shear plane as built (every z on a layer, D sqrt(2/3) apart) and, turned
+// by 90 deg about y, across it (every x on a layer, the heights no longer on a few planes);
+// the turned lattice fills the box as densely (its ragged faces aside), and the box closes on
+// it.
+TEST(KeelShear, BeddingTurnsTheLatticeLayersAcrossTheShearPlane) {
+  RidgeSpec r;
+  r.porosity = 0.4;
+  const double D = 0.25, layer = D * std::sqrt(2.0 / 3.0);
+  ShearBoxSetup box = small_box();
+  const KeelSpecimen flat = keel_specimen(D, r, 0.5, kLatticeFraction, box);
+  box.bedding_deg = 90;
+  const KeelSpecimen standing = keel_specimen(D, r, 0.5, kLatticeFraction, box);
+  // The particles whose coordinate `axis` lies off the planes `spacing` apart from `origin`.
+  auto on_grid = [](const KeelSpecimen& k, double physics::Vec3::*axis, double origin, double spacing) {
+    int off = 0;
+    for (const auto& x : k.state.x) {
+      const double u = (x.*axis - origin) / spacing;
+      off += std::abs(u - std::round(u)) > 1e-6;
+    }
+    return off;
+  };
+  EXPECT_EQ(on_grid(flat, &physics::Vec3::z, flat.lo.z, layer), 0);
+  EXPECT_EQ(on_grid(standing, &physics::Vec3::x, standing.lo.x, layer), 0) << "the layers stand across the plane";
+  // The heights are now the layers' rows, D / 2 apart, not the layers' planes.
+  EXPECT_EQ(on_grid(standing, &physics::Vec3::z, standing.lo.z, 0.5 * D), 0);
+  EXPECT_GT(on_grid(standing, &physics::Vec3::z, standing.lo.z, layer), static_cast<int>(standing.state.size()) / 2);
+  // The box closes on the turned lattice it cut: inside the flat one's, by less than a spacing.
+  for (double physics::Vec3::*axis : {&physics::Vec3::x, &physics::Vec3::y, &physics::Vec3::z}) {
+    EXPECT_GE(standing.lo.*axis, flat.lo.*axis - 1e-9);
+    EXPECT_LE(standing.hi.*axis, flat.hi.*axis + 1e-9);
+    EXPECT_GT((standing.hi.*axis - standing.lo.*axis) / (flat.hi.*axis - flat.lo.*axis), 0.9);
+  }
+  // As many lattice sites a cubic metre of the box, before the blocks were thinned
+  // (N phi / (1 - porosity) in the box's inside, each extent + D), and the porosity asked.
+  auto density = [&](const KeelSpecimen& k) {
+    const physics::Vec3 e = k.hi - k.lo;
+    return kLatticeFraction * static_cast<double>(k.state.size()) / (1.0 - k.porosity) /
+           ((e.x + D) * (e.y + D) * (e.z + D));
+  };
+  EXPECT_NEAR(density(standing) / density(flat), 1.0, 0.03);
+  EXPECT_NEAR(standing.porosity, 0.4, 0.02);
+  box.bedding_deg = 91;
+  EXPECT_THROW(keel_specimen(D, r, 0.5, kLatticeFraction, box), std::invalid_argument);
 }
 
 // ridge.freeze = "settled": rubble pressed together by its consolidation touches at more
