@@ -184,6 +184,9 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
     std::snprintf(v, sizeof v, "%.3g", setup.normal_stresses[k] / 1e3);
     stresses += (k == 0 ? "" : k + 1 == setup.normal_stresses.size() ? " and " : ", ") + std::string(v);
   }
+  char bedding[64] = "";
+  if (setup.bedding_deg > 0)
+    std::snprintf(bedding, sizeof bedding, "; the layers turned %g deg to the shear plane", setup.bedding_deg);
   std::printf(
       "keel rubble of %s: blocks %g m (D = %g m), tilt %g deg, porosity %g, freeze bonds %s; direct shear of a "
       "%d x %d x %d block box at %s kPa (%s; the keel's overburden %.3g kPa)%s\n",
@@ -193,12 +196,8 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
                                        .c_str()
                                  : "none",
       setup.blocks_long, setup.blocks_wide, setup.blocks_high, stresses.c_str(),
-      normal_kpa.empty() ? "about the keel's overburden" : "--normal-stresses", overburden / 1e3,
-      setup.bedding_deg > 0
-          ? ("; the layers turned " + std::to_string(static_cast<int>(std::lround(setup.bedding_deg))) +
-             " deg to the shear plane")
-                .c_str()
-          : "");
+      normal_kpa.empty() ? "about the keel's overburden" : "--normal-stresses", overburden / 1e3, bedding);
+  std::fflush(stdout);  // the first test's line comes minutes later
   const Backend b = parse_backend(backend);
   // One specimen a seed (the ridge's seed, then seed + 1, ...): blocks, turns and removals
   // differ, the rubble's description does not.

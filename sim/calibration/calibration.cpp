@@ -363,6 +363,7 @@ KeelSpecimen keel_specimen(double D, const RidgeSpec& ridge, double bsize, doubl
     }
   };
   extent(lattice, k.lo, k.hi);
+  const physics::Vec3 flat_lo = k.lo, flat_hi = k.hi;
   std::vector<RubbleSite> sites;
   if (setup.bedding_deg == 0) {
     for (const auto& x : lattice.x) sites.push_back({x, 1, rubble_block(x.x, x.y, x.z, bsize, ridge.seed)});
@@ -412,7 +413,13 @@ KeelSpecimen keel_specimen(double D, const RidgeSpec& ridge, double bsize, doubl
       k.hi = {std::max(k.hi.x, st.x.x), std::max(k.hi.y, st.x.y), std::max(k.hi.z, st.x.z)};
     }
   }
-  const double reference = static_cast<double>(sites.size());
+  // The lattice sites the box would hold, so that the porosity is one of the box's volume:
+  // the flat lattice's count, and for a turned one that count in the closed box's volume
+  // (each extent + D), whose ragged faces hold fewer sites than their volume.
+  auto volume = [D](const physics::Vec3& lo, const physics::Vec3& hi) {
+    return (hi.x - lo.x + D) * (hi.y - lo.y + D) * (hi.z - lo.z + D);
+  };
+  const double reference = static_cast<double>(lattice.x.size()) * volume(k.lo, k.hi) / volume(flat_lo, flat_hi);
   const physics::Vec3 lo = k.lo, hi = k.hi;
   auto inside = [&](int, const physics::Vec3& q) {
     return q.x >= lo.x && q.x <= hi.x && q.y >= lo.y && q.y <= hi.y && q.z >= lo.z && q.z <= hi.z;

@@ -436,8 +436,7 @@ TEST(KeelShear, RubblePressedAgainstTheWallsByItsConsolidationIsSheared) {
 // The fabric turned (ShearBoxSetup::bedding_deg): untilted blocks keep the lattice's layers,
 // which lie along the shear plane as built (every z on a layer, D sqrt(2/3) apart) and, turned
 // by 90 deg about y, across it (every x on a layer, the heights no longer on a few planes);
-// the turned lattice fills the box as densely (its ragged faces aside), and the box closes on
-// it.
+// the box closes on the turned lattice, and holds the porosity asked by volume at any angle.
 TEST(KeelShear, BeddingTurnsTheLatticeLayersAcrossTheShearPlane) {
   RidgeSpec r;
   r.porosity = 0.4;
@@ -466,15 +465,18 @@ TEST(KeelShear, BeddingTurnsTheLatticeLayersAcrossTheShearPlane) {
     EXPECT_LE(standing.hi.*axis, flat.hi.*axis + 1e-9);
     EXPECT_GT((standing.hi.*axis - standing.lo.*axis) / (flat.hi.*axis - flat.lo.*axis), 0.9);
   }
-  // As many lattice sites a cubic metre of the box, before the blocks were thinned
-  // (N phi / (1 - porosity) in the box's inside, each extent + D), and the porosity asked.
-  auto density = [&](const KeelSpecimen& k) {
+  // The porosity is the box's, by volume (each extent + D): the turned specimen holds as many
+  // particles a cubic metre as the flat one (whole blocks apart), its ragged faces made up for
+  // inside.
+  auto per_m3 = [&](const KeelSpecimen& k) {
     const physics::Vec3 e = k.hi - k.lo;
-    return kLatticeFraction * static_cast<double>(k.state.size()) / (1.0 - k.porosity) /
-           ((e.x + D) * (e.y + D) * (e.z + D));
+    return static_cast<double>(k.state.size()) / ((e.x + D) * (e.y + D) * (e.z + D));
   };
-  EXPECT_NEAR(density(standing) / density(flat), 1.0, 0.03);
+  EXPECT_NEAR(per_m3(standing) / per_m3(flat), 1.0, 0.03);
   EXPECT_NEAR(standing.porosity, 0.4, 0.02);
+  box.bedding_deg = 45;
+  const KeelSpecimen leaning = keel_specimen(D, r, 0.5, kLatticeFraction, box);
+  EXPECT_NEAR(per_m3(leaning) / per_m3(flat), 1.0, 0.03);
   box.bedding_deg = 91;
   EXPECT_THROW(keel_specimen(D, r, 0.5, kLatticeFraction, box), std::invalid_argument);
 }
