@@ -7,6 +7,7 @@
 #include <sstream>
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 
 #include "app/ensemble.h"
@@ -167,7 +168,13 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
     curve_file << "specimen,test,normal_stress_asked_pa,travel_m,shear_stress_pa,normal_stress_pa,platen_rise_m,"
                   "lower_half_fx_n,lower_half_fy_n,lower_half_fz_n,upper_half_fx_n,upper_half_fy_n,upper_half_fz_n,"
                   "platen_fx_n,platen_fy_n,platen_fz_n,upper_drag_x_n,total_drag_x_n\n";
-    setup.curve = [&](const ShearCurveRow& row) {
+  }
+  // Every reading: the curve's row (--curve), and a progress line every 30 s of wall, since a
+  // test shears for minutes on two cores.
+  auto last_progress = std::chrono::steady_clock::now();
+  const double travel_total = setup.travel_fraction * setup.blocks_long * block;
+  setup.curve = [&](const ShearCurveRow& row) {
+    if (curve_file.is_open()) {
       char line[512];
       std::snprintf(
           line, sizeof line, "%d,%zu,%.6g,%.6f,%.6g,%.6g,%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
@@ -176,8 +183,16 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
           row.upper_half.y, row.upper_half.z, row.platen.x, row.platen.y, row.platen.z, row.upper_drag, row.total_drag);
       curve_file << line;
       curve_file.flush();
-    };
-  }
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_progress >= std::chrono::seconds(30)) {
+      last_progress = now;
+      std::printf("    specimen %d, test %zu: sheared %.2f of about %.2f m, tau %.3g kPa at sigma %.3g kPa\n",
+                  curve_specimen + 1, row.test + 1, row.travel, travel_total, row.shear_stress / 1e3,
+                  row.normal_stress / 1e3);
+      std::fflush(stdout);
+    }
+  };
   std::string stresses;  // "1, 2 and 4"
   for (std::size_t k = 0; k < setup.normal_stresses.size(); ++k) {
     char v[32];
