@@ -356,13 +356,11 @@ KeelSpecimen keel_specimen(double D, const RidgeSpec& ridge, double bsize, doubl
   build_sheet(spec, lattice);
   KeelSpecimen k;
   k.lo = {1e9, 1e9, 1e9}, k.hi = {-1e9, -1e9, -1e9};
-  auto extent = [](const HostState& s, physics::Vec3& lo, physics::Vec3& hi) {
-    for (const auto& x : s.x) {
-      lo = {std::min(lo.x, x.x), std::min(lo.y, x.y), std::min(lo.z, x.z)};
-      hi = {std::max(hi.x, x.x), std::max(hi.y, x.y), std::max(hi.z, x.z)};
-    }
+  auto grow = [](physics::Vec3& lo, physics::Vec3& hi, const physics::Vec3& x) {  // the extent, to hold x
+    lo = {std::min(lo.x, x.x), std::min(lo.y, x.y), std::min(lo.z, x.z)};
+    hi = {std::max(hi.x, x.x), std::max(hi.y, x.y), std::max(hi.z, x.z)};
   };
-  extent(lattice, k.lo, k.hi);
+  for (const auto& x : lattice.x) grow(k.lo, k.hi, x);
   const physics::Vec3 flat_lo = k.lo, flat_hi = k.hi;
   std::vector<RubbleSite> sites;
   if (setup.bedding_deg == 0) {
@@ -382,7 +380,7 @@ KeelSpecimen keel_specimen(double D, const RidgeSpec& ridge, double bsize, doubl
     HostState turned;
     build_sheet(wide, turned);
     physics::Vec3 wlo{1e9, 1e9, 1e9}, whi{-1e9, -1e9, -1e9};
-    extent(turned, wlo, whi);
+    for (const auto& x : turned.x) grow(wlo, whi, x);
     const physics::Vec3 wc = 0.5 * (wlo + whi), bc = 0.5 * (k.lo + k.hi);
     const double tol = 1e-9 * D, layer = D * std::sqrt(2.0 / 3.0);
     auto cut = [&](double du, double dw, std::vector<RubbleSite>* out) {
@@ -408,10 +406,7 @@ KeelSpecimen keel_specimen(double D, const RidgeSpec& ridge, double bsize, doubl
       }
     cut(best_u, best_w, &sites);
     k.lo = {1e9, 1e9, 1e9}, k.hi = {-1e9, -1e9, -1e9};
-    for (const RubbleSite& st : sites) {
-      k.lo = {std::min(k.lo.x, st.x.x), std::min(k.lo.y, st.x.y), std::min(k.lo.z, st.x.z)};
-      k.hi = {std::max(k.hi.x, st.x.x), std::max(k.hi.y, st.x.y), std::max(k.hi.z, st.x.z)};
-    }
+    for (const RubbleSite& st : sites) grow(k.lo, k.hi, st.x);
   }
   // The lattice sites the box would hold, so that the porosity is one of the box's volume:
   // the flat lattice's count, and for a turned one that count in the closed box's volume
