@@ -43,8 +43,8 @@ struct KeelRunOptions {
 // on each fixture). `normal_kpa`: at least two, positive and apart; empty: half, once and twice
 // the keel's buoyant overburden (at least 2 kPa). `rate_window`: a factor (positive) on
 // kPeakRateTravel and kPeakRateStrain, for their sensitivity. `bedding_deg` (0 to 90): the
-// specimen's layers and blocks turned to cross the shear plane (and to lie along the
-// compression's platen), the test of the fabric's anisotropy.
+// specimen's layers and blocks turned to cross the shear plane (at 90 across it, and along
+// the compression's platen), the test of the fabric's anisotropy.
 int calibrate_keel(const std::string& scene, const std::vector<std::string>& sets, const std::string& backend,
                    const KeelRunOptions& options = {});
 }  // namespace icedem::app
