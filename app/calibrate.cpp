@@ -132,6 +132,13 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
       return 2;
     }
   }
+  if (options.bedding_deg > 0 && d.ridge.spec.random_block_lattice) {
+    std::fprintf(stderr,
+                 "icedem calibrate: %s: --bedding-deg %g: has no use with ridge.block_lattice = \"random\" (the "
+                 "rubble has no layers to turn)\n",
+                 path.c_str(), options.bedding_deg);
+    return 2;
+  }
   const RidgeSpec& r = d.ridge.spec;
   const double D = d.sheet.spec.diameter, h = d.sheet.spec.thickness;
   const double block = r.block_size > 0 ? r.block_size : h;
@@ -202,10 +209,15 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
   char bedding[64] = "";
   if (setup.bedding_deg > 0)
     std::snprintf(bedding, sizeof bedding, "; the layers turned %g deg to the shear plane", setup.bedding_deg);
+  char lattice[64];
+  if (r.random_block_lattice)
+    std::snprintf(lattice, sizeof lattice, "each with its own lattice turned at random");
+  else
+    std::snprintf(lattice, sizeof lattice, "tilt %g deg", r.block_tilt_deg);
   std::printf(
-      "keel rubble of %s: blocks %g m (D = %g m), tilt %g deg, porosity %g, freeze bonds %s; direct shear of a "
+      "keel rubble of %s: blocks %g m (D = %g m), %s, porosity %g, freeze bonds %s; direct shear of a "
       "%d x %d x %d block box at %s kPa (%s; the keel's overburden %.3g kPa)%s\n",
-      path.c_str(), block, D, r.block_tilt_deg, r.porosity,
+      path.c_str(), block, D, lattice, r.porosity,
       r.freeze_bond_strength > 0 ? ("at " + std::to_string(r.freeze_bond_strength) + " of the ice's strength" +
                                     (r.freeze_settled ? ", formed after each test's consolidation" : ", as built"))
                                        .c_str()
@@ -429,6 +441,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
         {"particle_diameter_m", D},
         {"block_size_m", block},
         {"block_tilt_deg", r.block_tilt_deg},
+        {"block_lattice", r.random_block_lattice ? "random" : "aligned"},
         {"porosity_asked", r.porosity},
         {"freeze_bond_strength", solve_share ? solve.trials.back().share : r.freeze_bond_strength},
         {"freeze_share_trials", trials},

@@ -352,6 +352,9 @@ KeelSpecimen keel_specimen(double D, const RidgeSpec& ridge, double bsize, doubl
   spec.thickness = setup.blocks_high * bsize;
   if (!(setup.bedding_deg >= 0 && setup.bedding_deg <= 90))
     throw std::invalid_argument("shear box: the bedding angle must be in [0, 90] degrees");
+  if (setup.bedding_deg != 0 && ridge.random_block_lattice)
+    throw std::invalid_argument(
+        "shear box: a bedding angle has no use with ridge.block_lattice = \"random\" (the rubble has no layers)");
   HostState lattice;
   build_sheet(spec, lattice);
   KeelSpecimen k;
@@ -419,8 +422,11 @@ KeelSpecimen keel_specimen(double D, const RidgeSpec& ridge, double bsize, doubl
   auto inside = [&](int, const physics::Vec3& q) {
     return q.x >= lo.x && q.x <= hi.x && q.y >= lo.y && q.y <= hi.y && q.z >= lo.z && q.z <= hi.z;
   };
-  loosen_blocks(sites, {}, D, ridge.block_tilt_deg, ridge.seed, inside);
-  keep_rubble_share(sites, reference, (1.0 - ridge.porosity) / phi, phi, ridge.seed);
+  if (ridge.random_block_lattice)
+    fill_blocks_randomly(sites, {}, D, bsize, ridge.seed, inside);
+  else
+    loosen_blocks(sites, {}, D, ridge.block_tilt_deg, ridge.seed, inside);
+  keep_rubble_share(sites, reference, (1.0 - ridge.porosity) / phi, phi, ridge.seed, ridge.random_block_lattice);
   std::vector<long long> group;
   std::unordered_map<std::uint64_t, long long> block_number;
   for (const RubbleSite& st : sites) {

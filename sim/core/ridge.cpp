@@ -40,6 +40,11 @@ struct BlockSeeds {
     z = (k + 0.5 + 0.8 * (unit(mix(h + 3)) - 0.5)) * b;
   }
   std::uint64_t nearest(double x, double y, double z) const {
+    physics::Vec3 at;
+    return nearest(x, y, z, at);
+  }
+  // The nearest seed's id, and its position in `at`.
+  std::uint64_t nearest(double x, double y, double z, physics::Vec3& at) const {
     const long long ci = static_cast<long long>(std::floor(x / b)), cj = static_cast<long long>(std::floor(y / b)),
                     ck = static_cast<long long>(std::floor(z / b));
     double best = 1e300;
@@ -50,7 +55,7 @@ struct BlockSeeds {
           double sx, sy, sz;
           seed_of(i, j, k, sx, sy, sz);
           const double d2 = (x - sx) * (x - sx) + (y - sy) * (y - sy) + (z - sz) * (z - sz);
-          if (d2 < best) best = d2, id = cube_key(i, j, k);
+          if (d2 < best) best = d2, id = cube_key(i, j, k), at = {sx, sy, sz};
         }
     return id;
   }
@@ -203,6 +208,65 @@ void relax_blocks(std::vector<RubbleSite>& sites, const std::vector<physics::Vec
   }
 }
 
+// Moves the turned or refilled blocks apart (relax_blocks, against the `fixed` points and the
+// body's sites) and leaves out what then lies outside its part's outline.
+void relax_and_shape(std::vector<RubbleSite>& sites, const std::vector<physics::Vec3>& fixed, double d,
+                     const std::function<bool(int, const physics::Vec3&)>& inside) {
+  std::vector<physics::Vec3> still = fixed;
+  for (const RubbleSite& st : sites)
+    if (st.part == 0) still.push_back(st.x);
+  relax_blocks(sites, still, d);
+  std::vector<RubbleSite> shaped;
+  for (const RubbleSite& st : sites)
+    if (st.part == 0 || inside(st.part, st.x)) shaped.push_back(st);
+  sites.swap(shaped);
+}
+
+int remove_overlaps(std::vector<RubbleSite>& sites, const std::vector<physics::Vec3>& fixed, double d,
+                    std::uint64_t seed, double slack = 0.0) {
+  // No overlap between bodies: a rubble particle closer than (1 - slack) diameters to a fixed
+  // point, a particle of the body (part 0) or one of another block is left out (blocks in a
+  // random order, so that no block is favoured).
+  PointGrid grid{d, {}};
+  std::vector<std::pair<physics::Vec3, std::uint64_t>> placed;
+  constexpr std::uint64_t kBody = ~0ull;
+  auto place = [&](const physics::Vec3& x, std::uint64_t body) {
+    grid.add(x, static_cast<int>(placed.size()));
+    placed.push_back({x, body});
+  };
+  for (const physics::Vec3& x : fixed) place(x, kBody);
+  for (const RubbleSite& st : sites)
+    if (st.part == 0) place(st.x, kBody);
+  std::vector<std::size_t> order;
+  for (std::size_t k = 0; k < sites.size(); ++k)
+    if (sites[k].part != 0) order.push_back(k);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+    return mix(sites[x].block ^ seed) < mix(sites[y].block ^ seed);
+  });
+  const double clear2 = d * d * (1.0 - slack) * (1.0 - slack) * (1.0 - 1e-9);
+  std::vector<bool> drop(sites.size(), false);
+  int removed = 0;
+  for (std::size_t k : order) {
+    const physics::Vec3 x = sites[k].x;
+    bool overlaps = false;
+    grid.near(x, [&](int id) {
+      const auto& [y, body] = placed[static_cast<std::size_t>(id)];
+      overlaps = overlaps || (body != sites[k].block && physics::norm2(y - x) < clear2);
+    });
+    if (overlaps) {
+      drop[k] = true;
+      ++removed;
+    } else {
+      place(x, sites[k].block);
+    }
+  }
+  std::vector<RubbleSite> kept;
+  for (std::size_t k = 0; k < sites.size(); ++k)
+    if (!drop[k]) kept.push_back(sites[k]);
+  sites.swap(kept);
+  return removed;
+}
+
 }  // namespace
 
 std::uint64_t rubble_block(double x, double y, double z, double block_size, std::uint64_t seed) {
@@ -244,6 +308,77 @@ std::array<double, 9> block_rotation(std::uint64_t block, double tilt_deg, std::
           az * ax * k - ay * sn, az * ay * k + ax * sn, c + az * az * k};
 }
 
+std::array<double, 9> random_rotation(std::uint64_t block, std::uint64_t seed) {
+  const std::uint64_t hb = mix(block ^ mix(seed + 0xA11CE5ull));
+  const double u1 = unit(mix(hb + 1)), u2 = 2.0 * M_PI * unit(mix(hb + 2)), u3 = 2.0 * M_PI * unit(mix(hb + 3));
+  const double a = std::sqrt(1.0 - u1), c = std::sqrt(u1);  // Shoemake (1992): q uniform on S^3
+  const double w = a * std::sin(u2), x = a * std::cos(u2), y = c * std::sin(u3), z = c * std::cos(u3);
+  return {1 - 2 * (y * y + z * z), 2 * (x * y - w * z),     2 * (x * z + w * y),  //
+          2 * (x * y + w * z),     1 - 2 * (x * x + z * z), 2 * (y * z - w * x),  //
+          2 * (x * z - w * y),     2 * (y * z + w * x),     1 - 2 * (x * x + y * y)};
+}
+
+int fill_blocks_randomly(std::vector<RubbleSite>& sites, const std::vector<physics::Vec3>& fixed, double d,
+                         double block_size, std::uint64_t seed,
+                         const std::function<bool(int, const physics::Vec3&)>& inside) {
+  const BlockSeeds seeds{block_size, seed};
+  // The blocks in order of first appearance, each with the parts its sites had.
+  std::vector<std::uint64_t> order;
+  std::vector<physics::Vec3> centre;
+  std::unordered_map<std::uint64_t, std::vector<int>> parts;
+  std::vector<RubbleSite> out;
+  for (const RubbleSite& st : sites) {
+    if (st.part == 0) {
+      out.push_back(st);
+      continue;
+    }
+    auto [it, fresh] = parts.try_emplace(st.block);
+    if (fresh) {
+      order.push_back(st.block);
+      centre.emplace_back();
+      seeds.nearest(st.x.x, st.x.y, st.x.z, centre.back());
+    }
+    if (std::find(it->second.begin(), it->second.end(), st.part) == it->second.end()) it->second.push_back(st.part);
+  }
+  // A point's nearest seed lies within its own cube's, at most 0.9 b along each axis away.
+  const double reach = std::sqrt(3.0) * 0.9 * block_size + d;
+  const double row = d * std::sqrt(3.0) / 2.0, layer = d * std::sqrt(2.0 / 3.0);
+  const int ni = static_cast<int>(std::ceil(reach / d)) + 1, nj = static_cast<int>(std::ceil(reach / row)) + 1,
+            nk = static_cast<int>(std::ceil(reach / layer)) + 1;
+  std::vector<std::vector<RubbleSite>> fill(order.size());
+#pragma omp parallel for schedule(dynamic, 8)
+  for (std::size_t b = 0; b < order.size(); ++b) {
+    const std::uint64_t id = order[b];
+    const auto m = random_rotation(id, seed);
+    const std::uint64_t h = mix(id ^ mix(seed + 0xF1A5Eull));
+    const physics::Vec3 phase{unit(mix(h + 1)) * d, unit(mix(h + 2)) * row, unit(mix(h + 3)) * 2 * layer};
+    const std::vector<int>& mine = parts.at(id);
+    for (int k = -nk; k <= nk; ++k)
+      for (int j = -nj; j <= nj; ++j)
+        for (int i = -ni; i <= ni; ++i) {
+          // The sheet's lattice (build_sheet): rows a half diameter apart, every other layer
+          // moved by half a diameter and a third of a row.
+          const int odd = ((k % 2) + 2) % 2;
+          const physics::Vec3 q{i * d + ((j % 2) ? 0.5 * d : 0.0) + (odd ? 0.5 * d : 0.0) - phase.x,
+                                j * row + (odd ? row / 3.0 : 0.0) - phase.y, k * layer - phase.z};
+          if (physics::norm2(q) > reach * reach) continue;
+          const physics::Vec3 p =
+              centre[b] + physics::Vec3{m[0] * q.x + m[1] * q.y + m[2] * q.z, m[3] * q.x + m[4] * q.y + m[5] * q.z,
+                                        m[6] * q.x + m[7] * q.y + m[8] * q.z};
+          if (seeds.nearest(p.x, p.y, p.z) != id) continue;
+          for (int part : mine)
+            if (inside(part, p)) {
+              fill[b].push_back({p, part, id});
+              break;
+            }
+        }
+  }
+  for (auto& f : fill) out.insert(out.end(), f.begin(), f.end());
+  sites.swap(out);
+  relax_and_shape(sites, fixed, d, inside);
+  return remove_overlaps(sites, fixed, d, seed, kRelaxTolerance);
+}
+
 int loosen_blocks(std::vector<RubbleSite>& sites, const std::vector<physics::Vec3>& fixed, double d, double tilt_deg,
                   std::uint64_t seed, const std::function<bool(int, const physics::Vec3&)>& inside) {
   if (tilt_deg > 0) {
@@ -266,56 +401,9 @@ int loosen_blocks(std::vector<RubbleSite>& sites, const std::vector<physics::Vec
       st.x = c + physics::Vec3{m[0] * q.x + m[1] * q.y + m[2] * q.z, m[3] * q.x + m[4] * q.y + m[5] * q.z,
                                m[6] * q.x + m[7] * q.y + m[8] * q.z};
     }
-    std::vector<physics::Vec3> still = fixed;
-    for (const RubbleSite& st : sites)
-      if (st.part == 0) still.push_back(st.x);
-    relax_blocks(sites, still, d);
-    std::vector<RubbleSite> shaped;
-    for (const RubbleSite& st : sites)
-      if (st.part == 0 || inside(st.part, st.x)) shaped.push_back(st);
-    sites.swap(shaped);
+    relax_and_shape(sites, fixed, d, inside);
   }
-  // No overlap between bodies: a rubble particle closer than a diameter to a fixed point, a
-  // particle of the body (part 0) or one of another block is left out (blocks in a random
-  // order, so that no block is favoured).
-  PointGrid grid{d, {}};
-  std::vector<std::pair<physics::Vec3, std::uint64_t>> placed;
-  constexpr std::uint64_t kBody = ~0ull;
-  auto place = [&](const physics::Vec3& x, std::uint64_t body) {
-    grid.add(x, static_cast<int>(placed.size()));
-    placed.push_back({x, body});
-  };
-  for (const physics::Vec3& x : fixed) place(x, kBody);
-  for (const RubbleSite& st : sites)
-    if (st.part == 0) place(st.x, kBody);
-  std::vector<std::size_t> order;
-  for (std::size_t k = 0; k < sites.size(); ++k)
-    if (sites[k].part != 0) order.push_back(k);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
-    return mix(sites[x].block ^ seed) < mix(sites[y].block ^ seed);
-  });
-  const double clear2 = d * d * (1.0 - 1e-9);
-  std::vector<bool> drop(sites.size(), false);
-  int removed = 0;
-  for (std::size_t k : order) {
-    const physics::Vec3 x = sites[k].x;
-    bool overlaps = false;
-    grid.near(x, [&](int id) {
-      const auto& [y, body] = placed[static_cast<std::size_t>(id)];
-      overlaps = overlaps || (body != sites[k].block && physics::norm2(y - x) < clear2);
-    });
-    if (overlaps) {
-      drop[k] = true;
-      ++removed;
-    } else {
-      place(x, sites[k].block);
-    }
-  }
-  std::vector<RubbleSite> kept;
-  for (std::size_t k = 0; k < sites.size(); ++k)
-    if (!drop[k]) kept.push_back(sites[k]);
-  sites.swap(kept);
-  return removed;
+  return remove_overlaps(sites, fixed, d, seed);
 }
 
 int freeze_settled_bonds(HostState& s, const std::vector<long long>& group, double d, double strength,
@@ -355,16 +443,18 @@ int freeze_settled_bonds(HostState& s, const std::vector<long long>& group, doub
 }
 
 void keep_rubble_share(std::vector<RubbleSite>& sites, double reference, double keep_share, double solid_fraction,
-                       std::uint64_t seed) {
+                       std::uint64_t seed, bool random_lattice) {
   std::vector<std::uint64_t> rubble;
   for (const RubbleSite& st : sites)
     if (st.part != 0) rubble.push_back(st.block);
   if (rubble.empty()) return;
   const double have = static_cast<double>(rubble.size()), keep = keep_share * reference;
   if (have < keep)
-    throw std::invalid_argument("key 'ridge.porosity': the turned blocks already leave a porosity of " +
-                                std::to_string(1.0 - solid_fraction * have / reference) +
-                                " (ask for at least that, or a smaller ridge.block_tilt_deg)");
+    throw std::invalid_argument(
+        std::string("key 'ridge.porosity': the ") + (random_lattice ? "blocks' random lattices" : "turned blocks") +
+        " already leave a porosity of " + std::to_string(1.0 - solid_fraction * have / reference) +
+        " (ask for at least that, or " +
+        (random_lattice ? "larger ridge.block_size)" : "a smaller ridge.block_tilt_deg)"));
   std::unordered_map<std::uint64_t, bool> gone;
   for (std::uint64_t id : blocks_to_remove(rubble, keep / have, seed)) gone[id] = true;
   std::vector<RubbleSite> kept;
@@ -503,11 +593,13 @@ RidgeResult add_ridge(const SheetSpec& sheet, const RidgeSpec& r, double draft, 
       if (std::abs((l.x - r.distance) * ca + (l.y - 0.5 * sheet.width) * sa) <= reach) fixed.push_back(l);
     }
   }
-  out.overlap_removed = loosen_blocks(sites, fixed, d, r.block_tilt_deg, r.seed, inside);
+  out.overlap_removed = r.random_block_lattice ? fill_blocks_randomly(sites, fixed, d, b, r.seed, inside)
+                                               : loosen_blocks(sites, fixed, d, r.block_tilt_deg, r.seed, inside);
 
   // Porosity: whole blocks removed in a random order until the rubble keeps its share of the
   // lattice's sites in the keel's and the sail's outlines.
-  keep_rubble_share(sites, static_cast<double>(rubble_keel + rubble_sail), keep_share, phi, r.seed);
+  keep_rubble_share(sites, static_cast<double>(rubble_keel + rubble_sail), keep_share, phi, r.seed,
+                    r.random_block_lattice);
 
   // Append the kept sites; the sheet and the consolidated layer are one body (group -1), each
   // block its own.

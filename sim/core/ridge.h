@@ -31,9 +31,14 @@ struct RidgeSpec {
   double keel_bottom_width = 2.0;       // m, the keel's flat bottom
   double sail_height = 0.0;             // m above the sheet's top face (0: no sail)
   double sail_slope_deg = 25.0;
-  double porosity = 0.3;              // macro-porosity of the keel and the sail (voids between blocks)
-  double block_size = 0.0;            // m, rubble block edge (0: the sheet's thickness)
-  double block_tilt_deg = 0.0;        // each block turned by up to this angle about a random axis (0: in registry)
+  double porosity = 0.3;        // macro-porosity of the keel and the sail (voids between blocks)
+  double block_size = 0.0;      // m, rubble block edge (0: the sheet's thickness)
+  double block_tilt_deg = 0.0;  // each block turned by up to this angle about a random axis (0: in registry)
+  // The blocks' lattices: false, each block cut from the sheet's lattice (its layers level,
+  // the rubble's fabric layered) and turned by up to block_tilt_deg; true, each block's cell
+  // filled with its own lattice turned uniformly at random (isotropic rubble,
+  // fill_blocks_randomly).
+  bool random_block_lattice = false;
   double freeze_bond_strength = 0.0;  // freeze bonds' strengths over the ice's, (0, 1]; 0: no freeze bonds
   double freeze_gap = 0.02;           // m: surfaces closer than this freeze together
   // When the freeze bonds form: false, as the generator places the blocks; true, where the
@@ -95,10 +100,29 @@ struct RubbleSite {
 int loosen_blocks(std::vector<RubbleSite>& sites, const std::vector<physics::Vec3>& fixed, double d, double tilt_deg,
                   std::uint64_t seed, const std::function<bool(int, const physics::Vec3&)>& inside);
 
+// Isotropic rubble: replaces the rubble sites (part > 0) of every block by a fill of the
+// block's Voronoi cell with the sheet's hexagonal lattice (spacing d) turned about the block's
+// seed by a rotation uniform over all orientations, at a random phase (both from a hash of the
+// block id and `seed`); a fill site is kept where `inside` holds for one of the parts the
+// block's sites had. Then, as loosen_blocks does with turned blocks, moves the blocks apart
+// until they hardly overlap, leaves out what lies outside its outline and every rubble site
+// that still overlaps another body by more than the relaxation's tolerance (0.1% of d: the
+// relaxation converges to it, and the strict rule of loosen_blocks would then leave out a
+// tenth of the rubble for overlaps too small to push). Blocks keep their order of first appearance,
+// so the result does not depend on the threads. Returns the sites left out for overlap.
+int fill_blocks_randomly(std::vector<RubbleSite>& sites, const std::vector<physics::Vec3>& fixed, double d,
+                         double block_size, std::uint64_t seed,
+                         const std::function<bool(int, const physics::Vec3&)>& inside);
+
+// A rotation (row-major 3x3) uniform over all orientations (Shoemake's unit quaternion from
+// three uniforms), from a hash of the block id and the seed.
+std::array<double, 9> random_rotation(std::uint64_t block, std::uint64_t seed);
+
 // Removes whole blocks (blocks_to_remove) so that the rubble keeps keep_share of `reference`
-// lattice sites; throws std::invalid_argument (key ridge.porosity) when it holds fewer already.
+// lattice sites; throws std::invalid_argument (key ridge.porosity) when it holds fewer already
+// (its remedy named for turned blocks or, with random_lattice, for random lattices).
 void keep_rubble_share(std::vector<RubbleSite>& sites, double reference, double keep_share, double solid_fraction,
-                       std::uint64_t seed);
+                       std::uint64_t seed, bool random_lattice = false);
 
 // Rebuilds the bonds of `s`: every touching pair of one body (`group` per particle) as intact
 // ice; with freeze_strength > 0, every pair of two bodies whose surfaces lie within freeze_gap

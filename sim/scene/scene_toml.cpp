@@ -500,6 +500,10 @@ SceneDesc load_scene(const std::string& path, const std::vector<std::string>& ov
         "at least two particle diameters and at most 20 m");
     r.block_tilt_deg = s.num(
         "block_tilt_deg", 0.0, [](double v) { return v >= 0 && v <= 45; }, "in [0, 45] degrees");
+    r.random_block_lattice = s.text("block_lattice", "aligned", {"aligned", "random"}) == "random";
+    if (r.random_block_lattice && r.block_tilt_deg > 0)
+      s.fail(s.node("block_tilt_deg"), "block_tilt_deg",
+             "has no use with block_lattice = \"random\" (each block's lattice is turned at random already)");
     r.freeze_bond_strength = s.num(
         "freeze_bond_strength", 0.0, [](double v) { return v >= 0 && v <= 1; },
         "in [0, 1]: the freeze bonds' strengths over the ice's (0: no freeze bonds)");
@@ -769,6 +773,7 @@ std::string scene_to_toml(const SceneDesc& d) {
                                   {"porosity", r.porosity},
                                   {"block_size", r.block_size},
                                   {"block_tilt_deg", r.block_tilt_deg},
+                                  {"block_lattice", r.random_block_lattice ? "random" : "aligned"},
                                   {"freeze_bond_strength", r.freeze_bond_strength},
                                   {"freeze_gap", r.freeze_gap},
                                   {"freeze", r.freeze_settled ? "settled" : "as_built"},

@@ -20,7 +20,8 @@
 //   values, its fitted line recovering the c and phi a set of points was made from, and on
 //   rubble: the platen carries more than the confining stress, freeze bonds at the ice's
 //   strength raise the peak, and the servo wall holds the confining stress within 15% as
-//   the rubble consolidates.
+//   the rubble consolidates;
+// - with random block lattices, the shear box's specimen has no layers.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -478,6 +479,36 @@ TEST(KeelShear, BeddingTurnsTheLatticeLayersAcrossTheShearPlane) {
   const KeelSpecimen leaning = keel_specimen(D, r, 0.5, kLatticeFraction, box);
   EXPECT_NEAR(per_m3(leaning) / per_m3(flat), 1.0, 0.03);
   box.bedding_deg = 91;
+  EXPECT_THROW(keel_specimen(D, r, 0.5, kLatticeFraction, box), std::invalid_argument);
+}
+
+// ridge.block_lattice = "random" in the shear box: the specimen's blocks each hold their own
+// lattice turned at random, so its layers lie nowhere (fewer than a tenth of its particles on
+// the flat specimen's layer planes, where all of the flat one's are), at the box's asked
+// porosity (0.02), with no two blocks overlapping by more than 0.1% of a diameter; a bedding
+// angle is refused. (Rubble of turned blocks holds fewer particles: in this small box, at
+// most 0.55 of the flat specimen's lattice, so the porosity asked is 0.5.)
+TEST(KeelShear, RandomBlockLatticesLeaveTheSpecimenWithoutLayers) {
+  RidgeSpec r;
+  r.porosity = 0.5;
+  r.random_block_lattice = true;
+  const double D = 0.25, layer = D * std::sqrt(2.0 / 3.0);
+  ShearBoxSetup box = small_box();
+  const KeelSpecimen k = keel_specimen(D, r, 0.5, kLatticeFraction, box);
+  ASSERT_GT(k.blocks, 20);
+  int off = 0;
+  for (const auto& x : k.state.x) {
+    const double u = (x.z - k.lo.z) / layer;
+    off += std::abs(u - std::round(u)) > 0.05;
+  }
+  EXPECT_GT(off, static_cast<int>(0.9 * 0.9 * k.state.size())) << "particles on level layers";
+  EXPECT_NEAR(k.porosity, 0.5, 0.02);
+  double closest = 1e300;
+  for (std::size_t i = 0; i < k.state.size(); ++i)
+    for (std::size_t j = i + 1; j < k.state.size(); ++j)
+      if (k.body[i] != k.body[j]) closest = std::min(closest, physics::norm(k.state.x[j] - k.state.x[i]));
+  EXPECT_GE(closest, D * (1 - 1e-3 - 1e-9)) << "blocks overlap";
+  box.bedding_deg = 45;
   EXPECT_THROW(keel_specimen(D, r, 0.5, kLatticeFraction, box), std::invalid_argument);
 }
 

@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <numeric>
 #include <set>
@@ -39,7 +40,7 @@ struct Built {
   double draft = 0;
 };
 
-Built build(double porosity = 0.3, double tilt = 0.0, double freeze = 0.0) {
+Built build(double porosity = 0.3, double tilt = 0.0, double freeze = 0.0, bool random_lattice = false) {
   Built b;
   b.sheet.length = 24;
   b.sheet.width = 4;
@@ -60,6 +61,7 @@ Built build(double porosity = 0.3, double tilt = 0.0, double freeze = 0.0) {
   b.ridge.block_size = 0.5;
   b.ridge.block_tilt_deg = tilt;
   b.ridge.freeze_bond_strength = freeze;
+  b.ridge.random_block_lattice = random_lattice;
   b.r = add_ridge(b.sheet, b.ridge, b.draft, true, b.s);
   return b;
 }
@@ -253,6 +255,84 @@ TEST(Ridge, TurnedKeelIsTheSameOnAnyNumberOfThreads) {
     ASSERT_EQ(one.s.x[i].z, three.s.x[i].z) << i;
   }
   EXPECT_EQ(one.r.overlap_removed, three.r.overlap_removed);
+}
+
+// The bonds inside the blocks (between two rubble particles of one body): the Kolmogorov-Smirnov
+// distance of their |n_z| from the uniform distribution on [0, 1] (what directions uniform on
+// the sphere give), and the share of them within 0.05 of level.
+struct Fabric {
+  double ks = 0, level_share = 0;
+  long bonds = 0;
+};
+Fabric rubble_fabric(const Built& b) {
+  std::vector<double> nz;
+  for (const auto& bond : b.s.bonds) {
+    if (bond.i < b.sheet_n || bond.j < b.sheet_n || bond.strength != 1.0f) continue;
+    const auto dx = b.s.x[bond.j] - b.s.x[bond.i];
+    if (b.s.x[bond.i].z >= 0.5 - 0.75 && b.s.x[bond.i].z < 0.5) continue;  // the consolidated layer
+    nz.push_back(std::abs(dx.z) / physics::norm(dx));
+  }
+  std::sort(nz.begin(), nz.end());
+  Fabric f;
+  f.bonds = static_cast<long>(nz.size());
+  for (std::size_t k = 0; k < nz.size(); ++k) {
+    const double n = static_cast<double>(nz.size());
+    f.ks = std::max({f.ks, std::abs(nz[k] - k / n), std::abs(nz[k] - (k + 1) / n)});
+    f.level_share += (nz[k] < 0.05) / n;
+  }
+  return f;
+}
+
+// ridge.block_lattice = "random": each block's cell is filled with its own lattice turned
+// uniformly at random, so the rubble's fabric is isotropic (the bonds inside the blocks point
+// every way: their |n_z| uniform, where the aligned blocks hold half of them level), with no
+// two bodies overlapping by more than 0.1% of a diameter, inside the outlines, at the asked porosity (2%), the same
+// on any number of threads.
+TEST(Ridge, RandomBlockLatticesMakeIsotropicRubbleWithoutOverlap) {
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const Built b = build(0.4, 0.0, 0.0, true);
+  omp_set_num_threads(3);
+  const Built again = build(0.4, 0.0, 0.0, true);
+  omp_set_num_threads(threads);
+  const Built aligned = build(0.4);
+  ASSERT_GT(b.r.keel, 1000);
+  EXPECT_NEAR(b.r.keel_porosity / 0.4, 1.0, 0.02);
+  ASSERT_EQ(b.s.size(), again.s.size());
+  for (std::size_t i = 0; i < b.s.size(); ++i) ASSERT_EQ(physics::norm(b.s.x[i] - again.s.x[i]), 0.0) << i;
+  const Fabric iso = rubble_fabric(b), layered = rubble_fabric(aligned);
+  ASSERT_GT(iso.bonds, 3000);
+  // The 1% critical distance for the blocks as the sample (each block's bonds share one turn).
+  const double critical = 1.63 / std::sqrt(static_cast<double>(b.r.keel_blocks + b.r.sail_blocks));
+  EXPECT_LT(iso.ks, critical) << "random lattices: |n_z| not uniform (" << iso.bonds << " bonds)";
+  EXPECT_GT(layered.ks, 0.3) << "the aligned blocks' bonds should be far from uniform";
+  EXPECT_NEAR(layered.level_share, 0.5, 0.02);
+  EXPECT_LT(iso.level_share, 0.1);
+  // Nothing overlaps between bodies; every rubble particle inside the keel's or the sail's
+  // outline; the blocks' insides bonded (no more pieces than blocks, 2% for cut cells).
+  const auto root = test_support::bonded_pieces(b.s);
+  const double D = 0.25, z_kb = b.draft - 6.0, z_ctop = 0.5 - 0.75, ta = std::tan(40.0 * M_PI / 180.0);
+  double closest = 1e300;
+  std::map<int, int> pieces;
+  for (std::size_t i = b.sheet_n; i < b.s.size(); ++i) {
+    const auto& x = b.s.x[i];
+    if (x.z < z_ctop) {
+      ASSERT_GE(x.z, z_kb - 1e-9) << i;
+      ASSERT_LE(std::abs(x.x - 12.0), 1.0 + (x.z - z_kb) / ta + 1e-9) << i;
+      ++pieces[root[i]];
+    }
+    for (std::size_t j = 0; j < b.s.size(); ++j)
+      if (j != i && root[i] != root[j]) closest = std::min(closest, physics::norm(b.s.x[j] - b.s.x[i]));
+  }
+  EXPECT_GE(closest, D * (1 - 1e-3 - 1e-9)) << "bodies overlap by more than the relaxation's 0.1% of D";
+  EXPECT_LE(static_cast<double>(pieces.size()), 1.02 * b.r.keel_blocks);
+  EXPECT_GT(static_cast<double>(pieces.size()), 0.5 * b.r.keel_blocks);
+  std::printf(
+      "random block lattices: %d keel particles, %d keel blocks, %d particles left out for overlap, KS %.3f (critical "
+      "%.3f), "
+      "level share %.3f (aligned %.3f, KS %.3f)\n",
+      b.r.keel, b.r.keel_blocks, b.r.overlap_removed, iso.ks, critical, iso.level_share, layered.level_share,
+      layered.ks);
 }
 
 TEST(Ridge, SettledFreezeJoinsTouchingBodiesOnceAndKeepsTheBondsThere) {
