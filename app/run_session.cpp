@@ -487,6 +487,7 @@ class RunSession {
                           {"sail_particles", rg.sail},
                           {"sail_blocks", rg.sail_blocks},
                           {"block_tilt_deg", d_.ridge.spec.block_tilt_deg},
+                          {"block_lattice", d_.ridge.spec.random_block_lattice ? "random" : "aligned"},
                           {"freeze_bonds", rg.freeze_bonds},
                           {"freeze_bond_strength", d_.ridge.spec.freeze_bond_strength},
                           {"freeze", d_.ridge.spec.freeze_settled ? "settled" : "as_built"},
