@@ -293,6 +293,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
       if (k.plane_bond_cohesion > 0)
         std::printf("  freeze bonds across the plane: c = %.3g kPa if all broke at once in shear (fit / bonds %.2f)\n",
                     k.plane_bond_cohesion / 1e3, k.cohesion / k.plane_bond_cohesion);
+      std::fflush(stdout);  // the specimen's table stays in the log of a run stopped later
       nlohmann::json trip = nlohmann::json::array();
       if (round_trip) {
         // The same specimen compressed in plane strain: a second test of another path, read
@@ -353,6 +354,7 @@ int calibrate_keel(const std::string& path, const std::vector<std::string>& sets
                           {"within_shear_stresses", inside}});
         }
         std::printf("  compression fit: c = %.3g kPa, phi = %.1f deg\n", kb.cohesion / 1e3, kb.friction_angle_deg);
+        std::fflush(stdout);
       }
       specimens_json.push_back({{"seed", rs.seed},
                                 {"particles", k.particles},

@@ -50,6 +50,9 @@ set_tests_properties(cli.info_jackup_truss_particles PROPERTIES LABELS cli
   PASS_REGULAR_EXPRESSION "particles +(32[5-9][0-9][0-9][0-9]|33[0-8][0-9][0-9][0-9]) ")
 add_test(NAME cli.bad_scenes COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_scenes.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_scenes ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
+add_test(NAME cli.keel_log_summary COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/keel_log_summary.sh
+         ${PROJECT_SOURCE_DIR}/scripts/keel-log-summary.py)
+set_tests_properties(cli.keel_log_summary PROPERTIES LABELS cli)
 add_test(NAME cli.data_safety COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/data_safety.sh ${ICEDEM_BIN}
          ${CMAKE_CURRENT_SOURCE_DIR}/data/tiny.toml)
 add_test(NAME cli.vtk_output COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/vtk_output.sh ${ICEDEM_BIN}
