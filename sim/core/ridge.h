@@ -107,9 +107,10 @@ int loosen_blocks(std::vector<RubbleSite>& sites, const std::vector<physics::Vec
 // block's sites had. Then, as loosen_blocks does with turned blocks, moves the blocks apart
 // until they hardly overlap, leaves out what lies outside its outline and every rubble site
 // that still overlaps another body by more than the relaxation's tolerance (0.1% of d: the
-// relaxation converges to it, and the strict rule of loosen_blocks would then leave out a
-// tenth of the rubble for overlaps too small to push). Blocks keep their order of first appearance,
-// so the result does not depend on the threads. Returns the sites left out for overlap.
+// relaxation converges to it, and the strict rule of loosen_blocks would then leave out 8%
+// more of the rubble for overlaps too small to push). Blocks keep their order of first
+// appearance, so the result does not depend on the threads. Returns the sites left out for
+// overlap.
 int fill_blocks_randomly(std::vector<RubbleSite>& sites, const std::vector<physics::Vec3>& fixed, double d,
                          double block_size, std::uint64_t seed,
                          const std::function<bool(int, const physics::Vec3&)>& inside);
