@@ -15,12 +15,13 @@ predicted sigma_1 (median and range).
     scripts/keel-log-summary.py LOG.txt...
 """
 import math
+import os
 import re
 import statistics
 import sys
 
-T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
-        12: 2.179, 15: 2.131, 20: 2.086, 30: 2.042}
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from keel_stats import mean_interval, passive  # noqa: E402
 
 NUM = r"(-?[\d.]+(?:e[-+]?\d+)?)"
 TEST = re.compile(r"^  test (\d+) of \d+: sigma " + NUM + r" kPa, peak " + NUM + " kPa")
@@ -32,14 +33,6 @@ COMPRESSION = re.compile(r"^  compression \d+ of \d+: consolidated by [\d.]+ m, 
 ROUND_TRIP = re.compile(r"^  round trip: sigma_3 " + NUM + r" kPa: .*Rowe's angle " + NUM + " deg")
 
 
-def mean_interval(values):
-    m = statistics.mean(values)
-    if len(values) < 2:
-        return m, float("nan")
-    dof = max(k for k in T975 if k <= len(values) - 1)
-    return m, T975[dof] * statistics.stdev(values) / math.sqrt(len(values))
-
-
 def line_fit(points):
     """Least squares tau = c + sigma tan(phi): (c, phi in deg)."""
     n = len(points)
@@ -47,10 +40,6 @@ def line_fit(points):
     sxx, sxy = sum(p[0] ** 2 for p in points), sum(p[0] * p[1] for p in points)
     slope = (n * sxy - sx * sy) / (n * sxx - sx * sx)
     return (sy - slope * sx) / n, math.degrees(math.atan(slope))
-
-
-def passive(phi):
-    return math.tan(math.radians(45 + phi / 2)) ** 2
 
 
 def read(path):

@@ -22,8 +22,12 @@ sigma_1 / sigma_3 = tan^2(45 + phi_f / 2) D; the two angles over the specimens, 
 """
 import json
 import math
+import os
 import statistics
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from keel_stats import mean_interval, passive  # noqa: E402
 
 
 def plane_strain_phi(phi_ds, psi):
@@ -31,24 +35,6 @@ def plane_strain_phi(phi_ds, psi):
     t = math.tan(math.radians(phi_ds))
     s = t / (math.cos(math.radians(psi)) + t * math.sin(math.radians(psi)))
     return math.degrees(math.asin(s)) if 0 < s < 1 else None
-
-
-# Student's t, two-sided 95%, by degrees of freedom (the standard table).
-T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
-        12: 2.179, 15: 2.131, 20: 2.086, 30: 2.042}
-
-
-def mean_interval(values):
-    """Mean and the half-width of its 95% interval (t; the next smaller tabled dof)."""
-    m = statistics.mean(values)
-    if len(values) < 2:
-        return m, float("nan")
-    dof = max(k for k in T975 if k <= len(values) - 1)
-    return m, T975[dof] * statistics.stdev(values) / math.sqrt(len(values))
-
-
-def passive(phi):
-    return math.tan(math.radians(45 + phi / 2)) ** 2
 
 
 def rows(v):  # a table stored as columns or as a list of rows
