@@ -257,6 +257,8 @@ TEST(Ridge, TurnedKeelIsTheSameOnAnyNumberOfThreads) {
   EXPECT_EQ(one.r.overlap_removed, three.r.overlap_removed);
 }
 
+namespace {
+
 // The bonds inside the blocks (between two rubble particles of one body): the Kolmogorov-Smirnov
 // distance of their |n_z| from the uniform distribution on [0, 1] (what directions uniform on
 // the sphere give), and the share of them within 0.05 of level.
@@ -282,6 +284,8 @@ Fabric rubble_fabric(const Built& b) {
   }
   return f;
 }
+
+}  // namespace
 
 // ridge.block_lattice = "random": each block's cell is filled with its own lattice turned
 // uniformly at random, so the rubble's fabric is isotropic (the bonds inside the blocks point
